@@ -1,0 +1,240 @@
+"""The ``excit`` command line: parse, call the library, print with rich.
+
+Exit codes (README): 0 done; 1 internal error (a bug); 2 bad input (nothing written);
+3 a quality gate missed (files written).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Annotated, Any, NoReturn
+
+import typer
+from rich.console import Console
+from rich.markup import escape
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from excit_cli import __version__
+from excit_cli.errors import EXIT_BAD_INPUT, EXIT_QUALITY_GATE, ExcitError
+from excit_cli.excitation import ExcitationSettings
+from excit_cli.resources import DEFAULT_ROBOT, list_robots
+
+app = typer.Typer(
+    name="excit",
+    help="Optimal, feasible-by-construction excitation trajectories for robot identification.",
+    add_completion=False,
+    no_args_is_help=False,
+    pretty_exceptions_enable=False,
+    context_settings={"help_option_names": ["-h", "--help"]},
+)
+out_console = Console()
+err_console = Console(stderr=True)
+
+# Options shared by several commands are declared once.
+RobotOpt = Annotated[
+    str | None,
+    typer.Option("--robot", help=f"Shipped robot name (see `excit robots`); default {DEFAULT_ROBOT}."),
+]
+UrdfOpt = Annotated[
+    Path | None, typer.Option("--urdf", help="Any URDF file (needs --limits).", dir_okay=False)
+]
+LimitsOpt = Annotated[
+    Path | None,
+    typer.Option("--limits", help="Joint-limits YAML (Table I / XIII style).", dir_okay=False),
+]
+OutOpt = Annotated[Path, typer.Option("--out", help="Output directory.", file_okay=False)]
+SeedOpt = Annotated[int, typer.Option("--seed", help="Seed of every random choice.")]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print the run report as JSON to stdout.")]
+
+
+def _version(value: bool) -> None:
+    if value:
+        out_console.print(f"excit {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option("--version", callback=_version, is_eager=True, help="Show the version."),
+    ] = False,
+) -> None:
+    """excit: excitation trajectories and dynamic identification for robot arms."""
+
+
+def _fail(exc: ExcitError) -> NoReturn:
+    err_console.print(f"[bold red]error:[/] {escape(exc.message)}", highlight=False, soft_wrap=True)
+    raise typer.Exit(exc.exit_code)
+
+
+@contextmanager
+def _reported() -> Iterator[None]:
+    try:
+        yield
+    except ExcitError as exc:
+        _fail(exc)
+
+
+@app.command()
+def optimize(
+    robot: RobotOpt = None,
+    urdf: UrdfOpt = None,
+    limits: LimitsOpt = None,
+    out: OutOpt = Path("excit-out"),
+    seed: SeedOpt = 0,
+    population: Annotated[int, typer.Option(help="TLBO population N_pop.")] = 15,
+    iterations: Annotated[int, typer.Option(help="TLBO iterations N_iter.")] = 10,
+    init_range: Annotated[float, typer.Option(help="Initial variables in [-r, r].")] = 3.0,
+    harmonics: Annotated[int, typer.Option(help="Fourier harmonics L.")] = 4,
+    period: Annotated[float, typer.Option(help="Trajectory period T_f [s].")] = 6.0,
+    sample_period: Annotated[float, typer.Option(help="Sample spacing of H_b [s].")] = 0.008,
+    output_period: Annotated[
+        float | None, typer.Option(help="Row spacing of trajectory.csv [s] (controller rate).")
+    ] = None,
+    criterion: Annotated[str, typer.Option(help="cond | logdet | hadamard.")] = "cond",
+    margin: Annotated[float, typer.Option(help="Safety margin, a fraction of each bound.")] = 0.0,
+    cycles: Annotated[int, typer.Option(help="Periods written to trajectory.csv.")] = 1,
+    max_cond: Annotated[
+        float | None, typer.Option(help="Exit 3 if cond(H_b) ends above this.")
+    ] = None,
+    json_out: JsonOpt = False,
+) -> None:
+    """Optimise an excitation trajectory for the robot body model."""
+    from excit_cli.optimize import OptimizeRequest, resolve_inputs, run_optimize
+    from excit_cli.tlbo import TLBOSettings
+
+    started = time.perf_counter()
+    with _reported():
+        robot_model, joint_limits = resolve_inputs(robot, urdf, limits)
+        for note in joint_limits.warnings:
+            err_console.print(f"[yellow]warning:[/] {escape(note)}", highlight=False, soft_wrap=True)
+        request = OptimizeRequest(
+            robot=robot,
+            urdf=urdf,
+            limits=limits,
+            out=out,
+            seed=seed,
+            settings=ExcitationSettings(
+                harmonics=harmonics,
+                period=period,
+                sample_period=sample_period,
+                criterion=criterion,
+                margin=margin,
+            ),
+            tlbo=TLBOSettings(population, iterations, init_range),
+            output_period=output_period,
+            cycles=cycles,
+            max_cond=max_cond,
+        )
+        total = population * (1 + 2 * iterations)
+        with _progress(total, criterion) as advance:
+            outcome = run_optimize(request, robot_model, joint_limits, advance, started)
+    for warning in outcome.report["peak_torque_warnings"]:
+        err_console.print(f"[yellow]warning:[/] {escape(warning)}", highlight=False, soft_wrap=True)
+    if json_out:
+        sys.stdout.write(json.dumps(outcome.report, indent=2) + "\n")
+    else:
+        _print_summary(outcome)
+    if outcome.gate_failed:
+        err_console.print(
+            f"[bold red]quality gate:[/] cond(H_b) = {outcome.result.cond:.4g} is above "
+            f"--max-cond {max_cond:g} (files written to {out})",
+            highlight=False,
+        )
+        raise typer.Exit(EXIT_QUALITY_GATE)
+
+
+@contextmanager
+def _progress(total: int, criterion: str) -> Iterator[Callable[[int, float], None]]:
+    progress = Progress(
+        TextColumn("[bold]TLBO"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("best {task.fields[best]}"),
+        TimeElapsedColumn(),
+        console=err_console,
+        transient=True,
+    )
+    task = progress.add_task("tlbo", total=total, best="-")
+
+    def advance(count: int, best: float) -> None:
+        progress.update(task, completed=count, best=f"{criterion} {best:.4g}")
+
+    with progress:
+        yield advance
+
+
+def _print_summary(outcome: Any) -> None:
+    from excit_cli.outputs import margins_table
+
+    result, problem = outcome.result, outcome.problem
+    rows = margins_table(result.margins, problem.limits)
+    table = Table(title="Margins (Table IV): UM = upper bound - max, LM = min - lower bound")
+    joints = list(result.margins.joint_names)
+    table.add_column("item")
+    for name in joints:
+        table.add_column(name, justify="right")
+    for quantity in ("position", "velocity", "acceleration"):
+        sub = [r for r in rows if r["quantity"] == quantity]
+        unit = sub[0]["unit"] if len({r["unit"] for r in sub}) == 1 else "mixed"
+        label = {"position": "Pos.", "velocity": "Vel.", "acceleration": "Acc."}[quantity]
+        head = escape(f"{label} [{unit}]")
+        if quantity != "position":
+            table.add_row(f"{head} at t=0", *(f"{r['at_t0']:.2f}" for r in sub))
+        table.add_row(f"{head} UM", *(f"{r['UM']:.2f}" for r in sub))
+        table.add_row(f"{head} LM", *(f"{r['LM']:.2f}" for r in sub))
+    out_console.print(table)
+    report = outcome.report
+    summary = Table(show_header=False, box=None)
+    summary.add_row("cond(H_b)", f"{result.cond:.4f}")
+    summary.add_row(f"criterion ({result.criterion})", f"{result.value:.6g}")
+    summary.add_row("base parameters", str(problem.base.n_base))
+    summary.add_row("evaluations", str(result.evaluations))
+    summary.add_row(escape("optimisation time [s]"), f"{result.wall_time_s:.3f}")
+    summary.add_row(escape("total time [s]"), f"{report['total_time_s']:.3f}")
+    summary.add_row("feasible (continuous time)", "yes" if result.feasible else "NO")
+    summary.add_row("seed", str(result.seed))
+    summary.add_row("written to", str(outcome.files[0].parent))
+    out_console.print(summary)
+
+
+@app.command()
+def robots(json_out: JsonOpt = False) -> None:
+    """List the robots --robot can name."""
+    with _reported():
+        entries = list_robots()
+    if json_out:
+        data = [
+            {"name": e.name, "source": e.source, "urdf": str(e.urdf) if e.urdf else None,
+             "body_config": str(e.body_config) if e.body_config else None}
+            for e in entries
+        ]
+        sys.stdout.write(json.dumps(data, indent=2) + "\n")
+        return
+    table = Table(title="Robots")
+    for col in ("name", "source", "URDF", "body config"):
+        table.add_column(col)
+    for e in entries:
+        table.add_row(
+            e.name,
+            e.source,
+            str(e.urdf) if e.urdf else "[red]package not installed[/]",
+            str(e.body_config) if e.body_config else "-",
+        )
+    out_console.print(table)
+
+
+def main() -> None:
+    """Console-script entry point."""
+    try:
+        app()
+    except ExcitError as exc:  # raised outside a command body (e.g. in a callback)
+        err_console.print(f"[bold red]error:[/] {escape(exc.message)}", highlight=False)
+        sys.exit(EXIT_BAD_INPUT)

@@ -1,0 +1,68 @@
+"""Optimality criteria of the observation matrix H_b; every one is minimised.
+
+- ``cond``: J_1 = cond(H_b) (eq. 2), from the R factor of a QR of H_b (forming H_b^T H_b
+  would square the condition number and lose half the digits).
+- ``logdet``: -log det(H_b^T H_b) = -2 sum log |R_kk| (D-optimality).
+- ``hadamard``: J_2 of eq. 10 in log form, -sum_c log(sum_k H_b[k, c]^2); the product itself
+  under- or overflows for 52 columns.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import NDArray
+
+from excit_cli.errors import UnknownChoiceError
+
+FloatArray = NDArray[np.float64]
+
+
+def r_factor(h: FloatArray) -> FloatArray:
+    """Upper-triangular R of H = Q R (economic), (n_base, n_base)."""
+    return scipy.linalg.qr(h, mode="r", check_finite=False)[0][: h.shape[1]]
+
+
+def condition_number(h: FloatArray) -> float:
+    """cond(H) = sigma_max / sigma_min, computed on the R factor; inf if rank deficient."""
+    if not np.all(np.isfinite(h)):
+        return float("inf")
+    s = np.linalg.svd(r_factor(h), compute_uv=False)
+    return float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
+
+
+def log_det(h: FloatArray) -> float:
+    """-log det(H^T H); +inf if rank deficient."""
+    if not np.all(np.isfinite(h)):
+        return float("inf")
+    d = np.abs(np.diag(r_factor(h)))
+    return float(-2.0 * np.sum(np.log(d))) if np.all(d > 0) else float("inf")
+
+
+def hadamard(h: FloatArray) -> float:
+    """Log form of J_2 (eq. 10): -sum_c log ||H[:, c]||^2; +inf if a column is zero."""
+    sq = np.einsum("ij,ij->j", h, h)
+    return float(-np.sum(np.log(sq))) if np.all(sq > 0) and np.all(np.isfinite(sq)) else float(
+        "inf"
+    )
+
+
+CRITERIA: dict[str, Callable[[FloatArray], float]] = {
+    "cond": condition_number,
+    "logdet": log_det,
+    "hadamard": hadamard,
+}
+
+
+def get_criterion(name: str) -> Callable[[FloatArray], float]:
+    """The criterion function by name.
+
+    Raises:
+        UnknownChoiceError: for a name not in CRITERIA.
+    """
+    try:
+        return CRITERIA[name]
+    except KeyError:
+        raise UnknownChoiceError("criterion", name, CRITERIA) from None

@@ -1,0 +1,77 @@
+"""One error hierarchy for everything the user can get wrong.
+
+Every error the command line can report derives from :class:`ExcitError`; its ``exit_code``
+is the documented process exit code (README, "Exit codes"). Subclasses carry the data needed
+to say what was wrong and what the valid choices are.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable, Sequence
+
+EXIT_OK = 0
+EXIT_INTERNAL = 1
+EXIT_BAD_INPUT = 2
+EXIT_QUALITY_GATE = 3
+
+
+class ExcitError(Exception):
+    """Base of every error excit reports to the user (exit code 2: bad input)."""
+
+    exit_code: int = EXIT_BAD_INPUT
+
+    def __init__(self, message: str) -> None:
+        super().__init__(message)
+        self.message = message
+
+    def __str__(self) -> str:
+        return self.message
+
+
+class ConfigError(ExcitError):
+    """A limits or task YAML file is malformed or inconsistent with the robot."""
+
+    def __init__(self, path: object, message: str) -> None:
+        super().__init__(f"{path}: {message}")
+        self.path = path
+
+
+class UrdfError(ExcitError):
+    """A URDF cannot be used: missing, malformed, or with joints excit does not support."""
+
+    def __init__(self, path: object, message: str) -> None:
+        super().__init__(f"{path}: {message}")
+        self.path = path
+
+
+class UnknownChoiceError(ExcitError):
+    """A name (robot, joint, criterion, ...) that is not among the valid choices."""
+
+    def __init__(self, kind: str, name: str, choices: Iterable[str], where: str = "") -> None:
+        self.kind = kind
+        self.name = name
+        self.choices = sorted(choices)
+        close = difflib.get_close_matches(name, self.choices, n=1)
+        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        prefix = f"{where}: " if where else ""
+        super().__init__(
+            f"{prefix}unknown {kind} '{name}'{hint}; valid: {', '.join(self.choices)}"
+        )
+
+
+class SettingsError(ExcitError):
+    """A command-line or programmatic setting is out of its valid range."""
+
+
+class ShapeError(ExcitError):
+    """An array handed to a result type has the wrong shape."""
+
+    def __init__(self, what: str, expected: str, got: Sequence[int]) -> None:
+        super().__init__(f"{what}: expected shape {expected}, got {tuple(got)}")
+        self.expected = expected
+        self.got = tuple(got)
+
+
+class OutputError(ExcitError):
+    """An output directory or file cannot be written."""

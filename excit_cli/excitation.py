@@ -1,0 +1,210 @@
+"""The excitation-optimisation problem: build it in one function, solve it in another.
+
+A problem fixes the robot, the limits (with fixed joints), the trajectory settings, the
+sample times and the base-parameter set; its ``objective`` maps a corrected decision vector
+to the criterion of the observation matrix H_b (eq. 3). :func:`solve` runs TLBO on it.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from excit_cli.base_params import BaseParameters, select_base_parameters
+from excit_cli.constraints import Margins, MovingBounds, apply_algorithm1, margins
+from excit_cli.criteria import condition_number, get_criterion
+from excit_cli.errors import SettingsError
+from excit_cli.fourier import FourierCoefficients, whole_count
+from excit_cli.limits import JointLimits
+from excit_cli.regressor import DriveModel, body_regressor
+from excit_cli.robot import Robot
+from excit_cli.tlbo import TLBOSettings, tlbo
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ExcitationSettings:
+    """Trajectory and objective settings; defaults are the paper's (Sec. V).
+
+    Attributes:
+        harmonics: L, at least 1.
+        period: T_f [s].
+        sample_period: dt between the samples of H_b [s]; T_f / dt must be whole.
+        criterion: 'cond' (J_1), 'logdet' or 'hadamard' (J_2).
+        margin: safety margin, a fraction of each bound in [0, 1).
+        drives: drive columns of the body model.
+    """
+
+    harmonics: int = 4
+    period: float = 6.0
+    sample_period: float = 0.008
+    criterion: str = "cond"
+    margin: float = 0.0
+    drives: DriveModel = field(default_factory=DriveModel)
+
+    def __post_init__(self) -> None:
+        if self.harmonics < 1:
+            raise SettingsError(f"the number of harmonics must be at least 1, got {self.harmonics}")
+        whole_count(self.period, self.sample_period)
+        get_criterion(self.criterion)
+        if not 0.0 <= self.margin < 1.0:
+            raise SettingsError(f"the safety margin must be a fraction in [0, 1), got {self.margin}")
+
+    @property
+    def n_samples(self) -> int:
+        """N_m, the samples per period."""
+        return whole_count(self.period, self.sample_period)
+
+
+@dataclass(frozen=True)
+class ExcitationProblem:
+    """Everything the objective needs, fixed before the search starts.
+
+    Attributes:
+        robot, limits, settings: the inputs.
+        bounds: bounds of the moving joints with the safety margin applied.
+        base: base-parameter set of the body model for this task.
+        times: (N_m,) sample times t_j = j dt, j = 1..N_m [s].
+    """
+
+    robot: Robot
+    limits: JointLimits
+    settings: ExcitationSettings
+    bounds: MovingBounds
+    base: BaseParameters
+    times: FloatArray
+
+    @property
+    def n_moving(self) -> int:
+        return len(self.limits.moving)
+
+    @property
+    def n_vars(self) -> int:
+        """(2L + 3) per moving joint: [a_1..a_L, b_1..b_L, q0, qd0, qdd0]."""
+        return (2 * self.settings.harmonics + 3) * self.n_moving
+
+    def _split(self, x: FloatArray) -> FloatArray:
+        return np.asarray(x, dtype=float).reshape(self.n_moving, 2 * self.settings.harmonics + 3)
+
+    def correct(self, x: FloatArray) -> FloatArray:
+        """Algorithm 1 on a decision vector; returns the corrected vector."""
+        n_h = self.settings.harmonics
+        parts = self._split(x)
+        a, b, q0, qd0, qdd0 = apply_algorithm1(
+            parts[:, :n_h], parts[:, n_h : 2 * n_h], self.bounds, self.settings.period
+        )
+        return np.column_stack([a, b, q0, qd0, qdd0]).ravel()
+
+    def decode(self, x: FloatArray) -> FourierCoefficients:
+        """Coefficients of every robot joint; fixed joints rest at their value."""
+        n_h = self.settings.harmonics
+        parts = self._split(x)
+        n = self.robot.n_joints
+        idx = self.limits.moving
+        a, b = np.zeros((n, n_h)), np.zeros((n, n_h))
+        q0 = np.where(self.limits.fixed, self.limits.fixed_value, 0.0)
+        qd0, qdd0 = np.zeros(n), np.zeros(n)
+        a[idx], b[idx] = parts[:, :n_h], parts[:, n_h : 2 * n_h]
+        q0[idx], qd0[idx], qdd0[idx] = parts[:, 2 * n_h], parts[:, 2 * n_h + 1], parts[:, -1]
+        return FourierCoefficients(a, b, q0, qd0, qdd0, self.settings.period)
+
+    def observation_matrix(self, coeffs: FourierCoefficients) -> FloatArray:
+        """H_b (eq. 3): W_b at every sample, rows of the moving joints, base columns.
+
+        Returns:
+            (N_m * n_moving, n_base).
+        """
+        q, qd, qdd = coeffs.evaluate(self.times)
+        full = body_regressor(self.robot, q.T, qd.T, qdd.T, self.settings.drives)
+        rows = full[:, self.limits.moving, :][:, :, self.base.columns]
+        return rows.reshape(-1, self.base.n_base)
+
+    def objective(self, x: FloatArray) -> float:
+        """The criterion of H_b for a corrected decision vector."""
+        return get_criterion(self.settings.criterion)(self.observation_matrix(self.decode(x)))
+
+
+def build_problem(robot: Robot, limits: JointLimits, settings: ExcitationSettings) -> ExcitationProblem:
+    """Fix bounds, sample times and the base-parameter set for a task."""
+    bounds = MovingBounds.from_limits(limits, settings.margin)
+    base = select_base_parameters(robot, limits, settings.drives)
+    times = settings.sample_period * np.arange(1, settings.n_samples + 1)
+    return ExcitationProblem(robot, limits, settings, bounds, base, times)
+
+
+@dataclass(frozen=True)
+class ExcitationResult:
+    """An optimised excitation trajectory.
+
+    Attributes:
+        coefficients: trajectory of every joint, SI.
+        criterion: name of the criterion minimised.
+        value: its value at the result.
+        cond: cond(H_b) of the result, whatever the criterion.
+        history: (iterations + 1,) best criterion after initialisation and each iteration.
+        evaluations: objective evaluations made.
+        wall_time_s: time of the optimisation loop [s].
+        seed: the seed of the run.
+        margins: continuous-time margins against the limits.
+        stopped_early: the run ended before its iterations (time budget).
+    """
+
+    coefficients: FourierCoefficients
+    criterion: str
+    value: float
+    cond: float
+    history: FloatArray
+    evaluations: int
+    wall_time_s: float
+    seed: int
+    margins: Margins
+    stopped_early: bool
+
+    @property
+    def feasible(self) -> bool:
+        return self.margins.feasible
+
+
+def solve(
+    problem: ExcitationProblem,
+    tlbo_settings: TLBOSettings,
+    seed: int,
+    should_stop: Callable[[], bool] | None = None,
+    on_evaluation: Callable[[int, float], None] | None = None,
+) -> ExcitationResult:
+    """Run TLBO with Algorithm 1 on a problem."""
+    rng = np.random.default_rng(seed)
+    start = time.perf_counter()
+    run = tlbo(
+        problem.objective,
+        problem.correct,
+        problem.n_vars,
+        tlbo_settings,
+        rng,
+        should_stop=should_stop,
+        on_evaluation=on_evaluation,
+    )
+    wall = time.perf_counter() - start
+    coeffs = problem.decode(run.x)
+    cond = (
+        run.f
+        if problem.settings.criterion == "cond"
+        else condition_number(problem.observation_matrix(coeffs))
+    )
+    return ExcitationResult(
+        coefficients=coeffs,
+        criterion=problem.settings.criterion,
+        value=run.f,
+        cond=cond,
+        history=run.history,
+        evaluations=run.evaluations,
+        wall_time_s=wall,
+        seed=seed,
+        margins=margins(coeffs, problem.limits),
+        stopped_early=run.stopped_early,
+    )

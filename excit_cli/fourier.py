@@ -1,0 +1,227 @@
+"""The excitation trajectory: finite Fourier series with velocity and acceleration offsets.
+
+Every joint follows eq. 11-13 of the paper:
+
+    q(t)   = sum_i [a_i/(i w) sin(i w t) - b_i/(i w) cos(i w t)] + q0 - qd0/w sin(w t)
+             + qdd0/w^2 cos(w t)
+
+Each of q, qd, qdd (and the jerk) is a real trigonometric polynomial of degree L, so it is
+stored as a :class:`TrigPoly` (constant, cosine and sine coefficients per harmonic). Its
+continuous-time extrema are found exactly from the roots of its derivative (a polynomial of
+degree 2L in z = exp(i w t)), not from samples: a bound can never be crossed between samples.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from excit_cli.errors import ShapeError
+
+FloatArray = NDArray[np.float64]
+
+# Extra grid points per harmonic checked beside the derivative's roots: a cheap second opinion
+# that also covers signals whose derivative vanishes identically.
+_GRID_PER_HARMONIC = 16
+
+
+class TrigPoly(NamedTuple):
+    """Real trigonometric polynomials f(t) = c + sum_i [C_i cos(i w t) + S_i sin(i w t)].
+
+    Attributes:
+        const: (m,) constant terms.
+        cos: (m, L) cosine coefficients, harmonic i in column i - 1.
+        sin: (m, L) sine coefficients.
+        omega: fundamental angular frequency w [rad/s].
+    """
+
+    const: FloatArray
+    cos: FloatArray
+    sin: FloatArray
+    omega: float
+
+    @property
+    def harmonics(self) -> int:
+        return int(self.cos.shape[1])
+
+    def derivative(self) -> TrigPoly:
+        """The time derivative, again a trigonometric polynomial."""
+        k = self.omega * np.arange(1, self.harmonics + 1)
+        return TrigPoly(np.zeros_like(self.const), k * self.sin, -k * self.cos, self.omega)
+
+    def __call__(self, t: FloatArray | float) -> FloatArray:
+        """Evaluate every polynomial at the times ``t``.
+
+        Returns:
+            (m, len(t)) values, or (m,) for a scalar ``t``.
+        """
+        t_arr = np.asarray(t, dtype=float)
+        phase = np.multiply.outer(np.arange(1, self.harmonics + 1), t_arr.ravel() * self.omega)
+        values = self.const[:, None] + self.cos @ np.cos(phase) + self.sin @ np.sin(phase)
+        return values.reshape(self.const.shape + t_arr.shape)
+
+    def at(self, t: FloatArray) -> FloatArray:
+        """Evaluate polynomial r at time t[r, c] (one row of times per polynomial).
+
+        Args:
+            t: (m, K) times [s].
+
+        Returns:
+            (m, K) values.
+        """
+        i = np.arange(1, self.harmonics + 1)
+        phase = t[:, :, None] * (self.omega * i)
+        return (
+            self.const[:, None]
+            + np.einsum("mkl,ml->mk", np.cos(phase), self.cos)
+            + np.einsum("mkl,ml->mk", np.sin(phase), self.sin)
+        )
+
+    def stationary_times(self) -> FloatArray:
+        """Candidate times of every local extremum, from the roots of f'.
+
+        With z = exp(i w t), z^L f'(t) is a polynomial P(z) of degree 2L whose roots on the
+        unit circle are the stationary points. All 2L roots are returned as times (angle / w);
+        roots off the circle give ordinary times too, so evaluating f there can never exceed
+        the true extremum, and the true extremum is always among them up to round-off.
+
+        Returns:
+            (m, 2L) times in [0, T) [s].
+        """
+        m, n_h = self.cos.shape
+        i = np.arange(1, n_h + 1)
+        # P(z) = sum_k p_k z^k: p_{L+i} = i w (S_i + j C_i) / 2, p_{L-i} = conj(p_{L+i}), p_L = 0.
+        upper = 0.5 * self.omega * i * (self.sin + 1j * self.cos)
+        coeffs = np.zeros((m, 2 * n_h + 1), dtype=complex)
+        coeffs[:, n_h + 1 :] = upper
+        coeffs[:, n_h - 1 :: -1][:, :n_h] = np.conj(upper)
+        scale = np.abs(coeffs).max(axis=1)
+        lead = coeffs[:, -1].copy()
+        # A vanishing top harmonic makes P lower-degree. Nudging its leading coefficient by
+        # 1e-13 of the largest adds far-away roots and moves the others by ~1e-13 (simple
+        # roots) or ~1e-7 (double roots, where f is flat to third order): harmless here.
+        tiny = np.abs(lead) < 1e-13 * scale
+        lead[tiny] = 1e-13 * scale[tiny]
+        lead[scale == 0] = 1.0
+        companion = np.zeros((m, 2 * n_h, 2 * n_h), dtype=complex)
+        companion[:, 0, :] = -coeffs[:, -2::-1] / lead[:, None]
+        companion[:, np.arange(1, 2 * n_h), np.arange(2 * n_h - 1)] = 1.0
+        roots = np.linalg.eigvals(companion)
+        period = 2.0 * np.pi / self.omega
+        return np.mod(np.angle(roots) / self.omega, period)
+
+    def extrema(self) -> tuple[FloatArray, FloatArray]:
+        """Continuous-time maximum and minimum over a whole period.
+
+        Returns:
+            (max, min), each (m,).
+        """
+        n_grid = max(_GRID_PER_HARMONIC * self.harmonics, 32)
+        period = 2.0 * np.pi / self.omega
+        grid = np.broadcast_to(
+            np.arange(n_grid) * (period / n_grid), (self.const.shape[0], n_grid)
+        )
+        times = np.concatenate([self.stationary_times(), grid], axis=1)
+        values = self.at(times)
+        return values.max(axis=1), values.min(axis=1)
+
+
+@dataclass(frozen=True)
+class FourierCoefficients:
+    """Coefficients of the trajectory of every joint (eq. 11-13), SI units.
+
+    A joint held fixed has a = b = 0, qd0 = qdd0 = 0 and q0 = its value.
+
+    Attributes:
+        a: (n_joints, L) sine-of-velocity coefficients [rad/s or m/s].
+        b: (n_joints, L) cosine-of-velocity coefficients [rad/s or m/s].
+        q0: (n_joints,) position offset [rad or m].
+        qd0: (n_joints,) velocity offset [rad/s or m/s] (eq. 17).
+        qdd0: (n_joints,) acceleration offset [rad/s^2 or m/s^2] (eq. 15).
+        period: T_f [s].
+    """
+
+    a: FloatArray
+    b: FloatArray
+    q0: FloatArray
+    qd0: FloatArray
+    qdd0: FloatArray
+    period: float
+
+    def __post_init__(self) -> None:
+        a = np.asarray(self.a, dtype=float)
+        if a.ndim != 2:
+            raise ShapeError("FourierCoefficients.a", "(n_joints, L)", a.shape)
+        n = a.shape[0]
+        for name, expected in (("b", a.shape), ("q0", (n,)), ("qd0", (n,)), ("qdd0", (n,))):
+            value = np.asarray(getattr(self, name), dtype=float)
+            if value.shape != expected:
+                shape = "(n_joints, L)" if name == "b" else "(n_joints,)"
+                raise ShapeError(f"FourierCoefficients.{name}", shape, value.shape)
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "a", a)
+        if not self.period > 0:
+            raise ShapeError("FourierCoefficients.period", "a positive scalar", ())
+
+    @property
+    def omega(self) -> float:
+        """Fundamental angular frequency 2 pi / T_f [rad/s]."""
+        return 2.0 * np.pi / self.period
+
+    @property
+    def harmonics(self) -> int:
+        return int(self.a.shape[1])
+
+    @property
+    def n_joints(self) -> int:
+        return int(self.a.shape[0])
+
+    def position(self) -> TrigPoly:
+        """q(t) of every joint as trigonometric polynomials (eq. 11-13)."""
+        w = self.omega
+        k = w * np.arange(1, self.harmonics + 1)
+        sin = self.a / k
+        cos = -self.b / k
+        sin[:, 0] -= self.qd0 / w
+        cos[:, 0] += self.qdd0 / w**2
+        return TrigPoly(self.q0.copy(), cos, sin, w)
+
+    def signals(self, order: int = 2) -> list[TrigPoly]:
+        """[q, qd, qdd, ...] up to the given derivative order (3 includes the jerk)."""
+        out = [self.position()]
+        for _ in range(order):
+            out.append(out[-1].derivative())
+        return out
+
+    def evaluate(self, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """q, qd, qdd at the times t, each (n_joints, len(t)) [SI]."""
+        q, qd, qdd = self.signals(2)
+        return q(t), qd(t), qdd(t)
+
+
+def whole_count(period: float, step: float, what: str = "sample period") -> int:
+    """Number of steps of ``step`` in ``period``, which must be a whole number.
+
+    A naive ``period % step == 0`` rejects 6 / 0.008 (750 up to round-off), so the ratio is
+    compared with its nearest integer to within 1e-9 relative.
+
+    Raises:
+        SettingsError: if the ratio is not a whole number or the inputs are not positive.
+    """
+    from excit_cli.errors import SettingsError
+
+    if not (np.isfinite(period) and period > 0):
+        raise SettingsError(f"the period must be a positive number of seconds, got {period}")
+    if not (np.isfinite(step) and step > 0):
+        raise SettingsError(f"the {what} must be a positive number of seconds, got {step}")
+    ratio = period / step
+    count = round(ratio)
+    if count < 1 or abs(ratio - count) > 1e-9 * ratio:
+        raise SettingsError(
+            f"the {what} {step:g} s does not divide the period {period:g} s "
+            f"({ratio:.6g} steps); choose a {what} that fits a whole number of times"
+        )
+    return int(count)

@@ -1,0 +1,260 @@
+"""Joint limits for an excitation task (paper Tables I and XIII), read from YAML.
+
+File format (DESIGN.md section 4)::
+
+    schema: excit.limits/1        # optional
+    units: deg                    # deg or rad; revolute joints only, prismatic are always m
+    joints:
+      joint1: {fixed: 82}                                   # held still (Table XIII)
+      joint3: {position: [160, 200], velocity: 230, acceleration: [-780, 780]}
+
+Velocity and acceleration are a bound or a symmetric interval. Everything is converted to SI
+here; the rest of the code never sees degrees.
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from excit_cli.errors import ConfigError
+from excit_cli.robot import Robot
+from excit_cli.yamlio import read_yaml
+
+FloatArray = NDArray[np.float64]
+
+_TOP_KEYS = ("schema", "units", "joints")
+_MOVING_KEYS = ("position", "velocity", "acceleration")
+_UNITS = ("deg", "rad")
+SCHEMA = "excit.limits/1"
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Bounds of every robot joint, SI units, in the robot's joint order.
+
+    Attributes:
+        joint_names: (n,) the robot's joints.
+        fixed: (n,) True for joints held still.
+        fixed_value: (n,) position of held joints [rad or m]; NaN for moving joints.
+        q_min, q_max: (n,) position interval of moving joints [rad or m]; for held joints
+            both equal the held value.
+        qd_max: (n,) velocity bound [rad/s or m/s]; 0 for held joints.
+        qdd_max: (n,) acceleration bound [rad/s^2 or m/s^2]; 0 for held joints.
+        units: "deg" or "rad", the file's units (used again for reports).
+        prismatic: (n,) True for prismatic joints (always in m, whatever ``units``).
+        path: the limits file, if any.
+        warnings: messages about bounds that were narrowed.
+    """
+
+    joint_names: tuple[str, ...]
+    fixed: NDArray[np.bool_]
+    fixed_value: FloatArray
+    q_min: FloatArray
+    q_max: FloatArray
+    qd_max: FloatArray
+    qdd_max: FloatArray
+    units: str
+    prismatic: NDArray[np.bool_]
+    path: Path | None = None
+    warnings: tuple[str, ...] = ()
+
+    @property
+    def moving(self) -> NDArray[np.intp]:
+        """Indices of the joints that move."""
+        return np.flatnonzero(~self.fixed)
+
+    @property
+    def centre(self) -> FloatArray:
+        """(n,) centre of each position interval (eq. 27) [rad or m]."""
+        return 0.5 * (self.q_min + self.q_max)
+
+    def display_scale(self) -> FloatArray:
+        """(n,) factor from SI to the file's units (180/pi for revolute joints in deg)."""
+        factor = 180.0 / math.pi if self.units == "deg" else 1.0
+        return np.where(self.prismatic, 1.0, factor)
+
+    def unit_names(self, joint: int) -> tuple[str, str, str]:
+        """Position, velocity and acceleration units of one joint, as shown to the user."""
+        base = "m" if self.prismatic[joint] else self.units
+        return base, f"{base}/s", f"{base}/s^2"
+
+    def sha256(self) -> str | None:
+        return hashlib.sha256(self.path.read_bytes()).hexdigest() if self.path else None
+
+
+def load_limits(path: str | Path, robot: Robot) -> JointLimits:
+    """Read a limits YAML and check it against the robot.
+
+    Raises:
+        ConfigError: malformed file, unknown keys, missing or unknown joints, non-numeric or
+            inconsistent values, held values outside the URDF limits, mimic joints that move.
+    """
+    path = Path(path)
+    data = read_yaml(path)
+    return parse_limits(data, robot, path)
+
+
+def parse_limits(data: Any, robot: Robot, path: Path | None = None) -> JointLimits:
+    """Check a parsed limits document against the robot (see :func:`load_limits`)."""
+    where: Any = path if path is not None else "limits"
+    if not isinstance(data, dict):
+        raise ConfigError(where, "expected a mapping with keys 'units' and 'joints'")
+    _reject_unknown(where, data, _TOP_KEYS, "top-level key")
+    units = data.get("units", "rad")
+    if units not in _UNITS:
+        raise ConfigError(where, f"units: '{units}' is not one of {', '.join(_UNITS)}")
+    joints = data.get("joints")
+    if not isinstance(joints, dict) or not joints:
+        raise ConfigError(where, "joints: expected a mapping from joint name to its bounds")
+
+    unknown = [str(j) for j in joints if j not in robot.joint_names]
+    if unknown:
+        close = difflib.get_close_matches(unknown[0], robot.joint_names, n=1)
+        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        raise ConfigError(
+            where,
+            f"joint '{unknown[0]}' is not in the URDF{hint}; its joints are: "
+            + ", ".join(robot.joint_names),
+        )
+    missing = [j for j in robot.joint_names if j not in joints]
+    if missing:
+        raise ConfigError(
+            where,
+            "no bounds for joint(s) " + ", ".join(missing) + "; give each a position/velocity/"
+            "acceleration entry or hold it still with {fixed: value}",
+        )
+
+    n = robot.n_joints
+    prismatic = robot.is_prismatic()
+    to_si = np.where(prismatic, 1.0, math.pi / 180.0 if units == "deg" else 1.0)
+    fixed = np.zeros(n, dtype=bool)
+    fixed_value = np.full(n, np.nan)
+    q_min, q_max = np.zeros(n), np.zeros(n)
+    qd_max, qdd_max = np.zeros(n), np.zeros(n)
+    notes: list[str] = []
+    for k, name in enumerate(robot.joint_names):
+        entry = joints[name]
+        key = f"joints.{name}"
+        if not isinstance(entry, dict):
+            raise ConfigError(where, f"{key}: expected a mapping such as {{fixed: 0}} or "
+                              "{position: [lo, hi], velocity: v, acceleration: a}")
+        unit = "m" if prismatic[k] else units
+        if "fixed" in entry:
+            if len(entry) != 1:
+                others = ", ".join(str(x) for x in entry if x != "fixed")
+                raise ConfigError(where, f"{key}: a fixed joint takes no other keys (got {others})")
+            value = _number(where, f"{key}.fixed", entry["fixed"]) * to_si[k]
+            if not robot.lower[k] - 1e-12 <= value <= robot.upper[k] + 1e-12:
+                raise ConfigError(
+                    where,
+                    f"{key}.fixed: {entry['fixed']} {unit} is outside the URDF limits "
+                    f"[{robot.lower[k] / to_si[k]:.6g}, {robot.upper[k] / to_si[k]:.6g}] {unit}",
+                )
+            fixed[k] = True
+            fixed_value[k] = q_min[k] = q_max[k] = value
+            continue
+        if name in robot.mimic:
+            raise ConfigError(
+                where,
+                f"{key}: '{name}' is a URDF mimic joint of '{robot.mimic[name]}'; moving mimic "
+                "joints is not supported, hold it with {fixed: value}",
+            )
+        _reject_unknown(where, entry, _MOVING_KEYS, f"key of {key}")
+        for required in _MOVING_KEYS:
+            if required not in entry:
+                raise ConfigError(where, f"{key}: missing '{required}'")
+        lo, hi = _interval(where, f"{key}.position", entry["position"])
+        lo, hi = lo * to_si[k], hi * to_si[k]
+        if lo < robot.lower[k] or hi > robot.upper[k]:
+            new_lo, new_hi = max(lo, robot.lower[k]), min(hi, robot.upper[k])
+            if not new_lo < new_hi:
+                raise ConfigError(
+                    where,
+                    f"{key}.position: the interval does not overlap the URDF limits "
+                    f"[{robot.lower[k] / to_si[k]:.6g}, {robot.upper[k] / to_si[k]:.6g}] {unit}",
+                )
+            notes.append(
+                f"{key}.position is wider than the URDF limits; using the intersection "
+                f"[{new_lo / to_si[k]:.6g}, {new_hi / to_si[k]:.6g}] {unit} (the URDF wins)"
+            )
+            lo, hi = new_lo, new_hi
+        vel, note = _bound(where, f"{key}.velocity", entry["velocity"], unit + "/s")
+        notes.extend(note)
+        vel *= to_si[k]
+        if vel > robot.velocity_limit[k]:
+            notes.append(
+                f"{key}.velocity {vel / to_si[k]:.6g} {unit}/s exceeds the URDF velocity limit; "
+                f"using {robot.velocity_limit[k] / to_si[k]:.6g} {unit}/s (the URDF wins)"
+            )
+            vel = robot.velocity_limit[k]
+        acc, note = _bound(where, f"{key}.acceleration", entry["acceleration"], unit + "/s^2")
+        notes.extend(note)
+        q_min[k], q_max[k], qd_max[k], qdd_max[k] = lo, hi, vel, acc * to_si[k]
+    if fixed.all():
+        raise ConfigError(where, "every joint is held fixed; at least one joint must move")
+    return JointLimits(
+        joint_names=robot.joint_names,
+        fixed=fixed,
+        fixed_value=fixed_value,
+        q_min=q_min,
+        q_max=q_max,
+        qd_max=qd_max,
+        qdd_max=qdd_max,
+        units=units,
+        prismatic=prismatic,
+        path=path,
+        warnings=tuple(notes),
+    )
+
+
+def _reject_unknown(where: Any, mapping: dict[Any, Any], valid: tuple[str, ...], what: str) -> None:
+    for key in mapping:
+        if key not in valid:
+            close = difflib.get_close_matches(str(key), valid, n=1)
+            hint = f"did you mean '{close[0]}'?" if close else f"valid: {', '.join(valid)}"
+            raise ConfigError(where, f"unknown {what} '{key}' ({hint})")
+
+
+def _number(where: Any, key: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ConfigError(where, f"{key}: expected a number, got {value!r}")
+    if not math.isfinite(value):
+        raise ConfigError(where, f"{key}: expected a finite number, got {value!r}")
+    return float(value)
+
+
+def _interval(where: Any, key: str, value: Any) -> tuple[float, float]:
+    if not isinstance(value, list | tuple) or len(value) != 2:
+        raise ConfigError(where, f"{key}: expected an interval [min, max], got {value!r}")
+    lo, hi = (_number(where, key, v) for v in value)
+    if not lo < hi:
+        raise ConfigError(where, f"{key}: min {lo:g} must be below max {hi:g}")
+    return lo, hi
+
+
+def _bound(where: Any, key: str, value: Any, unit: str) -> tuple[float, list[str]]:
+    """A symmetric bound given as a scalar or an interval [-v, v] (in file units)."""
+    notes: list[str] = []
+    if isinstance(value, list | tuple):
+        lo, hi = _interval(where, key, value)
+        if not lo < 0 < hi:
+            raise ConfigError(where, f"{key}: the interval [{lo:g}, {hi:g}] must contain 0")
+        bound = min(-lo, hi)
+        if -lo != hi:
+            notes.append(
+                f"{key}: [{lo:g}, {hi:g}] is not symmetric; narrowed to "
+                f"[{-bound:g}, {bound:g}] {unit}"
+            )
+        return bound, notes
+    bound = _number(where, key, value)
+    if not bound > 0:
+        raise ConfigError(where, f"{key}: the bound must be positive, got {bound:g}")
+    return bound, notes

@@ -1,0 +1,226 @@
+"""``excit optimize`` as a library call: inputs in, a result and its files out."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from excit_cli import __version__
+from excit_cli.errors import ExcitError, SettingsError
+from excit_cli.excitation import (
+    ExcitationProblem,
+    ExcitationResult,
+    ExcitationSettings,
+    build_problem,
+    solve,
+)
+from excit_cli.fourier import whole_count
+from excit_cli.limits import JointLimits, load_limits
+from excit_cli.outputs import (
+    REPORT_SCHEMA,
+    atomic_outputs,
+    coefficients_yaml,
+    finite_or_none,
+    margins_csv,
+    prepare_output_dir,
+    report_json,
+    trajectory_csv,
+)
+from excit_cli.resources import DEFAULT_ROBOT, find_robot
+from excit_cli.robot import Robot, load_robot
+from excit_cli.tlbo import TLBOSettings
+from excit_cli.torques import inverse_dynamics
+
+OUTPUT_FILES = (
+    "trajectory.csv",
+    "coefficients.yaml",
+    "margins.csv",
+    "report.json",
+    "trajectory.png",
+    "convergence.png",
+)
+
+
+@dataclass(frozen=True)
+class OptimizeRequest:
+    """Everything ``excit optimize`` is asked to do.
+
+    Attributes:
+        robot: a shipped robot's name (ignored when ``urdf`` is given).
+        urdf: a URDF path; needs ``limits``.
+        limits: a limits YAML; defaults to the robot's body config.
+        out: output directory.
+        seed: seed of the run's random choices.
+        settings, tlbo: trajectory/objective and optimiser settings.
+        output_period: row spacing of trajectory.csv [s]; defaults to the sample period.
+        cycles: periods written to trajectory.csv.
+        max_cond: quality gate on cond(H_b), or None.
+    """
+
+    robot: str | None = None
+    urdf: Path | None = None
+    limits: Path | None = None
+    out: Path = Path("excit-out")
+    seed: int = 0
+    settings: ExcitationSettings = ExcitationSettings()
+    tlbo: TLBOSettings = TLBOSettings()
+    output_period: float | None = None
+    cycles: int = 1
+    max_cond: float | None = None
+
+
+@dataclass(frozen=True)
+class OptimizeOutcome:
+    """What a run produced.
+
+    Attributes:
+        result: the optimised trajectory.
+        problem: the problem it solved.
+        report: the contents of report.json.
+        files: paths written.
+        gate_failed: a quality gate (``max_cond``) was missed (exit code 3).
+    """
+
+    result: ExcitationResult
+    problem: ExcitationProblem
+    report: dict[str, Any]
+    files: tuple[Path, ...]
+    gate_failed: bool
+
+
+def resolve_inputs(
+    robot_name: str | None, urdf: Path | None, limits: Path | None
+) -> tuple[Robot, JointLimits]:
+    """Load the robot and its limits from ``--robot`` / ``--urdf`` / ``--limits``.
+
+    Raises:
+        ExcitError: ``--urdf`` without ``--limits``, or a robot without a body config.
+    """
+    if urdf is not None:
+        if limits is None:
+            raise SettingsError(
+                "--urdf needs --limits: a URDF has no acceleration limits, so excit cannot "
+                "choose safe bounds for you (see configs/ for examples)"
+            )
+        robot = load_robot(urdf)
+    else:
+        entry = find_robot(robot_name or DEFAULT_ROBOT)
+        assert entry.urdf is not None  # find_robot guarantees it
+        robot = load_robot(entry.urdf)
+        if limits is None:
+            if entry.body_config is None:
+                raise ExcitError(f"robot '{entry.name}' ships no body config; pass --limits")
+            limits = entry.body_config
+    return robot, load_limits(limits, robot)
+
+
+def run_optimize(
+    request: OptimizeRequest,
+    robot: Robot,
+    limits: JointLimits,
+    on_evaluation: Callable[[int, float], None] | None = None,
+    started: float | None = None,
+) -> OptimizeOutcome:
+    """Optimise, check, and write every output file (all or nothing)."""
+    started = time.perf_counter() if started is None else started
+    settings = request.settings
+    if request.cycles < 1:
+        raise SettingsError(f"--cycles must be at least 1, got {request.cycles}")
+    output_period = request.output_period or settings.sample_period
+    whole_count(settings.period, output_period, "output period")
+    out = prepare_output_dir(request.out)
+
+    problem = build_problem(robot, limits, settings)
+    result = solve(problem, request.tlbo, request.seed, on_evaluation=on_evaluation)
+    if not result.feasible:  # Algorithm 1 guarantees feasibility: this is a bug, write nothing
+        raise RuntimeError(
+            "internal error: the optimised trajectory violates a bound: "
+            + "; ".join(result.margins.violations())
+        )
+    gate_failed = request.max_cond is not None and not result.cond <= request.max_cond
+
+    from excit_cli.plots import plot_convergence, plot_trajectory
+
+    report = build_report(request, robot, limits, problem, result, output_period)
+    with atomic_outputs(out) as stage:
+        coeffs = result.coefficients
+        (stage / "trajectory.csv").write_text(
+            trajectory_csv(coeffs, robot.joint_names, output_period, request.cycles)
+        )
+        (stage / "coefficients.yaml").write_text(coefficients_yaml(coeffs, limits))
+        (stage / "margins.csv").write_text(margins_csv(result.margins, limits))
+        plot_trajectory(coeffs, limits, stage / "trajectory.png")
+        plot_convergence(result.history, result.criterion, stage / "convergence.png")
+        report["total_time_s"] = time.perf_counter() - started
+        (stage / "report.json").write_text(report_json(report))
+    return OptimizeOutcome(
+        result, problem, report, tuple(out / f for f in OUTPUT_FILES), gate_failed
+    )
+
+
+def build_report(
+    request: OptimizeRequest,
+    robot: Robot,
+    limits: JointLimits,
+    problem: ExcitationProblem,
+    result: ExcitationResult,
+    output_period: float,
+) -> dict[str, Any]:
+    """The run report (keys documented in the README)."""
+    coeffs = result.coefficients
+    jerk = coeffs.signals(3)[3]
+    jerk_hi, jerk_lo = jerk.extrema()
+    q, qd, qdd = coeffs.evaluate(problem.times)
+    tau = inverse_dynamics(robot, q.T, qd.T, qdd.T)
+    peak = np.abs(tau).max(axis=0)
+    names = robot.joint_names
+    peak_torque = {
+        name: {
+            "peak": float(peak[k]),
+            "limit": finite_or_none(robot.effort_limit[k]),
+            "ratio": finite_or_none(peak[k] / robot.effort_limit[k]),
+            "unit": "N" if robot.kinds[k] == "prismatic" else "N m",
+        }
+        for k, name in enumerate(names)
+    }
+    over = [n for n, v in peak_torque.items() if v["ratio"] is not None and v["ratio"] > 1.0]
+    settings = asdict(request.settings)
+    settings.update(asdict(request.tlbo))
+    settings.update(
+        {"output_period": output_period, "cycles": request.cycles, "max_cond": request.max_cond,
+         "n_samples": request.settings.n_samples, "model": "body"}
+    )
+    return {
+        "schema": REPORT_SCHEMA,
+        "excit_version": __version__,
+        "units": "SI (rad, m, s, N m); start_pose in rad or m, max_jerk in rad/s^3 or m/s^3",
+        "inputs": {
+            "urdf": {"path": str(robot.path), "sha256": robot.sha256()},
+            "limits": {"path": str(limits.path), "sha256": limits.sha256()},
+        },
+        "seed": result.seed,
+        "settings": settings,
+        "cond": finite_or_none(result.cond),
+        "criterion": {"name": result.criterion, "value": finite_or_none(result.value)},
+        "n_base": problem.base.n_base,
+        "base_parameters": list(problem.base.names),
+        "evaluations": result.evaluations,
+        "wall_time_s": result.wall_time_s,
+        "total_time_s": None,
+        "feasible": result.feasible,
+        "stopped_early": result.stopped_early,
+        "start_pose": dict(zip(names, map(float, coeffs.position()(0.0)), strict=True)),
+        "max_jerk": {n: float(max(jerk_hi[k], -jerk_lo[k])) for k, n in enumerate(names)},
+        "peak_torque": peak_torque,
+        "peak_torque_warnings": [
+            f"{n}: nominal peak torque {peak_torque[n]['peak']:.4g} exceeds the URDF effort "
+            f"limit {peak_torque[n]['limit']:.4g}" for n in over
+        ],
+        "limits_warnings": list(limits.warnings),
+        "history": [finite_or_none(v) for v in result.history],
+    }

@@ -1,0 +1,188 @@
+"""Output files of ``excit optimize`` (formats in the README and DESIGN.md section 4).
+
+Every file is first written into a temporary folder inside the output directory and moved
+into place only when all of them are complete, so a failed run leaves nothing half-written.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import shutil
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+from numpy.typing import NDArray
+
+from excit_cli.constraints import Margins
+from excit_cli.errors import OutputError
+from excit_cli.fourier import FourierCoefficients, whole_count
+from excit_cli.limits import JointLimits
+
+FloatArray = NDArray[np.float64]
+
+COEFFICIENTS_SCHEMA = "excit.coefficients/1"
+REPORT_SCHEMA = "excit.report/1"
+
+
+def prepare_output_dir(out: Path) -> Path:
+    """Create ``out`` if needed and prove it is writable, before any long computation.
+
+    Raises:
+        OutputError: the directory cannot be created or written.
+    """
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=out, prefix=".excit-probe-"):
+            pass
+    except OSError as exc:
+        raise OutputError(f"{out}: cannot write the output directory ({exc.strerror})") from exc
+    return out
+
+
+@contextmanager
+def atomic_outputs(out: Path) -> Iterator[Path]:
+    """Yield a staging folder; on success move every file in it to ``out``."""
+    stage = Path(tempfile.mkdtemp(dir=out, prefix=".excit-stage-"))
+    try:
+        yield stage
+        for item in sorted(stage.iterdir()):
+            os.replace(item, out / item.name)
+    except OSError as exc:
+        raise OutputError(f"{out}: cannot write the outputs ({exc.strerror})") from exc
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+
+
+def trajectory_rows(
+    coeffs: FourierCoefficients, output_period: float, cycles: int
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Rows t = j * dt, j = 0 .. cycles * T_f / dt - 1, of q, qd, qdd (n_joints, rows)."""
+    per_period = whole_count(coeffs.period, output_period, "output period")
+    t = output_period * np.arange(per_period * cycles)
+    q, qd, qdd = coeffs.evaluate(t)
+    return t, q, qd, qdd
+
+
+def trajectory_csv(
+    coeffs: FourierCoefficients, joint_names: tuple[str, ...], output_period: float, cycles: int
+) -> str:
+    """CSV text: header t, then q_<joint>, qd_<joint>, qdd_<joint> per joint; SI, %.17g."""
+    t, q, qd, qdd = trajectory_rows(coeffs, output_period, cycles)
+    header = ["t"] + [f"{p}_{j}" for j in joint_names for p in ("q", "qd", "qdd")]
+    columns = [t]
+    for k in range(len(joint_names)):
+        columns += [q[k], qd[k], qdd[k]]
+    table = np.column_stack(columns)
+    buf = io.StringIO()
+    buf.write(",".join(header) + "\n")
+    np.savetxt(buf, table, fmt="%.17g", delimiter=",")
+    return buf.getvalue()
+
+
+def coefficients_document(
+    coeffs: FourierCoefficients, limits: JointLimits
+) -> dict[str, Any]:
+    """The coefficients file as a mapping (SI units throughout)."""
+    joints: dict[str, Any] = {}
+    for k, name in enumerate(limits.joint_names):
+        if limits.fixed[k]:
+            joints[name] = {"fixed": float(coeffs.q0[k])}
+        else:
+            joints[name] = {
+                "a": [float(v) for v in coeffs.a[k]],
+                "b": [float(v) for v in coeffs.b[k]],
+                "q0": float(coeffs.q0[k]),
+                "qd0": float(coeffs.qd0[k]),
+                "qdd0": float(coeffs.qdd0[k]),
+            }
+    return {
+        "schema": COEFFICIENTS_SCHEMA,
+        "units": {
+            "period": "s",
+            "omega": "rad/s",
+            "a": "rad/s (m/s for prismatic joints)",
+            "b": "rad/s (m/s for prismatic joints)",
+            "q0": "rad (m)",
+            "qd0": "rad/s (m/s)",
+            "qdd0": "rad/s^2 (m/s^2)",
+            "fixed": "rad (m)",
+        },
+        "period": float(coeffs.period),
+        "omega": float(coeffs.omega),
+        "harmonics": coeffs.harmonics,
+        "joints": joints,
+    }
+
+
+def coefficients_yaml(coeffs: FourierCoefficients, limits: JointLimits) -> str:
+    # PyYAML writes floats with repr(), which round-trips exactly.
+    return yaml.safe_dump(
+        coefficients_document(coeffs, limits), sort_keys=False, default_flow_style=None
+    )
+
+
+def margins_table(margins: Margins, limits: JointLimits) -> list[dict[str, Any]]:
+    """One row per moving joint and quantity, in the limits file's units."""
+    rows = []
+    scale = limits.display_scale()[limits.moving]
+    for i, name in enumerate(margins.joint_names):
+        k = limits.joint_names.index(name)
+        units = limits.unit_names(k)
+        s = scale[i]
+        entries = (
+            ("position", units[0], None, margins.pos_um[i], margins.pos_lm[i],
+             margins.q_min[i], margins.q_max[i]),
+            ("velocity", units[1], margins.vel_start[i], margins.vel_um[i], margins.vel_lm[i],
+             -margins.qd_max[i], margins.qd_max[i]),
+            ("acceleration", units[2], margins.acc_start[i], margins.acc_um[i],
+             margins.acc_lm[i], -margins.qdd_max[i], margins.qdd_max[i]),
+        )
+        for quantity, unit, start, um, lm, lo, hi in entries:
+            rows.append({
+                "joint": name,
+                "quantity": quantity,
+                "unit": unit,
+                "at_t0": "" if start is None else float(start * s),
+                "lower_bound": float(lo * s),
+                "upper_bound": float(hi * s),
+                "UM": float(um * s),
+                "LM": float(lm * s),
+            })
+    return rows
+
+
+def margins_csv(margins: Margins, limits: JointLimits) -> str:
+    rows = margins_table(margins, limits)
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: (f"{v:.10g}" if isinstance(v, float) else v) for k, v in row.items()})
+    return buf.getvalue()
+
+
+def report_json(report: dict[str, Any]) -> str:
+    return json.dumps(report, indent=2, allow_nan=False, default=_json_default) + "\n"
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, Path):
+        return str(value)
+    raise TypeError(f"cannot serialise {type(value).__name__}")
+
+
+def finite_or_none(value: float) -> float | None:
+    """JSON has no inf or NaN."""
+    return float(value) if np.isfinite(value) else None

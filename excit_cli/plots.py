@@ -1,0 +1,67 @@
+"""Figures written next to the trajectory (matplotlib, imported only here)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from excit_cli.fourier import FourierCoefficients
+from excit_cli.limits import JointLimits
+
+FloatArray = NDArray[np.float64]
+
+
+def _pyplot():  # type: ignore[no-untyped-def]
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_trajectory(coeffs: FourierCoefficients, limits: JointLimits, path: Path) -> None:
+    """q, qd, qdd of every moving joint over one period, bounds dashed, in file units."""
+    plt = _pyplot()
+    moving = limits.moving
+    t = np.linspace(0.0, coeffs.period, 1201)
+    q, qd, qdd = coeffs.evaluate(t)
+    scale = limits.display_scale()
+    fig, axes = plt.subplots(3, len(moving), figsize=(3.0 * len(moving), 7.0), squeeze=False,
+                             sharex=True)
+    rows = (
+        (q, limits.q_min, limits.q_max, 0),
+        (qd, -limits.qd_max, limits.qd_max, 1),
+        (qdd, -limits.qdd_max, limits.qdd_max, 2),
+    )
+    for col, k in enumerate(moving):
+        units = limits.unit_names(k)
+        for row, (values, lo, hi, u) in enumerate(rows):
+            ax = axes[row, col]
+            ax.plot(t, values[k] * scale[k], lw=1.2)
+            for bound in (lo[k], hi[k]):
+                ax.axhline(bound * scale[k], color="tab:red", ls="--", lw=0.8)
+            ax.set_ylabel(f"{('q', 'qd', 'qdd')[row]} [{units[u]}]")
+            if row == 0:
+                ax.set_title(limits.joint_names[k], fontsize=9)
+            if row == 2:
+                ax.set_xlabel("t [s]")
+            ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def plot_convergence(history: FloatArray, criterion: str, path: Path) -> None:
+    """Best criterion value after initialisation (iteration 0) and each iteration."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(5.0, 3.2))
+    ax.plot(np.arange(len(history)), history, marker="o")
+    ax.set_xlabel("iteration")
+    ax.set_ylabel(f"best {criterion} [-]")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)

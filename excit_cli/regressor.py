@@ -1,0 +1,161 @@
+"""The body-model regressor: joint torques are linear in the standard dynamic parameters.
+
+For every joint j the standard parameter vector holds, in this order:
+
+- 10 inertial parameters of body j in pinocchio's order [M, MX, MY, MZ, XX, XY, YY, XZ, YZ, ZZ]
+  (mass [kg], first moment [kg m], inertia about the joint frame origin [kg m^2]);
+- Ia: rotor inertia reflected to the joint (armature) [kg m^2 or kg], column qdd_j;
+- fv: viscous friction [N m s/rad or N s/m], column qd_j;
+- fc: Coulomb friction [N m or N], column sign(qd_j) with a dead zone;
+- fo: a constant torque offset [N m or N] (optional, off by default).
+
+tau = Y(q, qd, qdd) @ x, with Y from pinocchio's joint-torque regressor plus the drive columns.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from excit_cli.errors import ShapeError
+from excit_cli.robot import Robot
+
+FloatArray = NDArray[np.float64]
+
+INERTIAL = ("M", "MX", "MY", "MZ", "XX", "XY", "YY", "XZ", "YZ", "ZZ")
+# |qd| below this counts as standing still for the Coulomb column: at t = T_f the velocity is
+# zero by construction, and sign() of its round-off would flip whole rows.
+COULOMB_DEAD_ZONE = 1e-9
+
+
+@dataclass(frozen=True)
+class DriveModel:
+    """Which drive columns the body model has, besides the 10 inertial ones per joint.
+
+    Attributes:
+        armature: rotor inertia column (qdd) per joint; on by default.
+        friction: viscous (qd) and Coulomb (sign qd) columns per joint; on by default.
+        offset: constant-offset column per joint; off by default.
+    """
+
+    armature: bool = True
+    friction: bool = True
+    offset: bool = False
+
+    def drive_names(self) -> tuple[str, ...]:
+        names: list[str] = []
+        if self.armature:
+            names.append("Ia")
+        if self.friction:
+            names += ["fv", "fc"]
+        if self.offset:
+            names.append("fo")
+        return tuple(names)
+
+    def per_joint(self) -> int:
+        return len(INERTIAL) + len(self.drive_names())
+
+
+def standard_names(n_joints: int, drives: DriveModel) -> tuple[str, ...]:
+    """Names of the standard parameters, e.g. 'XX2' or 'fv1' (joints numbered from 1)."""
+    per_joint = INERTIAL + drives.drive_names()
+    return tuple(f"{p}{j + 1}" for j in range(n_joints) for p in per_joint)
+
+
+def coulomb_sign(qd: FloatArray) -> FloatArray:
+    """sign(qd) with a dead zone of COULOMB_DEAD_ZONE around zero."""
+    return np.where(np.abs(qd) < COULOMB_DEAD_ZONE, 0.0, np.sign(qd))
+
+
+def drive_columns(qd: FloatArray, qdd: FloatArray, drives: DriveModel) -> FloatArray:
+    """Per-joint drive regressor entries.
+
+    Args:
+        qd, qdd: (N, n) joint velocities and accelerations.
+
+    Returns:
+        (N, n, n_drive) values; entry [s, j, c] multiplies drive parameter c of joint j in
+        the torque of joint j (the drive columns are diagonal across joints).
+    """
+    parts = []
+    if drives.armature:
+        parts.append(qdd)
+    if drives.friction:
+        parts += [qd, coulomb_sign(qd)]
+    if drives.offset:
+        parts.append(np.ones_like(qd))
+    if not parts:
+        return np.zeros(qd.shape + (0,))
+    return np.stack(parts, axis=-1)
+
+
+def body_regressor(
+    robot: Robot, q: FloatArray, qd: FloatArray, qdd: FloatArray, drives: DriveModel
+) -> FloatArray:
+    """Joint-torque regressor of the body model at N states, one pinocchio call per state.
+
+    Args:
+        q, qd, qdd: (N, n) joint positions [rad or m], velocities, accelerations (SI).
+        drives: which drive columns to append.
+
+    Returns:
+        (N, n, n * drives.per_joint()) regressor; tau[s] = Y[s] @ x_standard.
+    """
+    import pinocchio as pin
+
+    q = np.atleast_2d(np.asarray(q, dtype=float))
+    n = robot.n_joints
+    for name, arr in (("q", q), ("qd", qd), ("qdd", qdd)):
+        if np.shape(arr) != q.shape or q.shape[1] != n:
+            raise ShapeError(f"body_regressor {name}", f"(N, {n})", np.shape(arr))
+    qd = np.asarray(qd, dtype=float)
+    qdd = np.asarray(qdd, dtype=float)
+    model = robot.model
+    data = model.createData()
+    n_samples = q.shape[0]
+    inertial = np.empty((n_samples, n, 10 * n))
+    q_pin = robot.pin_configuration(q.T).T
+    for s in range(n_samples):
+        inertial[s] = pin.computeJointTorqueRegressor(model, data, q_pin[s], qd[s], qdd[s])
+    return assemble(inertial, drive_columns(qd, qdd, drives))
+
+
+def assemble(inertial: FloatArray, drive: FloatArray) -> FloatArray:
+    """Interleave per-joint inertial and drive columns into the standard column order.
+
+    Args:
+        inertial: (N, n, 10 n) inertial regressor, 10 columns per joint.
+        drive: (N, n, n_drive) diagonal drive entries (see :func:`drive_columns`).
+
+    Returns:
+        (N, n, n (10 + n_drive)).
+    """
+    n_samples, n, _ = inertial.shape
+    n_drive = drive.shape[2]
+    out = np.zeros((n_samples, n, n, 10 + n_drive))
+    out[..., :10] = inertial.reshape(n_samples, n, n, 10)
+    joints = np.arange(n)
+    out[:, joints, joints, 10:] = drive
+    return out.reshape(n_samples, n, n * (10 + n_drive))
+
+
+def standard_parameters(robot: Robot, drives: DriveModel, drive_values: dict[str, FloatArray]
+                        | None = None) -> FloatArray:
+    """The robot's standard parameter vector from its URDF inertias (and drive values).
+
+    Args:
+        drive_values: optional arrays (n,) keyed 'Ia', 'fv', 'fc', 'fo'; missing ones are 0.
+
+    Returns:
+        (n * drives.per_joint(),) parameters in the order of :func:`standard_names`.
+    """
+    drive_values = drive_values or {}
+    rows = []
+    for j in range(robot.n_joints):
+        inertial = np.asarray(robot.model.inertias[j + 1].toDynamicParameters(), dtype=float)
+        extra = [float(np.asarray(drive_values.get(name, np.zeros(robot.n_joints)))[j])
+                 for name in drives.drive_names()]
+        rows.append(np.concatenate([inertial, extra]))
+    return np.concatenate(rows)
