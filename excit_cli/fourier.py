@@ -83,49 +83,65 @@ class TrigPoly(NamedTuple):
     def stationary_times(self) -> FloatArray:
         """Candidate times of every local extremum, from the roots of f'.
 
-        With z = exp(i w t), z^L f'(t) is a polynomial P(z) of degree 2L whose roots on the
-        unit circle are the stationary points. All 2L roots are returned as times (angle / w);
-        roots off the circle give ordinary times too, so evaluating f there can never exceed
-        the true extremum, and the true extremum is always among them up to round-off.
+        With z = exp(i w t), z^M f'(t) is a polynomial P(z) of degree 2M (M: the highest
+        harmonic present) whose roots on the unit circle are the stationary points. Every root
+        is returned as a time (angle / w); roots off the circle give ordinary times too, so
+        evaluating f there can never exceed the true extremum. Harmonics below 1e-12 of the
+        largest are dropped before the roots are taken: a tiny leading coefficient would make
+        the companion matrix huge and spoil every root.
 
         Returns:
-            (m, 2L) times in [0, T) [s].
+            (m, 2L) times in [0, T) [s]; signals with fewer harmonics repeat t = 0.
         """
         m, n_h = self.cos.shape
         i = np.arange(1, n_h + 1)
-        # P(z) = sum_k p_k z^k: p_{L+i} = i w (S_i + j C_i) / 2, p_{L-i} = conj(p_{L+i}), p_L = 0.
         upper = 0.5 * self.omega * i * (self.sin + 1j * self.cos)
-        coeffs = np.zeros((m, 2 * n_h + 1), dtype=complex)
-        coeffs[:, n_h + 1 :] = upper
-        coeffs[:, n_h - 1 :: -1][:, :n_h] = np.conj(upper)
-        scale = np.abs(coeffs).max(axis=1)
-        lead = coeffs[:, -1].copy()
-        # A vanishing top harmonic makes P lower-degree. Nudging its leading coefficient by
-        # 1e-13 of the largest adds far-away roots and moves the others by ~1e-13 (simple
-        # roots) or ~1e-7 (double roots, where f is flat to third order): harmless here.
-        tiny = np.abs(lead) < 1e-13 * scale
-        lead[tiny] = 1e-13 * scale[tiny]
-        lead[scale == 0] = 1.0
-        companion = np.zeros((m, 2 * n_h, 2 * n_h), dtype=complex)
-        companion[:, 0, :] = -coeffs[:, -2::-1] / lead[:, None]
-        companion[:, np.arange(1, 2 * n_h), np.arange(2 * n_h - 1)] = 1.0
-        roots = np.linalg.eigvals(companion)
+        size = np.abs(upper)
+        # Roots do not change under scaling; a derivative below 1e-280 everywhere is zero.
+        scale = size.max(axis=1)
+        present = (size > 1e-12 * scale[:, None]) & (scale[:, None] > 1e-280)
+        top = np.where(present.any(axis=1), n_h - np.argmax(present[:, ::-1], axis=1), 0)
+        times = np.zeros((m, 2 * n_h))
         period = 2.0 * np.pi / self.omega
-        return np.mod(np.angle(roots) / self.omega, period)
+        for degree in np.unique(top[top > 0]):
+            rows = np.flatnonzero(top == degree)
+            u = upper[rows, :degree] / scale[rows, None]
+            # P(z) = sum_k p_k z^k: p_{M+i} = u_i, p_{M-i} = conj(u_i), p_M = 0.
+            coeffs = np.zeros((len(rows), 2 * degree + 1), dtype=complex)
+            coeffs[:, degree + 1 :] = u
+            coeffs[:, :degree] = np.conj(u[:, ::-1])
+            companion = np.zeros((len(rows), 2 * degree, 2 * degree), dtype=complex)
+            companion[:, 0, :] = -coeffs[:, -2::-1] / coeffs[:, -1:]
+            companion[:, np.arange(1, 2 * degree), np.arange(2 * degree - 1)] = 1.0
+            roots = np.linalg.eigvals(companion)
+            times[rows, : 2 * degree] = np.mod(np.angle(roots) / self.omega, period)
+        return times
 
     def extrema(self) -> tuple[FloatArray, FloatArray]:
         """Continuous-time maximum and minimum over a whole period.
+
+        Candidates are the roots of f' and a grid of 16 points per harmonic; each is polished
+        by Newton steps on f' = 0 (clamped to a grid spacing). Every candidate is a real time,
+        so the result never exceeds the true extremum, and the true one is reached to
+        round-off from its root or its nearest grid point.
 
         Returns:
             (max, min), each (m,).
         """
         n_grid = max(_GRID_PER_HARMONIC * self.harmonics, 32)
         period = 2.0 * np.pi / self.omega
-        grid = np.broadcast_to(
-            np.arange(n_grid) * (period / n_grid), (self.const.shape[0], n_grid)
-        )
-        times = np.concatenate([self.stationary_times(), grid], axis=1)
-        values = self.at(times)
+        h = period / n_grid
+        grid = np.broadcast_to(np.arange(n_grid) * h, (self.const.shape[0], n_grid))
+        start = np.concatenate([self.stationary_times(), grid], axis=1)
+        d1 = self.derivative()
+        d2 = d1.derivative()
+        t = start.copy()
+        for _ in range(4):
+            slope, curve = d1.at(t), d2.at(t)
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                step = np.where(curve != 0.0, -slope / curve, 0.0)
+            t = t + np.clip(np.nan_to_num(step), -h, h)
+        values = np.concatenate([self.at(start), self.at(t)], axis=1)
         return values.max(axis=1), values.min(axis=1)
 
 

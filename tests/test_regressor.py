@@ -1,0 +1,64 @@
+"""The body regressor against pinocchio's recursive Newton-Euler algorithm."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from excit_cli.base_params import random_task_states
+from excit_cli.regressor import DriveModel, body_regressor, coulomb_sign, standard_parameters
+from excit_cli.torques import inverse_dynamics
+
+
+def test_regressor_times_urdf_parameters_equals_rnea_torques(any_robot):
+    """Y(q, qd, qdd) @ x_urdf reproduces RNEA on random states (no drive columns)."""
+    robot, limits = any_robot
+    rng = np.random.default_rng(7)
+    q, qd, qdd = random_task_states(limits, 25, rng)
+    qd, qdd = rng.uniform(-2, 2, qd.shape), rng.uniform(-5, 5, qdd.shape)
+    drives = DriveModel(armature=False, friction=False)
+    y = body_regressor(robot, q, qd, qdd, drives)
+    tau = y @ standard_parameters(robot, drives)
+    np.testing.assert_allclose(tau, inverse_dynamics(robot, q, qd, qdd), rtol=0, atol=1e-9)
+
+
+def test_drive_columns_add_rotor_inertia_and_friction_torques(co605):
+    """With armature and friction on, Y @ x adds Ia qdd + fv qd + fc sign(qd) to RNEA."""
+    robot, limits = co605
+    rng = np.random.default_rng(3)
+    q, qd, qdd = random_task_states(limits, 20, rng)
+    values = {"Ia": rng.uniform(0.1, 1, 6), "fv": rng.uniform(0.5, 2, 6),
+              "fc": rng.uniform(1, 5, 6)}
+    drives = DriveModel()
+    tau = body_regressor(robot, q, qd, qdd, drives) @ standard_parameters(robot, drives, values)
+    expected = (inverse_dynamics(robot, q, qd, qdd) + values["Ia"] * qdd + values["fv"] * qd
+                + values["fc"] * np.sign(qd))
+    np.testing.assert_allclose(tau, expected, rtol=0, atol=1e-9)
+
+
+def test_continuous_joints_use_cos_sin_configuration(tmp_path):
+    """A continuous joint's angle maps to pinocchio's (cos, sin) pair and RNEA agrees."""
+    from tests.conftest import ROOT
+
+    text = (ROOT / "robots" / "scara4.urdf").read_text()
+    urdf = tmp_path / "scara_cont.urdf"
+    urdf.write_text(text.replace('name="joint4" type="revolute"', 'name="joint4" type="continuous"'))
+    from excit_cli.robot import load_robot
+
+    robot = load_robot(urdf)
+    assert robot.kinds[3] == "continuous" and robot.model.nq == 5
+    q = np.array([[0.3, -0.2, -0.1, 2.5]])
+    qd, qdd = np.array([[0.1, 0.2, 0.05, 1.0]]), np.array([[1.0, -1.0, 0.3, 2.0]])
+    drives = DriveModel(armature=False, friction=False)
+    tau = body_regressor(robot, q, qd, qdd, drives) @ standard_parameters(robot, drives)
+    data = robot.model.createData()
+    q_pin = np.array([0.3, -0.2, -0.1, np.cos(2.5), np.sin(2.5)])
+    np.testing.assert_allclose(tau[0], pin.rnea(robot.model, data, q_pin, qd[0], qdd[0]),
+                               atol=1e-12)
+
+
+def test_coulomb_column_is_zero_inside_the_dead_zone():
+    """sign(qd) is 0 for |qd| < 1e-9, so round-off at rest never flips a row."""
+    np.testing.assert_array_equal(
+        coulomb_sign(np.array([-1.0, -1e-10, 0.0, 5e-10, 2e-9])), [-1.0, 0.0, 0.0, 0.0, 1.0]
+    )
