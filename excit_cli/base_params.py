@@ -112,9 +112,11 @@ def base_from_regressor(rows: FloatArray, n_joints: int, drives: DriveModel) -> 
     keep = (diag > _RELATIVE_TOL * norms) & (norms > 1e-12 * scale)
     kept, dropped = order[keep], order[~keep]
     names_std = standard_names(n_joints, drives)
-    beta = np.zeros((len(kept), len(dropped)))
+    beta: FloatArray = np.zeros((len(kept), len(dropped)))
     if len(dropped):
-        beta = np.linalg.lstsq(rows[:, kept], rows[:, dropped], rcond=None)[0]
+        beta = np.asarray(
+            np.linalg.lstsq(rows[:, kept], rows[:, dropped], rcond=None)[0], dtype=np.float64
+        )
         beta[np.abs(beta) < 1e-9] = 0.0
     regroup = np.zeros((len(kept), rows.shape[1]))
     regroup[np.arange(len(kept)), kept] = 1.0

@@ -39,7 +39,9 @@ err_console = Console(stderr=True)
 # Options shared by several commands are declared once.
 RobotOpt = Annotated[
     str | None,
-    typer.Option("--robot", help=f"Shipped robot name (see `excit robots`); default {DEFAULT_ROBOT}."),
+    typer.Option(
+        "--robot", help=f"Shipped robot name (see `excit robots`); default {DEFAULT_ROBOT}."
+    ),
 ]
 UrdfOpt = Annotated[
     Path | None, typer.Option("--urdf", help="Any URDF file (needs --limits).", dir_okay=False)
@@ -114,7 +116,9 @@ def optimize(
     with _reported():
         robot_model, joint_limits = resolve_inputs(robot, urdf, limits)
         for note in joint_limits.warnings:
-            err_console.print(f"[yellow]warning:[/] {escape(note)}", highlight=False, soft_wrap=True)
+            err_console.print(
+                f"[yellow]warning:[/] {escape(note)}", highlight=False, soft_wrap=True
+            )
         request = OptimizeRequest(
             robot=robot,
             urdf=urdf,
@@ -212,8 +216,12 @@ def robots(json_out: JsonOpt = False) -> None:
         entries = list_robots()
     if json_out:
         data = [
-            {"name": e.name, "source": e.source, "urdf": str(e.urdf) if e.urdf else None,
-             "body_config": str(e.body_config) if e.body_config else None}
+            {
+                "name": e.name,
+                "source": e.source,
+                "urdf": str(e.urdf) if e.urdf else None,
+                "body_config": str(e.body_config) if e.body_config else None,
+            }
             for e in entries
         ]
         sys.stdout.write(json.dumps(data, indent=2) + "\n")

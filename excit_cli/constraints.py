@@ -187,7 +187,11 @@ def margins(coeffs: FourierCoefficients, limits: JointLimits) -> Margins:
     """Continuous-time margins of a trajectory against the limits (no safety margin)."""
     idx = limits.moving
     sub = FourierCoefficients(
-        coeffs.a[idx], coeffs.b[idx], coeffs.q0[idx], coeffs.qd0[idx], coeffs.qdd0[idx],
+        coeffs.a[idx],
+        coeffs.b[idx],
+        coeffs.q0[idx],
+        coeffs.qd0[idx],
+        coeffs.qdd0[idx],
         coeffs.period,
     )
     q, qd, qdd = sub.signals(2)

@@ -44,8 +44,8 @@ def log_det(h: FloatArray) -> float:
 def hadamard(h: FloatArray) -> float:
     """Log form of J_2 (eq. 10): -sum_c log ||H[:, c]||^2; +inf if a column is zero."""
     sq = np.einsum("ij,ij->j", h, h)
-    return float(-np.sum(np.log(sq))) if np.all(sq > 0) and np.all(np.isfinite(sq)) else float(
-        "inf"
+    return (
+        float(-np.sum(np.log(sq))) if np.all(sq > 0) and np.all(np.isfinite(sq)) else float("inf")
     )
 
 

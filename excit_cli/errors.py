@@ -55,9 +55,7 @@ class UnknownChoiceError(ExcitError):
         close = difflib.get_close_matches(name, self.choices, n=1)
         hint = f" (did you mean '{close[0]}'?)" if close else ""
         prefix = f"{where}: " if where else ""
-        super().__init__(
-            f"{prefix}unknown {kind} '{name}'{hint}; valid: {', '.join(self.choices)}"
-        )
+        super().__init__(f"{prefix}unknown {kind} '{name}'{hint}; valid: {', '.join(self.choices)}")
 
 
 class SettingsError(ExcitError):

@@ -53,7 +53,9 @@ class ExcitationSettings:
         whole_count(self.period, self.sample_period)
         get_criterion(self.criterion)
         if not 0.0 <= self.margin < 1.0:
-            raise SettingsError(f"the safety margin must be a fraction in [0, 1), got {self.margin}")
+            raise SettingsError(
+                f"the safety margin must be a fraction in [0, 1), got {self.margin}"
+            )
 
     @property
     def n_samples(self) -> int:
@@ -129,11 +131,15 @@ class ExcitationProblem:
         return get_criterion(self.settings.criterion)(self.observation_matrix(self.decode(x)))
 
 
-def build_problem(robot: Robot, limits: JointLimits, settings: ExcitationSettings) -> ExcitationProblem:
+def build_problem(
+    robot: Robot, limits: JointLimits, settings: ExcitationSettings
+) -> ExcitationProblem:
     """Fix bounds, sample times and the base-parameter set for a task."""
     bounds = MovingBounds.from_limits(limits, settings.margin)
     base = select_base_parameters(robot, limits, settings.drives)
-    times = settings.sample_period * np.arange(1, settings.n_samples + 1)
+    times = np.asarray(
+        settings.sample_period * np.arange(1, settings.n_samples + 1), dtype=np.float64
+    )
     return ExcitationProblem(robot, limits, settings, bounds, base, times)
 
 

@@ -144,8 +144,11 @@ def parse_limits(data: Any, robot: Robot, path: Path | None = None) -> JointLimi
         entry = joints[name]
         key = f"joints.{name}"
         if not isinstance(entry, dict):
-            raise ConfigError(where, f"{key}: expected a mapping such as {{fixed: 0}} or "
-                              "{position: [lo, hi], velocity: v, acceleration: a}")
+            raise ConfigError(
+                where,
+                f"{key}: expected a mapping such as {{fixed: 0}} or "
+                "{position: [lo, hi], velocity: v, acceleration: a}",
+            )
         unit = "m" if prismatic[k] else units
         if "fixed" in entry:
             if len(entry) != 1:

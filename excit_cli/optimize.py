@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -67,8 +67,8 @@ class OptimizeRequest:
     limits: Path | None = None
     out: Path = Path("excit-out")
     seed: int = 0
-    settings: ExcitationSettings = ExcitationSettings()
-    tlbo: TLBOSettings = TLBOSettings()
+    settings: ExcitationSettings = field(default_factory=ExcitationSettings)
+    tlbo: TLBOSettings = field(default_factory=TLBOSettings)
     output_period: float | None = None
     cycles: int = 1
     max_cond: float | None = None
@@ -133,8 +133,26 @@ def run_optimize(
         raise SettingsError(f"--cycles must be at least 1, got {request.cycles}")
     output_period = request.output_period or settings.sample_period
     whole_count(settings.period, output_period, "output period")
+    created = not request.out.exists()
     out = prepare_output_dir(request.out)
+    try:
+        return _optimize_into(request, robot, limits, out, output_period, on_evaluation, started)
+    except BaseException:
+        if created and out.is_dir() and not any(out.iterdir()):
+            out.rmdir()  # leave the file system as it was
+        raise
 
+
+def _optimize_into(
+    request: OptimizeRequest,
+    robot: Robot,
+    limits: JointLimits,
+    out: Path,
+    output_period: float,
+    on_evaluation: Callable[[int, float], None] | None,
+    started: float,
+) -> OptimizeOutcome:
+    settings = request.settings
     problem = build_problem(robot, limits, settings)
     result = solve(problem, request.tlbo, request.seed, on_evaluation=on_evaluation)
     if not result.feasible:  # Algorithm 1 guarantees feasibility: this is a bug, write nothing
@@ -179,7 +197,7 @@ def build_report(
     tau = inverse_dynamics(robot, q.T, qd.T, qdd.T)
     peak = np.abs(tau).max(axis=0)
     names = robot.joint_names
-    peak_torque = {
+    peak_torque: dict[str, dict[str, Any]] = {
         name: {
             "peak": float(peak[k]),
             "limit": finite_or_none(robot.effort_limit[k]),
@@ -192,8 +210,13 @@ def build_report(
     settings = asdict(request.settings)
     settings.update(asdict(request.tlbo))
     settings.update(
-        {"output_period": output_period, "cycles": request.cycles, "max_cond": request.max_cond,
-         "n_samples": request.settings.n_samples, "model": "body"}
+        {
+            "output_period": output_period,
+            "cycles": request.cycles,
+            "max_cond": request.max_cond,
+            "n_samples": request.settings.n_samples,
+            "model": "body",
+        }
     )
     return {
         "schema": REPORT_SCHEMA,
@@ -219,7 +242,8 @@ def build_report(
         "peak_torque": peak_torque,
         "peak_torque_warnings": [
             f"{n}: nominal peak torque {peak_torque[n]['peak']:.4g} exceeds the URDF effort "
-            f"limit {peak_torque[n]['limit']:.4g}" for n in over
+            f"limit {peak_torque[n]['limit']:.4g}"
+            for n in over
         ],
         "limits_warnings": list(limits.warnings),
         "history": [finite_or_none(v) for v in result.history],

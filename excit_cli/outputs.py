@@ -66,7 +66,7 @@ def trajectory_rows(
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """Rows t = j * dt, j = 0 .. cycles * T_f / dt - 1, of q, qd, qdd (n_joints, rows)."""
     per_period = whole_count(coeffs.period, output_period, "output period")
-    t = output_period * np.arange(per_period * cycles)
+    t = np.asarray(output_period * np.arange(per_period * cycles), dtype=np.float64)
     q, qd, qdd = coeffs.evaluate(t)
     return t, q, qd, qdd
 
@@ -87,9 +87,7 @@ def trajectory_csv(
     return buf.getvalue()
 
 
-def coefficients_document(
-    coeffs: FourierCoefficients, limits: JointLimits
-) -> dict[str, Any]:
+def coefficients_document(coeffs: FourierCoefficients, limits: JointLimits) -> dict[str, Any]:
     """The coefficients file as a mapping (SI units throughout)."""
     joints: dict[str, Any] = {}
     for k, name in enumerate(limits.joint_names):
@@ -138,24 +136,47 @@ def margins_table(margins: Margins, limits: JointLimits) -> list[dict[str, Any]]
         units = limits.unit_names(k)
         s = scale[i]
         entries = (
-            ("position", units[0], None, margins.pos_um[i], margins.pos_lm[i],
-             margins.q_min[i], margins.q_max[i]),
-            ("velocity", units[1], margins.vel_start[i], margins.vel_um[i], margins.vel_lm[i],
-             -margins.qd_max[i], margins.qd_max[i]),
-            ("acceleration", units[2], margins.acc_start[i], margins.acc_um[i],
-             margins.acc_lm[i], -margins.qdd_max[i], margins.qdd_max[i]),
+            (
+                "position",
+                units[0],
+                None,
+                margins.pos_um[i],
+                margins.pos_lm[i],
+                margins.q_min[i],
+                margins.q_max[i],
+            ),
+            (
+                "velocity",
+                units[1],
+                margins.vel_start[i],
+                margins.vel_um[i],
+                margins.vel_lm[i],
+                -margins.qd_max[i],
+                margins.qd_max[i],
+            ),
+            (
+                "acceleration",
+                units[2],
+                margins.acc_start[i],
+                margins.acc_um[i],
+                margins.acc_lm[i],
+                -margins.qdd_max[i],
+                margins.qdd_max[i],
+            ),
         )
         for quantity, unit, start, um, lm, lo, hi in entries:
-            rows.append({
-                "joint": name,
-                "quantity": quantity,
-                "unit": unit,
-                "at_t0": "" if start is None else float(start * s),
-                "lower_bound": float(lo * s),
-                "upper_bound": float(hi * s),
-                "UM": float(um * s),
-                "LM": float(lm * s),
-            })
+            rows.append(
+                {
+                    "joint": name,
+                    "quantity": quantity,
+                    "unit": unit,
+                    "at_t0": "" if start is None else float(start * s),
+                    "lower_bound": float(lo * s),
+                    "upper_bound": float(hi * s),
+                    "UM": float(um * s),
+                    "LM": float(lm * s),
+                }
+            )
     return rows
 
 

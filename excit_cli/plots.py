@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -13,7 +14,7 @@ from excit_cli.limits import JointLimits
 FloatArray = NDArray[np.float64]
 
 
-def _pyplot():  # type: ignore[no-untyped-def]
+def _pyplot() -> Any:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -29,8 +30,9 @@ def plot_trajectory(coeffs: FourierCoefficients, limits: JointLimits, path: Path
     t = np.linspace(0.0, coeffs.period, 1201)
     q, qd, qdd = coeffs.evaluate(t)
     scale = limits.display_scale()
-    fig, axes = plt.subplots(3, len(moving), figsize=(3.0 * len(moving), 7.0), squeeze=False,
-                             sharex=True)
+    fig, axes = plt.subplots(
+        3, len(moving), figsize=(3.0 * len(moving), 7.0), squeeze=False, sharex=True
+    )
     rows = (
         (q, limits.q_min, limits.q_max, 0),
         (qd, -limits.qd_max, limits.qd_max, 1),

@@ -87,7 +87,7 @@ def drive_columns(qd: FloatArray, qdd: FloatArray, drives: DriveModel) -> FloatA
     if drives.offset:
         parts.append(np.ones_like(qd))
     if not parts:
-        return np.zeros(qd.shape + (0,))
+        return np.zeros((*qd.shape, 0))
     return np.stack(parts, axis=-1)
 
 
@@ -141,8 +141,9 @@ def assemble(inertial: FloatArray, drive: FloatArray) -> FloatArray:
     return out.reshape(n_samples, n, n * (10 + n_drive))
 
 
-def standard_parameters(robot: Robot, drives: DriveModel, drive_values: dict[str, FloatArray]
-                        | None = None) -> FloatArray:
+def standard_parameters(
+    robot: Robot, drives: DriveModel, drive_values: dict[str, FloatArray] | None = None
+) -> FloatArray:
     """The robot's standard parameter vector from its URDF inertias (and drive values).
 
     Args:
@@ -155,7 +156,9 @@ def standard_parameters(robot: Robot, drives: DriveModel, drive_values: dict[str
     rows = []
     for j in range(robot.n_joints):
         inertial = np.asarray(robot.model.inertias[j + 1].toDynamicParameters(), dtype=float)
-        extra = [float(np.asarray(drive_values.get(name, np.zeros(robot.n_joints)))[j])
-                 for name in drives.drive_names()]
+        extra = [
+            float(np.asarray(drive_values.get(name, np.zeros(robot.n_joints)))[j])
+            for name in drives.drive_names()
+        ]
         rows.append(np.concatenate([inertial, extra]))
     return np.concatenate(rows)

@@ -79,7 +79,7 @@ class Robot:
         q = np.asarray(q, dtype=float)
         if self.model.nq == self.n_joints:
             return q
-        out = np.empty((self.model.nq,) + q.shape[1:])
+        out = np.empty((self.model.nq, *q.shape[1:]))
         for k, jid in enumerate(range(1, self.model.njoints)):
             iq = self.model.idx_qs[jid]
             if self.kinds[k] == "continuous":

@@ -25,6 +25,6 @@ def inverse_dynamics(robot: Robot, q: FloatArray, qd: FloatArray, qdd: FloatArra
     data = model.createData()
     q_pin = robot.pin_configuration(np.asarray(q, dtype=float).T).T
     out = np.empty(np.shape(qd))
-    for s in range(out.shape[0]):
+    for s in range(len(out)):
         out[s] = pin.rnea(model, data, q_pin[s], qd[s], qdd[s])
     return out

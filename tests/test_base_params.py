@@ -7,11 +7,24 @@ import numpy as np
 from excit_cli.base_params import random_task_states, select_base_parameters
 from excit_cli.regressor import DriveModel, body_regressor
 
-PAPER_52 = (
-    ["ZZ1R", "fv1", "fc1", "XX2R", "XY2", "XZ2R", "YZ2", "ZZ2R", "MX2R", "MY2", "fv2", "fc2"]
-    + [f"{p}{j}" for j in (3, 4, 5, 6)
-       for p in ("XX", "XY", "XZ", "YZ", "ZZ", "MX", "MY", "Ia", "fv", "fc")]
-)
+PAPER_52 = [
+    "ZZ1R",
+    "fv1",
+    "fc1",
+    "XX2R",
+    "XY2",
+    "XZ2R",
+    "YZ2",
+    "ZZ2R",
+    "MX2R",
+    "MY2",
+    "fv2",
+    "fc2",
+] + [
+    f"{p}{j}"
+    for j in (3, 4, 5, 6)
+    for p in ("XX", "XY", "XZ", "YZ", "ZZ", "MX", "MY", "Ia", "fv", "fc")
+]
 
 
 def _strip(name: str) -> str:
@@ -47,8 +60,9 @@ def test_base_columns_reproduce_the_full_regressor_through_the_regrouping(co605)
     q, qd, qdd = random_task_states(limits, 30, rng)
     y = body_regressor(robot, q, qd, qdd, drives).reshape(-1, len(base.standard_names))
     x = rng.normal(size=len(base.standard_names))
-    np.testing.assert_allclose(y @ x, y[:, base.columns] @ (base.regroup @ x), rtol=0,
-                               atol=1e-8 * np.abs(y @ x).max())
+    np.testing.assert_allclose(
+        y @ x, y[:, base.columns] @ (base.regroup @ x), rtol=0, atol=1e-8 * np.abs(y @ x).max()
+    )
 
 
 def test_fixed_joints_shrink_the_base_set(co605):

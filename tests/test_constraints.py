@@ -16,8 +16,9 @@ DENSE = np.linspace(0.0, PERIOD, 6001)
 
 
 def _bounds(q_min, q_max, qd_max, qdd_max) -> MovingBounds:
-    return MovingBounds(*(np.atleast_1d(np.asarray(v, dtype=float))
-                          for v in (q_min, q_max, qd_max, qdd_max)))
+    return MovingBounds(
+        *(np.atleast_1d(np.asarray(v, dtype=float)) for v in (q_min, q_max, qd_max, qdd_max))
+    )
 
 
 @st.composite
@@ -34,8 +35,9 @@ def joint_bounds(draw):
 @st.composite
 def coefficient_rows(draw, harmonics):
     kind = draw(st.sampled_from(["normal", "huge", "tiny", "zero", "sparse"]))
-    values = np.array(draw(st.lists(st.floats(-3, 3), min_size=2 * harmonics,
-                                    max_size=2 * harmonics)))
+    values = np.array(
+        draw(st.lists(st.floats(-3, 3), min_size=2 * harmonics, max_size=2 * harmonics))
+    )
     if kind == "huge":
         values *= 1e150
     elif kind == "tiny":
@@ -67,14 +69,22 @@ def _check_feasible(a, b, q0, qd0, qdd0, bounds):
     assert np.all(np.abs(qdds).max(axis=1) <= bounds.qdd_max * (1 + BOUND_TOL))
     np.testing.assert_allclose(qd(0.0), 0.0, rtol=0, atol=1e-12 * bounds.qd_max.max())
     np.testing.assert_allclose(qdd(0.0), 0.0, rtol=0, atol=1e-12 * bounds.qdd_max.max())
-    return (q_hi - q_lo) / width, np.maximum(v_hi, -v_lo) / bounds.qd_max, \
-        np.maximum(a_hi, -a_lo) / bounds.qdd_max
+    return (
+        (q_hi - q_lo) / width,
+        np.maximum(v_hi, -v_lo) / bounds.qd_max,
+        np.maximum(a_hi, -a_lo) / bounds.qdd_max,
+    )
 
 
 @settings(max_examples=400)
-@given(st.integers(1, 6).flatmap(lambda h: st.tuples(
-    st.just(h), st.lists(st.tuples(joint_bounds(), coefficient_rows(h)), min_size=1,
-                         max_size=4))))
+@given(
+    st.integers(1, 6).flatmap(
+        lambda h: st.tuples(
+            st.just(h),
+            st.lists(st.tuples(joint_bounds(), coefficient_rows(h)), min_size=1, max_size=4),
+        )
+    )
+)
 def test_corrected_trajectory_is_feasible_and_touches_one_bound_per_joint(case):
     """Any coefficients, any bounds: feasible at every t, one bound reached per moving joint."""
     harmonics, joints = case
@@ -100,8 +110,9 @@ def test_scaled_trajectory_centres_the_position_range():
     """Central translation makes UM = LM for the position (Table IV's symmetry)."""
     rng = np.random.default_rng(4)
     bounds = _bounds([-0.3, 1.0], [1.2, 4.0], [2.0, 4.0], [6.0, 13.0])
-    a, b, q0, qd0, qdd0 = apply_algorithm1(rng.normal(size=(2, 4)), rng.normal(size=(2, 4)),
-                                          bounds, PERIOD)
+    a, b, q0, qd0, qdd0 = apply_algorithm1(
+        rng.normal(size=(2, 4)), rng.normal(size=(2, 4)), bounds, PERIOD
+    )
     q_hi, q_lo = FourierCoefficients(a, b, q0, qd0, qdd0, PERIOD).position().extrema()
     np.testing.assert_allclose(bounds.q_max - q_hi, q_lo - bounds.q_min, rtol=0, atol=1e-12)
 
@@ -119,12 +130,25 @@ def test_safety_margin_shrinks_every_bound_by_the_fraction():
     """A 10% margin keeps the trajectory within 90% of each bound, about the same centre."""
     from excit_cli.limits import JointLimits
 
-    limits = JointLimits(("j",), np.array([False]), np.array([np.nan]), np.array([-1.0]),
-                         np.array([3.0]), np.array([2.0]), np.array([5.0]), "rad",
-                         np.array([False]))
+    limits = JointLimits(
+        ("j",),
+        np.array([False]),
+        np.array([np.nan]),
+        np.array([-1.0]),
+        np.array([3.0]),
+        np.array([2.0]),
+        np.array([5.0]),
+        "rad",
+        np.array([False]),
+    )
     bounds = MovingBounds.from_limits(limits, 0.1)
-    np.testing.assert_allclose([bounds.q_min[0], bounds.q_max[0], bounds.qd_max[0],
-                                bounds.qdd_max[0]], [-0.8, 2.8, 1.8, 4.5])
-    with pytest.raises(SettingsError, match=r"the safety margin must be a fraction in \[0, 1\), "
-                       "got 1.0"):
+    np.testing.assert_allclose(
+        [bounds.q_min[0], bounds.q_max[0], bounds.qd_max[0], bounds.qdd_max[0]],
+        [-0.8, 2.8, 1.8, 4.5],
+    )
+    with pytest.raises(
+        SettingsError,
+        match=r"the safety margin must be a fraction in \[0, 1\), "
+        "got 1.0",
+    ):
         MovingBounds.from_limits(limits, 1.0)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from hypothesis import given
@@ -15,8 +17,12 @@ from excit_cli.fourier import FourierCoefficients, TrigPoly, whole_count
 def _random_coefficients(seed: int, n: int = 3, harmonics: int = 4) -> FourierCoefficients:
     rng = np.random.default_rng(seed)
     return FourierCoefficients(
-        rng.normal(size=(n, harmonics)), rng.normal(size=(n, harmonics)), rng.normal(size=n),
-        rng.normal(size=n), rng.normal(size=n), 6.0,
+        rng.normal(size=(n, harmonics)),
+        rng.normal(size=(n, harmonics)),
+        rng.normal(size=n),
+        rng.normal(size=n),
+        rng.normal(size=n),
+        6.0,
     )
 
 
@@ -26,8 +32,10 @@ def test_position_matches_equation_11_term_by_term():
     w = c.omega
     t = np.linspace(0, 6, 97)
     i = np.arange(1, 5)[:, None]
-    main = (c.a[0][:, None] / (i * w) * np.sin(i * w * t)
-            - c.b[0][:, None] / (i * w) * np.cos(i * w * t)).sum(axis=0)
+    main = (
+        c.a[0][:, None] / (i * w) * np.sin(i * w * t)
+        - c.b[0][:, None] / (i * w) * np.cos(i * w * t)
+    ).sum(axis=0)
     offset = c.q0[0] - c.qd0[0] / w * np.sin(w * t) + c.qdd0[0] / w**2 * np.cos(w * t)
     np.testing.assert_allclose(c.evaluate(t)[0][0], main + offset, rtol=0, atol=1e-13)
 
@@ -38,7 +46,7 @@ def test_derivatives_equal_central_finite_differences():
     t = np.linspace(0.1, 5.9, 200)
     h = 1e-5
     signals = c.signals(3)
-    for lower, upper in zip(signals[:-1], signals[1:], strict=True):
+    for lower, upper in itertools.pairwise(signals):
         fd = (lower(t + h) - lower(t - h)) / (2 * h)
         np.testing.assert_allclose(upper(t), fd, rtol=0, atol=1e-6 * np.abs(upper(t)).max())
 
@@ -47,8 +55,9 @@ def test_offsets_of_equation_15_and_17_zero_the_initial_velocity_and_acceleratio
     """With qd0 = sum a_i and qdd0 = sum i w b_i, qd(0) = qdd(0) = 0."""
     c = _random_coefficients(2)
     w = c.omega
-    fixed = FourierCoefficients(c.a, c.b, c.q0, c.a.sum(axis=1),
-                                (c.b * w * np.arange(1, 5)).sum(axis=1), c.period)
+    fixed = FourierCoefficients(
+        c.a, c.b, c.q0, c.a.sum(axis=1), (c.b * w * np.arange(1, 5)).sum(axis=1), c.period
+    )
     _, qd, qdd = fixed.evaluate(np.array([0.0]))
     np.testing.assert_allclose(qd, 0.0, atol=1e-14)
     np.testing.assert_allclose(qdd, 0.0, atol=1e-14)
@@ -91,7 +100,11 @@ def test_whole_count_rejects_a_sample_period_that_does_not_divide_the_period():
 
 def test_coefficients_reject_mismatched_shapes_and_say_what_they_got():
     """The error names the field, the expected shape and the shape received."""
-    with pytest.raises(ShapeError, match=r"FourierCoefficients.b: expected shape \(n_joints, L\), "
-                       r"got \(2, 3\)"):
-        FourierCoefficients(np.zeros((2, 4)), np.zeros((2, 3)), np.zeros(2), np.zeros(2),
-                            np.zeros(2), 6.0)
+    with pytest.raises(
+        ShapeError,
+        match=r"FourierCoefficients.b: expected shape \(n_joints, L\), "
+        r"got \(2, 3\)",
+    ):
+        FourierCoefficients(
+            np.zeros((2, 4)), np.zeros((2, 3)), np.zeros(2), np.zeros(2), np.zeros(2), 6.0
+        )

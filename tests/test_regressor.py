@@ -27,12 +27,19 @@ def test_drive_columns_add_rotor_inertia_and_friction_torques(co605):
     robot, limits = co605
     rng = np.random.default_rng(3)
     q, qd, qdd = random_task_states(limits, 20, rng)
-    values = {"Ia": rng.uniform(0.1, 1, 6), "fv": rng.uniform(0.5, 2, 6),
-              "fc": rng.uniform(1, 5, 6)}
+    values = {
+        "Ia": rng.uniform(0.1, 1, 6),
+        "fv": rng.uniform(0.5, 2, 6),
+        "fc": rng.uniform(1, 5, 6),
+    }
     drives = DriveModel()
     tau = body_regressor(robot, q, qd, qdd, drives) @ standard_parameters(robot, drives, values)
-    expected = (inverse_dynamics(robot, q, qd, qdd) + values["Ia"] * qdd + values["fv"] * qd
-                + values["fc"] * np.sign(qd))
+    expected = (
+        inverse_dynamics(robot, q, qd, qdd)
+        + values["Ia"] * qdd
+        + values["fv"] * qd
+        + values["fc"] * np.sign(qd)
+    )
     np.testing.assert_allclose(tau, expected, rtol=0, atol=1e-9)
 
 
@@ -42,7 +49,9 @@ def test_continuous_joints_use_cos_sin_configuration(tmp_path):
 
     text = (ROOT / "robots" / "scara4.urdf").read_text()
     urdf = tmp_path / "scara_cont.urdf"
-    urdf.write_text(text.replace('name="joint4" type="revolute"', 'name="joint4" type="continuous"'))
+    urdf.write_text(
+        text.replace('name="joint4" type="revolute"', 'name="joint4" type="continuous"')
+    )
     from excit_cli.robot import load_robot
 
     robot = load_robot(urdf)
@@ -53,8 +62,9 @@ def test_continuous_joints_use_cos_sin_configuration(tmp_path):
     tau = body_regressor(robot, q, qd, qdd, drives) @ standard_parameters(robot, drives)
     data = robot.model.createData()
     q_pin = np.array([0.3, -0.2, -0.1, np.cos(2.5), np.sin(2.5)])
-    np.testing.assert_allclose(tau[0], pin.rnea(robot.model, data, q_pin, qd[0], qdd[0]),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        tau[0], pin.rnea(robot.model, data, q_pin, qd[0], qdd[0]), atol=1e-12
+    )
 
 
 def test_coulomb_column_is_zero_inside_the_dead_zone():

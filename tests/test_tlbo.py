@@ -47,6 +47,7 @@ def test_every_evaluated_candidate_is_corrected_first():
 
 def test_same_seed_same_result_different_seed_different_result():
     """TLBO draws all its randomness from the generator it is given."""
+
     def run(seed):
         return tlbo(_sphere, lambda x: x, 4, TLBOSettings(5, 3), np.random.default_rng(seed)).x
 
@@ -57,17 +58,26 @@ def test_same_seed_same_result_different_seed_different_result():
 def test_a_stop_request_returns_the_best_member_so_far():
     """should_stop ends the run early with a valid best member."""
     calls = []
-    result = tlbo(_sphere, lambda x: x, 3, TLBOSettings(4, 50), np.random.default_rng(5),
-                  should_stop=lambda: calls.append(1) or len(calls) >= 3)
+    result = tlbo(
+        _sphere,
+        lambda x: x,
+        3,
+        TLBOSettings(4, 50),
+        np.random.default_rng(5),
+        should_stop=lambda: calls.append(1) or len(calls) >= 3,
+    )
     assert result.stopped_early and result.evaluations == 4 + 3
     assert result.f == min(result.history)
 
 
-@pytest.mark.parametrize(("settings", "message"), [
-    ({"population": 1}, "the population must be at least 2, got 1"),
-    ({"iterations": -1}, "the iterations must be 0 or more, got -1"),
-    ({"init_range": 0.0}, "the init range must be positive, got 0.0"),
-])
+@pytest.mark.parametrize(
+    ("settings", "message"),
+    [
+        ({"population": 1}, "the population must be at least 2, got 1"),
+        ({"iterations": -1}, "the iterations must be 0 or more, got -1"),
+        ({"init_range": 0.0}, "the init range must be positive, got 0.0"),
+    ],
+)
 def test_invalid_tlbo_settings_are_refused_with_the_value(settings, message):
     """Each setting says its valid range and the value received."""
     with pytest.raises(SettingsError, match=message):

@@ -1,0 +1,205 @@
+"""The command line, through Typer's runner and as a subprocess."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from excit_cli.cli import app
+from excit_cli.optimize import OUTPUT_FILES
+from tests.conftest import ROOT
+
+runner = CliRunner()
+SMALL = ["--population", "2", "--iterations", "1"]
+
+
+def _margins_non_negative(path: Path) -> None:
+    with (path / "margins.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert rows
+    for row in rows:
+        bound = float(row["upper_bound"]) - float(row["lower_bound"])
+        assert float(row["UM"]) >= -1e-9 * bound, row
+        assert float(row["LM"]) >= -1e-9 * bound, row
+
+
+def test_default_run_as_a_subprocess_writes_every_file_with_non_negative_margins(tmp_path):
+    """`python -m excit_cli optimize` (co605, paper defaults) writes all six files, feasible."""
+    out = tmp_path / "run"
+    proc = subprocess.run(
+        [sys.executable, "-m", "excit_cli", "optimize", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=600,
+        env={**os.environ, "COLUMNS": "120"},
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert sorted(p.name for p in out.iterdir()) == sorted(OUTPUT_FILES)
+    _margins_non_negative(out)
+    report = json.loads((out / "report.json").read_text())
+    assert report["feasible"] is True and report["evaluations"] == 315
+    assert report["n_base"] == 52 and report["seed"] == 0
+    assert report["cond"] == report["criterion"]["value"] < 100
+    assert "cond(H_b)" in proc.stdout and "Pos. [deg] UM" in proc.stdout
+
+
+def test_report_json_has_every_documented_key(tmp_path):
+    """report.json carries the keys consumers rely on (DESIGN.md section 4)."""
+    result = runner.invoke(app, ["optimize", *SMALL, "--out", str(tmp_path), "--json"])
+    assert result.exit_code == 0, result.stderr
+    report = json.loads(result.stdout)
+    for key in (
+        "schema",
+        "excit_version",
+        "inputs",
+        "seed",
+        "settings",
+        "cond",
+        "criterion",
+        "n_base",
+        "evaluations",
+        "wall_time_s",
+        "total_time_s",
+        "feasible",
+        "start_pose",
+        "max_jerk",
+        "peak_torque",
+        "history",
+    ):
+        assert key in report, key
+    assert report == json.loads((tmp_path / "report.json").read_text())
+    assert len(report["inputs"]["urdf"]["sha256"]) == 64
+    assert report["evaluations"] == 6 and len(report["history"]) == 2
+
+
+def test_single_step_run_writes_a_feasible_trajectory(tmp_path):
+    """N_iter 1, N_pop 2 on co605 (Table III's setting)."""
+    result = runner.invoke(app, ["optimize", *SMALL, "--out", str(tmp_path), "--json"])
+    report = json.loads(result.stdout)
+    assert report["feasible"] is True
+    _margins_non_negative(tmp_path)
+
+
+def test_trajectory_csv_starts_at_rest_and_repeats_for_cycles_at_the_output_period(tmp_path):
+    """Rows at t = j * dt_out for `--cycles` periods; velocity and acceleration 0 at t = 0."""
+    result = runner.invoke(
+        app,
+        ["optimize", *SMALL, "--out", str(tmp_path), "--cycles", "2", "--output-period", "0.001"],
+    )
+    assert result.exit_code == 0, result.stderr
+    with (tmp_path / "trajectory.csv").open() as f:
+        rows = list(csv.reader(f))
+    header, first = rows[0], [float(v) for v in rows[1]]
+    assert header[:4] == ["t", "q_joint1", "qd_joint1", "qdd_joint1"] and len(header) == 19
+    assert len(rows) - 1 == 12000
+    assert float(rows[-1][0]) == pytest.approx(11.999)
+    assert all(abs(first[i]) < 1e-12 for i in range(2, 19, 3))
+    assert all(abs(first[i]) < 1e-12 for i in range(3, 19, 3))
+    # Period 2 repeats period 1.
+    assert [float(v) for v in rows[6001]][1:] == pytest.approx(first[1:], abs=1e-9)
+
+
+def test_max_cond_not_met_exits_3_and_still_writes_the_files(tmp_path):
+    """A quality gate missed is exit code 3, files kept for inspection."""
+    result = runner.invoke(app, ["optimize", *SMALL, "--out", str(tmp_path), "--max-cond", "1"])
+    assert result.exit_code == 3
+    assert "is above --max-cond 1" in result.stderr
+    assert (tmp_path / "trajectory.csv").is_file()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (
+            ["--urdf", "robots/co605.urdf"],
+            "error: --urdf needs --limits: a URDF has no acceleration "
+            "limits, so excit cannot choose safe bounds for you (see configs/ for examples)",
+        ),
+        (
+            ["--robot", "co6o5"],
+            "error: unknown robot 'co6o5' (did you mean 'co605'?); valid: co605, "
+            "panda, scara4, ur5",
+        ),
+        (["--criterion", "foo"], "error: unknown criterion 'foo'; valid: cond, hadamard, logdet"),
+        (["--population", "1"], "error: the population must be at least 2, got 1"),
+        (["--harmonics", "0"], "error: the number of harmonics must be at least 1, got 0"),
+        (
+            ["--sample-period", "0.007"],
+            "error: the sample period 0.007 s does not divide the period "
+            "6 s (857.143 steps); choose a sample period that fits a whole number of times",
+        ),
+        (["--period", "0"], "error: the period must be a positive number of seconds, got 0.0"),
+        (["--margin", "1.5"], "error: the safety margin must be a fraction in [0, 1), got 1.5"),
+        (["--limits", "nope.yaml"], "error: nope.yaml: no such file"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, args, message):
+    """Each bad input: exit code 2, one line on stderr, no traceback, no output directory."""
+    out = tmp_path / "out"
+    result = runner.invoke(app, ["optimize", *args, "--out", str(out)], catch_exceptions=False)
+    assert result.exit_code == 2
+    assert result.stderr.strip() == message
+    assert not out.exists()
+
+
+def test_version_help_and_module_entry_point_work():
+    """`--version`, `-h` and `python -m excit_cli` answer."""
+    assert runner.invoke(app, ["--version"]).stdout.startswith("excit ")
+    assert "optimize" in runner.invoke(app, ["-h"]).stdout
+    proc = subprocess.run(
+        [sys.executable, "-m", "excit_cli", "--version"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 0 and proc.stdout.startswith("excit ")
+
+
+def test_robots_lists_the_shipped_and_packaged_robots():
+    """`excit robots --json` names co605, scara4, ur5 and panda with their configs."""
+    result = runner.invoke(app, ["robots", "--json"])
+    names = {r["name"]: r for r in json.loads(result.stdout)}
+    assert set(names) == {"co605", "scara4", "ur5", "panda"}
+    assert names["co605"]["body_config"].endswith("co605_body.yaml")
+
+
+@pytest.mark.parametrize("robot", ["scara4", "ur5", "panda"])
+def test_other_robots_run_end_to_end(tmp_path, robot):
+    """SCARA (prismatic joint), UR5 and the Panda (fingers held fixed) give feasible runs."""
+    result = runner.invoke(
+        app, ["optimize", "--robot", robot, *SMALL, "--out", str(tmp_path), "--json"]
+    )
+    assert result.exit_code == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert report["feasible"] is True and report["cond"] is not None
+    _margins_non_negative(tmp_path)
+    if robot == "panda":
+        with (tmp_path / "trajectory.csv").open() as f:
+            rows = list(csv.DictReader(f))
+        assert {float(r["q_panda_finger_joint1"]) for r in rows} == {0.02}
+
+
+def test_any_urdf_path_with_a_limits_file_is_accepted(tmp_path):
+    """--urdf PATH --limits YAML works for a URDF outside robots/."""
+    result = runner.invoke(
+        app,
+        [
+            "optimize",
+            "--urdf",
+            str(ROOT / "robots" / "scara4.urdf"),
+            "--limits",
+            str(ROOT / "configs" / "scara4_body.yaml"),
+            *SMALL,
+            "--out",
+            str(tmp_path),
+        ],
+    )
+    assert result.exit_code == 0, result.stderr
