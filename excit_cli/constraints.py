@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli.errors import SettingsError, ShapeError
-from excit_cli.fourier import FourierCoefficients
+from excit_cli.fourier import FourierCoefficients, TrigPoly
 from excit_cli.limits import JointLimits
 
 FloatArray = NDArray[np.float64]
@@ -101,10 +101,7 @@ def apply_algorithm1(
     qd0 = a.sum(axis=1)
     qdd0 = (b * (omega * np.arange(1, n_h + 1))).sum(axis=1)
     shape = FourierCoefficients(a, b, np.zeros(n), qd0, qdd0, period)
-    q, qd, qdd = shape.signals(2)
-    q_hi, q_lo = q.extrema()
-    v_hi, v_lo = qd.extrema()
-    acc_hi, acc_lo = qdd.extrema()
+    q_hi, q_lo, v_hi, v_lo, acc_hi, acc_lo = _extrema(shape)
     q_range = q_hi - q_lo
     v_peak = np.maximum(v_hi, -v_lo)
     a_peak = np.maximum(acc_hi, -acc_lo)
@@ -123,6 +120,13 @@ def apply_algorithm1(
     # Scaling (eq. 23) then central translation (eq. 28-30); q0 was 0 before scaling.
     q0 = centre - lam * 0.5 * (q_hi + q_lo)
     return a * lam[:, None], b * lam[:, None], q0, qd0 * lam, qdd0 * lam
+
+
+def _extrema(coeffs: FourierCoefficients) -> tuple[FloatArray, ...]:
+    """Continuous-time (max, min) of q, qd and qdd of every joint, in one pass."""
+    n = coeffs.n_joints
+    hi, lo = TrigPoly.stack(coeffs.signals(2)).extrema()
+    return hi[:n], lo[:n], hi[n : 2 * n], lo[n : 2 * n], hi[2 * n :], lo[2 * n :]
 
 
 @dataclass(frozen=True)
@@ -194,10 +198,8 @@ def margins(coeffs: FourierCoefficients, limits: JointLimits) -> Margins:
         coeffs.qdd0[idx],
         coeffs.period,
     )
-    q, qd, qdd = sub.signals(2)
-    q_hi, q_lo = q.extrema()
-    v_hi, v_lo = qd.extrema()
-    acc_hi, acc_lo = qdd.extrema()
+    _, qd, qdd = sub.signals(2)
+    q_hi, q_lo, v_hi, v_lo, acc_hi, acc_lo = _extrema(sub)
     names = tuple(limits.joint_names[k] for k in idx)
     qd_max, qdd_max = limits.qd_max[idx], limits.qdd_max[idx]
     return Margins(

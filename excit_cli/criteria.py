@@ -25,16 +25,36 @@ def r_factor(h: FloatArray) -> FloatArray:
     return scipy.linalg.qr(h, mode="r", check_finite=False)[0][: h.shape[1]]
 
 
-def condition_number(h: FloatArray) -> float:
-    """cond(H) = sigma_max / sigma_min, computed on the R factor; inf if rank deficient."""
+# The Gram route loses about cond^2 * eps relative (2e-10 at cond 1e3); above this estimate
+# the answer is recomputed from the R factor, which is accurate to about cond * eps.
+GRAM_COND_LIMIT = 1e3
+
+
+def condition_number_qr(h: FloatArray) -> float:
+    """cond(H) = sigma_max / sigma_min from the R factor of a QR; inf if rank deficient."""
     if not np.all(np.isfinite(h)):
         return float("inf")
     s = np.linalg.svd(r_factor(h), compute_uv=False)
     return float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
 
 
+def condition_number(h: FloatArray) -> float:
+    """cond(H), fast: from the eigenvalues of H^T H while cond <= 1e3, else from R.
+
+    H^T H is a (n_base x n_base) product (a tenth of the cost of a QR of H); its eigenvalues
+    carry an absolute error of about eps * sigma_max^2, so the estimate is trusted only
+    where that error is below 1e-9 relative and the QR route decides everything else.
+    """
+    if not np.all(np.isfinite(h)):
+        return float("inf")
+    eig = np.linalg.eigvalsh(h.T @ h)
+    if eig[0] > 0 and eig[-1] <= GRAM_COND_LIMIT**2 * eig[0]:
+        return float(np.sqrt(eig[-1] / eig[0]))
+    return condition_number_qr(h)
+
+
 def log_det(h: FloatArray) -> float:
-    """-log det(H^T H); +inf if rank deficient."""
+    """-log det(H^T H) from the R factor of a QR; +inf if rank deficient."""
     if not np.all(np.isfinite(h)):
         return float("inf")
     d = np.abs(np.diag(r_factor(h)))

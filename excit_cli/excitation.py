@@ -18,9 +18,9 @@ from excit_cli.base_params import BaseParameters, select_base_parameters
 from excit_cli.constraints import Margins, MovingBounds, apply_algorithm1, margins
 from excit_cli.criteria import condition_number, get_criterion
 from excit_cli.errors import SettingsError
-from excit_cli.fourier import FourierCoefficients, whole_count
+from excit_cli.fourier import FourierCoefficients, SampleBasis, whole_count
 from excit_cli.limits import JointLimits
-from excit_cli.regressor import DriveModel, body_regressor
+from excit_cli.regressor import DriveModel, ObservationPlan
 from excit_cli.robot import Robot
 from excit_cli.tlbo import TLBOSettings, tlbo
 
@@ -72,6 +72,8 @@ class ExcitationProblem:
         bounds: bounds of the moving joints with the safety margin applied.
         base: base-parameter set of the body model for this task.
         times: (N_m,) sample times t_j = j dt, j = 1..N_m [s].
+        basis: cos/sin of every harmonic at ``times``.
+        plan: how H_b's columns are filled.
     """
 
     robot: Robot
@@ -80,6 +82,8 @@ class ExcitationProblem:
     bounds: MovingBounds
     base: BaseParameters
     times: FloatArray
+    basis: SampleBasis
+    plan: ObservationPlan
 
     @property
     def n_moving(self) -> int:
@@ -121,10 +125,8 @@ class ExcitationProblem:
         Returns:
             (N_m * n_moving, n_base).
         """
-        q, qd, qdd = coeffs.evaluate(self.times)
-        full = body_regressor(self.robot, q.T, qd.T, qdd.T, self.settings.drives)
-        rows = full[:, self.limits.moving, :][:, :, self.base.columns]
-        return rows.reshape(-1, self.base.n_base)
+        q, qd, qdd = coeffs.evaluate(self.times, self.basis)
+        return self.plan(q.T, qd.T, qdd.T)
 
     def objective(self, x: FloatArray) -> float:
         """The criterion of H_b for a corrected decision vector."""
@@ -140,7 +142,9 @@ def build_problem(
     times = np.asarray(
         settings.sample_period * np.arange(1, settings.n_samples + 1), dtype=np.float64
     )
-    return ExcitationProblem(robot, limits, settings, bounds, base, times)
+    basis = SampleBasis.at(times, 2.0 * np.pi / settings.period, settings.harmonics)
+    plan = ObservationPlan.build(robot, limits.moving, base.columns, settings.drives)
+    return ExcitationProblem(robot, limits, settings, bounds, base, times, basis, plan)
 
 
 @dataclass(frozen=True)

@@ -28,6 +28,22 @@ FloatArray = NDArray[np.float64]
 _GRID_PER_HARMONIC = 16
 
 
+class SampleBasis(NamedTuple):
+    """cos(i w t_j) and sin(i w t_j) for fixed sample times, computed once.
+
+    Attributes:
+        cos, sin: (L, N).
+    """
+
+    cos: FloatArray
+    sin: FloatArray
+
+    @classmethod
+    def at(cls, times: FloatArray, omega: float, harmonics: int) -> SampleBasis:
+        phase = np.multiply.outer(np.arange(1, harmonics + 1), np.asarray(times) * omega)
+        return cls(np.cos(phase), np.sin(phase))
+
+
 class TrigPoly(NamedTuple):
     """Real trigonometric polynomials f(t) = c + sum_i [C_i cos(i w t) + S_i sin(i w t)].
 
@@ -59,9 +75,22 @@ class TrigPoly(NamedTuple):
             (m, len(t)) values, or (m,) for a scalar ``t``.
         """
         t_arr = np.asarray(t, dtype=float)
-        phase = np.multiply.outer(np.arange(1, self.harmonics + 1), t_arr.ravel() * self.omega)
-        values = self.const[:, None] + self.cos @ np.cos(phase) + self.sin @ np.sin(phase)
+        values = self.on(SampleBasis.at(t_arr.ravel(), self.omega, self.harmonics))
         return values.reshape(self.const.shape + t_arr.shape)
+
+    def on(self, basis: SampleBasis) -> FloatArray:
+        """Values at the times of a precomputed basis, (m, N)."""
+        return self.const[:, None] + self.cos @ basis.cos + self.sin @ basis.sin
+
+    @staticmethod
+    def stack(polys: list[TrigPoly]) -> TrigPoly:
+        """One TrigPoly holding the rows of several (same frequency and degree)."""
+        return TrigPoly(
+            np.concatenate([p.const for p in polys]),
+            np.concatenate([p.cos for p in polys]),
+            np.concatenate([p.sin for p in polys]),
+            polys[0].omega,
+        )
 
     def at(self, t: FloatArray) -> FloatArray:
         """Evaluate polynomial r at time t[r, c] (one row of times per polynomial).
@@ -212,10 +241,17 @@ class FourierCoefficients:
             out.append(out[-1].derivative())
         return out
 
-    def evaluate(self, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """q, qd, qdd at the times t, each (n_joints, len(t)) [SI]."""
+    def evaluate(
+        self, t: FloatArray, basis: SampleBasis | None = None
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """q, qd, qdd at the times t, each (n_joints, len(t)) [SI].
+
+        Args:
+            basis: the precomputed basis of exactly these times, to save the cos/sin.
+        """
+        basis = basis or SampleBasis.at(np.asarray(t, dtype=float), self.omega, self.harmonics)
         q, qd, qdd = self.signals(2)
-        return q(t), qd(t), qdd(t)
+        return q.on(basis), qd.on(basis), qdd.on(basis)
 
 
 def whole_count(period: float, step: float, what: str = "sample period") -> int:

@@ -15,6 +15,7 @@ tau = Y(q, qd, qdd) @ x, with Y from pinocchio's joint-torque regressor plus the
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -103,8 +104,6 @@ def body_regressor(
     Returns:
         (N, n, n * drives.per_joint()) regressor; tau[s] = Y[s] @ x_standard.
     """
-    import pinocchio as pin
-
     q = np.atleast_2d(np.asarray(q, dtype=float))
     n = robot.n_joints
     for name, arr in (("q", q), ("qd", qd), ("qdd", qdd)):
@@ -112,14 +111,114 @@ def body_regressor(
             raise ShapeError(f"body_regressor {name}", f"(N, {n})", np.shape(arr))
     qd = np.asarray(qd, dtype=float)
     qdd = np.asarray(qdd, dtype=float)
+    return assemble(inertial_regressor(robot, q, qd, qdd), drive_columns(qd, qdd, drives))
+
+
+def inertial_regressor(
+    robot: Robot, q: FloatArray, qd: FloatArray, qdd: FloatArray, data: Any = None
+) -> FloatArray:
+    """Pinocchio's joint-torque regressor at N states, (N, n, 10 n).
+
+    One C++ call per state (about 3 us each); measured faster here than the batched numpy
+    pass of :mod:`excit_cli.batched`, which computes the same matrix.
+    """
+    import pinocchio as pin
+
     model = robot.model
-    data = model.createData()
-    n_samples = q.shape[0]
-    inertial = np.empty((n_samples, n, 10 * n))
+    data = data if data is not None else model.createData()
+    n_samples, n = q.shape
+    out = np.empty((n_samples, n, 10 * n))
     q_pin = robot.pin_configuration(q.T).T
+    regressor = pin.computeJointTorqueRegressor
     for s in range(n_samples):
-        inertial[s] = pin.computeJointTorqueRegressor(model, data, q_pin[s], qd[s], qdd[s])
-    return assemble(inertial, drive_columns(qd, qdd, drives))
+        out[s] = regressor(model, data, q_pin[s], qd[s], qdd[s])
+    return out
+
+
+@dataclass(frozen=True)
+class ObservationPlan:
+    """How to fill H_b's base columns straight from the inertial regressor and the drives.
+
+    Attributes:
+        robot: the robot.
+        rows: (n_rows,) joints whose torques are rows of H_b (the moving joints).
+        inertial_at: (n_inertial,) positions in H_b of inertial base columns.
+        inertial_cols: (n_inertial,) their columns in the (10 n) inertial regressor.
+        drive_at: (n_drive,) positions in H_b of drive base columns.
+        drive_row: (n_drive,) the row (index into ``rows``) each drive column lives in.
+        drive_joint: (n_drive,) its joint.
+        drive_kind: (n_drive,) 'Ia', 'fv', 'fc' or 'fo'.
+        n_base: number of columns.
+    """
+
+    robot: Robot
+    rows: NDArray[np.intp]
+    inertial_at: NDArray[np.intp]
+    inertial_cols: NDArray[np.intp]
+    drive_at: NDArray[np.intp]
+    drive_row: NDArray[np.intp]
+    drive_joint: NDArray[np.intp]
+    drive_kind: tuple[str, ...]
+    n_base: int
+
+    @classmethod
+    def build(
+        cls, robot: Robot, rows: NDArray[np.intp], columns: NDArray[np.intp], drives: DriveModel
+    ) -> ObservationPlan:
+        """Plan for standard-parameter ``columns`` (e.g. a base set) and torque ``rows``."""
+        width = drives.per_joint()
+        names = drives.drive_names()
+        inertial_at, inertial_cols = [], []
+        drive_at, drive_row, drive_joint, drive_kind = [], [], [], []
+        row_of = {int(j): r for r, j in enumerate(rows)}
+        for pos, col in enumerate(columns):
+            joint, local = divmod(int(col), width)
+            if local < 10:
+                inertial_at.append(pos)
+                inertial_cols.append(10 * joint + local)
+            elif joint in row_of:  # a drive of a joint without a row is a zero column
+                drive_at.append(pos)
+                drive_row.append(row_of[joint])
+                drive_joint.append(joint)
+                drive_kind.append(names[local - 10])
+        ints = lambda v: np.asarray(v, dtype=np.intp)  # noqa: E731
+        return cls(
+            robot,
+            ints(rows),
+            ints(inertial_at),
+            ints(inertial_cols),
+            ints(drive_at),
+            ints(drive_row),
+            ints(drive_joint),
+            tuple(drive_kind),
+            len(columns),
+        )
+
+    def __call__(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
+        """H_b at N states (eq. 3): (N * n_rows, n_base), rows sample-major.
+
+        Args:
+            q, qd, qdd: (N, n) SI.
+        """
+        n_samples = q.shape[0]
+        y = inertial_regressor(self.robot, q, qd, qdd)
+        h = np.zeros((n_samples, len(self.rows), self.n_base))
+        h[:, :, self.inertial_at] = y[:, self.rows[:, None], self.inertial_cols[None, :]]
+        for pos, row, joint, kind in zip(
+            self.drive_at, self.drive_row, self.drive_joint, self.drive_kind, strict=True
+        ):
+            h[:, row, pos] = _drive_value(kind, qd[:, joint], qdd[:, joint])
+        return h.reshape(-1, self.n_base)
+
+
+def _drive_value(kind: str, qd: FloatArray, qdd: FloatArray) -> FloatArray:
+    if kind == "Ia":
+        return qdd
+    if kind == "fv":
+        return qd
+    if kind == "fc":
+        return coulomb_sign(qd)
+    return np.ones_like(qd)
 
 
 def assemble(inertial: FloatArray, drive: FloatArray) -> FloatArray:

@@ -72,3 +72,43 @@ def test_coulomb_column_is_zero_inside_the_dead_zone():
     np.testing.assert_array_equal(
         coulomb_sign(np.array([-1.0, -1e-10, 0.0, 5e-10, 2e-9])), [-1.0, 0.0, 0.0, 0.0, 1.0]
     )
+
+
+def test_batched_regressor_matches_pinocchio_to_1e_10(any_robot):
+    """The numpy Newton-Euler pass over all samples equals pinocchio's regressor."""
+    from excit_cli.batched import BatchedRegressor
+    from excit_cli.regressor import inertial_regressor
+
+    robot, limits = any_robot
+    rng = np.random.default_rng(21)
+    q, qd, qdd = random_task_states(limits, 60, rng)
+    qd, qdd = rng.uniform(-3, 3, qd.shape), rng.uniform(-8, 8, qdd.shape)
+    np.testing.assert_allclose(
+        BatchedRegressor.from_robot(robot)(q, qd, qdd),
+        inertial_regressor(robot, q, qd, qdd),
+        rtol=0,
+        atol=1e-10,
+    )
+
+
+def test_observation_plan_fills_the_base_columns_of_the_full_regressor(co605):
+    """H_b from the plan equals the moving rows and base columns of the standard regressor."""
+    import dataclasses
+
+    from excit_cli.base_params import select_base_parameters
+    from excit_cli.regressor import ObservationPlan
+
+    robot, limits = co605
+    fixed = limits.fixed.copy()
+    fixed[0] = True
+    values = limits.fixed_value.copy()
+    values[0] = 0.5
+    held = dataclasses.replace(limits, fixed=fixed, fixed_value=values)
+    drives = DriveModel(offset=True)
+    base = select_base_parameters(robot, held, drives)
+    rng = np.random.default_rng(8)
+    q, qd, qdd = random_task_states(held, 40, rng)
+    full = body_regressor(robot, q, qd, qdd, drives)
+    expected = full[:, held.moving][:, :, base.columns].reshape(-1, base.n_base)
+    plan = ObservationPlan.build(robot, held.moving, base.columns, drives)
+    np.testing.assert_array_equal(plan(q, qd, qdd), expected)
