@@ -24,10 +24,12 @@ FloatArray = NDArray[np.float64]
 # acceleration to 1e-9 of the bound, initial conditions to 1e-12 of the bound.
 BOUND_TOL = 1e-9
 START_TOL = 1e-12
-# A joint whose motion, for coefficients normalised to a largest magnitude of 1, is below this
-# has no shape to scale (all-zero coefficients, or only a first harmonic, which the offsets of
-# eq. 15 and 17 cancel exactly): it is held at the centre of its interval instead.
-_DEGENERATE = 1e-9
+# The offsets of eq. 15 and 17 cancel the first harmonic exactly: the motion of a joint is set
+# by its harmonics 2..L alone. A joint whose harmonics 2..L are below this fraction of its
+# largest coefficient has no shape worth scaling (all zero, or a first harmonic only); scaling
+# it up would make the cancelling terms huge, and their round-off (about L eps / fraction of
+# each bound) would break qd(0) = qdd(0) = 0 to 1e-12, so it is held at its interval centre.
+DEGENERATE_SHAPE = 1e-3
 
 
 @dataclass(frozen=True)
@@ -106,7 +108,10 @@ def apply_algorithm1(
     v_peak = np.maximum(v_hi, -v_lo)
     a_peak = np.maximum(acc_hi, -acc_lo)
 
-    moves = usable & (v_peak > _DEGENERATE) & (a_peak > _DEGENERATE) & (q_range > _DEGENERATE)
+    shape_size = np.maximum(
+        np.abs(a[:, 1:]).max(axis=1, initial=0.0), np.abs(b[:, 1:]).max(axis=1, initial=0.0)
+    )
+    moves = usable & (shape_size > DEGENERATE_SHAPE) & (v_peak > 0) & (a_peak > 0) & (q_range > 0)
     with np.errstate(divide="ignore"):
         lam = np.minimum.reduce(
             [

@@ -103,11 +103,7 @@ class TrigPoly(NamedTuple):
         """
         i = np.arange(1, self.harmonics + 1)
         phase = t[:, :, None] * (self.omega * i)
-        return (
-            self.const[:, None]
-            + np.einsum("mkl,ml->mk", np.cos(phase), self.cos)
-            + np.einsum("mkl,ml->mk", np.sin(phase), self.sin)
-        )
+        return self.const[:, None] + _combine(np.cos(phase), np.sin(phase), self)
 
     def stationary_times(self) -> FloatArray:
         """Candidate times of every local extremum, from the roots of f'.
@@ -149,10 +145,10 @@ class TrigPoly(NamedTuple):
     def extrema(self) -> tuple[FloatArray, FloatArray]:
         """Continuous-time maximum and minimum over a whole period.
 
-        Candidates are the roots of f' and a grid of 16 points per harmonic; each is polished
-        by Newton steps on f' = 0 (clamped to a grid spacing). Every candidate is a real time,
-        so the result never exceeds the true extremum, and the true one is reached to
-        round-off from its root or its nearest grid point.
+        Candidates are the roots of f', polished by Newton steps on f' = 0 (clamped to a grid
+        spacing), and a grid of 16 points per harmonic as a second opinion. Every candidate is
+        a real time, so the result never exceeds the true extremum, and the true one is reached
+        to round-off from its root.
 
         Returns:
             (max, min), each (m,).
@@ -161,17 +157,26 @@ class TrigPoly(NamedTuple):
         period = 2.0 * np.pi / self.omega
         h = period / n_grid
         grid = np.broadcast_to(np.arange(n_grid) * h, (self.const.shape[0], n_grid))
-        start = np.concatenate([self.stationary_times(), grid], axis=1)
+        start = self.stationary_times()
         d1 = self.derivative()
         d2 = d1.derivative()
+        i = np.arange(1, self.harmonics + 1)
         t = start.copy()
         for _ in range(4):
-            slope, curve = d1.at(t), d2.at(t)
+            phase = t[:, :, None] * (self.omega * i)
+            c, s = np.cos(phase), np.sin(phase)  # shared by f' and f''
+            slope = _combine(c, s, d1)
+            curve = _combine(c, s, d2)
             with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
                 step = np.where(curve != 0.0, -slope / curve, 0.0)
             t = t + np.clip(np.nan_to_num(step), -h, h)
-        values = np.concatenate([self.at(start), self.at(t)], axis=1)
+        values = np.concatenate([self.at(grid), self.at(start), self.at(t)], axis=1)
         return values.max(axis=1), values.min(axis=1)
+
+
+def _combine(cos: FloatArray, sin: FloatArray, poly: TrigPoly) -> FloatArray:
+    """sum_i C_i cos_i + S_i sin_i for (m, K, L) trigonometric values, without the constant."""
+    return (cos @ poly.cos[:, :, None] + sin @ poly.sin[:, :, None])[:, :, 0]
 
 
 @dataclass(frozen=True)

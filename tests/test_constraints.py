@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from excit_cli.constraints import BOUND_TOL, MovingBounds, apply_algorithm1
+from excit_cli.constraints import BOUND_TOL, DEGENERATE_SHAPE, MovingBounds, apply_algorithm1
 from excit_cli.errors import SettingsError
 from excit_cli.fourier import FourierCoefficients
 
@@ -34,7 +34,7 @@ def joint_bounds(draw):
 
 @st.composite
 def coefficient_rows(draw, harmonics):
-    kind = draw(st.sampled_from(["normal", "huge", "tiny", "zero", "sparse"]))
+    kind = draw(st.sampled_from(["normal", "huge", "tiny", "zero", "sparse", "first"]))
     values = np.array(
         draw(st.lists(st.floats(-3, 3), min_size=2 * harmonics, max_size=2 * harmonics))
     )
@@ -44,6 +44,10 @@ def coefficient_rows(draw, harmonics):
         values *= 1e-150
     elif kind == "zero":
         values[:] = 0.0
+    elif kind == "first":  # harmonics 2..L far below the first (near the degenerate case)
+        shrink = 10 ** draw(st.floats(-12, 0))
+        values[1:harmonics] *= shrink
+        values[harmonics + 1 :] *= shrink
     elif kind == "sparse":
         values[draw(st.integers(0, 2 * harmonics - 1))] = 0.0
     return values
@@ -76,7 +80,7 @@ def _check_feasible(a, b, q0, qd0, qdd0, bounds):
     )
 
 
-@settings(max_examples=400)
+@settings(max_examples=10_000)
 @given(
     st.integers(1, 6).flatmap(
         lambda h: st.tuples(
@@ -97,11 +101,12 @@ def test_corrected_trajectory_is_feasible_and_touches_one_bound_per_joint(case):
     top = np.maximum.reduce(ratios)
     # Harmonics 2..L give a joint its shape; the offsets cancel a first harmonic exactly.
     higher = np.abs(np.concatenate([ab[:, 1:harmonics], ab[:, harmonics + 1 :]], axis=1))
-    shape = higher.max(axis=1, initial=0.0) / np.maximum(np.abs(ab).max(axis=1), 1e-300)
-    moves = shape > 1e-8
+    largest = np.abs(ab).max(axis=1)
+    shape = higher.max(axis=1, initial=0.0) / np.where(largest > 0, largest, 1.0)
+    moves = shape > 2 * DEGENERATE_SHAPE
     np.testing.assert_allclose(top[moves], 1.0, rtol=0, atol=1e-9)
     # A joint with no shape (zero, or a first harmonic only) rests at its interval centre.
-    rest = shape < 1e-11
+    rest = shape < 0.5 * DEGENERATE_SHAPE
     np.testing.assert_array_equal(out[0][rest], 0.0)
     np.testing.assert_allclose(out[2][rest], (bounds.q_min + bounds.q_max)[rest] / 2, rtol=1e-15)
 
