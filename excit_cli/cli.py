@@ -106,15 +106,32 @@ def optimize(
     max_cond: Annotated[
         float | None, typer.Option(help="Exit 3 if cond(H_b) ends above this.")
     ] = None,
+    model: Annotated[str, typer.Option(help="body | payload.")] = "body",
+    payload_frame: Annotated[
+        str | None, typer.Option(help="Frame carrying the payload (default: last joint's).")
+    ] = None,
+    normalize_columns: Annotated[
+        bool, typer.Option(help="Score H_b with unit-norm columns (report keeps plain cond).")
+    ] = False,
+    time_budget: Annotated[
+        float | None, typer.Option(help="Stop the search after this many seconds [s].")
+    ] = None,
+    from_pose: Annotated[
+        str | None,
+        typer.Option(help="Current pose q1,q2,... (limits units): writes approach/retreat."),
+    ] = None,
+    dry_run_scale: Annotated[
+        float | None, typer.Option(help="Also write the trajectory slowed down by this factor.")
+    ] = None,
     json_out: JsonOpt = False,
 ) -> None:
-    """Optimise an excitation trajectory for the robot body model."""
+    """Optimise an excitation trajectory for the robot body or payload model."""
     from excit_cli.optimize import OptimizeRequest, resolve_inputs, run_optimize
     from excit_cli.tlbo import TLBOSettings
 
     started = time.perf_counter()
     with _reported():
-        robot_model, joint_limits = resolve_inputs(robot, urdf, limits)
+        robot_model, joint_limits = resolve_inputs(robot, urdf, limits, model)
         for note in joint_limits.warnings:
             err_console.print(
                 f"[yellow]warning:[/] {escape(note)}", highlight=False, soft_wrap=True
@@ -131,11 +148,17 @@ def optimize(
                 sample_period=sample_period,
                 criterion=criterion,
                 margin=margin,
+                model=model,
+                payload_frame=payload_frame,
+                normalize_columns=normalize_columns,
             ),
             tlbo=TLBOSettings(population, iterations, init_range),
             output_period=output_period,
             cycles=cycles,
             max_cond=max_cond,
+            time_budget=time_budget,
+            from_pose=from_pose,
+            dry_run_scale=dry_run_scale,
         )
         total = population * (1 + 2 * iterations)
         with _progress(total, criterion) as advance:
@@ -200,7 +223,13 @@ def _print_summary(outcome: Any) -> None:
     summary.add_row("cond(H_b)", f"{result.cond:.4f}")
     summary.add_row(f"criterion ({result.criterion})", f"{result.value:.6g}")
     summary.add_row("base parameters", str(problem.base.n_base))
-    summary.add_row("evaluations", str(result.evaluations))
+    summary.add_row(
+        "model",
+        report["model"]
+        + (f" (frame {report['payload_frame']})" if report["payload_frame"] else ""),
+    )
+    stopped = " (time budget reached)" if result.stopped_early else ""
+    summary.add_row("evaluations", f"{result.evaluations}{stopped}")
     summary.add_row(escape("optimisation time [s]"), f"{result.wall_time_s:.3f}")
     summary.add_row(escape("total time [s]"), f"{report['total_time_s']:.3f}")
     summary.add_row("feasible (continuous time)", "yes" if result.feasible else "NO")

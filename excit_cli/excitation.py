@@ -17,14 +17,18 @@ from numpy.typing import NDArray
 from excit_cli.base_params import BaseParameters, select_base_parameters
 from excit_cli.constraints import Margins, MovingBounds, apply_algorithm1, margins
 from excit_cli.criteria import condition_number, get_criterion
-from excit_cli.errors import SettingsError
+from excit_cli.errors import SettingsError, UnknownChoiceError
 from excit_cli.fourier import FourierCoefficients, SampleBasis, whole_count
 from excit_cli.limits import JointLimits
+from excit_cli.payload import PAYLOAD_NAMES, PayloadPlan, payload_frame
 from excit_cli.regressor import DriveModel, ObservationPlan
 from excit_cli.robot import Robot
 from excit_cli.tlbo import TLBOSettings, tlbo
 
 FloatArray = NDArray[np.float64]
+
+
+MODELS = ("body", "payload")
 
 
 @dataclass(frozen=True)
@@ -38,6 +42,10 @@ class ExcitationSettings:
         criterion: 'cond' (J_1), 'logdet' or 'hadamard' (J_2).
         margin: safety margin, a fraction of each bound in [0, 1).
         drives: drive columns of the body model.
+        model: 'body' (base parameters + drives) or 'payload' (10 payload parameters).
+        payload_frame: frame carrying the payload; default the last joint's frame.
+        normalize_columns: score H_b with unit-norm columns (mass, first-moment and inertia
+            columns have different units); the report's ``cond`` stays the plain cond(H_b).
     """
 
     harmonics: int = 4
@@ -46,12 +54,17 @@ class ExcitationSettings:
     criterion: str = "cond"
     margin: float = 0.0
     drives: DriveModel = field(default_factory=DriveModel)
+    model: str = "body"
+    payload_frame: str | None = None
+    normalize_columns: bool = False
 
     def __post_init__(self) -> None:
         if self.harmonics < 1:
             raise SettingsError(f"the number of harmonics must be at least 1, got {self.harmonics}")
         whole_count(self.period, self.sample_period)
         get_criterion(self.criterion)
+        if self.model not in MODELS:
+            raise UnknownChoiceError("model", self.model, MODELS)
         if not 0.0 <= self.margin < 1.0:
             raise SettingsError(
                 f"the safety margin must be a fraction in [0, 1), got {self.margin}"
@@ -73,7 +86,7 @@ class ExcitationProblem:
         base: base-parameter set of the body model for this task.
         times: (N_m,) sample times t_j = j dt, j = 1..N_m [s].
         basis: cos/sin of every harmonic at ``times``.
-        plan: how H_b's columns are filled.
+        plan: fills H_b from the states (an ObservationPlan or a PayloadPlan).
     """
 
     robot: Robot
@@ -83,7 +96,7 @@ class ExcitationProblem:
     base: BaseParameters
     times: FloatArray
     basis: SampleBasis
-    plan: ObservationPlan
+    plan: Callable[[FloatArray, FloatArray, FloatArray], FloatArray]
 
     @property
     def n_moving(self) -> int:
@@ -130,7 +143,16 @@ class ExcitationProblem:
 
     def objective(self, x: FloatArray) -> float:
         """The criterion of H_b for a corrected decision vector."""
-        return get_criterion(self.settings.criterion)(self.observation_matrix(self.decode(x)))
+        return self.score(self.observation_matrix(self.decode(x)))
+
+    def score(self, h: FloatArray) -> float:
+        """The criterion of an observation matrix (columns normalised if asked)."""
+        if self.settings.normalize_columns:
+            norms = np.linalg.norm(h, axis=0)
+            if not np.all(norms > 0):
+                return float("inf")
+            h = h / norms
+        return get_criterion(self.settings.criterion)(h)
 
 
 def build_problem(
@@ -138,12 +160,18 @@ def build_problem(
 ) -> ExcitationProblem:
     """Fix bounds, sample times and the base-parameter set for a task."""
     bounds = MovingBounds.from_limits(limits, settings.margin)
-    base = select_base_parameters(robot, limits, settings.drives)
+    plan: Callable[[FloatArray, FloatArray, FloatArray], FloatArray]
+    if settings.model == "payload":
+        frame = payload_frame(robot, settings.payload_frame)
+        base = BaseParameters(np.arange(10), PAYLOAD_NAMES, np.eye(10), PAYLOAD_NAMES)
+        plan = PayloadPlan(robot, limits.moving, frame)
+    else:
+        base = select_base_parameters(robot, limits, settings.drives)
+        plan = ObservationPlan.build(robot, limits.moving, base.columns, settings.drives)
     times = np.asarray(
         settings.sample_period * np.arange(1, settings.n_samples + 1), dtype=np.float64
     )
     basis = SampleBasis.at(times, 2.0 * np.pi / settings.period, settings.harmonics)
-    plan = ObservationPlan.build(robot, limits.moving, base.columns, settings.drives)
     return ExcitationProblem(robot, limits, settings, bounds, base, times, basis, plan)
 
 
@@ -184,12 +212,26 @@ def solve(
     problem: ExcitationProblem,
     tlbo_settings: TLBOSettings,
     seed: int,
-    should_stop: Callable[[], bool] | None = None,
+    time_budget: float | None = None,
     on_evaluation: Callable[[int, float], None] | None = None,
 ) -> ExcitationResult:
-    """Run TLBO with Algorithm 1 on a problem."""
+    """Run TLBO with Algorithm 1 on a problem.
+
+    Args:
+        time_budget: stop after this many seconds [s] with the best member so far (every
+            member is feasible, so any stop is a valid answer); None runs every iteration.
+    """
+    if time_budget is not None and not time_budget > 0:
+        raise SettingsError(
+            f"the time budget must be a positive number of seconds, got {time_budget}"
+        )
     rng = np.random.default_rng(seed)
     start = time.perf_counter()
+    should_stop: Callable[[], bool] | None = None
+    if time_budget is not None:
+        deadline = start + time_budget
+        should_stop = lambda: time.perf_counter() >= deadline  # noqa: E731
+
     run = tlbo(
         problem.objective,
         problem.correct,
@@ -201,11 +243,8 @@ def solve(
     )
     wall = time.perf_counter() - start
     coeffs = problem.decode(run.x)
-    cond = (
-        run.f
-        if problem.settings.criterion == "cond"
-        else condition_number(problem.observation_matrix(coeffs))
-    )
+    plain = problem.settings.criterion == "cond" and not problem.settings.normalize_columns
+    cond = run.f if plain else condition_number(problem.observation_matrix(coeffs))
     return ExcitationResult(
         coefficients=coeffs,
         criterion=problem.settings.criterion,

@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from excit_cli import __version__
+from excit_cli.constraints import margins
 from excit_cli.errors import ExcitError, SettingsError
 from excit_cli.excitation import (
     ExcitationProblem,
@@ -21,17 +22,20 @@ from excit_cli.excitation import (
 )
 from excit_cli.fourier import whole_count
 from excit_cli.limits import JointLimits, load_limits
+from excit_cli.moves import parse_pose, rest_to_rest, slowed
 from excit_cli.outputs import (
     REPORT_SCHEMA,
     atomic_outputs,
     coefficients_yaml,
     finite_or_none,
     margins_csv,
+    motion_csv,
     prepare_output_dir,
     report_json,
     trajectory_csv,
 )
-from excit_cli.resources import DEFAULT_ROBOT, find_robot
+from excit_cli.payload import PayloadPlan
+from excit_cli.resources import DEFAULT_ROBOT, data_dir, find_robot
 from excit_cli.robot import Robot, load_robot
 from excit_cli.tlbo import TLBOSettings
 from excit_cli.torques import inverse_dynamics
@@ -60,6 +64,10 @@ class OptimizeRequest:
         output_period: row spacing of trajectory.csv [s]; defaults to the sample period.
         cycles: periods written to trajectory.csv.
         max_cond: quality gate on cond(H_b), or None.
+        time_budget: stop the search after this many seconds [s], or None.
+        from_pose: the robot's current pose 'q1,q2,...' (limits file units): writes
+            approach.csv and retreat.csv.
+        dry_run_scale: also write the trajectory slowed down by this factor (>= 1).
     """
 
     robot: str | None = None
@@ -72,6 +80,9 @@ class OptimizeRequest:
     output_period: float | None = None
     cycles: int = 1
     max_cond: float | None = None
+    time_budget: float | None = None
+    from_pose: str | None = None
+    dry_run_scale: float | None = None
 
 
 @dataclass(frozen=True)
@@ -94,12 +105,15 @@ class OptimizeOutcome:
 
 
 def resolve_inputs(
-    robot_name: str | None, urdf: Path | None, limits: Path | None
+    robot_name: str | None, urdf: Path | None, limits: Path | None, model: str = "body"
 ) -> tuple[Robot, JointLimits]:
     """Load the robot and its limits from ``--robot`` / ``--urdf`` / ``--limits``.
 
+    Without ``--limits`` a shipped robot uses ``configs/NAME_body.yaml`` (or
+    ``NAME_payload.yaml`` for the payload model).
+
     Raises:
-        ExcitError: ``--urdf`` without ``--limits``, or a robot without a body config.
+        ExcitError: ``--urdf`` without ``--limits``, or a robot without such a config.
     """
     if urdf is not None:
         if limits is None:
@@ -113,9 +127,13 @@ def resolve_inputs(
         assert entry.urdf is not None  # find_robot guarantees it
         robot = load_robot(entry.urdf)
         if limits is None:
-            if entry.body_config is None:
-                raise ExcitError(f"robot '{entry.name}' ships no body config; pass --limits")
-            limits = entry.body_config
+            config = entry.body_config
+            if model == "payload":
+                config = data_dir("configs") / f"{entry.name}_payload.yaml"
+                config = config if config.is_file() else None
+            if config is None:
+                raise ExcitError(f"robot '{entry.name}' ships no {model} config; pass --limits")
+            limits = config
     return robot, load_limits(limits, robot)
 
 
@@ -154,7 +172,12 @@ def _optimize_into(
 ) -> OptimizeOutcome:
     settings = request.settings
     problem = build_problem(robot, limits, settings)
-    result = solve(problem, request.tlbo, request.seed, on_evaluation=on_evaluation)
+    from_pose = parse_pose(request.from_pose, limits) if request.from_pose else None
+    if from_pose is not None:  # a pose outside the limits fails here, before the search
+        rest_to_rest(from_pose, from_pose, limits)
+    if request.dry_run_scale is not None:
+        slowed(problem.decode(np.zeros(problem.n_vars)), request.dry_run_scale, output_period)
+    result = solve(problem, request.tlbo, request.seed, request.time_budget, on_evaluation)
     if not result.feasible:  # Algorithm 1 guarantees feasibility: this is a bug, write nothing
         raise RuntimeError(
             "internal error: the optimised trajectory violates a bound: "
@@ -165,20 +188,42 @@ def _optimize_into(
     from excit_cli.plots import plot_convergence, plot_trajectory
 
     report = build_report(request, robot, limits, problem, result, output_period)
+    coeffs = result.coefficients
+    files = list(OUTPUT_FILES)
     with atomic_outputs(out) as stage:
-        coeffs = result.coefficients
         (stage / "trajectory.csv").write_text(
             trajectory_csv(coeffs, robot.joint_names, output_period, request.cycles)
         )
         (stage / "coefficients.yaml").write_text(coefficients_yaml(coeffs, limits))
         (stage / "margins.csv").write_text(margins_csv(result.margins, limits))
+        if from_pose is not None:
+            start_pose = coeffs.position()(0.0)
+            approach = rest_to_rest(from_pose, start_pose, limits, output_period)
+            retreat = rest_to_rest(start_pose, from_pose, limits, output_period)
+            for name, move in (("approach.csv", approach), ("retreat.csv", retreat)):
+                (stage / name).write_text(
+                    motion_csv(*move.samples(output_period), robot.joint_names)
+                )
+                files.append(name)
+            report["approach"] = {"duration_s": approach.duration, "from_pose": list(from_pose)}
+        if request.dry_run_scale is not None:
+            slow = slowed(coeffs, request.dry_run_scale, output_period)
+            slow_margins = margins(slow, limits)
+            (stage / "dry_run.csv").write_text(
+                trajectory_csv(slow, robot.joint_names, output_period, 1)
+            )
+            (stage / "dry_run_margins.csv").write_text(margins_csv(slow_margins, limits))
+            files += ["dry_run.csv", "dry_run_margins.csv"]
+            report["dry_run"] = {
+                "scale": request.dry_run_scale,
+                "period_s": slow.period,
+                "feasible": slow_margins.feasible,
+            }
         plot_trajectory(coeffs, limits, stage / "trajectory.png")
         plot_convergence(result.history, result.criterion, stage / "convergence.png")
         report["total_time_s"] = time.perf_counter() - started
         (stage / "report.json").write_text(report_json(report))
-    return OptimizeOutcome(
-        result, problem, report, tuple(out / f for f in OUTPUT_FILES), gate_failed
-    )
+    return OptimizeOutcome(result, problem, report, tuple(out / f for f in files), gate_failed)
 
 
 def build_report(
@@ -214,8 +259,8 @@ def build_report(
             "output_period": output_period,
             "cycles": request.cycles,
             "max_cond": request.max_cond,
+            "time_budget": request.time_budget,
             "n_samples": request.settings.n_samples,
-            "model": "body",
         }
     )
     return {
@@ -230,6 +275,10 @@ def build_report(
         "settings": settings,
         "cond": finite_or_none(result.cond),
         "criterion": {"name": result.criterion, "value": finite_or_none(result.value)},
+        "model": request.settings.model,
+        "payload_frame": (
+            problem.plan.frame.name if isinstance(problem.plan, PayloadPlan) else None
+        ),
         "n_base": problem.base.n_base,
         "base_parameters": list(problem.base.names),
         "evaluations": result.evaluations,

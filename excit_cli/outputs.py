@@ -75,7 +75,13 @@ def trajectory_csv(
     coeffs: FourierCoefficients, joint_names: tuple[str, ...], output_period: float, cycles: int
 ) -> str:
     """CSV text: header t, then q_<joint>, qd_<joint>, qdd_<joint> per joint; SI, %.17g."""
-    t, q, qd, qdd = trajectory_rows(coeffs, output_period, cycles)
+    return motion_csv(*trajectory_rows(coeffs, output_period, cycles), joint_names)
+
+
+def motion_csv(
+    t: FloatArray, q: FloatArray, qd: FloatArray, qdd: FloatArray, joint_names: tuple[str, ...]
+) -> str:
+    """Rows of a motion (q, qd, qdd each (n_joints, rows)) in the trajectory.csv format."""
     header = ["t"] + [f"{p}_{j}" for j in joint_names for p in ("q", "qd", "qdd")]
     columns = [t]
     for k in range(len(joint_names)):

@@ -80,8 +80,8 @@ def tlbo(
         n_vars: length of the decision vector.
         settings: population, iterations, init range.
         rng: the only source of randomness.
-        should_stop: polled after every evaluation once the initial class is evaluated; True
-            ends the run with the best member so far (every member is feasible).
+        should_stop: polled after every evaluation; True ends the run with the best member
+            evaluated so far (every member is feasible, so any stop is a valid answer).
         on_evaluation: called with (evaluations so far, best value so far).
     """
     n_pop = settings.population
@@ -97,15 +97,23 @@ def tlbo(
             on_evaluation(count, best)
         return value
 
-    # Step 1: initialisation, every member corrected before evaluation.
-    init = rng.uniform(-settings.init_range, settings.init_range, size=(n_pop, n_vars))
-    pop = np.array([correct(x) for x in init])
-    fit = np.array([evaluate(x) for x in pop])
-    history = [float(fit.min())]
-    stopped = False
-
     def stop() -> bool:
         return should_stop is not None and should_stop()
+
+    # Step 1: initialisation, every member corrected before evaluation.
+    init = rng.uniform(-settings.init_range, settings.init_range, size=(n_pop, n_vars))
+    pop = np.empty_like(init)
+    fit = np.full(n_pop, np.inf)
+    for d in range(n_pop):
+        pop[d] = correct(init[d])
+        fit[d] = evaluate(pop[d])
+        if stop():  # the budget can end even the first class: best so far
+            i_best = int(np.argmin(fit[: d + 1]))
+            return TLBOResult(
+                pop[i_best].copy(), float(fit[i_best]), np.array([fit[i_best]]), count, True
+            )
+    history = [float(fit.min())]
+    stopped = False
 
     for _ in range(settings.iterations):
         # Step 2: teacher phase (eq. 33-36).

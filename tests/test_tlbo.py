@@ -56,18 +56,29 @@ def test_same_seed_same_result_different_seed_different_result():
 
 
 def test_a_stop_request_returns_the_best_member_so_far():
-    """should_stop ends the run early with a valid best member."""
-    calls = []
-    result = tlbo(
-        _sphere,
-        lambda x: x,
-        3,
-        TLBOSettings(4, 50),
-        np.random.default_rng(5),
-        should_stop=lambda: calls.append(1) or len(calls) >= 3,
-    )
-    assert result.stopped_early and result.evaluations == 4 + 3
-    assert result.f == min(result.history)
+    """should_stop ends the run early with the best member evaluated, even mid-class."""
+    for polls in (3, 9):
+        seen: list[float] = []
+        calls: list[int] = []
+
+        def objective(x, seen=seen):
+            seen.append(_sphere(x))
+            return seen[-1]
+
+        def stop(calls=calls, polls=polls):
+            calls.append(1)
+            return len(calls) >= polls
+
+        result = tlbo(
+            objective,
+            lambda x: x,
+            3,
+            TLBOSettings(6, 50),
+            np.random.default_rng(5),
+            should_stop=stop,
+        )
+        assert result.stopped_early and result.evaluations == polls
+        assert result.f == min(seen) == _sphere(result.x)
 
 
 @pytest.mark.parametrize(

@@ -1,0 +1,143 @@
+"""Benchmarks (``make bench``): speed of the objective and of whole runs, and seed studies.
+
+Speed is measured here, never in the test suite. Every figure is the median of repeated runs
+in one process, next to a baseline measured in the same process: the straightforward
+evaluation (pinocchio's regressor once per sample into the full standard regressor, rows and
+base columns sliced out, cond from a Householder QR), so the ratio is read off one run.
+
+    python -m excit_cli.bench            # speed table (co605 body model)
+    python -m excit_cli.bench study 20   # 20 seeded runs at the paper's settings
+"""
+
+from __future__ import annotations
+
+import platform
+import statistics
+import sys
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from excit_cli.criteria import condition_number_qr
+from excit_cli.excitation import ExcitationProblem, ExcitationSettings, build_problem, solve
+from excit_cli.limits import load_limits
+from excit_cli.regressor import body_regressor, inertial_regressor
+from excit_cli.resources import find_robot
+from excit_cli.robot import load_robot
+from excit_cli.tlbo import TLBOSettings
+
+
+def straightforward_objective(problem: ExcitationProblem, x: np.ndarray) -> float:
+    """The baseline: per-sample pinocchio into the full regressor, slice, QR cond."""
+    coeffs = problem.decode(x)
+    q, qd, qdd = coeffs.evaluate(problem.times)
+    full = body_regressor(problem.robot, q.T, qd.T, qdd.T, problem.settings.drives)
+    h = full[:, problem.limits.moving, :][:, :, problem.base.columns]
+    return condition_number_qr(h.reshape(-1, problem.base.n_base))
+
+
+def _median_time(func: Callable[[], Any], repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        func()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def _problem(robot_name: str, settings: ExcitationSettings) -> ExcitationProblem:
+    entry = find_robot(robot_name)
+    assert entry.urdf is not None and entry.body_config is not None
+    robot = load_robot(entry.urdf)
+    return build_problem(robot, load_limits(entry.body_config, robot), settings)
+
+
+def speed(repeats: int = 5) -> None:
+    """Print the speed table for the co605 body model."""
+    from excit_cli.batched import BatchedRegressor
+
+    problem = _problem("co605", ExcitationSettings())
+    rng = np.random.default_rng(0)
+    xs = [problem.correct(rng.uniform(-3, 3, problem.n_vars)) for _ in range(20)]
+    for x in xs[:2]:  # warm-up
+        problem.objective(x)
+        straightforward_objective(problem, x)
+    values = [problem.objective(x) for x in xs]
+    baseline_values = [straightforward_objective(problem, x) for x in xs]
+    worst = max(abs(a / b - 1.0) for a, b in zip(values, baseline_values, strict=True))
+
+    def per_eval(func: Callable[[np.ndarray], Any]) -> float:
+        return _median_time(lambda: [func(x) for x in xs], repeats) / len(xs)
+
+    base_eval = per_eval(lambda x: straightforward_objective(problem, x))
+    fast_eval = per_eval(problem.objective)
+    correct = per_eval(problem.correct)
+    q, qd, qdd = problem.decode(xs[0]).evaluate(problem.times)
+    states = (q.T, qd.T, qdd.T)
+    batched = BatchedRegressor.from_robot(problem.robot)
+    t_pin = _median_time(lambda: inertial_regressor(problem.robot, *states), 3 * repeats)
+    t_batched = _median_time(lambda: batched(*states), 3 * repeats)
+    run_default = _median_time(lambda: solve(problem, TLBOSettings(15, 10), seed=0), repeats)
+    run_single = _median_time(lambda: solve(problem, TLBOSettings(2, 1), seed=0), repeats)
+
+    rows_h = problem.n_moving * len(problem.times)
+    print(
+        f"machine: {platform.machine()}, {platform.processor() or 'cpu'}, "
+        f"python {platform.python_version()}, numpy {np.__version__}; median of {repeats}"
+    )
+    print(f"co605 body model: H_b {rows_h} x {problem.base.n_base}, 315 evaluations per run")
+    print(f"{'item':<52}{'time':>12}")
+    table = [
+        ("objective, straightforward (per-sample pinocchio, QR)", base_eval),
+        ("objective, excit (H_b plan, Gram cond + QR fallback)", fast_eval),
+        ("Algorithm 1 per candidate", correct),
+        ("evaluation = Algorithm 1 + objective, straightforward", correct + base_eval),
+        ("evaluation = Algorithm 1 + objective, excit", correct + fast_eval),
+        ("regressor only, pinocchio per sample (750 states)", t_pin),
+        ("regressor only, batched numpy (750 states)", t_batched),
+        ("full default run (N_pop 15, N_iter 10)", run_default),
+        ("single-step run (N_pop 2, N_iter 1)", run_single),
+    ]
+    for name, value in table:
+        print(f"{name:<52}{value * 1e3:>9.2f} ms")
+    print(
+        f"ratio objective straightforward / excit: {base_eval / fast_eval:.2f}x; "
+        f"evaluation: {(correct + base_eval) / (correct + fast_eval):.2f}x"
+    )
+    print(f"largest relative cond difference between the two objectives: {worst:.1e}")
+
+
+def study(runs: int = 20, population: int = 15, iterations: int = 10) -> None:
+    """Seeded runs on co605 (Table I): feasibility and cond statistics."""
+    problem = _problem("co605", ExcitationSettings())
+    conds, walls, feasible = [], [], 0
+    for seed in range(runs):
+        result = solve(problem, TLBOSettings(population, iterations), seed=seed)
+        conds.append(result.cond)
+        walls.append(result.wall_time_s)
+        feasible += result.feasible
+        print(
+            f"seed {seed:3d}: cond {result.cond:8.3f}  feasible {result.feasible}  "
+            f"wall {result.wall_time_s:6.3f} s",
+            flush=True,
+        )
+    c = np.array(conds)
+    print(
+        f"co605 N_pop {population} N_iter {iterations}, {runs} seeds: feasible {feasible}/{runs}; "
+        f"cond median {np.median(c):.2f} min {c.min():.2f} max {c.max():.2f} "
+        f"mean {c.mean():.2f}; wall_time_s median {np.median(walls):.3f} max {max(walls):.3f}"
+    )
+
+
+def main(argv: list[str]) -> None:
+    if argv[:1] == ["study"]:
+        args = [int(a) for a in argv[1:]]
+        study(*args)
+    else:
+        speed()
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
