@@ -5,8 +5,9 @@ in one process, next to a baseline measured in the same process: the straightfor
 evaluation (pinocchio's regressor once per sample into the full standard regressor, rows and
 base columns sliced out, cond from a Householder QR), so the ratio is read off one run.
 
-    python -m excit_cli.bench            # speed table (co605 body model)
-    python -m excit_cli.bench study 20   # 20 seeded runs at the paper's settings
+    python -m excit_cli.bench                          # speed tables (co605 body, payload)
+    python -m excit_cli.bench study --runs 20          # Table XI setting, body model
+    python -m excit_cli.bench study --model payload    # Table XIV setting (N_pop 6, N_iter 2)
 """
 
 from __future__ import annotations
@@ -47,18 +48,63 @@ def _median_time(func: Callable[[], Any], repeats: int) -> float:
     return statistics.median(times)
 
 
-def _problem(robot_name: str, settings: ExcitationSettings) -> ExcitationProblem:
-    entry = find_robot(robot_name)
-    assert entry.urdf is not None and entry.body_config is not None
-    robot = load_robot(entry.urdf)
-    return build_problem(robot, load_limits(entry.body_config, robot), settings)
+def _problem(settings: ExcitationSettings) -> ExcitationProblem:
+    from excit_cli.optimize import resolve_inputs
+
+    robot, limits = resolve_inputs("co605", None, None, settings.model)
+    return build_problem(robot, limits, settings)
 
 
 def speed(repeats: int = 5) -> None:
-    """Print the speed table for the co605 body model."""
+    """Print the speed tables for the co605 body and payload models."""
+    print(f"machine: {platform.machine()}, {platform.processor() or 'cpu'}, "
+          f"python {platform.python_version()}, numpy {np.__version__}; median of {repeats}")
+    _speed_body(repeats)
+    _speed_payload(repeats)
+
+
+def _speed_payload(repeats: int) -> None:
+    from excit_cli.payload import PayloadPlan
+
+    problem = _problem(ExcitationSettings(model="payload"))
+    assert isinstance(problem.plan, PayloadPlan)
+    plan = problem.plan
+    rng = np.random.default_rng(0)
+    xs = [problem.correct(rng.uniform(-3, 3, problem.n_vars)) for _ in range(20)]
+
+    def baseline(x: np.ndarray) -> float:
+        coeffs = problem.decode(x)
+        q, qd, qdd = coeffs.evaluate(problem.times)
+        full = body_regressor(problem.robot, q.T, qd.T, qdd.T, problem.settings.drives)
+        j = plan.frame.joint
+        width = problem.settings.drives.per_joint()
+        y = full[:, plan.rows][:, :, width * j : width * j + 10] @ plan.frame.transform
+        return condition_number_qr(y.reshape(-1, 10))
+
+    def per_eval(func: Callable[[np.ndarray], Any]) -> float:
+        return _median_time(lambda: [func(x) for x in xs], repeats) / len(xs)
+
+    base_eval = per_eval(baseline)
+    fast_eval = per_eval(problem.objective)
+    correct = per_eval(problem.correct)
+    run = _median_time(lambda: solve(problem, TLBOSettings(6, 2), seed=0), repeats)
+    print(f"co605 payload model (Table XIII): H_b {plan.rows.size * len(problem.times)} x 10, "
+          "30 evaluations per run (N_pop 6, N_iter 2)")
+    for name, value in (
+        ("objective, straightforward (per-sample pinocchio, QR)", base_eval),
+        ("objective, excit", fast_eval),
+        ("Algorithm 1 per candidate", correct),
+        ("full run (wall_time_s)", run),
+    ):
+        print(f"{name:<52}{value * 1e3:>9.2f} ms")
+    print(f"ratio evaluation straightforward / excit: "
+          f"{(correct + base_eval) / (correct + fast_eval):.2f}x")
+
+
+def _speed_body(repeats: int) -> None:
     from excit_cli.batched import BatchedRegressor
 
-    problem = _problem("co605", ExcitationSettings())
+    problem = _problem(ExcitationSettings())
     rng = np.random.default_rng(0)
     xs = [problem.correct(rng.uniform(-3, 3, problem.n_vars)) for _ in range(20)]
     for x in xs[:2]:  # warm-up
@@ -83,10 +129,6 @@ def speed(repeats: int = 5) -> None:
     run_single = _median_time(lambda: solve(problem, TLBOSettings(2, 1), seed=0), repeats)
 
     rows_h = problem.n_moving * len(problem.times)
-    print(
-        f"machine: {platform.machine()}, {platform.processor() or 'cpu'}, "
-        f"python {platform.python_version()}, numpy {np.__version__}; median of {repeats}"
-    )
     print(f"co605 body model: H_b {rows_h} x {problem.base.n_base}, 315 evaluations per run")
     print(f"{'item':<52}{'time':>12}")
     table = [
@@ -109,9 +151,9 @@ def speed(repeats: int = 5) -> None:
     print(f"largest relative cond difference between the two objectives: {worst:.1e}")
 
 
-def study(runs: int = 20, population: int = 15, iterations: int = 10) -> None:
-    """Seeded runs on co605 (Table I): feasibility and cond statistics."""
-    problem = _problem("co605", ExcitationSettings())
+def study(runs: int, population: int, iterations: int, model: str) -> None:
+    """Seeded runs on co605 (Table I or XIII): feasibility and cond statistics."""
+    problem = _problem(ExcitationSettings(model=model))
     conds, walls, feasible = [], [], 0
     for seed in range(runs):
         result = solve(problem, TLBOSettings(population, iterations), seed=seed)
@@ -125,16 +167,26 @@ def study(runs: int = 20, population: int = 15, iterations: int = 10) -> None:
         )
     c = np.array(conds)
     print(
-        f"co605 N_pop {population} N_iter {iterations}, {runs} seeds: feasible {feasible}/{runs}; "
-        f"cond median {np.median(c):.2f} min {c.min():.2f} max {c.max():.2f} "
+        f"co605 {model} N_pop {population} N_iter {iterations}, {runs} seeds: feasible "
+        f"{feasible}/{runs}; cond median {np.median(c):.2f} min {c.min():.2f} max {c.max():.2f} "
         f"mean {c.mean():.2f}; wall_time_s median {np.median(walls):.3f} max {max(walls):.3f}"
     )
 
 
 def main(argv: list[str]) -> None:
-    if argv[:1] == ["study"]:
-        args = [int(a) for a in argv[1:]]
-        study(*args)
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="python -m excit_cli.bench")
+    sub = parser.add_subparsers(dest="command")
+    study_args = sub.add_parser("study", help="seeded runs: feasibility and cond statistics")
+    study_args.add_argument("--runs", type=int, default=20)
+    study_args.add_argument("--model", choices=("body", "payload"), default="body")
+    study_args.add_argument("--population", type=int)
+    study_args.add_argument("--iterations", type=int)
+    args = parser.parse_args(argv)
+    if args.command == "study":
+        paper = (15, 10) if args.model == "body" else (6, 2)
+        study(args.runs, args.population or paper[0], args.iterations or paper[1], args.model)
     else:
         speed()
 
