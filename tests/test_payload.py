@@ -230,3 +230,23 @@ def test_dry_run_is_the_same_path_slower_with_its_own_margins(tmp_path):
     (tmp_path / "slow").mkdir()
     (tmp_path / "slow" / "margins.csv").write_text((tmp_path / "dry_run_margins.csv").read_text())
     _margins_non_negative(tmp_path / "slow")
+
+
+def test_column_normalised_score_keeps_the_plain_cond_in_the_report(tmp_path):
+    """--normalize-columns scores unit-norm columns; report's cond is plain cond(H_b)."""
+    from excit_cli.criteria import condition_number
+    from excit_cli.excitation import ExcitationSettings, build_problem, solve
+    from excit_cli.tlbo import TLBOSettings
+
+    robot, _ = robot_and_limits("co605")
+    from excit_cli.optimize import resolve_inputs
+
+    robot, limits = resolve_inputs("co605", None, None, "payload")
+    problem = build_problem(
+        robot, limits, ExcitationSettings(model="payload", normalize_columns=True)
+    )
+    result = solve(problem, TLBOSettings(4, 1), seed=3)
+    h = problem.observation_matrix(result.coefficients)
+    assert result.cond == pytest.approx(condition_number(h), rel=1e-12)
+    assert result.value == pytest.approx(condition_number(h / np.linalg.norm(h, axis=0)), rel=1e-12)
+    assert result.value != pytest.approx(result.cond, rel=1e-3)
