@@ -73,3 +73,11 @@ class ShapeError(ExcitError):
 
 class OutputError(ExcitError):
     """An output directory or file cannot be written."""
+
+
+class LogError(ExcitError):
+    """A logged-data file cannot be used for identification."""
+
+    def __init__(self, path: object, message: str) -> None:
+        super().__init__(f"{path}: {message}")
+        self.path = path
