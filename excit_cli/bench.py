@@ -23,10 +23,7 @@ import numpy as np
 
 from excit_cli.criteria import condition_number_qr
 from excit_cli.excitation import ExcitationProblem, ExcitationSettings, build_problem, solve
-from excit_cli.limits import load_limits
 from excit_cli.regressor import body_regressor, inertial_regressor
-from excit_cli.resources import find_robot
-from excit_cli.robot import load_robot
 from excit_cli.tlbo import TLBOSettings
 
 
@@ -57,8 +54,10 @@ def _problem(settings: ExcitationSettings) -> ExcitationProblem:
 
 def speed(repeats: int = 5) -> None:
     """Print the speed tables for the co605 body and payload models."""
-    print(f"machine: {platform.machine()}, {platform.processor() or 'cpu'}, "
-          f"python {platform.python_version()}, numpy {np.__version__}; median of {repeats}")
+    print(
+        f"machine: {platform.machine()}, {platform.processor() or 'cpu'}, "
+        f"python {platform.python_version()}, numpy {np.__version__}; median of {repeats}"
+    )
     _speed_body(repeats)
     _speed_payload(repeats)
 
@@ -88,8 +87,10 @@ def _speed_payload(repeats: int) -> None:
     fast_eval = per_eval(problem.objective)
     correct = per_eval(problem.correct)
     run = _median_time(lambda: solve(problem, TLBOSettings(6, 2), seed=0), repeats)
-    print(f"co605 payload model (Table XIII): H_b {plan.rows.size * len(problem.times)} x 10, "
-          "30 evaluations per run (N_pop 6, N_iter 2)")
+    print(
+        f"co605 payload model (Table XIII): H_b {plan.rows.size * len(problem.times)} x 10, "
+        "30 evaluations per run (N_pop 6, N_iter 2)"
+    )
     for name, value in (
         ("objective, straightforward (per-sample pinocchio, QR)", base_eval),
         ("objective, excit", fast_eval),
@@ -97,8 +98,10 @@ def _speed_payload(repeats: int) -> None:
         ("full run (wall_time_s)", run),
     ):
         print(f"{name:<52}{value * 1e3:>9.2f} ms")
-    print(f"ratio evaluation straightforward / excit: "
-          f"{(correct + base_eval) / (correct + fast_eval):.2f}x")
+    print(
+        f"ratio evaluation straightforward / excit: "
+        f"{(correct + base_eval) / (correct + fast_eval):.2f}x"
+    )
 
 
 def _speed_body(repeats: int) -> None:

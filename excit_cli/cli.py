@@ -238,6 +238,239 @@ def _print_summary(outcome: Any) -> None:
     out_console.print(summary)
 
 
+def _floats(text: str | None, count: int, option: str) -> list[float] | None:
+    from excit_cli.errors import SettingsError
+
+    if text is None:
+        return None
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != count:
+        raise SettingsError(f"{option}: expected {count} comma-separated numbers, got '{text}'")
+    return values
+
+
+@app.command()
+def simulate(
+    coefficients: Annotated[
+        Path, typer.Option("--coefficients", help="coefficients.yaml of the trajectory run.")
+    ],
+    out: Annotated[Path, typer.Option("--out", help="Log CSV to write.", dir_okay=False)],
+    robot: RobotOpt = None,
+    urdf: UrdfOpt = None,
+    drives: Annotated[
+        Path | None,
+        typer.Option(help="Drives YAML (rotor inertia, friction); default: the robot's own."),
+    ] = None,
+    rate: Annotated[float, typer.Option(help="Controller sample rate [Hz].")] = 1000.0,
+    periods: Annotated[int, typer.Option(help="Whole periods logged.")] = 5,
+    position_noise: Annotated[float, typer.Option(help="Position noise std [rad or m].")] = 0.0,
+    torque_noise: Annotated[
+        float, typer.Option(help="Torque noise std, a fraction of each joint's RMS torque.")
+    ] = 0.0,
+    payload_mass: Annotated[float | None, typer.Option(help="Payload mass [kg].")] = None,
+    payload_com: Annotated[
+        str | None, typer.Option(help="Payload centre of mass x,y,z [m] in its frame.")
+    ] = None,
+    payload_inertia: Annotated[
+        str | None, typer.Option(help="Payload inertia about its com ixx,ixy,ixz,iyy,iyz,izz.")
+    ] = None,
+    payload_frame: Annotated[
+        str | None, typer.Option(help="Frame carrying the payload (default: last joint's).")
+    ] = None,
+    derivatives: Annotated[bool, typer.Option(help="Also log qd and qdd.")] = False,
+    seed: SeedOpt = 0,
+) -> None:
+    """Write a synthetic robot log (RNEA + drives + noise) for a trajectory."""
+    import numpy as np
+
+    from excit_cli.drives import DriveValues, load_drives
+    from excit_cli.outputs import read_coefficients
+    from excit_cli.resources import data_dir
+    from excit_cli.robot import load_robot
+    from excit_cli.simulate import Payload, SimulationSettings, run_simulate
+
+    with _reported():
+        if urdf is not None:
+            robot_model = load_robot(urdf)
+            shipped = None
+        else:
+            from excit_cli.resources import find_robot
+
+            entry = find_robot(robot or DEFAULT_ROBOT)
+            assert entry.urdf is not None
+            robot_model = load_robot(entry.urdf)
+            shipped = data_dir("robots") / f"{entry.name}.drives.yaml"
+        drives_path = drives or (shipped if shipped is not None and shipped.is_file() else None)
+        values = (
+            load_drives(drives_path, robot_model.joint_names)
+            if drives_path
+            else DriveValues.zeros(robot_model.n_joints)
+        )
+        coeffs = read_coefficients(coefficients, robot_model.joint_names)
+        payload = None
+        if payload_mass is not None:
+            com = _floats(payload_com or "0,0,0", 3, "--payload-com")
+            inertia = _floats(payload_inertia or "0,0,0,0,0,0", 6, "--payload-inertia")
+            assert com is not None and inertia is not None
+            ixx, ixy, ixz, iyy, iyz, izz = inertia
+            payload = Payload(
+                payload_mass,
+                np.array(com),
+                np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]),
+                payload_frame,
+            )
+        settings = SimulationSettings(rate, periods, position_noise, torque_noise, seed)
+        log = run_simulate(robot_model, coeffs, values, settings, out, payload, derivatives)
+    err_console.print(
+        f"wrote {out}: {len(log.t)} samples at {rate:g} Hz, {periods} periods; torque noise std "
+        + ", ".join(f"{s:.3g}" for s in log.tau_noise_std)
+        + " [N m]",
+        highlight=False,
+    )
+
+
+@app.command()
+def identify(
+    logs: Annotated[list[Path], typer.Argument(help="Log CSV file(s) of the excitation.")],
+    robot: RobotOpt = None,
+    urdf: UrdfOpt = None,
+    model: Annotated[str, typer.Option(help="body | payload.")] = "body",
+    coefficients: Annotated[
+        Path | None, typer.Option(help="coefficients.yaml of the run (period, harmonics).")
+    ] = None,
+    period: Annotated[float | None, typer.Option(help="Trajectory period T_f [s].")] = None,
+    harmonics: Annotated[int, typer.Option(help="Harmonics kept with --period.")] = 4,
+    non_periodic: Annotated[bool, typer.Option(help="Butterworth + differences.")] = False,
+    cutoff: Annotated[float, typer.Option(help="Low-pass cutoff for --non-periodic [Hz].")] = 10.0,
+    validate: Annotated[
+        Path | None, typer.Option(help="A log of another trajectory for eps_r.")
+    ] = None,
+    unloaded_log: Annotated[
+        list[Path] | None, typer.Option(help="Same trajectory without the payload.")
+    ] = None,
+    body_parameters: Annotated[
+        Path | None, typer.Option(help="parameters.yaml of a body identification.")
+    ] = None,
+    drives: Annotated[
+        Path | None, typer.Option(help="Drives YAML for the prior / body model.")
+    ] = None,
+    payload_frame: Annotated[str | None, typer.Option(help="Frame carrying the payload.")] = None,
+    estimator: Annotated[str, typer.Option(help="lmi | ols | wls.")] = "lmi",
+    out: OutOpt = Path("excit-identify"),
+    units: Annotated[str, typer.Option(help="Log position units: rad | deg.")] = "rad",
+    columns: Annotated[
+        str | None, typer.Option(help="Column mapping t=time,q_joint1=pos1,... (or indices).")
+    ] = None,
+    torque_scale: Annotated[
+        str | None, typer.Option(help="Per-joint gains k1,k2,... (tau = k * logged value).")
+    ] = None,
+    start: Annotated[float | None, typer.Option(help="Use the log from this time [s].")] = None,
+    end: Annotated[float | None, typer.Option(help="Use the log up to this time [s].")] = None,
+    json_out: JsonOpt = False,
+) -> None:
+    """Identify body or payload parameters from logged joint data."""
+    from excit_cli.identification import IdentifyRequest, run_identify
+
+    request = IdentifyRequest(
+        logs=tuple(logs),
+        robot=robot,
+        urdf=urdf,
+        model=model,
+        coefficients=coefficients,
+        period=period,
+        harmonics=harmonics,
+        non_periodic=non_periodic,
+        cutoff=cutoff,
+        validate=validate,
+        unloaded_logs=tuple(unloaded_log or ()),
+        body_parameters=body_parameters,
+        drives=drives,
+        payload_frame=payload_frame,
+        estimator=estimator,
+        out=out,
+        units=units,
+        columns=columns,
+        torque_scale=torque_scale,
+        start=start,
+        end=end,
+    )
+    with _reported():
+        outcome = run_identify(request)
+    if json_out:
+        sys.stdout.write(json.dumps(outcome.report, indent=2) + "\n")
+    else:
+        _print_identification(outcome)
+
+
+def _print_identification(outcome: Any) -> None:
+    report = outcome.report
+    if outcome.payload is not None:
+        pay = outcome.payload
+        std = pay.summary_std()
+        table = Table(title=f"Payload in frame {pay.frame.name} ({pay.method})")
+        for col in ("parameter", "value", "std", "%sigma"):
+            table.add_column(col, justify="right")
+        table.add_row(
+            "mass [kg]",
+            f"{pay.mass:.4f}",
+            f"{std['mass'][0]:.2g}",
+            f"{100 * std['mass'][0] / abs(pay.mass):.2f}",
+        )
+        for axis, c, s in zip("xyz", pay.com, std["com"], strict=True):
+            table.add_row(
+                escape(f"com {axis} [mm]"),
+                f"{1e3 * c:.2f}",
+                f"{1e3 * s:.2g}",
+                f"{100 * s / abs(c):.2f}" if c else "-",
+            )
+        ic = pay.inertia_com
+        for (name, value), s in zip(
+            (
+                ("ixx", ic[0, 0]),
+                ("ixy", ic[0, 1]),
+                ("ixz", ic[0, 2]),
+                ("iyy", ic[1, 1]),
+                ("iyz", ic[1, 2]),
+                ("izz", ic[2, 2]),
+            ),
+            std["inertia"],
+            strict=True,
+        ):
+            table.add_row(
+                escape(f"{name} [kg m^2]"),
+                f"{value:.5f}",
+                f"{s:.2g}",
+                f"{100 * s / abs(value):.1f}" if value else "-",
+            )
+        out_console.print(table)
+    else:
+        fit = outcome.body.fit
+        table = Table(title=f"Base parameters ({fit.estimator}), SI")
+        for col in ("parameter", "value", "%sigma"):
+            table.add_column(col, justify="right")
+        for name, value, rel in zip(fit.names, fit.values, fit.rel_std_percent, strict=True):
+            table.add_row(name, f"{value:.5g}", f"{rel:.2f}")
+        out_console.print(table)
+    summary = Table(show_header=False, box=None)
+    summary.add_row(
+        "estimator",
+        f"{report['estimator']} ({report['solver']['status']}, "
+        f"{report['solver']['solve_time_s']:.3f} s)",
+    )
+    summary.add_row("cond of the data's H_b", f"{report['cond']:.4g}")
+    if report.get("eps_r") is not None:
+        summary.add_row("eps_r (identification data)", f"{100 * report['eps_r']:.2f} %")
+    if "validation" in report:
+        summary.add_row("eps_r (validation)", f"{100 * report['validation']['eps_r']:.2f} %")
+    if "physically_consistent" in report:
+        summary.add_row("physically consistent", "yes" if report["physically_consistent"] else "NO")
+    summary.add_row("written to", str(outcome.files[0].parent))
+    out_console.print(summary)
+
+
 @app.command()
 def robots(json_out: JsonOpt = False) -> None:
     """List the robots --robot can name."""

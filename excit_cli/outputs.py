@@ -213,3 +213,54 @@ def _json_default(value: Any) -> Any:
 def finite_or_none(value: float) -> float | None:
     """JSON has no inf or NaN."""
     return float(value) if np.isfinite(value) else None
+
+
+def read_coefficients(path: Path, joint_names: tuple[str, ...]) -> FourierCoefficients:
+    """Read a coefficients.yaml for a robot with these joints (in this order).
+
+    Joints given as ``{fixed: value}`` get a = b = 0 and q0 = value.
+
+    Raises:
+        ConfigError: malformed file, wrong schema, missing or unknown joints, bad shapes.
+    """
+    from excit_cli.errors import ConfigError
+    from excit_cli.yamlio import read_yaml
+
+    data = read_yaml(path)
+    if not isinstance(data, dict) or data.get("schema") != COEFFICIENTS_SCHEMA:
+        raise ConfigError(path, f"not a coefficients file (expected schema: {COEFFICIENTS_SCHEMA})")
+    try:
+        period = float(data["period"])
+        harmonics = int(data["harmonics"])
+        joints = data["joints"]
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ConfigError(path, f"missing or invalid key {exc}") from exc
+    if not isinstance(joints, dict):
+        raise ConfigError(path, "joints: expected a mapping")
+    unknown = sorted(set(map(str, joints)) - set(joint_names))
+    missing = [j for j in joint_names if j not in joints]
+    if unknown or missing:
+        detail = (
+            f"unknown joint(s) {', '.join(unknown)}"
+            if unknown
+            else (f"no entry for joint(s) {', '.join(missing)}")
+        )
+        raise ConfigError(path, f"{detail}; the robot's joints are {', '.join(joint_names)}")
+    n = len(joint_names)
+    a, b = np.zeros((n, harmonics)), np.zeros((n, harmonics))
+    q0, qd0, qdd0 = np.zeros(n), np.zeros(n), np.zeros(n)
+    for k, name in enumerate(joint_names):
+        entry = joints[name]
+        try:
+            if "fixed" in entry:
+                q0[k] = float(entry["fixed"])
+                continue
+            a[k], b[k] = entry["a"], entry["b"]
+            q0[k], qd0[k], qdd0[k] = float(entry["q0"]), float(entry["qd0"]), float(entry["qdd0"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ConfigError(
+                path,
+                f"joints.{name}: expected a, b ({harmonics} values each), q0, qd0, qdd0 "
+                f"or fixed ({type(exc).__name__}: {exc})",
+            ) from exc
+    return FourierCoefficients(a, b, q0, qd0, qdd0, period)

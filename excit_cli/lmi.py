@@ -1,0 +1,143 @@
+"""Physically consistent least squares: a semidefinite program solved by Clarabel via cvxpy.
+
+Every rigid body's 10 parameters pi = [m, h, I_O] (I_O about the body frame origin) must admit
+a mass distribution, which is exactly (Wensing, Kim, Slotine 2017) a positive semi-definite
+4 x 4 pseudo-inertia matrix
+
+    J(pi) = [[0.5 tr(I_O) 1 - I_O, h], [h^T, m]].
+
+J >= eps I implies a positive mass, a positive-definite inertia and the triangle inequalities.
+The fit is QR-compressed: ||A x - y|| = ||R x - Q^T y|| up to a constant, so the cone has only
+as many rows as there are unknowns.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from excit_cli.errors import ExcitError
+
+FloatArray = NDArray[np.float64]
+
+PSEUDO_INERTIA_EPS = 1e-6  # [kg m^2] margin of J >= eps I
+
+
+def pseudo_inertia(pi: FloatArray) -> FloatArray:
+    """J(pi), (4, 4), for numeric parameters."""
+    m, h = pi[0], pi[1:4]
+    xx, xy, yy, xz, yz, zz = pi[4:10]
+    inertia = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+    sigma = 0.5 * np.trace(inertia) * np.eye(3) - inertia
+    out = np.zeros((4, 4))
+    out[:3, :3], out[:3, 3], out[3, :3], out[3, 3] = sigma, h, h, m
+    return out
+
+
+def _pseudo_inertia_expr(pi: Any) -> Any:
+    import cvxpy as cp
+
+    m, hx, hy, hz, xx, xy, yy, xz, yz, zz = (pi[k] for k in range(10))
+    half = 0.5 * (xx + yy + zz)
+    return cp.bmat(
+        [
+            [half - xx, -xy, -xz, hx],
+            [-xy, half - yy, -yz, hy],
+            [-xz, -yz, half - zz, hz],
+            [hx, hy, hz, m],
+        ]
+    )
+
+
+@dataclass(frozen=True)
+class ConsistentFit:
+    """Result of the constrained fit.
+
+    Attributes:
+        x: (n,) the parameters.
+        status: the solver's status string.
+        solve_time_s: time of the cvxpy solve [s].
+        objective: the objective value at the optimum.
+    """
+
+    x: FloatArray
+    status: str
+    solve_time_s: float
+    objective: float
+
+
+def consistent_least_squares(
+    a: FloatArray,
+    y: FloatArray,
+    bodies: list[int],
+    nonnegative: list[int],
+    prior: FloatArray | None = None,
+    prior_weight: float = 0.0,
+    eps: float = PSEUDO_INERTIA_EPS,
+) -> ConsistentFit:
+    """min ||a x - y||^2 + w ||x - prior||^2 s.t. J(x[b:b+10]) >= eps I, x[k] >= 0.
+
+    Args:
+        a: (rows, n) design matrix (already weighted).
+        y: (rows,) observations.
+        bodies: start index in x of each rigid body's 10 parameters.
+        nonnegative: indices constrained to be >= 0 (friction, rotor inertia).
+        prior: (n,) values the parameters are pulled towards where the data says nothing.
+        prior_weight: w, relative to the mean squared column norm of ``a``.
+
+    Raises:
+        ExcitError: the solver fails (the message says its status).
+    """
+    import cvxpy as cp
+
+    q, r = np.linalg.qr(a)
+    rho = q.T @ y
+    n = a.shape[1]
+    x = cp.Variable(n)
+    objective = cp.sum_squares(r @ x - rho)
+    if prior is not None and prior_weight > 0:
+        scale = prior_weight * float(np.mean(np.sum(a**2, axis=0)))
+        objective = objective + scale * cp.sum_squares(x - prior)
+    constraints = [_pseudo_inertia_expr(x[b : b + 10]) - eps * np.eye(4) >> 0 for b in bodies]
+    if nonnegative:
+        constraints.append(x[nonnegative] >= 0)
+    problem = cp.Problem(cp.Minimize(objective), constraints)
+    start = time.perf_counter()
+    try:
+        problem.solve(solver=cp.CLARABEL)
+    except cp.error.SolverError as exc:
+        raise ExcitError(f"the LMI solver (Clarabel) failed: {exc}") from exc
+    elapsed = time.perf_counter() - start
+    if x.value is None or problem.status not in ("optimal", "optimal_inaccurate"):
+        raise ExcitError(
+            f"the LMI least squares has no solution (solver status: {problem.status}); "
+            "check the log or try --estimator ols"
+        )
+    return ConsistentFit(
+        np.asarray(x.value, dtype=float), str(problem.status), elapsed, float(problem.value)
+    )
+
+
+def base_admits_consistent_parameters(
+    regroup: FloatArray, base: FloatArray, bodies: list[int], nonnegative: list[int]
+) -> bool:
+    """Is there any standard x with K x = base, every J(x_i) >= 0 and drives >= 0?
+
+    The check an OLS estimate of base parameters fails when it is not physically consistent.
+    """
+    import cvxpy as cp
+
+    x = cp.Variable(regroup.shape[1])
+    scale = np.maximum(np.abs(base), 1e-9)
+    constraints = [_pseudo_inertia_expr(x[b : b + 10]) >> 0 for b in bodies]
+    if nonnegative:
+        constraints.append(x[nonnegative] >= 0)
+    # A small tolerance on the equality: the base values themselves carry round-off.
+    constraints.append(cp.abs((regroup @ x - base) / scale) <= 1e-6)
+    problem = cp.Problem(cp.Minimize(0), constraints)
+    problem.solve(solver=cp.CLARABEL)
+    return problem.status in ("optimal", "optimal_inaccurate")

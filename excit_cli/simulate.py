@@ -1,0 +1,207 @@
+"""Synthetic robot logs: what a controller would record while running a trajectory.
+
+Positions come from the coefficients (exactly), torques from pinocchio's RNEA on the URDF
+(plus an optional payload) plus rotor inertia and viscous/Coulomb friction; both get seeded
+Gaussian noise. This is how users without a robot try the tool, and how tests know the truth.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from excit_cli.drives import DriveValues
+from excit_cli.errors import SettingsError
+from excit_cli.fourier import FourierCoefficients, whole_count
+from excit_cli.robot import Robot
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Payload:
+    """A rigid payload.
+
+    Attributes:
+        mass: [kg].
+        com: (3,) centre of mass in the payload frame [m].
+        inertia: (3, 3) inertia about the centre of mass, payload-frame axes [kg m^2].
+        frame: pinocchio frame carrying it (None: the last joint's frame).
+    """
+
+    mass: float
+    com: FloatArray
+    inertia: FloatArray
+    frame: str | None = None
+
+    def __post_init__(self) -> None:
+        inertia = np.asarray(self.inertia, dtype=float)
+        if not self.mass > 0:
+            raise SettingsError(f"the payload mass must be positive, got {self.mass}")
+        if np.shape(self.com) != (3,) or inertia.shape != (3, 3):
+            raise SettingsError("the payload needs a 3-vector com and a 3 x 3 inertia")
+        eig = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
+        if eig[0] < 0 or eig[2] > eig[0] + eig[1] + 1e-12:
+            raise SettingsError(
+                "the payload inertia is not physical (it must be positive semi-definite and "
+                "satisfy the triangle inequalities)"
+            )
+
+    def parameters(self) -> FloatArray:
+        """The 10 parameters in the payload frame, pinocchio order (inertia about the origin)."""
+        import pinocchio as pin
+
+        inertia = pin.Inertia(self.mass, np.asarray(self.com, float), np.asarray(self.inertia))
+        return np.asarray(inertia.toDynamicParameters(), dtype=float)
+
+
+@dataclass(frozen=True)
+class SimulationSettings:
+    """How the controller logs.
+
+    Attributes:
+        rate: sample rate [Hz]; period * rate must be whole.
+        periods: whole periods logged.
+        position_noise: standard deviation of the position noise [rad or m].
+        torque_noise: standard deviation of the torque noise, a fraction of each joint's RMS
+            torque over the log.
+        seed: seed of the noise.
+    """
+
+    rate: float = 1000.0
+    periods: int = 5
+    position_noise: float = 0.0
+    torque_noise: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if not self.rate > 0:
+            raise SettingsError(f"the sample rate must be positive, got {self.rate}")
+        if self.periods < 1:
+            raise SettingsError(f"at least one period must be logged, got {self.periods}")
+        if self.position_noise < 0 or self.torque_noise < 0:
+            raise SettingsError("noise levels must be 0 or more")
+
+
+@dataclass(frozen=True)
+class SimulatedLog:
+    """A simulated log and the truth behind it.
+
+    Attributes:
+        t: (N,) [s].
+        q, tau: (N, n) logged (noisy) positions [rad or m] and torques [N m or N].
+        q_true, qd_true, qdd_true, tau_true: (N, n) noise-free values.
+        tau_noise_std: (n,) standard deviation of the added torque noise.
+    """
+
+    t: FloatArray
+    q: FloatArray
+    tau: FloatArray
+    q_true: FloatArray
+    qd_true: FloatArray
+    qdd_true: FloatArray
+    tau_true: FloatArray
+    tau_noise_std: FloatArray
+
+
+def loaded_model(robot: Robot, payload: Payload | None) -> object:
+    """The pinocchio model, with the payload added to the body that carries it."""
+    from excit_cli.payload import payload_frame
+
+    if payload is None:
+        return robot.model
+    import pinocchio as pin
+
+    model = robot.model.copy()
+    frame = payload_frame(robot, payload.frame)
+    placement = model.frames[model.getFrameId(frame.name)].placement
+    body = frame.joint + 1
+    inertia = pin.Inertia(
+        payload.mass, np.asarray(payload.com, float), np.asarray(payload.inertia, float)
+    )
+    model.inertias[body] = model.inertias[body] + placement.act(inertia)
+    return model
+
+
+def robot_torques(
+    robot: Robot,
+    q: FloatArray,
+    qd: FloatArray,
+    qdd: FloatArray,
+    drives: DriveValues,
+    payload: Payload | None = None,
+) -> FloatArray:
+    """Joint torques of the robot (rigid bodies + payload + drives) at (N, n) states."""
+    import pinocchio as pin
+
+    model = loaded_model(robot, payload)
+    data = model.createData()  # type: ignore[attr-defined]
+    q_pin = robot.pin_configuration(q.T).T
+    rigid = np.array([pin.rnea(model, data, q_pin[s], qd[s], qdd[s]) for s in range(len(q))])
+    return np.asarray(rigid + drives.torque(qd, qdd), dtype=np.float64)
+
+
+def simulate(
+    robot: Robot,
+    coeffs: FourierCoefficients,
+    drives: DriveValues,
+    settings: SimulationSettings,
+    payload: Payload | None = None,
+) -> SimulatedLog:
+    """Log ``settings.periods`` periods of the trajectory at ``settings.rate``."""
+    per_period = whole_count(coeffs.period, 1.0 / settings.rate, "controller sample period")
+    t = np.arange(per_period * settings.periods) / settings.rate
+    q, qd, qdd = (v.T for v in coeffs.evaluate(t))
+    tau = robot_torques(robot, q, qd, qdd, drives, payload)
+    rng = np.random.default_rng(settings.seed)
+    tau_std = settings.torque_noise * np.sqrt(np.mean(tau**2, axis=0))
+    noisy_q = q + settings.position_noise * rng.standard_normal(q.shape)
+    noisy_tau = tau + tau_std * rng.standard_normal(tau.shape)
+    return SimulatedLog(t, noisy_q, noisy_tau, q, qd, qdd, tau, tau_std)
+
+
+def log_csv(log: SimulatedLog, joint_names: tuple[str, ...], derivatives: bool = False) -> str:
+    """CSV as a controller records it: t, q_<joint>..., tau_<joint>... (qd/qdd if asked)."""
+    import io
+
+    header = ["t"] + [f"q_{j}" for j in joint_names] + [f"tau_{j}" for j in joint_names]
+    columns = [log.t[:, None], log.q, log.tau]
+    if derivatives:
+        header += [f"qd_{j}" for j in joint_names] + [f"qdd_{j}" for j in joint_names]
+        columns += [log.qd_true, log.qdd_true]
+    buf = io.StringIO()
+    buf.write(",".join(header) + "\n")
+    np.savetxt(buf, np.hstack(columns), fmt="%.17g", delimiter=",")
+    return buf.getvalue()
+
+
+def run_simulate(
+    robot: Robot,
+    coeffs: FourierCoefficients,
+    drives: DriveValues,
+    settings: SimulationSettings,
+    out: object,
+    payload: Payload | None = None,
+    derivatives: bool = False,
+) -> SimulatedLog:
+    """Simulate and write the log CSV atomically (a temporary file renamed into place)."""
+    import os
+    import tempfile
+    from pathlib import Path
+
+    from excit_cli.errors import OutputError
+
+    path = Path(str(out))
+    log = simulate(robot, coeffs, drives, settings, payload)
+    text = log_csv(log, robot.joint_names, derivatives)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".excit-", suffix=".csv")
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot write the log ({exc.strerror})") from exc
+    return log
