@@ -324,11 +324,13 @@ def simulate(
             )
         settings = SimulationSettings(rate, periods, position_noise, torque_noise, seed)
         log = run_simulate(robot_model, coeffs, values, settings, out, payload, derivatives)
+    floor = float(np.linalg.norm(log.tau - log.tau_true) / np.linalg.norm(log.tau))
     err_console.print(
         f"wrote {out}: {len(log.t)} samples at {rate:g} Hz, {periods} periods; torque noise std "
         + ", ".join(f"{s:.3g}" for s in log.tau_noise_std)
-        + " [N m]",
+        + f" [N m]; noise floor ||noise|| / ||tau|| = {floor:.5f}",
         highlight=False,
+        soft_wrap=True,
     )
 
 

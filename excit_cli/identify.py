@@ -344,14 +344,14 @@ class PayloadIdentification:
         return {"mass": std[0:1], "com": std[1:4], "inertia": std[4:10]}
 
     def predict(self, robot: Robot, data: ProcessedData) -> FloatArray:
-        """Payload torques (M, n) on processed data (zeros on unused joints)."""
-        pred = np.zeros(data.tau.shape)
-        plan = PayloadPlan(robot, self.rows, self.frame)
+        """Payload torques (M, n) on processed data, every joint (held ones carry it too)."""
+        every = np.arange(robot.n_joints)
+        plan = PayloadPlan(robot, every, self.frame)
         data = hold_still(data, self.held)
-        pred[:, self.rows] = (plan(data.q, data.qd, data.qdd) @ self.fit.values).reshape(
-            -1, len(self.rows)
+        return np.asarray(
+            (plan(data.q, data.qd, data.qdd) @ self.fit.values).reshape(-1, robot.n_joints),
+            dtype=np.float64,
         )
-        return pred
 
 
 def _inertia_about_com(x: FloatArray) -> FloatArray:

@@ -165,3 +165,71 @@ def test_simulate_and_identify_through_the_cli(tmp_path):
 
     identified = load_robot(out / "identified.urdf")
     assert identified.joint_names == robot.joint_names
+
+
+def test_lmi_is_physically_consistent_where_ols_is_not():
+    """A weakly excited wrist (joint 6 within +-2 deg) and 5 % torque noise: the OLS base
+    parameters admit no physical mass distribution; the LMI estimate has one."""
+    from excit_cli.limits import parse_limits
+    from excit_cli.logs import JointLog
+    from excit_cli.simulate import simulate
+
+    robot, _ = resolve_inputs("co605", None, None, "body")
+    table_i = {
+        "joint1": ([-160, 160], 110, 380),
+        "joint2": ([-160, -30], 110, 380),
+        "joint3": ([-20, 220], 230, 780),
+        "joint4": ([-170, 170], 230, 780),
+        "joint5": ([-115, 115], 230, 780),
+        "joint6": ([-2, 2], 5, 10),
+    }
+    doc = {
+        "units": "deg",
+        "joints": {
+            j: {"position": p, "velocity": v, "acceleration": a} for j, (p, v, a) in table_i.items()
+        },
+    }
+    limits = parse_limits(doc, robot)
+    coeffs = solve(
+        build_problem(robot, limits, ExcitationSettings()), TLBOSettings(4, 1), seed=0
+    ).coefficients
+    drives = load_drives(DRIVES, robot.joint_names)
+    sim = simulate(
+        robot,
+        coeffs,
+        drives,
+        SimulationSettings(periods=3, torque_noise=0.05, position_noise=1e-4, seed=0),
+    )
+    data = process_periodic(
+        JointLog(Path("sim"), robot.joint_names, sim.t, sim.q, sim.tau),
+        coeffs.period,
+        coeffs.harmonics,
+    )
+    assert identify_body(robot, [data], "ols").consistent is False
+    lmi = identify_body(robot, [data], "lmi", drives)
+    assert lmi.consistent is True and lmi.link_min_eig.min() > 0
+
+
+def test_payload_prediction_covers_the_held_joints_too(tmp_path):
+    """Joints 1 and 2 are held but carry the payload: eps_r there is at the noise level."""
+    settings = SimulationSettings(periods=5, torque_noise=0.01, seed=4)
+    _, path, _, _ = _log(tmp_path, "held", "payload", 0, settings, PAYLOAD)
+    (tmp_path / "c.yaml").write_text((tmp_path / "held.coefficients.yaml").read_text())
+    result = runner.invoke(
+        app,
+        [
+            "identify",
+            str(path),
+            "--model",
+            "payload",
+            "--coefficients",
+            str(tmp_path / "c.yaml"),
+            "--out",
+            str(tmp_path / "o"),
+            "--json",
+        ],
+    )
+    assert result.exit_code == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert report["payload"]["mass"] == pytest.approx(3.04, rel=5e-3)
+    assert all(v < 0.02 for v in report["eps_r_per_joint"].values())
