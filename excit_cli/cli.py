@@ -53,6 +53,12 @@ LimitsOpt = Annotated[
 OutOpt = Annotated[Path, typer.Option("--out", help="Output directory.", file_okay=False)]
 SeedOpt = Annotated[int, typer.Option("--seed", help="Seed of every random choice.")]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print the run report as JSON to stdout.")]
+HoldOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--hold", help="Hold joints the limits leave out: joint=value,... (limits units)."
+    ),
+]
 
 
 def _version(value: bool) -> None:
@@ -61,14 +67,21 @@ def _version(value: bool) -> None:
         raise typer.Exit()
 
 
+_state = {"debug": False}
+
+
 @app.callback()
 def _root(
     version: Annotated[
         bool,
         typer.Option("--version", callback=_version, is_eager=True, help="Show the version."),
     ] = False,
+    debug: Annotated[
+        bool, typer.Option("--debug", help="Show the traceback of an error, too.")
+    ] = False,
 ) -> None:
     """excit: excitation trajectories and dynamic identification for robot arms."""
+    _state["debug"] = debug
 
 
 def _fail(exc: ExcitError) -> NoReturn:
@@ -81,6 +94,8 @@ def _reported() -> Iterator[None]:
     try:
         yield
     except ExcitError as exc:
+        if _state["debug"]:
+            err_console.print_exception()
         _fail(exc)
 
 
@@ -123,6 +138,7 @@ def optimize(
     dry_run_scale: Annotated[
         float | None, typer.Option(help="Also write the trajectory slowed down by this factor.")
     ] = None,
+    hold: HoldOpt = None,
     json_out: JsonOpt = False,
 ) -> None:
     """Optimise an excitation trajectory for the robot body or payload model."""
@@ -131,7 +147,7 @@ def optimize(
 
     started = time.perf_counter()
     with _reported():
-        robot_model, joint_limits = resolve_inputs(robot, urdf, limits, model)
+        robot_model, joint_limits = resolve_inputs(robot, urdf, limits, model, hold)
         for note in joint_limits.warnings:
             err_console.print(
                 f"[yellow]warning:[/] {escape(note)}", highlight=False, soft_wrap=True
@@ -198,13 +214,12 @@ def _progress(total: int, criterion: str) -> Iterator[Callable[[int, float], Non
         yield advance
 
 
-def _print_summary(outcome: Any) -> None:
+def _margins_table(margins: Any, limits: Any, title: str) -> Table:
     from excit_cli.outputs import margins_table
 
-    result, problem = outcome.result, outcome.problem
-    rows = margins_table(result.margins, problem.limits)
-    table = Table(title="Margins (Table IV): UM = upper bound - max, LM = min - lower bound")
-    joints = list(result.margins.joint_names)
+    rows = margins_table(margins, limits)
+    table = Table(title=title)
+    joints = list(margins.joint_names)
     table.add_column("item")
     for name in joints:
         table.add_column(name, justify="right")
@@ -217,7 +232,18 @@ def _print_summary(outcome: Any) -> None:
             table.add_row(f"{head} at t=0", *(f"{r['at_t0']:.2f}" for r in sub))
         table.add_row(f"{head} UM", *(f"{r['UM']:.2f}" for r in sub))
         table.add_row(f"{head} LM", *(f"{r['LM']:.2f}" for r in sub))
-    out_console.print(table)
+    return table
+
+
+def _print_summary(outcome: Any) -> None:
+    result, problem = outcome.result, outcome.problem
+    out_console.print(
+        _margins_table(
+            result.margins,
+            problem.limits,
+            "Margins (Table IV): UM = upper bound - max, LM = min - lower bound",
+        )
+    )
     report = outcome.report
     summary = Table(show_header=False, box=None)
     summary.add_row("cond(H_b)", f"{result.cond:.4f}")
@@ -471,6 +497,52 @@ def _print_identification(outcome: Any) -> None:
         summary.add_row("physically consistent", "yes" if report["physically_consistent"] else "NO")
     summary.add_row("written to", str(outcome.files[0].parent))
     out_console.print(summary)
+
+
+@app.command()
+def check(
+    trajectory: Annotated[
+        Path, typer.Argument(help="coefficients.yaml (continuous time) or trajectory CSV.")
+    ],
+    limits: Annotated[Path, typer.Option("--limits", help="Joint-limits YAML.", dir_okay=False)],
+    robot: RobotOpt = None,
+    urdf: UrdfOpt = None,
+    hold: HoldOpt = None,
+    json_out: JsonOpt = False,
+) -> None:
+    """Check a trajectory's margins against a limits file (exit 3 on any violation)."""
+    from excit_cli.check import TOLERANCES, check_file
+    from excit_cli.optimize import resolve_inputs
+    from excit_cli.outputs import margins_table
+
+    with _reported():
+        _, joint_limits = resolve_inputs(robot, urdf, limits, hold=hold)
+        result = check_file(trajectory, joint_limits)
+    violations = result.violations()
+    if json_out:
+        doc = {
+            "schema": "excit.check/1",
+            "file": str(trajectory),
+            "limits": str(limits),
+            "continuous_time": result.continuous,
+            "ok": result.ok,
+            "tolerances": TOLERANCES,
+            "violations": violations,
+            "margins": margins_table(result.margins, joint_limits),
+        }
+        sys.stdout.write(json.dumps(doc, indent=2) + "\n")
+    else:
+        how = "continuous time" if result.continuous else "at the file's samples only"
+        out_console.print(
+            _margins_table(result.margins, joint_limits, f"Margins of {trajectory.name} ({how})")
+        )
+        for line in violations:
+            err_console.print(f"[red]violation:[/] {escape(line)}", highlight=False)
+        out_console.print(
+            "OK: every margin is non-negative" if result.ok else f"{len(violations)} violation(s)"
+        )
+    if not result.ok:
+        raise typer.Exit(EXIT_QUALITY_GATE)
 
 
 @app.command()

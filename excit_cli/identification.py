@@ -19,9 +19,10 @@ from numpy.typing import NDArray
 
 from excit_cli import __version__
 from excit_cli.drives import DriveValues, load_drives
-from excit_cli.errors import ConfigError, SettingsError, UnknownChoiceError
+from excit_cli.errors import ConfigError, LogError, SettingsError, UnknownChoiceError
 from excit_cli.identify import (
     ESTIMATORS,
+    STILL,
     BodyIdentification,
     PayloadIdentification,
     body_torques,
@@ -162,9 +163,14 @@ def run_identify(request: IdentifyRequest) -> IdentifyOutcome:
             end=request.end,
         )
         if request.non_periodic:
-            return process_nonperiodic(log, request.cutoff, request.decimation)
-        assert period is not None
-        return process_periodic(log, period, harmonics, request.settle_periods)
+            data = process_nonperiodic(log, request.cutoff, request.decimation)
+        else:
+            assert period is not None
+            data = process_periodic(log, period, harmonics, request.settle_periods)
+            _check_repeats(log, data, period, request.settle_periods)
+        if held is not None:
+            _check_moves(path, names, data, held)
+        return data
 
     out = prepare_output_dir(request.out)
     data = [process(p) for p in request.logs]
@@ -227,6 +233,44 @@ def run_identify(request: IdentifyRequest) -> IdentifyOutcome:
         report["total_time_s"] = time.perf_counter() - started
         (stage / "report.json").write_text(report_json(report))
     return IdentifyOutcome(body, payload, report, tuple(out / f for f in files))
+
+
+# Positions of a periodic log repeat from period to period up to noise; a spread above this
+# fraction of a joint's range means the period is not the log's (wrong --period/coefficients).
+REPEAT_TOLERANCE = 0.02
+
+
+def _check_repeats(log: Any, data: ProcessedData, period: float, settle: int) -> None:
+    per = round(period / log.dt)
+    start = settle * per
+    whole = (len(log.t) - start) // per
+    q = log.q[start : start + whole * per].reshape(whole, per, -1)
+    spread = np.sqrt(np.mean((q - q.mean(axis=0)) ** 2, axis=(0, 1)))
+    span = data.q.max(axis=0) - data.q.min(axis=0)
+    moving = span > STILL
+    bad = moving & (spread > REPEAT_TOLERANCE * np.where(moving, span, 1.0))
+    if np.any(bad):
+        k = int(np.flatnonzero(bad)[0])
+        raise LogError(
+            log.path,
+            f"the positions do not repeat every {period:g} s ({log.joint_names[k]} differs by "
+            f"{100 * spread[k] / span[k]:.0f} % of its range from period to period); is the "
+            "period (--period or the coefficients file) the one this log was recorded with?",
+        )
+
+
+def _check_moves(
+    path: Path, names: tuple[str, ...], data: ProcessedData, held: NDArray[np.bool_]
+) -> None:
+    span = data.q.max(axis=0) - data.q.min(axis=0)
+    still = ~held & (span < STILL)
+    if np.any(still):
+        k = int(np.flatnonzero(still)[0])
+        raise LogError(
+            path,
+            f"{names[k]} should move (the coefficients give it a trajectory) but stays within "
+            f"{span[k]:.2g} rad in the log; is this the log of that trajectory?",
+        )
 
 
 def _pooled(data: list[ProcessedData], predict: Any) -> tuple[float, FloatArray]:

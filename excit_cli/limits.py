@@ -90,8 +90,14 @@ class JointLimits:
         return hashlib.sha256(self.path.read_bytes()).hexdigest() if self.path else None
 
 
-def load_limits(path: str | Path, robot: Robot) -> JointLimits:
+def load_limits(
+    path: str | Path, robot: Robot, hold: dict[str, float] | None = None
+) -> JointLimits:
     """Read a limits YAML and check it against the robot.
+
+    Args:
+        hold: joints to hold still at these values (file units), as if the file said
+            ``{fixed: value}``: for joints the file leaves out (a gripper's fingers).
 
     Raises:
         ConfigError: malformed file, unknown keys, missing or unknown joints, non-numeric or
@@ -99,14 +105,40 @@ def load_limits(path: str | Path, robot: Robot) -> JointLimits:
     """
     path = Path(path)
     data = read_yaml(path)
-    return parse_limits(data, robot, path)
+    return parse_limits(data, robot, path, hold)
 
 
-def parse_limits(data: Any, robot: Robot, path: Path | None = None) -> JointLimits:
+def parse_hold(text: str) -> dict[str, float]:
+    """``joint=value,joint=value`` (the ``--hold`` option) to a mapping.
+
+    Raises:
+        SettingsError: malformed text.
+    """
+    from excit_cli.errors import SettingsError
+
+    out: dict[str, float] = {}
+    for part in (p.strip() for p in text.split(",") if p.strip()):
+        name, sep, value = part.partition("=")
+        try:
+            if not sep or not name.strip():
+                raise ValueError
+            out[name.strip()] = float(value)
+        except ValueError:
+            raise SettingsError(
+                f"--hold: expected joint=value pairs separated by commas, got '{part}'"
+            ) from None
+    return out
+
+
+def parse_limits(
+    data: Any, robot: Robot, path: Path | None = None, hold: dict[str, float] | None = None
+) -> JointLimits:
     """Check a parsed limits document against the robot (see :func:`load_limits`)."""
     where: Any = path if path is not None else "limits"
     if not isinstance(data, dict):
         raise ConfigError(where, "expected a mapping with keys 'units' and 'joints'")
+    if hold and isinstance(data.get("joints"), dict):
+        data = {**data, "joints": {**data["joints"], **{j: {"fixed": v} for j, v in hold.items()}}}
     _reject_unknown(where, data, _TOP_KEYS, "top-level key")
     units = data.get("units", "rad")
     if units not in _UNITS:
@@ -129,7 +161,7 @@ def parse_limits(data: Any, robot: Robot, path: Path | None = None) -> JointLimi
         raise ConfigError(
             where,
             "no bounds for joint(s) " + ", ".join(missing) + "; give each a position/velocity/"
-            "acceleration entry or hold it still with {fixed: value}",
+            "acceleration entry or hold it still with {fixed: value} (or --hold joint=value)",
         )
 
     n = robot.n_joints

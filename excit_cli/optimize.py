@@ -21,7 +21,7 @@ from excit_cli.excitation import (
     solve,
 )
 from excit_cli.fourier import whole_count
-from excit_cli.limits import JointLimits, load_limits
+from excit_cli.limits import JointLimits, load_limits, parse_hold
 from excit_cli.moves import parse_pose, rest_to_rest, slowed
 from excit_cli.outputs import (
     REPORT_SCHEMA,
@@ -105,7 +105,11 @@ class OptimizeOutcome:
 
 
 def resolve_inputs(
-    robot_name: str | None, urdf: Path | None, limits: Path | None, model: str = "body"
+    robot_name: str | None,
+    urdf: Path | None,
+    limits: Path | None,
+    model: str = "body",
+    hold: str | None = None,
 ) -> tuple[Robot, JointLimits]:
     """Load the robot and its limits from ``--robot`` / ``--urdf`` / ``--limits``.
 
@@ -134,7 +138,7 @@ def resolve_inputs(
             if config is None:
                 raise ExcitError(f"robot '{entry.name}' ships no {model} config; pass --limits")
             limits = config
-    return robot, load_limits(limits, robot)
+    return robot, load_limits(limits, robot, parse_hold(hold) if hold else None)
 
 
 def run_optimize(
