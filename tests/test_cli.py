@@ -9,6 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -203,3 +204,135 @@ def test_any_urdf_path_with_a_limits_file_is_accepted(tmp_path):
         ],
     )
     assert result.exit_code == 0, result.stderr
+
+
+def test_same_seed_gives_byte_identical_files_and_reports_equal_but_for_timing(tmp_path):
+    """Reproducibility: trajectory.csv, coefficients.yaml, margins.csv byte-identical."""
+    reports = []
+    for run in ("a", "b"):
+        result = runner.invoke(
+            app,
+            [
+                "optimize",
+                "--population",
+                "4",
+                "--iterations",
+                "2",
+                "--seed",
+                "7",
+                "--out",
+                str(tmp_path / run),
+            ],
+        )
+        assert result.exit_code == 0, result.stderr
+        reports.append(json.loads((tmp_path / run / "report.json").read_text()))
+    for name in ("trajectory.csv", "coefficients.yaml", "margins.csv"):
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
+    for report in reports:
+        assert report["seed"] == 7
+        del report["wall_time_s"], report["total_time_s"]
+    assert reports[0] == reports[1]
+
+
+def test_a_urdf_whose_meshes_are_missing_still_works(tmp_path):
+    """Meshes do not matter for dynamics: a visual pointing at a missing file is ignored."""
+    text = (ROOT / "robots" / "scara4.urdf").read_text()
+    visual = '<visual><geometry><mesh filename="package://nowhere/link.stl"/></geometry></visual>'
+    urdf = tmp_path / "meshy.urdf"
+    urdf.write_text(text.replace('<link name="link1">', f'<link name="link1">{visual}', 1))
+    assert "nowhere" in urdf.read_text()
+    result = runner.invoke(
+        app,
+        [
+            "optimize",
+            "--urdf",
+            str(urdf),
+            "--limits",
+            str(ROOT / "configs" / "scara4_body.yaml"),
+            *SMALL,
+            "--out",
+            str(tmp_path / "o"),
+        ],
+    )
+    assert result.exit_code == 0, result.stderr
+
+
+def test_debug_shows_the_traceback_of_a_bad_input(tmp_path):
+    """--debug prints the traceback as well as the one-line message, same exit code."""
+    result = runner.invoke(
+        app, ["--debug", "optimize", "--population", "1", "--out", str(tmp_path)]
+    )
+    assert result.exit_code == 2
+    assert "Traceback" in result.stderr and "the population must be at least 2" in result.stderr
+
+
+def test_hold_adds_fixed_joints_the_limits_file_leaves_out(tmp_path):
+    """--hold joint=value holds a joint missing from the limits (limits units)."""
+    limits = tmp_path / "l.yaml"
+    limits.write_text(
+        "\n".join(
+            line
+            for line in (ROOT / "configs" / "co605_body.yaml").read_text().splitlines()
+            if "joint6" not in line
+        )
+        + "\n"
+    )
+    result = runner.invoke(
+        app,
+        [
+            "optimize",
+            "--limits",
+            str(limits),
+            "--hold",
+            "joint6=30",
+            *SMALL,
+            "--out",
+            str(tmp_path / "o"),
+            "--json",
+        ],
+    )
+    assert result.exit_code == 0, result.stderr
+    with (tmp_path / "o" / "trajectory.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    values = {float(r["q_joint6"]) for r in rows}
+    assert len(values) == 1 and values.pop() == pytest.approx(np.radians(30.0), rel=1e-15)
+
+
+def test_check_passes_excit_output_and_flags_a_tighter_limits_file(tmp_path):
+    """excit check: exit 0 on our own trajectory, exit 3 with violations against tighter bounds."""
+    runner.invoke(app, ["optimize", *SMALL, "--out", str(tmp_path)])
+    ok = runner.invoke(
+        app,
+        [
+            "check",
+            str(tmp_path / "coefficients.yaml"),
+            "--limits",
+            str(ROOT / "configs" / "co605_body.yaml"),
+            "--json",
+        ],
+    )
+    assert ok.exit_code == 0 and json.loads(ok.stdout)["continuous_time"] is True
+    sampled = runner.invoke(
+        app,
+        [
+            "check",
+            str(tmp_path / "trajectory.csv"),
+            "--limits",
+            str(ROOT / "configs" / "co605_body.yaml"),
+            "--json",
+        ],
+    )
+    assert sampled.exit_code == 0 and json.loads(sampled.stdout)["continuous_time"] is False
+    tight = tmp_path / "tight.yaml"
+    tight.write_text(
+        (ROOT / "configs" / "co605_body.yaml")
+        .read_text()
+        .replace("velocity: [-110, 110]", "velocity: [-50, 50]")
+    )
+    bad = runner.invoke(
+        app, ["check", str(tmp_path / "coefficients.yaml"), "--limits", str(tight), "--json"]
+    )
+    assert bad.exit_code == 3
+    report = json.loads(bad.stdout)
+    assert report["ok"] is False
+    assert any(v.startswith("joint1: velocity") for v in report["violations"])

@@ -105,6 +105,11 @@ def test_corrected_trajectory_is_feasible_and_touches_one_bound_per_joint(case):
     shape = higher.max(axis=1, initial=0.0) / np.where(largest > 0, largest, 1.0)
     moves = shape > 2 * DEGENERATE_SHAPE
     np.testing.assert_allclose(top[moves], 1.0, rtol=0, atol=1e-9)
+    # Only harmonics 0..L are present: the DFT of one sampled period has nothing above L.
+    samples = FourierCoefficients(*out, PERIOD).evaluate(np.arange(64) * PERIOD / 64)[0]
+    spectrum = np.abs(np.fft.rfft(samples, axis=1))
+    scale = np.maximum(spectrum.max(axis=1, keepdims=True), 1e-300)
+    assert np.all(spectrum[:, harmonics + 1 :] <= 1e-9 * scale)
     # A joint with no shape (zero, or a first harmonic only) rests at its interval centre.
     rest = shape < 0.5 * DEGENERATE_SHAPE
     np.testing.assert_array_equal(out[0][rest], 0.0)

@@ -1,0 +1,83 @@
+"""A battery of bad inputs: each ends in one line on stderr, a documented exit code, no
+traceback, and an output directory left exactly as it was."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from excit_cli.cli import app
+from excit_cli.excitation import ExcitationSettings, build_problem, solve
+from excit_cli.optimize import resolve_inputs
+from excit_cli.outputs import coefficients_yaml
+from excit_cli.simulate import SimulationSettings, run_simulate
+from excit_cli.tlbo import TLBOSettings
+from tests.bad_inputs import CHECK, IDENTIFY, OPTIMIZE
+from tests.conftest import ROOT
+
+runner = CliRunner()
+CASES = OPTIMIZE + IDENTIFY + CHECK
+
+
+@pytest.fixture(scope="module")
+def good(tmp_path_factory) -> dict[str, str]:
+    """A valid coefficients file and a 3-period log of it at 250 Hz."""
+    from excit_cli.drives import DriveValues
+
+    folder = tmp_path_factory.mktemp("good")
+    robot, limits = resolve_inputs("co605", None, None)
+    coeffs = solve(
+        build_problem(robot, limits, ExcitationSettings()), TLBOSettings(2, 1), seed=0
+    ).coefficients
+    log = folder / "log.csv"
+    run_simulate(robot, coeffs, DriveValues.zeros(6), SimulationSettings(rate=250, periods=3), log)
+    return {"c.yaml": coefficients_yaml(coeffs, limits), "log.csv": log.read_text()}
+
+
+def _snapshot(folder: Path) -> dict[str, bytes]:
+    return {
+        str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()
+    }
+
+
+def test_the_battery_has_at_least_30_distinct_cases():
+    """Issue 6 asks for 30 or more distinct bad inputs across the commands."""
+    ids = [c[0] for c in CASES]
+    assert len(ids) == len(set(ids)) >= 30
+    assert {c[2][0] for c in CASES} >= {"optimize", "identify", "check", "simulate"}
+
+
+@pytest.mark.parametrize(("case", "files", "argv", "message"), CASES, ids=[c[0] for c in CASES])
+def test_bad_input_gives_one_line_exit_2_and_leaves_the_output_as_it_was(
+    tmp_path, good, case, files, argv, message
+):
+    """The exact message, on one line, exit code 2, no traceback, nothing written."""
+    scratch = tmp_path / "in"
+    scratch.mkdir()
+    for name, text in good.items():
+        (scratch / name).write_text(text)
+    for name, content in files.items():
+        text = content(good.get(name, "")) if callable(content) else content
+        (scratch / name).write_text(text.replace("{root}", str(ROOT)))
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "previous-run.txt").write_text("keep me")
+    before = _snapshot(out)
+
+    def fill(text: str) -> str:
+        return (
+            text.replace("{tmp}", str(scratch))
+            .replace("{root}", str(ROOT))
+            .replace("{out}", str(out))
+        )
+
+    args = [fill(a) for a in argv]
+    if args[0] in ("optimize", "identify") and "--out" not in args:
+        args += ["--out", str(out)]
+    result = runner.invoke(app, args, catch_exceptions=False)
+    assert result.exit_code == 2, (result.stdout, result.stderr)
+    assert result.stderr.strip() == fill(message)
+    assert "\n" not in result.stderr.strip() and "Traceback" not in result.stderr
+    assert _snapshot(out) == before
