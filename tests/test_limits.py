@@ -93,7 +93,8 @@ def test_an_asymmetric_velocity_interval_is_narrowed_to_symmetric(co605):
         (
             {"units": "deg", "joints": {"joint1": {"fixed": 0}}},
             "limits: no bounds for joint(s) joint2, joint3, joint4, joint5, joint6; give each a "
-            "position/velocity/acceleration entry or hold it still with {fixed: value}",
+            "position/velocity/acceleration entry or hold it still with {fixed: value} (or --hold "
+            "joint=value)",
         ),
         ({**_doc(), "units": "degrees"}, "limits: units: 'degrees' is not one of deg, rad"),
         ({**_doc(), "unit": "deg"}, "limits: unknown top-level key 'unit' (did you mean 'units'?)"),
