@@ -546,6 +546,50 @@ def check(
 
 
 @app.command()
+def benchmark(
+    scenario: Annotated[
+        str,
+        typer.Option(help="single-step | multistep | payload-1s | payload-5s | payload-20s."),
+    ] = "single-step",
+    runs: Annotated[int, typer.Option(help="Seeded runs per method.")] = 20,
+    methods: Annotated[
+        str, typer.Option(help="Comma-separated: ours,A1,A2,B1,B2,C1,C2.")
+    ] = "ours,A1,A2,B1,B2,C1,C2",
+    quick: Annotated[
+        bool, typer.Option(help="A tiny payload scenario that still runs every method.")
+    ] = False,
+    out: OutOpt = Path("excit-benchmark"),
+    json_out: JsonOpt = False,
+) -> None:
+    """Reproduce the paper's comparison (Tables III, XI, XIV) on this machine."""
+    from excit_cli.benchmark import run_benchmark, table_rows, write_benchmark
+
+    chosen = tuple(m.strip() for m in methods.split(",") if m.strip())
+    with _reported():
+        prepare = "quick" if quick else scenario
+
+        def progress(method: str, seed: int, feasible: bool, cond: float) -> None:
+            if not json_out:
+                err_console.print(
+                    f"{method} seed {seed}: feasible {feasible}, cond {cond:.4g}", highlight=False
+                )
+
+        result = run_benchmark(prepare, 2 if quick and runs == 20 else runs, chosen, progress)
+        files = write_benchmark(result, out)
+    if json_out:
+        sys.stdout.write((out / "benchmark.json").read_text())
+        return
+    table = Table(title=f"excit benchmark: {result.scenario} (co605, {result.settings.model})")
+    table.add_column("item")
+    for m in result.methods:
+        table.add_column(m.method, justify="right")
+    for name, cells in table_rows(result):
+        table.add_row(escape(name), *cells)
+    out_console.print(table)
+    out_console.print(f"written to {files[0].parent} ({result.wall_time_s:.1f} s)")
+
+
+@app.command()
 def robots(json_out: JsonOpt = False) -> None:
     """List the robots --robot can name."""
     with _reported():

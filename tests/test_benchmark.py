@@ -1,0 +1,104 @@
+"""The benchmark: baselines honestly implemented, one checker, the paper's table."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from excit_cli.baselines import HybridTrajectory, run_baseline
+from excit_cli.benchmark import QUICK, _problem, continuous_margins, run_benchmark
+from excit_cli.cli import app
+from excit_cli.constraints import margins
+from excit_cli.excitation import solve
+from excit_cli.tlbo import TLBOSettings
+
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def problem():
+    return _problem(QUICK)
+
+
+def test_the_common_checker_equals_the_exact_extrema_on_a_fourier_trajectory(problem):
+    """continuous_margins (grid + Newton) agrees with the root-based margins to 1e-9."""
+    coeffs = solve(problem, TLBOSettings(2, 1), seed=4).coefficients
+    exact, common = margins(coeffs, problem.limits), continuous_margins(coeffs, problem.limits)
+    for name in ("pos_um", "pos_lm", "vel_um", "vel_lm", "acc_um", "acc_lm"):
+        np.testing.assert_allclose(
+            getattr(common, name),
+            getattr(exact, name),
+            rtol=0,
+            atol=1e-9 * np.abs(getattr(exact, name)).max() + 1e-12,
+        )
+
+
+def test_hybrid_trajectory_starts_at_rest_and_its_derivatives_are_consistent():
+    """Eq. 4-7: qd(0) = qdd(0) = 0 for any coefficients; derivatives match differences."""
+    rng = np.random.default_rng(1)
+    traj = HybridTrajectory(
+        rng.normal(size=(2, 4)), rng.normal(size=(2, 4)), np.zeros(2), 6.0, np.array([True, True])
+    )
+    _, qd, qdd = traj.derivatives(np.array([0.0]), 2)
+    np.testing.assert_allclose(qd[:, 0], 0.0, atol=1e-12)
+    np.testing.assert_allclose(qdd[:, 0], 0.0, atol=1e-12)
+    t, h = np.linspace(0.5, 5.5, 50), 1e-6
+    values = traj.derivatives(t, 3)
+    for k in range(3):
+        fd = (traj.derivatives(t + h, k)[k] - traj.derivatives(t - h, k)[k]) / (2 * h)
+        np.testing.assert_allclose(values[k + 1], fd, rtol=1e-5, atol=1e-5)
+
+
+@pytest.mark.parametrize("method", ["A1", "A2", "B1", "B2", "C1", "C2"])
+def test_baselines_count_every_call_and_stop_at_the_first_iteration_after_the_budget(
+    problem, method
+):
+    """A budget of 4 calls ends after the first finite-difference gradient, as in fmincon."""
+    run = run_baseline(problem, method, seed=0, max_evaluations=4)
+    n_vars = len(run.x)
+    assert n_vars + 1 <= run.evaluations <= 3 * (n_vars + 1)
+    assert run.wall_time_s > 0 and np.isfinite(run.cond)
+
+
+def test_quick_benchmark_runs_every_method_and_ours_always_succeeds(tmp_path):
+    """--quick: the table has all seven methods; our success rate is 100 %."""
+    result = runner.invoke(app, ["benchmark", "--quick", "--out", str(tmp_path), "--json"])
+    assert result.exit_code == 0, result.stderr
+    doc = json.loads(result.stdout)
+    rows = {r["method"]: r for r in doc["methods"]}
+    assert list(rows) == ["ours", "A1", "A2", "B1", "B2", "C1", "C2"]
+    assert rows["ours"]["success_rate"] == 1.0 and rows["ours"]["runs"] == 2
+    names = {p.name for p in tmp_path.iterdir()}
+    assert {
+        "benchmark.md",
+        "benchmark.csv",
+        "benchmark.png",
+        "margins_ours.csv",
+        "margins_C2.csv",
+    } <= names
+    assert "| succ.rate [%] | 100 |" in (tmp_path / "benchmark.md").read_text()
+
+
+def test_unknown_scenario_and_method_are_refused():
+    """Bad --scenario / --methods exit 2 with the valid choices."""
+    bad = runner.invoke(app, ["benchmark", "--scenario", "single"])
+    assert bad.exit_code == 2
+    assert bad.stderr.strip() == (
+        "error: unknown scenario 'single' (did you mean "
+        "'single-step'?); valid: multistep, payload-1s, payload-20s, "
+        "payload-5s, quick, single-step"
+    )
+    bad = runner.invoke(app, ["benchmark", "--quick", "--methods", "ours,D1"])
+    assert bad.exit_code == 2
+    assert bad.stderr.strip().startswith("error: unknown method 'D1'")
+
+
+def test_run_benchmark_reports_the_real_evaluation_counts():
+    """Our evaluations are N_pop (1 + 2 N_iter); baselines report what they really used."""
+    result = run_benchmark("quick", 1, ("ours", "B1"))
+    ours, b1 = result.methods
+    assert ours.evaluations.tolist() == [QUICK.population * (1 + 2 * QUICK.iterations)]
+    assert b1.evaluations[0] > QUICK.evaluations
