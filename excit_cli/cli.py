@@ -53,6 +53,15 @@ LimitsOpt = Annotated[
 OutOpt = Annotated[Path, typer.Option("--out", help="Output directory.", file_okay=False)]
 SeedOpt = Annotated[int, typer.Option("--seed", help="Seed of every random choice.")]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print the run report as JSON to stdout.")]
+ModelOpt = Annotated[str, typer.Option("--model", help="body | payload.")]
+PayloadFrameOpt = Annotated[
+    str | None,
+    typer.Option("--payload-frame", help="Frame carrying the payload (default: last joint's)."),
+]
+DrivesOpt = Annotated[
+    Path | None,
+    typer.Option("--drives", help="Drives YAML (rotor inertia, friction); default: the robot's."),
+]
 HoldOpt = Annotated[
     str | None,
     typer.Option(
@@ -121,10 +130,8 @@ def optimize(
     max_cond: Annotated[
         float | None, typer.Option(help="Exit 3 if cond(H_b) ends above this.")
     ] = None,
-    model: Annotated[str, typer.Option(help="body | payload.")] = "body",
-    payload_frame: Annotated[
-        str | None, typer.Option(help="Frame carrying the payload (default: last joint's).")
-    ] = None,
+    model: ModelOpt = "body",
+    payload_frame: PayloadFrameOpt = None,
     normalize_columns: Annotated[
         bool, typer.Option(help="Score H_b with unit-norm columns (report keeps plain cond).")
     ] = False,
@@ -286,10 +293,7 @@ def simulate(
     out: Annotated[Path, typer.Option("--out", help="Log CSV to write.", dir_okay=False)],
     robot: RobotOpt = None,
     urdf: UrdfOpt = None,
-    drives: Annotated[
-        Path | None,
-        typer.Option(help="Drives YAML (rotor inertia, friction); default: the robot's own."),
-    ] = None,
+    drives: DrivesOpt = None,
     rate: Annotated[float, typer.Option(help="Controller sample rate [Hz].")] = 1000.0,
     periods: Annotated[int, typer.Option(help="Whole periods logged.")] = 5,
     position_noise: Annotated[float, typer.Option(help="Position noise std [rad or m].")] = 0.0,
@@ -303,9 +307,7 @@ def simulate(
     payload_inertia: Annotated[
         str | None, typer.Option(help="Payload inertia about its com ixx,ixy,ixz,iyy,iyz,izz.")
     ] = None,
-    payload_frame: Annotated[
-        str | None, typer.Option(help="Frame carrying the payload (default: last joint's).")
-    ] = None,
+    payload_frame: PayloadFrameOpt = None,
     derivatives: Annotated[bool, typer.Option(help="Also log qd and qdd.")] = False,
     seed: SeedOpt = 0,
 ) -> None:
@@ -313,23 +315,13 @@ def simulate(
     import numpy as np
 
     from excit_cli.drives import DriveValues, load_drives
+    from excit_cli.optimize import resolve_robot
     from excit_cli.outputs import read_coefficients
-    from excit_cli.resources import data_dir
-    from excit_cli.robot import load_robot
     from excit_cli.simulate import Payload, SimulationSettings, run_simulate
 
     with _reported():
-        if urdf is not None:
-            robot_model = load_robot(urdf)
-            shipped = None
-        else:
-            from excit_cli.resources import find_robot
-
-            entry = find_robot(robot or DEFAULT_ROBOT)
-            assert entry.urdf is not None
-            robot_model = load_robot(entry.urdf)
-            shipped = data_dir("robots") / f"{entry.name}.drives.yaml"
-        drives_path = drives or (shipped if shipped is not None and shipped.is_file() else None)
+        robot_model, shipped = resolve_robot(robot, urdf)
+        drives_path = drives or shipped
         values = (
             load_drives(drives_path, robot_model.joint_names)
             if drives_path
@@ -365,7 +357,7 @@ def identify(
     logs: Annotated[list[Path], typer.Argument(help="Log CSV file(s) of the excitation.")],
     robot: RobotOpt = None,
     urdf: UrdfOpt = None,
-    model: Annotated[str, typer.Option(help="body | payload.")] = "body",
+    model: ModelOpt = "body",
     coefficients: Annotated[
         Path | None, typer.Option(help="coefficients.yaml of the run (period, harmonics).")
     ] = None,
@@ -382,10 +374,8 @@ def identify(
     body_parameters: Annotated[
         Path | None, typer.Option(help="parameters.yaml of a body identification.")
     ] = None,
-    drives: Annotated[
-        Path | None, typer.Option(help="Drives YAML for the prior / body model.")
-    ] = None,
-    payload_frame: Annotated[str | None, typer.Option(help="Frame carrying the payload.")] = None,
+    drives: DrivesOpt = None,
+    payload_frame: PayloadFrameOpt = None,
     estimator: Annotated[str, typer.Option(help="lmi | ols | wls.")] = "lmi",
     out: OutOpt = Path("excit-identify"),
     units: Annotated[str, typer.Option(help="Log position units: rad | deg.")] = "rad",

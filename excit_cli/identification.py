@@ -33,6 +33,7 @@ from excit_cli.identify import (
 )
 from excit_cli.lmi import pseudo_inertia
 from excit_cli.logs import parse_columns, read_log
+from excit_cli.optimize import resolve_robot
 from excit_cli.outputs import (
     atomic_outputs,
     finite_or_none,
@@ -43,8 +44,7 @@ from excit_cli.outputs import (
 from excit_cli.payload import payload_frame
 from excit_cli.preprocess import ProcessedData, process_nonperiodic, process_periodic
 from excit_cli.regressor import DriveModel, standard_names, standard_parameters
-from excit_cli.resources import DEFAULT_ROBOT, data_dir, find_robot
-from excit_cli.robot import Robot, load_robot
+from excit_cli.robot import Robot
 from excit_cli.yamlio import read_yaml
 
 FloatArray = NDArray[np.float64]
@@ -93,16 +93,6 @@ class IdentifyOutcome:
     files: tuple[Path, ...]
 
 
-def _robot(request: IdentifyRequest) -> tuple[Robot, Path | None]:
-    """The robot, and its shipped drives file if any."""
-    if request.urdf is not None:
-        return load_robot(request.urdf), None
-    entry = find_robot(request.robot or DEFAULT_ROBOT)
-    assert entry.urdf is not None
-    drives = data_dir("robots") / f"{entry.name}.drives.yaml"
-    return load_robot(entry.urdf), drives if drives.is_file() else None
-
-
 def _scale(text: str | None, n: int) -> list[float] | None:
     if text is None:
         return None
@@ -133,7 +123,7 @@ def run_identify(request: IdentifyRequest) -> IdentifyOutcome:
         raise SettingsError("give exactly one of --coefficients, --period or --non-periodic")
     if request.model == "body" and request.unloaded_logs:
         raise SettingsError("--unloaded-log is for --model payload")
-    robot, shipped_drives = _robot(request)
+    robot, shipped_drives = resolve_robot(request.robot, request.urdf)
     names = robot.joint_names
     period, harmonics = request.period, request.harmonics
     held = None

@@ -104,6 +104,16 @@ class OptimizeOutcome:
     gate_failed: bool
 
 
+def resolve_robot(robot_name: str | None, urdf: Path | None) -> tuple[Robot, Path | None]:
+    """The robot of ``--robot`` / ``--urdf``, and its shipped drives file if it has one."""
+    if urdf is not None:
+        return load_robot(urdf), None
+    entry = find_robot(robot_name or DEFAULT_ROBOT)
+    assert entry.urdf is not None  # find_robot guarantees it
+    drives = data_dir("robots") / f"{entry.name}.drives.yaml"
+    return load_robot(entry.urdf), drives if drives.is_file() else None
+
+
 def resolve_inputs(
     robot_name: str | None,
     urdf: Path | None,
