@@ -298,40 +298,21 @@ def test_hold_adds_fixed_joints_the_limits_file_leaves_out(tmp_path):
     assert len(values) == 1 and values.pop() == pytest.approx(np.radians(30.0), rel=1e-15)
 
 
+def _check(path: Path, limits: Path):
+    return runner.invoke(app, ["check", str(path), "--limits", str(limits), "--json"])
+
+
 def test_check_passes_excit_output_and_flags_a_tighter_limits_file(tmp_path):
     """excit check: exit 0 on our own trajectory, exit 3 with violations against tighter bounds."""
     runner.invoke(app, ["optimize", *SMALL, "--out", str(tmp_path)])
-    ok = runner.invoke(
-        app,
-        [
-            "check",
-            str(tmp_path / "coefficients.yaml"),
-            "--limits",
-            str(ROOT / "configs" / "co605_body.yaml"),
-            "--json",
-        ],
-    )
+    body = ROOT / "configs" / "co605_body.yaml"
+    ok = _check(tmp_path / "coefficients.yaml", body)
     assert ok.exit_code == 0 and json.loads(ok.stdout)["continuous_time"] is True
-    sampled = runner.invoke(
-        app,
-        [
-            "check",
-            str(tmp_path / "trajectory.csv"),
-            "--limits",
-            str(ROOT / "configs" / "co605_body.yaml"),
-            "--json",
-        ],
-    )
+    sampled = _check(tmp_path / "trajectory.csv", body)
     assert sampled.exit_code == 0 and json.loads(sampled.stdout)["continuous_time"] is False
     tight = tmp_path / "tight.yaml"
-    tight.write_text(
-        (ROOT / "configs" / "co605_body.yaml")
-        .read_text()
-        .replace("velocity: [-110, 110]", "velocity: [-50, 50]")
-    )
-    bad = runner.invoke(
-        app, ["check", str(tmp_path / "coefficients.yaml"), "--limits", str(tight), "--json"]
-    )
+    tight.write_text(body.read_text().replace("velocity: [-110, 110]", "velocity: [-50, 50]"))
+    bad = _check(tmp_path / "coefficients.yaml", tight)
     assert bad.exit_code == 3
     report = json.loads(bad.stdout)
     assert report["ok"] is False
