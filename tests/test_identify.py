@@ -233,3 +233,16 @@ def test_payload_prediction_covers_the_held_joints_too(tmp_path):
     report = json.loads(result.stdout)
     assert report["payload"]["mass"] == pytest.approx(3.04, rel=5e-3)
     assert all(v < 0.02 for v in report["eps_r_per_joint"].values())
+
+
+def test_non_periodic_and_period_only_identification_through_the_cli(tmp_path):
+    """--non-periodic (Butterworth + differences) and --period T both give consistent fits."""
+    settings = SimulationSettings(periods=3, torque_noise=0.01, seed=5)
+    _, path, _, _ = _log(tmp_path, "np", "body", 0, settings)
+    for mode in (["--non-periodic", "--cutoff", "5"], ["--period", "6", "--estimator", "wls"]):
+        out = tmp_path / mode[0].strip("-")
+        result = runner.invoke(app, ["identify", str(path), *mode, "--out", str(out), "--json"])
+        assert result.exit_code == 0, result.stderr
+        report = json.loads(result.stdout)
+        assert report["physically_consistent"] is True
+        assert report["eps_r"] < 0.05
