@@ -14,6 +14,7 @@ as many rows as there are unknowns.
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -108,7 +109,9 @@ def consistent_least_squares(
     problem = cp.Problem(cp.Minimize(objective), constraints)
     start = time.perf_counter()
     try:
-        problem.solve(solver=cp.CLARABEL)
+        with warnings.catch_warnings():  # an inaccurate solve is reported by its status
+            warnings.simplefilter("ignore")
+            problem.solve(solver=cp.CLARABEL)
     except cp.error.SolverError as exc:
         raise ExcitError(f"the LMI solver (Clarabel) failed: {exc}") from exc
     elapsed = time.perf_counter() - start
@@ -139,5 +142,7 @@ def base_admits_consistent_parameters(
     # A small tolerance on the equality: the base values themselves carry round-off.
     constraints.append(cp.abs((regroup @ x - base) / scale) <= 1e-6)
     problem = cp.Problem(cp.Minimize(0), constraints)
-    problem.solve(solver=cp.CLARABEL)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        problem.solve(solver=cp.CLARABEL)
     return problem.status in ("optimal", "optimal_inaccurate")
