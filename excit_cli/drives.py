@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli.errors import ConfigError
+from excit_cli.regressor import coulomb_sign
 from excit_cli.yamlio import read_yaml
 
 FloatArray = NDArray[np.float64]
@@ -50,8 +51,6 @@ class DriveValues:
 
     def torque(self, qd: FloatArray, qdd: FloatArray) -> FloatArray:
         """Ia qdd + fv qd + fc sign(qd) for (N, n) states, sign with the regressor's dead zone."""
-        from excit_cli.regressor import coulomb_sign
-
         return self.armature * qdd + self.viscous * qd + self.coulomb * coulomb_sign(qd)
 
 

@@ -22,9 +22,10 @@ import yaml
 from numpy.typing import NDArray
 
 from excit_cli.constraints import Margins
-from excit_cli.errors import OutputError
+from excit_cli.errors import ConfigError, OutputError
 from excit_cli.fourier import FourierCoefficients, whole_count
 from excit_cli.limits import JointLimits
+from excit_cli.yamlio import read_yaml
 
 FloatArray = NDArray[np.float64]
 
@@ -223,9 +224,6 @@ def read_coefficients(path: Path, joint_names: tuple[str, ...]) -> FourierCoeffi
     Raises:
         ConfigError: malformed file, wrong schema, missing or unknown joints, bad shapes.
     """
-    from excit_cli.errors import ConfigError
-    from excit_cli.yamlio import read_yaml
-
     data = read_yaml(path)
     if not isinstance(data, dict) or data.get("schema") != COEFFICIENTS_SCHEMA:
         raise ConfigError(path, f"not a coefficients file (expected schema: {COEFFICIENTS_SCHEMA})")

@@ -7,13 +7,17 @@ Gaussian noise. This is how users without a robot try the tool, and how tests kn
 
 from __future__ import annotations
 
+import io
+import os
+import tempfile
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli.drives import DriveValues
-from excit_cli.errors import SettingsError
+from excit_cli.errors import OutputError, SettingsError
 from excit_cli.fourier import FourierCoefficients, whole_count
 from excit_cli.robot import Robot
 
@@ -164,8 +168,6 @@ def simulate(
 
 def log_csv(log: SimulatedLog, joint_names: tuple[str, ...], derivatives: bool = False) -> str:
     """CSV as a controller records it: t, q_<joint>..., tau_<joint>... (qd/qdd if asked)."""
-    import io
-
     header = ["t"] + [f"q_{j}" for j in joint_names] + [f"tau_{j}" for j in joint_names]
     columns = [log.t[:, None], log.q, log.tau]
     if derivatives:
@@ -182,18 +184,12 @@ def run_simulate(
     coeffs: FourierCoefficients,
     drives: DriveValues,
     settings: SimulationSettings,
-    out: object,
+    out: Path | str,
     payload: Payload | None = None,
     derivatives: bool = False,
 ) -> SimulatedLog:
     """Simulate and write the log CSV atomically (a temporary file renamed into place)."""
-    import os
-    import tempfile
-    from pathlib import Path
-
-    from excit_cli.errors import OutputError
-
-    path = Path(str(out))
+    path = Path(out)
     log = simulate(robot, coeffs, drives, settings, payload)
     text = log_csv(log, robot.joint_names, derivatives)
     try:
