@@ -610,9 +610,21 @@ def robots(json_out: JsonOpt = False) -> None:
 
 
 def main() -> None:
-    """Console-script entry point."""
+    """Console-script entry point: usage errors, too, end in one line and exit code 2."""
+    try:  # typer vendors click in recent releases
+        from typer._click.exceptions import ClickException
+    except ImportError:  # pragma: no cover - older typer uses click itself
+        from click.exceptions import ClickException  # type: ignore[no-redef]
     try:
-        app()
+        code = app(standalone_mode=False)
+    except ClickException as exc:
+        err_console.print(
+            f"[bold red]error:[/] {escape(exc.format_message())}", highlight=False, soft_wrap=True
+        )
+        sys.exit(exc.exit_code)
+    except typer.Abort:
+        sys.exit(1)
     except ExcitError as exc:  # raised outside a command body (e.g. in a callback)
         err_console.print(f"[bold red]error:[/] {escape(exc.message)}", highlight=False)
         sys.exit(EXIT_BAD_INPUT)
+    sys.exit(code if isinstance(code, int) else 0)

@@ -317,3 +317,28 @@ def test_check_passes_excit_output_and_flags_a_tighter_limits_file(tmp_path):
     report = json.loads(bad.stdout)
     assert report["ok"] is False
     assert any(v.startswith("joint1: velocity") for v in report["violations"])
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (
+            ["optimize", "--population", "abc"],
+            "error: Invalid value for '--population': Input should "
+            "be a valid integer, unable to parse string as an integer",
+        ),
+        (["optimize", "--no-such-option"], "error: No such option: --no-such-option"),
+        (["nope"], "error: No such command 'nope'."),
+    ],
+)
+def test_usage_errors_of_the_installed_command_are_one_line_with_exit_2(tmp_path, args, message):
+    """The console script turns click's usage errors into one line, exit code 2."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "excit_cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=120,
+    )
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == message
