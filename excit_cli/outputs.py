@@ -233,6 +233,11 @@ def read_coefficients(path: Path, joint_names: tuple[str, ...]) -> FourierCoeffi
         joints = data["joints"]
     except (KeyError, TypeError, ValueError) as exc:
         raise ConfigError(path, f"missing or invalid key {exc}") from exc
+    if not (np.isfinite(period) and period > 0 and harmonics >= 1):
+        raise ConfigError(
+            path,
+            f"period must be positive and harmonics at least 1 (got {period:g} s, {harmonics})",
+        )
     if not isinstance(joints, dict):
         raise ConfigError(path, "joints: expected a mapping")
     unknown = sorted(set(map(str, joints)) - set(joint_names))
@@ -255,6 +260,8 @@ def read_coefficients(path: Path, joint_names: tuple[str, ...]) -> FourierCoeffi
                 continue
             a[k], b[k] = entry["a"], entry["b"]
             q0[k], qd0[k], qdd0[k] = float(entry["q0"]), float(entry["qd0"]), float(entry["qdd0"])
+            if not all(np.all(np.isfinite(v)) for v in (a[k], b[k], q0[k], qd0[k], qdd0[k])):
+                raise ValueError("every value must be a finite number")
         except (KeyError, TypeError, ValueError) as exc:
             raise ConfigError(
                 path,

@@ -348,6 +348,13 @@ IDENTIFY = [
         "error: {tmp}/log.csv: unknown units 'grad'; use --units rad or --units deg",
     ),
     (
+        "coefficients-nan",
+        {"c.yaml": lambda t: t.replace("\n    q0: ", "\n    q0: .nan #", 1)},
+        IDENTIFY_BASE,
+        "error: {tmp}/c.yaml: joints.joint1: expected a, b (4 values each), q0, qd0, qdd0 or "
+        "fixed (ValueError: every value must be a finite number)",
+    ),
+    (
         "coefficients-not-a-file",
         {"c.yaml": "hello: 1\n"},
         IDENTIFY_BASE,
