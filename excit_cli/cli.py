@@ -213,12 +213,20 @@ def _progress(total: int, criterion: str) -> Iterator[Callable[[int, float], Non
         transient=True,
     )
     task = progress.add_task("tlbo", total=total, best="-")
+    started = False
 
     def advance(count: int, best: float) -> None:
+        nonlocal started
+        if not started:  # shown from the first evaluation: input errors stay one line
+            progress.start()
+            started = True
         progress.update(task, completed=count, best=f"{criterion} {best:.4g}")
 
-    with progress:
+    try:
         yield advance
+    finally:
+        if started:
+            progress.stop()
 
 
 def _margins_table(margins: Any, limits: Any, title: str) -> Table:

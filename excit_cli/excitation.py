@@ -59,8 +59,12 @@ class ExcitationSettings:
     normalize_columns: bool = False
 
     def __post_init__(self) -> None:
-        if self.harmonics < 1:
-            raise SettingsError(f"the number of harmonics must be at least 1, got {self.harmonics}")
+        if self.harmonics < 2:
+            # Eq. 15 and 17 cancel the first harmonic exactly: L = 1 never moves.
+            raise SettingsError(
+                "the number of harmonics must be at least 2 (the offsets cancel a first "
+                f"harmonic alone), got {self.harmonics}"
+            )
         whole_count(self.period, self.sample_period)
         get_criterion(self.criterion)
         if self.model not in MODELS:

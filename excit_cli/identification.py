@@ -51,6 +51,7 @@ FloatArray = NDArray[np.float64]
 PARAMETERS_SCHEMA = "excit.parameters/1"
 IDENTIFY_REPORT_SCHEMA = "excit.identify-report/1"
 MODELS = ("body", "payload")
+IDENTIFY_FILES = ("parameters.yaml", "report.json", "torques.png", "identified.urdf")
 
 
 @dataclass(frozen=True)
@@ -162,7 +163,6 @@ def run_identify(request: IdentifyRequest) -> IdentifyOutcome:
             _check_moves(path, names, data, held)
         return data
 
-    out = prepare_output_dir(request.out)
     data = [process(p) for p in request.logs]
     unloaded = [process(p) for p in request.unloaded_logs] or None
     validation = process(request.validate) if request.validate is not None else None
@@ -200,7 +200,8 @@ def run_identify(request: IdentifyRequest) -> IdentifyOutcome:
         eps, eps_joint = errors(data[0]) if len(data) == 1 else _pooled(data, predict)
     report = _report(request, robot, data, fit, body, payload, eps, eps_joint, drives_path)
     files = ["parameters.yaml", "report.json"]
-    with atomic_outputs(out) as stage:
+    out = prepare_output_dir(request.out)  # only now: a bad input leaves no folder behind
+    with atomic_outputs(out, IDENTIFY_FILES) as stage:
         (stage / "parameters.yaml").write_text(parameters_yaml(robot, body, payload, drives))
         if validation is not None:
             v_eps, v_joint = errors(validation)

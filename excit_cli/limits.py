@@ -199,7 +199,7 @@ def parse_limits(
         if name in robot.mimic:
             raise ConfigError(
                 where,
-                f"{key}: '{name}' is a URDF mimic joint of '{robot.mimic[name]}'; moving mimic "
+                f"{key}: '{name}' is a URDF mimic joint of '{robot.mimic[name][0]}'; moving mimic "
                 "joints is not supported, hold it with {fixed: value}",
             )
         _reject_unknown(where, entry, _MOVING_KEYS, f"key of {key}")
@@ -235,6 +235,22 @@ def parse_limits(
         q_min[k], q_max[k], qd_max[k], qdd_max[k] = lo, hi, vel, acc * to_si[k]
     if fixed.all():
         raise ConfigError(where, "every joint is held fixed; at least one joint must move")
+    for name, (master, multiplier, offset) in robot.mimic.items():
+        k, m = robot.index(name), robot.index(master)
+        if not fixed[m]:
+            raise ConfigError(
+                where,
+                f"joints.{master}: '{name}' mimics it in the URDF, so it cannot move while its "
+                "mimic is held; hold both with {fixed: value}",
+            )
+        expected = multiplier * fixed_value[m] + offset
+        if abs(fixed_value[k] - expected) > 1e-9 * max(1.0, abs(expected)):
+            unit = "m" if prismatic[k] else units
+            raise ConfigError(
+                where,
+                f"joints.{name}.fixed: the URDF makes it mimic {master} ({multiplier:g} x "
+                f"{master} + {offset:g}), so it must be held at {expected / to_si[k]:.6g} {unit}",
+            )
     return JointLimits(
         joint_names=robot.joint_names,
         fixed=fixed,

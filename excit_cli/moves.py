@@ -60,13 +60,18 @@ class RestToRest:
 
 
 def rest_to_rest(
-    start: FloatArray, end: FloatArray, limits: JointLimits, step: float | None = None
+    start: FloatArray,
+    end: FloatArray,
+    limits: JointLimits,
+    step: float | None = None,
+    margin: float = 0.0,
 ) -> RestToRest:
     """The shortest synchronised quintic move from ``start`` to ``end`` within the limits.
 
     Fixed joints must already be at their held value (their limits give no motion bounds).
     With ``step`` (a controller period [s]) the duration is rounded up to whole steps, which
-    only slows the move down.
+    only slows the move down. ``margin`` keeps the move within that fraction of the velocity
+    and acceleration bounds, as the trajectory's safety margin does.
 
     Raises:
         SettingsError: a pose outside the position interval, or a fixed joint not at its value.
@@ -90,10 +95,11 @@ def rest_to_rest(
                 )
     moving = limits.moving
     distance = np.abs(end - start)[moving]
+    keep = 1.0 - margin
     needed = np.concatenate(
         [
-            _VEL_PEAK * distance / limits.qd_max[moving],
-            np.sqrt(_ACC_PEAK * distance / limits.qdd_max[moving]),
+            _VEL_PEAK * distance / (keep * limits.qd_max[moving]),
+            np.sqrt(_ACC_PEAK * distance / (keep * limits.qdd_max[moving])),
         ]
     )
     duration = float(needed.max(initial=0.0))

@@ -48,6 +48,7 @@ OUTPUT_FILES = (
     "trajectory.png",
     "convergence.png",
 )
+OPTIONAL_FILES = ("approach.csv", "retreat.csv", "dry_run.csv", "dry_run_margins.csv")
 
 
 @dataclass(frozen=True)
@@ -163,7 +164,19 @@ def run_optimize(
     settings = request.settings
     if request.cycles < 1:
         raise SettingsError(f"--cycles must be at least 1, got {request.cycles}")
-    output_period = request.output_period or settings.sample_period
+    if request.max_cond is not None and not (
+        np.isfinite(request.max_cond) and request.max_cond >= 1.0
+    ):
+        raise SettingsError(f"--max-cond must be a finite number >= 1, got {request.max_cond}")
+    if request.time_budget is not None and not (
+        np.isfinite(request.time_budget) and request.time_budget > 0
+    ):
+        raise SettingsError(
+            f"the time budget must be a positive number of seconds, got {request.time_budget}"
+        )
+    output_period = (
+        settings.sample_period if request.output_period is None else request.output_period
+    )
     whole_count(settings.period, output_period, "output period")
     created = not request.out.exists()
     out = prepare_output_dir(request.out)
@@ -204,7 +217,7 @@ def _optimize_into(
     report = build_report(request, robot, limits, problem, result, output_period)
     coeffs = result.coefficients
     files = list(OUTPUT_FILES)
-    with atomic_outputs(out) as stage:
+    with atomic_outputs(out, OUTPUT_FILES + OPTIONAL_FILES) as stage:
         (stage / "trajectory.csv").write_text(
             trajectory_csv(coeffs, robot.joint_names, output_period, request.cycles)
         )
@@ -212,8 +225,9 @@ def _optimize_into(
         (stage / "margins.csv").write_text(margins_csv(result.margins, limits))
         if from_pose is not None:
             start_pose = coeffs.position()(0.0)
-            approach = rest_to_rest(from_pose, start_pose, limits, output_period)
-            retreat = rest_to_rest(start_pose, from_pose, limits, output_period)
+            margin = settings.margin
+            approach = rest_to_rest(from_pose, start_pose, limits, output_period, margin)
+            retreat = rest_to_rest(start_pose, from_pose, limits, output_period, margin)
             for name, move in (("approach.csv", approach), ("retreat.csv", retreat)):
                 (stage / name).write_text(
                     motion_csv(*move.samples(output_period), robot.joint_names)

@@ -49,13 +49,23 @@ def prepare_output_dir(out: Path) -> Path:
 
 
 @contextmanager
-def atomic_outputs(out: Path) -> Iterator[Path]:
-    """Yield a staging folder; on success move every file in it to ``out``."""
+def atomic_outputs(out: Path, managed: tuple[str, ...] = ()) -> Iterator[Path]:
+    """Yield a staging folder; on success move every file in it to ``out``.
+
+    Args:
+        managed: every file name the command can write; those this run did not write are
+            removed, so no file of an earlier run (an approach move to an older trajectory's
+            start, say) is left beside the new ones.
+    """
     stage = Path(tempfile.mkdtemp(dir=out, prefix=".excit-stage-"))
     try:
         yield stage
+        written = {item.name for item in stage.iterdir()}
         for item in sorted(stage.iterdir()):
             os.replace(item, out / item.name)
+        for name in managed:
+            if name not in written and (out / name).is_file():
+                (out / name).unlink()
     except OSError as exc:
         raise OutputError(f"{out}: cannot write the outputs ({exc.strerror})") from exc
     finally:

@@ -37,7 +37,8 @@ class Robot:
         lower, upper: (n,) URDF position limits [rad or m]; -inf / +inf where absent.
         velocity_limit: (n,) URDF velocity limits [rad/s or m/s]; +inf where absent or zero.
         effort_limit: (n,) URDF effort limits [N m or N]; +inf where absent or zero.
-        mimic: joint name -> the joint it mimics, for URDF mimic joints.
+        mimic: joint name -> (the joint it mimics, multiplier, offset) for URDF mimic joints:
+            q = multiplier * q_master + offset.
     """
 
     path: Path
@@ -49,7 +50,7 @@ class Robot:
     upper: FloatArray
     velocity_limit: FloatArray
     effort_limit: FloatArray
-    mimic: dict[str, str] = field(default_factory=dict)
+    mimic: dict[str, tuple[str, float, float]] = field(default_factory=dict)
 
     @property
     def n_joints(self) -> int:
@@ -109,7 +110,7 @@ def load_robot(path: str | Path) -> Robot:
     names: list[str] = []
     kinds: list[JointKind] = []
     lower, upper, vel, eff = [], [], [], []
-    mimic: dict[str, str] = {}
+    mimic: dict[str, tuple[str, float, float]] = {}
     for jid in range(1, model.njoints):
         name = model.names[jid]
         joint = urdf.joint_map.get(name)
@@ -136,7 +137,12 @@ def load_robot(path: str | Path) -> Robot:
         e = getattr(limit, "effort", None)
         eff.append(float(e) if e else np.inf)
         if joint.mimic is not None:
-            mimic[name] = joint.mimic.joint
+            m = joint.mimic
+            mimic[name] = (
+                str(m.joint),
+                float(m.multiplier if m.multiplier is not None else 1.0),
+                float(m.offset if m.offset is not None else 0.0),
+            )
     return Robot(
         path=path,
         name=str(urdf.robot.name),

@@ -6,6 +6,8 @@ Paths in argv and file contents may use {tmp} (a scratch folder), {root} (the re
 
 from __future__ import annotations
 
+from pathlib import Path
+
 CO605 = "{root}/robots/co605.urdf"
 BODY = "{root}/configs/co605_body.yaml"
 TABLE_I = """units: deg
@@ -17,6 +19,7 @@ joints:
   joint5: {position: [-115, 115], velocity: 230, acceleration: 780}
 """
 JOINT6 = "  joint6: {position: [-170, 170], velocity: 230, acceleration: 780}\n"
+PANDA = (Path(__file__).resolve().parents[1] / "configs" / "panda_body.yaml").read_text()
 
 
 def _limits(extra: str = JOINT6, head: str = TABLE_I) -> str:
@@ -59,7 +62,8 @@ OPTIMIZE = [
         "harmonics-0",
         {},
         ["optimize", "--harmonics", "0"],
-        "error: the number of harmonics must be at least 1, got 0",
+        "error: the number of harmonics must be at least 2 (the offsets cancel a first harmonic "
+        "alone), got 0",
     ),
     (
         "period-0",
@@ -209,6 +213,41 @@ OPTIMIZE = [
         ["optimize", "--limits", "{tmp}/l.yaml"],
         "error: {tmp}/l.yaml: joints.joint6.fixed: 200 deg is outside the URDF limits [-175, 175] "
         "deg",
+    ),
+    (
+        "max-cond-inf",
+        {},
+        ["optimize", "--max-cond", "inf"],
+        "error: --max-cond must be a finite number >= 1, got inf",
+    ),
+    (
+        "output-period-0",
+        {},
+        ["optimize", "--output-period", "0"],
+        "error: the output period must be a positive number of seconds, got 0.0",
+    ),
+    (
+        "mimic-master-moves",
+        {
+            "l.yaml": PANDA.replace(
+                "panda_finger_joint1: {fixed: 0.02}",
+                "panda_finger_joint1: {position: [0, 0.04], velocity: 0.1, acceleration: 0.5}",
+            )
+        },
+        ["optimize", "--robot", "panda", "--limits", "{tmp}/l.yaml"],
+        "error: {tmp}/l.yaml: joints.panda_finger_joint1: 'panda_finger_joint2' mimics it in "
+        "the URDF, so it cannot move while its mimic is held; hold both with {fixed: value}",
+    ),
+    (
+        "mimic-values-disagree",
+        {
+            "l.yaml": PANDA.replace(
+                "panda_finger_joint2: {fixed: 0.02}", "panda_finger_joint2: {fixed: 0.03}"
+            )
+        },
+        ["optimize", "--robot", "panda", "--limits", "{tmp}/l.yaml"],
+        "error: {tmp}/l.yaml: joints.panda_finger_joint2.fixed: the URDF makes it mimic "
+        "panda_finger_joint1 (1 x panda_finger_joint1 + 0), so it must be held at 0.02 m",
     ),
     (
         "urdf-missing",

@@ -131,7 +131,11 @@ def test_max_cond_not_met_exits_3_and_still_writes_the_files(tmp_path):
         ),
         (["--criterion", "foo"], "error: unknown criterion 'foo'; valid: cond, hadamard, logdet"),
         (["--population", "1"], "error: the population must be at least 2, got 1"),
-        (["--harmonics", "0"], "error: the number of harmonics must be at least 1, got 0"),
+        (
+            ["--harmonics", "1"],
+            "error: the number of harmonics must be at least 2 (the offsets cancel a first "
+            "harmonic alone), got 1",
+        ),
         (
             ["--sample-period", "0.007"],
             "error: the sample period 0.007 s does not divide the period "

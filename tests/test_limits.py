@@ -146,7 +146,7 @@ def test_a_moving_mimic_joint_is_not_supported():
     from tests.conftest import robot_and_limits
 
     robot, limits = robot_and_limits("panda")
-    assert robot.mimic == {"panda_finger_joint2": "panda_finger_joint1"}
+    assert robot.mimic == {"panda_finger_joint2": ("panda_finger_joint1", 1.0, 0.0)}
     name = "panda_finger_joint2"
     doc = {
         "units": "rad",

@@ -250,3 +250,58 @@ def test_column_normalised_score_keeps_the_plain_cond_in_the_report(tmp_path):
     assert result.cond == pytest.approx(condition_number(h), rel=1e-12)
     assert result.value == pytest.approx(condition_number(h / np.linalg.norm(h, axis=0)), rel=1e-12)
     assert result.value != pytest.approx(result.cond, rel=1e-3)
+
+
+def test_a_rerun_leaves_no_stale_moves_of_an_older_trajectory(tmp_path):
+    """approach/retreat/dry-run files of an earlier run are removed when a run writes none."""
+    first = runner.invoke(
+        app,
+        [
+            "optimize",
+            *PAPER_PAYLOAD,
+            "--seed",
+            "1",
+            "--from-pose",
+            "82,-107,180,0,0,0",
+            "--dry-run-scale",
+            "2",
+            "--out",
+            str(tmp_path),
+        ],
+    )
+    assert first.exit_code == 0 and (tmp_path / "approach.csv").is_file()
+    second = runner.invoke(app, ["optimize", *PAPER_PAYLOAD, "--seed", "7", "--out", str(tmp_path)])
+    assert second.exit_code == 0
+    for name in ("approach.csv", "retreat.csv", "dry_run.csv", "dry_run_margins.csv"):
+        assert not (tmp_path / name).exists(), name
+
+
+def test_approach_and_retreat_respect_the_safety_margin(tmp_path):
+    """With --margin 0.2 the moves stay within 80 % of the velocity and acceleration bounds."""
+    from excit_cli.optimize import resolve_inputs
+
+    _, limits = resolve_inputs("co605", None, None, "payload")
+    result = runner.invoke(
+        app,
+        [
+            "optimize",
+            *PAPER_PAYLOAD,
+            "--margin",
+            "0.2",
+            "--from-pose",
+            "82,-107,165,160,-110,-160",
+            "--output-period",
+            "0.001",
+            "--out",
+            str(tmp_path),
+        ],
+    )
+    assert result.exit_code == 0, result.stderr
+    rows = _rows(tmp_path / "approach.csv")
+    for k, joint in enumerate(limits.joint_names):
+        if limits.fixed[k]:
+            continue
+        qd = max(abs(float(r[f"qd_{joint}"])) for r in rows)
+        qdd = max(abs(float(r[f"qdd_{joint}"])) for r in rows)
+        assert qd <= 0.8 * limits.qd_max[k] * (1 + 1e-9)
+        assert qdd <= 0.8 * limits.qdd_max[k] * (1 + 1e-9)
