@@ -29,6 +29,7 @@ from excit_cli.excitation import ExcitationProblem, ExcitationSettings, build_pr
 from excit_cli.fourier import FourierCoefficients
 from excit_cli.limits import JointLimits
 from excit_cli.outputs import atomic_outputs, finite_or_none, margins_csv, prepare_output_dir
+from excit_cli.plots import plot_conds
 from excit_cli.tlbo import TLBOSettings
 
 FloatArray = NDArray[np.float64]
@@ -313,23 +314,6 @@ def csv_text(result: BenchmarkResult) -> str:
     return buf.getvalue()
 
 
-def plot_conds(result: BenchmarkResult, path: Path) -> None:
-    from excit_cli.plots import _pyplot
-
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7.0, 3.6))
-    data = [m.conds[m.feasible] for m in result.methods]
-    labels = [f"{m.method}\n({int(m.feasible.sum())}/{len(m.conds)})" for m in result.methods]
-    ax.boxplot([d if d.size else [np.nan] for d in data], tick_labels=labels)
-    ax.set_yscale("log")
-    ax.set_ylabel("cond(H_b) of feasible results [-]")
-    ax.set_title(f"excit benchmark: {result.scenario}")
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-
-
 def write_benchmark(result: BenchmarkResult, out: Path) -> list[Path]:
     """benchmark.md, benchmark.csv, benchmark.json, benchmark.png, margins_<method>.csv."""
     prepare_output_dir(out)
@@ -348,7 +332,13 @@ def write_benchmark(result: BenchmarkResult, out: Path) -> list[Path]:
             "methods": [m.row() for m in result.methods],
         }
         (stage / "benchmark.json").write_text(json.dumps(doc, indent=2) + "\n")
-        plot_conds(result, stage / "benchmark.png")
+        plot_conds(
+            [m.method for m in result.methods],
+            [m.conds for m in result.methods],
+            [m.feasible for m in result.methods],
+            result.scenario,
+            stage / "benchmark.png",
+        )
         for m in result.methods:
             name = f"margins_{m.method}.csv"
             (stage / name).write_text(margins_csv(m.first_margins, problem_limits))

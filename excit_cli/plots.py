@@ -93,3 +93,28 @@ def plot_torques(
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
+
+
+def plot_conds(
+    methods: list[str],
+    conds: list[FloatArray],
+    feasible: list[NDArray[np.bool_]],
+    title: str,
+    path: Path,
+) -> None:
+    """Box plot of cond(H_b) of the feasible results of each method (benchmark)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7.0, 3.6))
+    data = [c[ok] for c, ok in zip(conds, feasible, strict=True)]
+    labels = [
+        f"{m}\n({int(ok.sum())}/{len(c)})"
+        for m, c, ok in zip(methods, conds, feasible, strict=True)
+    ]
+    ax.boxplot([d if d.size else [np.nan] for d in data], tick_labels=labels)
+    ax.set_yscale("log")
+    ax.set_ylabel("cond(H_b) of feasible results [-]")
+    ax.set_title(f"excit benchmark: {title}")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import settings
 
+from excit_cli.fourier import FourierCoefficients
 from excit_cli.limits import JointLimits, load_limits
 from excit_cli.resources import find_robot
 from excit_cli.robot import Robot, load_robot
@@ -16,6 +18,21 @@ ASSETS = Path(__file__).parent / "assets"
 
 settings.register_profile("excit", derandomize=True, deadline=None, print_blob=True)
 settings.load_profile("excit")
+
+
+def random_coefficients(
+    seed: int, n: int = 3, harmonics: int = 4, period: float = 6.0
+) -> FourierCoefficients:
+    """Unconstrained random coefficients (normal), for tests of the trajectory model."""
+    rng = np.random.default_rng(seed)
+    return FourierCoefficients(
+        rng.normal(size=(n, harmonics)),
+        rng.normal(size=(n, harmonics)),
+        rng.normal(size=n),
+        rng.normal(size=n),
+        rng.normal(size=n),
+        period,
+    )
 
 
 def robot_and_limits(name: str) -> tuple[Robot, JointLimits]:

@@ -12,23 +12,12 @@ from hypothesis.extra.numpy import arrays
 
 from excit_cli.errors import SettingsError, ShapeError
 from excit_cli.fourier import FourierCoefficients, TrigPoly, whole_count
-
-
-def _random_coefficients(seed: int, n: int = 3, harmonics: int = 4) -> FourierCoefficients:
-    rng = np.random.default_rng(seed)
-    return FourierCoefficients(
-        rng.normal(size=(n, harmonics)),
-        rng.normal(size=(n, harmonics)),
-        rng.normal(size=n),
-        rng.normal(size=n),
-        rng.normal(size=n),
-        6.0,
-    )
+from tests.conftest import random_coefficients
 
 
 def test_position_matches_equation_11_term_by_term():
     """q(t) equals eq. 11-13 written out by hand."""
-    c = _random_coefficients(0, n=1)
+    c = random_coefficients(0, n=1)
     w = c.omega
     t = np.linspace(0, 6, 97)
     i = np.arange(1, 5)[:, None]
@@ -42,7 +31,7 @@ def test_position_matches_equation_11_term_by_term():
 
 def test_derivatives_equal_central_finite_differences():
     """qd and qdd (and the jerk) agree with central differences of the level below."""
-    c = _random_coefficients(1)
+    c = random_coefficients(1)
     t = np.linspace(0.1, 5.9, 200)
     h = 1e-5
     signals = c.signals(3)
@@ -53,7 +42,7 @@ def test_derivatives_equal_central_finite_differences():
 
 def test_offsets_of_equation_15_and_17_zero_the_initial_velocity_and_acceleration():
     """With qd0 = sum a_i and qdd0 = sum i w b_i, qd(0) = qdd(0) = 0."""
-    c = _random_coefficients(2)
+    c = random_coefficients(2)
     w = c.omega
     fixed = FourierCoefficients(
         c.a, c.b, c.q0, c.a.sum(axis=1), (c.b * w * np.arange(1, 5)).sum(axis=1), c.period

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from excit_cli.errors import LogError, SettingsError, ShapeError
-from excit_cli.fourier import FourierCoefficients
 from excit_cli.logs import JointLog
 from excit_cli.preprocess import ProcessedData, process_nonperiodic, process_periodic
+from tests.conftest import random_coefficients
 
 PATH = Path("synthetic.csv")
 DT = 1e-3
@@ -22,15 +22,7 @@ def _log(t: np.ndarray, q: np.ndarray, tau: np.ndarray) -> JointLog:
 
 
 def _trajectory(seed: int = 0, n: int = 3, harmonics: int = 4, period: float = 6.0):
-    rng = np.random.default_rng(seed)
-    return FourierCoefficients(
-        rng.normal(size=(n, harmonics)),
-        rng.normal(size=(n, harmonics)),
-        rng.normal(size=n),
-        rng.normal(size=n),
-        rng.normal(size=n),
-        period,
-    )
+    return random_coefficients(seed, n, harmonics, period)
 
 
 def _peak_error(actual: np.ndarray, expected: np.ndarray) -> float:
