@@ -182,6 +182,7 @@ class BenchmarkResult:
     settings: Scenario
     methods: list[MethodRuns]
     wall_time_s: float
+    limits: JointLimits
 
 
 def _problem(scenario: Scenario) -> ExcitationProblem:
@@ -258,7 +259,7 @@ def run_benchmark(
                 method, np.array(conds), np.array(feasible), np.array(evals), np.array(times), first
             )
         )
-    return BenchmarkResult(name, scenario, collected, time.perf_counter() - start)
+    return BenchmarkResult(name, scenario, collected, time.perf_counter() - start, problem.limits)
 
 
 def _fmt(value: float | None, digits: int = 2) -> str:
@@ -317,7 +318,6 @@ def csv_text(result: BenchmarkResult) -> str:
 def write_benchmark(result: BenchmarkResult, out: Path) -> list[Path]:
     """benchmark.md, benchmark.csv, benchmark.json, benchmark.png, margins_<method>.csv."""
     prepare_output_dir(out)
-    problem_limits = _problem(result.settings).limits
     names = ["benchmark.md", "benchmark.csv", "benchmark.json", "benchmark.png"]
     with atomic_outputs(out) as stage:
         (stage / "benchmark.md").write_text(markdown(result))
@@ -341,6 +341,6 @@ def write_benchmark(result: BenchmarkResult, out: Path) -> list[Path]:
         )
         for m in result.methods:
             name = f"margins_{m.method}.csv"
-            (stage / name).write_text(margins_csv(m.first_margins, problem_limits))
+            (stage / name).write_text(margins_csv(m.first_margins, result.limits))
             names.append(name)
     return [out / n for n in names]

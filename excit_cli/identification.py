@@ -285,21 +285,7 @@ def _report(
     eps_joint: FloatArray,
     drives_path: Path | None,
 ) -> dict[str, Any]:
-    from excit_cli.criteria import condition_number
-
     names = robot.joint_names
-    if body is not None:
-        from excit_cli.regressor import ObservationPlan
-
-        rows = body.limits.moving
-        plan = ObservationPlan.build(robot, rows, body.base.columns, body.drives)
-        h = np.vstack([plan(d.q, d.qd, d.qdd) for d in data])
-    else:
-        assert payload is not None
-        from excit_cli.payload import PayloadPlan
-
-        pplan = PayloadPlan(robot, payload.rows, payload.frame)
-        h = np.vstack([pplan(d.q, d.qd, d.qdd) for d in data])
     report: dict[str, Any] = {
         "schema": IDENTIFY_REPORT_SCHEMA,
         "excit_version": __version__,
@@ -324,7 +310,7 @@ def _report(
             "periods_averaged": [d.periods for d in data],
             "noise_var_per_joint": [_per_joint(names, d.noise_var) for d in data],
         },
-        "cond": finite_or_none(condition_number(h)),
+        "cond": finite_or_none(fit.cond),
         "n_parameters": len(fit.values),
         "residual_rms_per_joint": _per_joint(names, fit.residual_rms),
         "eps_r": finite_or_none(eps),

@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli.base_params import BaseParameters, select_base_parameters
+from excit_cli.criteria import condition_number
 from excit_cli.drives import DriveValues
 from excit_cli.errors import SettingsError, UnknownChoiceError
 from excit_cli.limits import JointLimits
@@ -74,6 +75,7 @@ class Fit:
         solver_status: the SDP solver's status ('-' for ols/wls).
         solve_time_s: time of the SDP solve [s] (0 for ols/wls).
         standard: (n_std,) physically consistent standard parameters (lmi only).
+        cond: cond of the (unweighted) regressor the fit used, i.e. the data's H_b.
     """
 
     names: tuple[str, ...]
@@ -84,6 +86,7 @@ class Fit:
     solver_status: str
     solve_time_s: float
     standard: FloatArray | None
+    cond: float
 
     @property
     def rel_std_percent(self) -> FloatArray:
@@ -293,6 +296,7 @@ def identify_body(
         status,
         solve_time,
         standard,
+        condition_number(reg.a),
     )
     return BodyIdentification(result, base, limits, drives, consistent, link_min_eig)
 
@@ -445,6 +449,7 @@ def identify_payload(
         status,
         solve_time,
         values if estimator == "lmi" else None,
+        condition_number(reg.a),
     )
     return PayloadIdentification(result, frame, rows, method, limits.fixed)
 

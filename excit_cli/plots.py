@@ -23,6 +23,12 @@ def _pyplot() -> Any:
     return plt
 
 
+def _save(plt: Any, fig: Any, path: Path) -> None:
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
 def plot_trajectory(coeffs: FourierCoefficients, limits: JointLimits, path: Path) -> None:
     """q, qd, qdd of every moving joint over one period, bounds dashed, in file units."""
     plt = _pyplot()
@@ -51,9 +57,7 @@ def plot_trajectory(coeffs: FourierCoefficients, limits: JointLimits, path: Path
             if row == 2:
                 ax.set_xlabel("t [s]")
             ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    _save(plt, fig, path)
 
 
 def plot_convergence(history: FloatArray, criterion: str, path: Path) -> None:
@@ -64,9 +68,7 @@ def plot_convergence(history: FloatArray, criterion: str, path: Path) -> None:
     ax.set_xlabel("iteration")
     ax.set_ylabel(f"best {criterion} [-]")
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    _save(plt, fig, path)
 
 
 def plot_torques(
@@ -90,9 +92,7 @@ def plot_torques(
         ax.grid(alpha=0.3)
     axes[0, 0].legend(loc="upper right", fontsize=8)
     axes[-1, 0].set_xlabel("t [s]")
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    _save(plt, fig, path)
 
 
 def plot_conds(
@@ -115,6 +115,4 @@ def plot_conds(
     ax.set_ylabel("cond(H_b) of feasible results [-]")
     ax.set_title(f"excit benchmark: {title}")
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    _save(plt, fig, path)
