@@ -19,7 +19,9 @@ translation along it (prismatic). Per body:
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -45,6 +47,23 @@ def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
     return out
 
 
+class BodyMotion(NamedTuple):
+    """Motion of every body at N states, from the forward pass.
+
+    Attributes:
+        vel: (n, 6, N) spatial velocity [linear; angular] of each body in its frame [m/s, rad/s].
+        acc: (n, 6, N) spatial acceleration, gravity included as a base acceleration of -g.
+        twists: per body k, (d_k, 6, N): the axis twist of each of its d_k ancestor joints
+            (itself last), expressed in body k's frame.
+        ancestors: per body k, its ancestor joints, root first, itself last.
+    """
+
+    vel: FloatArray
+    acc: FloatArray
+    twists: tuple[FloatArray, ...]
+    ancestors: tuple[tuple[int, ...], ...]
+
+
 @dataclass(frozen=True)
 class BatchedRegressor:
     """Constant joint data of a robot; call it on (N, n) states.
@@ -64,9 +83,20 @@ class BatchedRegressor:
     revolute: NDArray[np.bool_]
     gravity: FloatArray
 
+    def ancestors(self) -> tuple[tuple[int, ...], ...]:
+        """Per joint, its ancestor joints, root first, itself last."""
+        out: list[tuple[int, ...]] = []
+        for k, parent in enumerate(self.parents):
+            out.append((*out[parent], k) if parent >= 0 else (k,))
+        return tuple(out)
+
     @property
-    def _z_axis(self) -> NDArray[np.bool_]:
-        return np.all(self.axis == np.array([0.0, 0.0, 1.0]), axis=1)
+    def z_axis(self) -> NDArray[np.bool_]:
+        """(n,) joints whose axis is the frame's z axis (the common case, written out)."""
+        return self._z_axis
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_z_axis", np.all(self.axis == np.array([0.0, 0.0, 1.0]), axis=1))
 
     @classmethod
     def from_robot(cls, robot: Robot) -> BatchedRegressor:
@@ -91,44 +121,46 @@ class BatchedRegressor:
         gravity = np.asarray(model.gravity.linear, dtype=float).copy()
         return cls(parents, placement, axis, revolute, gravity)
 
-    def __call__(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
-        """Inertial regressor at N states.
+    def motion(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> BodyMotion:
+        """Forward pass: every body's motion and the axis twists of its ancestors.
+
+        Each body keeps one buffer of motion vectors, slot-major (slots, 6, N): its velocity,
+        its acceleration, then the twists of its ancestors; a child's first slots are its
+        parent's whole buffer moved into the child frame by one product, and its own twist
+        goes last.
 
         Args:
             q, qd, qdd: (N, n) joint positions [rad or m], velocities, accelerations.
-
-        Returns:
-            (N, n, 10 n) with tau_rigid[s] = Y[s] @ pi (pi: 10 parameters per body).
         """
         n_samples, n = q.shape
         q, qd, qdd = q.T, qd.T, qdd.T  # (n, N) rows
         cos, sin = np.cos(q), np.sin(q)
         vel = np.empty((n, 6, n_samples))
         acc = np.empty((n, 6, n_samples))
-        base_vel = np.zeros((6, n_samples))
-        base_acc = np.zeros((6, n_samples))
-        base_acc[:3] = -self.gravity[:, None]
-        # twists[k]: (6, depth, N), the axis twist of every ancestor joint of body k (itself
-        # last) expressed in body k's frame; ancestors[k] lists those joints.
-        twists: list[FloatArray] = []
-        ancestors: list[list[int]] = []
+        base = np.zeros((2, 6, n_samples))
+        base[1, :3] = -self.gravity[:, None]
+        buffers: list[FloatArray] = []
+        ancestors = self.ancestors()
         for k in range(n):
             parent = self.parents[k]
-            v_parent = base_vel if parent < 0 else vel[parent]
-            a_parent = base_acc if parent < 0 else acc[parent]
+            source = base if parent < 0 else buffers[parent]
+            slots = source.shape[0]
+            buf = np.empty((slots + 1, 6, n_samples))
+            np.matmul(self.placement[k], source, out=buf[:slots])
+            self._joint_motion(k, buf[:slots], cos[k], sin[k], q[k])
             u = self.axis[k]
-            own = np.zeros((6, 1, n_samples))
-            own[3:, 0] = u[:, None] if self.revolute[k] else 0.0
-            own[:3, 0] = 0.0 if self.revolute[k] else u[:, None]
-            # One transform for the parent's velocity, acceleration and ancestor twists.
-            inherited = [v_parent[:, None], a_parent[:, None]]
-            if parent >= 0:
-                inherited.append(twists[parent])
-            moved = self._to_child(k, np.concatenate(inherited, axis=1), cos[k], sin[k], q[k])
-            v, a = moved[:, 0], moved[:, 1]
-            twists.append(np.concatenate([moved[:, 2:], own], axis=1))
-            ancestors.append([*ancestors[parent], k] if parent >= 0 else [k])
-            if self.revolute[k]:
+            own = np.concatenate([np.zeros(3), u] if self.revolute[k] else [u, np.zeros(3)])
+            buf[slots] = own[:, None]
+            v, a = buf[0], buf[1]
+            if self.revolute[k] and self.z_axis[k]:
+                # S = [0; e_z]: v_ang += qd e_z; a += [v_lin x e_z; w x e_z] qd + qdd e_z.
+                v[5] += qd[k]
+                a[5] += qdd[k]
+                a[0] += v[1] * qd[k]
+                a[1] -= v[0] * qd[k]
+                a[3] += v[4] * qd[k]
+                a[4] -= v[3] * qd[k]
+            elif self.revolute[k]:
                 v[3:] += u[:, None] * qd[k]
                 a[3:] += u[:, None] * qdd[k]
                 # v x S qd with S = [0; u]: [v_lin x u; w x u] qd.
@@ -140,85 +172,129 @@ class BatchedRegressor:
                 # v x S qd with S = [u; 0]: [w x u; 0] qd.
                 a[:3] += _cross(v[3:], u[:, None]) * qd[k]
             vel[k], acc[k] = v, a
+            buffers.append(buf)
+        return BodyMotion(vel, acc, tuple(b[2:] for b in buffers), ancestors)
 
-        # Y[j, cols(i)] = S_j^T X*_{j<-i} A_i = (X_{i<-j} S_j)^T A_i for every pair (j, i) of
-        # an ancestor j and body i, all pairs at once.
-        pair_joint = np.concatenate([np.asarray(a_, dtype=np.intp) for a_ in ancestors])
-        pair_body = np.concatenate(
-            [np.full(len(a_), i, dtype=np.intp) for i, a_ in enumerate(ancestors)]
-        )
-        twist = np.concatenate(twists, axis=1)  # (6, P, N)
-        body_vel, body_acc = vel[pair_body], acc[pair_body]  # (P, 6, N)
-        values = _pair_regressor(
-            twist[:3],
-            twist[3:],
-            np.moveaxis(body_vel[:, :3], 1, 0),
-            np.moveaxis(body_vel[:, 3:], 1, 0),
-            np.moveaxis(body_acc[:, :3], 1, 0),
-            np.moveaxis(body_acc[:, 3:], 1, 0),
-        )  # (10, P, N)
-        out = np.zeros((n_samples, n, n, 10))
-        out[:, pair_joint, pair_body, :] = values.transpose(2, 1, 0)
-        return out.reshape(n_samples, n, 10 * n)
+    def __call__(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
+        """Inertial regressor at N states.
 
-    def _to_child(
-        self, k: int, m: FloatArray, c: FloatArray, s: FloatArray, q: FloatArray
-    ) -> FloatArray:
-        """Motion vectors (6, ..., N) from the parent frame to body k's frame."""
-        out = (self.placement[k] @ m.reshape(6, -1)).reshape(m.shape)
-        u = self.axis[k].reshape((3,) + (1,) * (m.ndim - 1))
-        if self.revolute[k] and self._z_axis[k]:
+        Args:
+            q, qd, qdd: (N, n) joint positions [rad or m], velocities, accelerations.
+
+        Returns:
+            (N, n, 10 n) with tau_rigid[s] = Y[s] @ pi (pi: 10 parameters per body).
+        """
+        n_samples, n = q.shape
+        motion = self.motion(q, qd, qdd)
+        terms = body_terms(motion.vel, motion.acc)
+        out = np.zeros((n, n, 10, n_samples))
+        for body, joints in enumerate(motion.ancestors):
+            values = body_columns(terms, body, motion.twists[body], range(10))  # (10, d, N)
+            out[list(joints), body] = values.transpose(1, 0, 2)
+        return out.transpose(3, 0, 1, 2).reshape(n_samples, n, 10 * n)
+
+    def _joint_motion(
+        self, k: int, out: FloatArray, c: FloatArray, s: FloatArray, q: FloatArray
+    ) -> None:
+        """Apply joint k's own motion to motion vectors (slots, 6, N) already placed, in place."""
+        if self.revolute[k] and self.z_axis[k]:
             # Rotation by -q about z, on both halves (the common case, written out).
             for first in (0, 3):
-                x0, x1 = out[first].copy(), out[first + 1]
-                out[first] = c * x0 + s * x1
-                out[first + 1] = c * x1 - s * x0
-        elif self.revolute[k]:
+                x0 = out[:, first].copy()
+                x1 = out[:, first + 1]
+                out[:, first] = c * x0 + s * x1
+                x1 *= c
+                x1 -= s * x0
+            return
+        comp = out.transpose(1, 0, 2)  # (6, slots, N) view
+        u = self.axis[k][:, None, None]
+        if self.revolute[k]:
             # Rotation by -q about u (the transpose of the joint rotation), on both halves:
             # R^T x = c x - s (u x x) + (1 - c) (u . x) u.
-            for half in (out[:3], out[3:]):
+            for half in (comp[:3], comp[3:]):
                 dot = (u * half).sum(axis=0)
                 half[:] = c * half - s * _cross(u, half) + (1.0 - c) * dot * u
         else:
             # Child origin moved by d = u q: v_lin += w x d.
-            out[:3] += _cross(out[3:], u) * q
-        return out
+            comp[:3] += _cross(comp[3:], u) * q
 
 
-def _bilinear(x: FloatArray, y: FloatArray) -> list[FloatArray]:
-    """x^T E_p y for the six symmetric basis matrices E_p (Ixx, Ixy, Iyy, Ixz, Iyz, Izz)."""
-    return [
-        x[0] * y[0],
-        x[0] * y[1] + x[1] * y[0],
-        x[1] * y[1],
-        x[0] * y[2] + x[2] * y[0],
-        x[1] * y[2] + x[2] * y[1],
-        x[2] * y[2],
-    ]
+# Twist components: 0-2 linear, 3-5 angular (pinocchio's [linear; angular] order).
+Terms = tuple[tuple[tuple[FloatArray, int], ...], ...]
 
 
-def _pair_regressor(
-    s_lin: FloatArray,
-    s_ang: FloatArray,
-    v: FloatArray,
-    w: FloatArray,
-    a: FloatArray,
-    alpha: FloatArray,
-) -> FloatArray:
-    """S^T A(v, a) for a joint twist S and a body's motion, all (3, P, N), in the body frame.
+def body_terms(vel: FloatArray, acc: FloatArray) -> Terms:
+    """Row S^T A_i of every body as sums of (coefficient, twist component) terms.
 
-    A maps the 10 parameters to the body's spatial force f = I a + v x* (I v). With the
-    classical acceleration a_c = a + w x v, the row S^T A is
-    mass: s_lin . a_c; first moment: s_lin x alpha + w x (w x s_lin) + a_c x s_ang;
-    inertia: B(s_ang, alpha) + B(s_ang x w, w) with B_p(x, y) = x^T E_p y.
+    A_i maps the body's 10 parameters to its spatial force f = I a + v x* (I v) about its
+    origin. With w, alpha the angular velocity and acceleration, v the linear velocity and
+    a_c = a + w x v the classical acceleration of the origin (gravity included), the value
+    for a twist S = [s; u] is
+
+    - mass: s . a_c;
+    - first moment h: s x alpha + w x (w x s) + a_c x u  (i.e. M s + [a_c]x u with
+      M = -[alpha]x + w w^T - |w|^2 1);
+    - inertia about the origin, [xx, xy, yy, xz, yz, zz]: u^T E_p alpha + (u x w)^T E_p w.
+
+    Args:
+        vel, acc: (m, 6, N) motion of m bodies (rows of :attr:`BodyMotion.vel` and ``acc``).
 
     Returns:
-        (10, P, N).
+        terms[c]: ((coefficient (m, N), component), ...) for parameter column c = 0..9.
     """
-    a_c = a + _cross(w, v)
-    mass = (s_lin * a_c).sum(axis=0)
-    moment = _cross(s_lin, alpha) + _cross(w, _cross(w, s_lin)) + _cross(a_c, s_ang)
-    inertia = [
-        p + r for p, r in zip(_bilinear(s_ang, alpha), _bilinear(_cross(s_ang, w), w), strict=True)
-    ]
-    return np.stack([mass, *moment, *inertia])
+    vx, vy, vz = vel[:, 0], vel[:, 1], vel[:, 2]
+    wx, wy, wz = vel[:, 3], vel[:, 4], vel[:, 5]
+    ax = acc[:, 0] + wy * vz - wz * vy
+    ay = acc[:, 1] + wz * vx - wx * vz
+    az = acc[:, 2] + wx * vy - wy * vx
+    alx, aly, alz = acc[:, 3], acc[:, 4], acc[:, 5]
+    xx, yy, zz = wx * wx, wy * wy, wz * wz
+    xy, xz, yz = wx * wy, wx * wz, wy * wz
+    return (
+        ((ax, 0), (ay, 1), (az, 2)),
+        ((-(yy + zz), 0), (xy + alz, 1), (xz - aly, 2), (-az, 4), (ay, 5)),
+        ((xy - alz, 0), (-(xx + zz), 1), (yz + alx, 2), (az, 3), (-ax, 5)),
+        ((xz + aly, 0), (yz - alx, 1), (-(xx + yy), 2), (-ay, 3), (ax, 4)),
+        ((alx, 3), (xz, 4), (-xy, 5)),
+        ((aly - xz, 3), (alx + yz, 4), (xx - yy, 5)),
+        ((-yz, 3), (aly, 4), (xy, 5)),
+        ((alz + xy, 3), (zz - xx, 4), (alx - yz, 5)),
+        ((yy - zz, 3), (alz - xy, 4), (aly + xz, 5)),
+        ((yz, 3), (-xz, 4), (alz, 5)),
+    )
+
+
+def body_columns(terms: Terms, body: int, twist: FloatArray, columns: Sequence[int]) -> FloatArray:
+    """S_j^T A[:, c] of one body for every ancestor twist S_j and column c.
+
+    This is Y[j, 10 i + c] of the joint-torque regressor for body i: the torque of joint j per
+    unit parameter c of the body (zero for joints that are not its ancestors).
+
+    Args:
+        terms: from :func:`body_terms`; ``body`` indexes its bodies.
+        twist: (d, 6, N) the body's ancestor twists (:attr:`BodyMotion.twists`).
+        columns: parameter columns 0..9 wanted.
+
+    Returns:
+        (len(columns), d, N).
+    """
+    out = np.empty((len(columns), twist.shape[0], twist.shape[2]))
+    fill_body_columns(terms, body, twist, columns, list(out))
+    return out
+
+
+def fill_body_columns(
+    terms: Terms,
+    body: int,
+    twist: FloatArray,
+    columns: Sequence[int],
+    out: Sequence[FloatArray],
+) -> None:
+    """:func:`body_columns` written into ``out[r]`` ((d, N) each, e.g. views of H_b^T)."""
+    tmp = np.empty((twist.shape[0], twist.shape[2]))
+    for dest, c in zip(out, columns, strict=True):
+        (coef, k), *rest = terms[c]
+        np.multiply(coef[body], twist[:, k], out=dest)
+        for coef, k in rest:
+            np.multiply(coef[body], twist[:, k], out=tmp)
+            dest += tmp

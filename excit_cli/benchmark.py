@@ -232,6 +232,7 @@ def run_benchmark(
                     TLBOSettings(scenario.population, scenario.iterations),
                     seed,
                     scenario.time_budget,
+                    processes=1,  # one core, like every baseline
                 )
                 trajectory: FourierCoefficients | HybridTrajectory = run.coefficients
                 cond, n_eval, cost = run.cond, run.evaluations, run.wall_time_s

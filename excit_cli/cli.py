@@ -146,6 +146,13 @@ def optimize(
         float | None, typer.Option(help="Also write the trajectory slowed down by this factor.")
     ] = None,
     hold: HoldOpt = None,
+    processes: Annotated[
+        int | None,
+        typer.Option(
+            help="Processes evaluating candidates (default: 2 for long runs where two cores "
+            "are free); the result is the same for any number."
+        ),
+    ] = None,
     json_out: JsonOpt = False,
 ) -> None:
     """Optimise an excitation trajectory for the robot body or payload model."""
@@ -182,6 +189,7 @@ def optimize(
             time_budget=time_budget,
             from_pose=from_pose,
             dry_run_scale=dry_run_scale,
+            processes=processes,
         )
         total = population * (1 + 2 * iterations)
         with _progress(total, criterion) as advance:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -20,6 +21,7 @@ from excit_cli.criteria import condition_number, get_criterion
 from excit_cli.errors import SettingsError, UnknownChoiceError
 from excit_cli.fourier import FourierCoefficients, SampleBasis, whole_count
 from excit_cli.limits import JointLimits
+from excit_cli.parallel import Pool, available_cores
 from excit_cli.payload import PAYLOAD_NAMES, PayloadPlan, payload_frame
 from excit_cli.regressor import DriveModel, ObservationPlan
 from excit_cli.robot import Robot
@@ -29,6 +31,19 @@ FloatArray = NDArray[np.float64]
 
 
 MODELS = ("body", "payload")
+# Below this many evaluations a run is over before a second process pays for its start.
+PARALLEL_MIN_EVALUATIONS = 100
+
+
+class Plan(Protocol):
+    """Fills H_b from states: an ObservationPlan (body) or a PayloadPlan."""
+
+    @property
+    def n_base(self) -> int: ...
+
+    def __call__(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray: ...
+
+    def stacked(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray: ...
 
 
 @dataclass(frozen=True)
@@ -100,7 +115,7 @@ class ExcitationProblem:
     base: BaseParameters
     times: FloatArray
     basis: SampleBasis
-    plan: Callable[[FloatArray, FloatArray, FloatArray], FloatArray]
+    plan: Plan
 
     @property
     def n_moving(self) -> int:
@@ -146,8 +161,20 @@ class ExcitationProblem:
         return self.plan(q.T, qd.T, qdd.T)
 
     def objective(self, x: FloatArray) -> float:
-        """The criterion of H_b for a corrected decision vector."""
-        return self.score(self.observation_matrix(self.decode(x)))
+        """The criterion of H_b for a corrected decision vector.
+
+        H_b is filled transposed, rows joint-major (:meth:`ObservationPlan.stacked`): every
+        criterion depends only on H_b^T H_b or on the column norms, which the order of the
+        rows does not change.
+        """
+        q, qd, qdd = self.decode(x).evaluate(self.times, self.basis)
+        h_t = self.plan.stacked(q.T, qd.T, qdd.T)
+        return self.score(h_t.reshape(h_t.shape[0], -1).T)
+
+    def evaluate(self, raw: FloatArray) -> tuple[FloatArray, float]:
+        """Algorithm 1 then the objective: (corrected vector, its criterion)."""
+        x = self.correct(raw)
+        return x, self.objective(x)
 
     def score(self, h: FloatArray) -> float:
         """The criterion of an observation matrix (columns normalised if asked)."""
@@ -164,7 +191,7 @@ def build_problem(
 ) -> ExcitationProblem:
     """Fix bounds, sample times and the base-parameter set for a task."""
     bounds = MovingBounds.from_limits(limits, settings.margin)
-    plan: Callable[[FloatArray, FloatArray, FloatArray], FloatArray]
+    plan: Plan
     if settings.model == "payload":
         frame = payload_frame(robot, settings.payload_frame)
         base = BaseParameters(np.arange(10), PAYLOAD_NAMES, np.eye(10), PAYLOAD_NAMES)
@@ -194,6 +221,7 @@ class ExcitationResult:
         seed: the seed of the run.
         margins: continuous-time margins against the limits.
         stopped_early: the run ended before its iterations (time budget).
+        processes: processes that evaluated candidates (1: this one only).
     """
 
     coefficients: FourierCoefficients
@@ -206,6 +234,7 @@ class ExcitationResult:
     seed: int
     margins: Margins
     stopped_early: bool
+    processes: int = 1
 
     @property
     def feasible(self) -> bool:
@@ -218,12 +247,17 @@ def solve(
     seed: int,
     time_budget: float | None = None,
     on_evaluation: Callable[[int, float], None] | None = None,
+    processes: int | None = None,
 ) -> ExcitationResult:
     """Run TLBO with Algorithm 1 on a problem.
 
     Args:
         time_budget: stop after this many seconds [s] with the best member so far (every
             member is feasible, so any stop is a valid answer); None runs every iteration.
+        processes: processes evaluating candidates, this one included; None uses two where
+            two cores are free and the run has at least PARALLEL_MIN_EVALUATIONS
+            evaluations. The result is the same for any number (tlbo batches only
+            candidates that do not depend on each other).
     """
     if time_budget is not None and not time_budget > 0:
         raise SettingsError(
@@ -236,15 +270,22 @@ def solve(
         deadline = start + time_budget
         should_stop = lambda: time.perf_counter() >= deadline  # noqa: E731
 
-    run = tlbo(
-        problem.objective,
-        problem.correct,
-        problem.n_vars,
-        tlbo_settings,
-        rng,
-        should_stop=should_stop,
-        on_evaluation=on_evaluation,
-    )
+    if processes is None:
+        evaluations = tlbo_settings.population * (2 * tlbo_settings.iterations + 1)
+        processes = min(2, available_cores()) if evaluations >= PARALLEL_MIN_EVALUATIONS else 1
+    if processes < 1:
+        raise SettingsError(f"the number of processes must be at least 1, got {processes}")
+    with Pool(problem.evaluate, processes) as pool:
+        run = tlbo(
+            problem.objective,
+            problem.correct,
+            problem.n_vars,
+            tlbo_settings,
+            rng,
+            should_stop=should_stop,
+            on_evaluation=on_evaluation,
+            batch=pool if pool.processes > 1 else None,
+        )
     wall = time.perf_counter() - start
     coeffs = problem.decode(run.x)
     plain = problem.settings.criterion == "cond" and not problem.settings.normalize_columns
@@ -260,4 +301,5 @@ def solve(
         seed=seed,
         margins=margins(coeffs, problem.limits),
         stopped_early=run.stopped_early,
+        processes=pool.processes,
     )

@@ -13,6 +13,7 @@ degree 2L in z = exp(i w t)), not from samples: a bound can never be crossed bet
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -108,38 +109,48 @@ class TrigPoly(NamedTuple):
     def stationary_times(self) -> FloatArray:
         """Candidate times of every local extremum, from the roots of f'.
 
-        With z = exp(i w t), z^M f'(t) is a polynomial P(z) of degree 2M (M: the highest
-        harmonic present) whose roots on the unit circle are the stationary points. Every root
-        is returned as a time (angle / w); roots off the circle give ordinary times too, so
-        evaluating f there can never exceed the true extremum. Harmonics below 1e-12 of the
-        largest are dropped before the roots are taken: a tiny leading coefficient would make
-        the companion matrix huge and spoil every root.
+        With theta = w t = theta_0 + phi and x = tan(phi / 2), (1 + x^2)^L f'(t) is a real
+        polynomial of degree 2L in x whose real roots are the stationary points (a real
+        companion matrix: a third of the cost of the complex one in z = exp(i w t)). x runs
+        to infinity at phi = pi, where the leading coefficient is f' itself; theta_0 puts
+        that point where |f'| is largest on a coarse grid, so no root lies near it and the
+        polynomial stays well conditioned (real roots within |x| of about 2L). The real part
+        of every root is returned as a time: a candidate that is not a stationary point can
+        never make an extremum larger than the true one.
 
         Returns:
-            (m, 2L) times in [0, T) [s]; signals with fewer harmonics repeat t = 0.
+            (m, 2L) times in [0, T) [s]; signals whose derivative vanishes give t = 0.
         """
         m, n_h = self.cos.shape
-        i = np.arange(1, n_h + 1)
-        upper = 0.5 * self.omega * i * (self.sin + 1j * self.cos)
-        size = np.abs(upper)
-        # Roots do not change under scaling; a derivative below 1e-280 everywhere is zero.
-        scale = size.max(axis=1)
-        present = (size > 1e-12 * scale[:, None]) & (scale[:, None] > 1e-280)
-        top = np.where(present.any(axis=1), n_h - np.argmax(present[:, ::-1], axis=1), 0)
+        k = np.arange(1, n_h + 1)
+        d1 = self.derivative()
+        # |f'| on 8 points per harmonic: the far point phi = pi goes to the largest.
+        probe = 2.0 * np.pi * np.arange(8 * n_h) / (8 * n_h)
+        far = probe[
+            np.argmax(
+                np.abs(d1.cos @ np.cos(np.outer(k, probe)) + d1.sin @ np.sin(np.outer(k, probe))),
+                axis=1,
+            )
+        ]
+        theta0 = far - np.pi
+        # f' in phi: cos-coefficients c_k, sin-coefficients s_k after rotating by k theta_0.
+        cr, sr = np.cos(np.outer(theta0, k)), np.sin(np.outer(theta0, k))
+        c = d1.cos * cr + d1.sin * sr
+        s_ = d1.sin * cr - d1.cos * sr
+        basis_cos, basis_sin = _half_angle_basis(n_h)
+        poly = c @ basis_cos + s_ @ basis_sin  # (m, 2L + 1), lowest power first
+        lead = poly[:, -1]
+        size = np.abs(poly).max(axis=1)
+        usable = (size > 1e-280) & (np.abs(lead) > 0)
         times = np.zeros((m, 2 * n_h))
-        period = 2.0 * np.pi / self.omega
-        for degree in np.unique(top[top > 0]):
-            rows = np.flatnonzero(top == degree)
-            u = upper[rows, :degree] / scale[rows, None]
-            # P(z) = sum_k p_k z^k: p_{M+i} = u_i, p_{M-i} = conj(u_i), p_M = 0.
-            coeffs = np.zeros((len(rows), 2 * degree + 1), dtype=complex)
-            coeffs[:, degree + 1 :] = u
-            coeffs[:, :degree] = np.conj(u[:, ::-1])
-            companion = np.zeros((len(rows), 2 * degree, 2 * degree), dtype=complex)
-            companion[:, 0, :] = -coeffs[:, -2::-1] / coeffs[:, -1:]
-            companion[:, np.arange(1, 2 * degree), np.arange(2 * degree - 1)] = 1.0
-            roots = np.linalg.eigvals(companion)
-            times[rows, : 2 * degree] = np.mod(np.angle(roots) / self.omega, period)
+        rows = np.flatnonzero(usable)
+        if rows.size:
+            companion = np.zeros((rows.size, 2 * n_h, 2 * n_h))
+            companion[:, 0, :] = -poly[rows, -2::-1] / lead[rows, None]
+            companion[:, np.arange(1, 2 * n_h), np.arange(2 * n_h - 1)] = 1.0
+            roots = np.linalg.eigvals(companion).real
+            theta = theta0[rows, None] + 2.0 * np.arctan(roots)
+            times[rows] = np.mod(theta / self.omega, 2.0 * np.pi / self.omega)
         return times
 
     def extrema(self) -> tuple[FloatArray, FloatArray]:
@@ -172,6 +183,29 @@ class TrigPoly(NamedTuple):
             t = t + np.clip(np.nan_to_num(step), -h, h)
         values = np.concatenate([self.at(grid), self.at(start), self.at(t)], axis=1)
         return values.max(axis=1), values.min(axis=1)
+
+
+@functools.cache
+def _half_angle_basis(harmonics: int) -> tuple[FloatArray, FloatArray]:
+    """(1 + x^2)^L cos(k phi) and (1 + x^2)^L sin(k phi) with x = tan(phi / 2), k = 1..L.
+
+    exp(i k phi) = (1 + i x)^(2k) / (1 + x^2)^k, so each is a real polynomial of degree 2L.
+
+    Returns:
+        (L, 2L + 1) coefficients each, lowest power first.
+    """
+    one_ix = np.array([1.0, 1.0j])  # 1 + i x
+    one_x2 = np.array([1.0, 0.0, 1.0])  # 1 + x^2
+    cos_rows, sin_rows = [], []
+    for k in range(1, harmonics + 1):
+        power = np.array([1.0 + 0.0j])
+        for _ in range(2 * k):
+            power = np.convolve(power, one_ix)
+        for _ in range(harmonics - k):
+            power = np.convolve(power, one_x2)
+        cos_rows.append(power.real)
+        sin_rows.append(power.imag)
+    return np.array(cos_rows), np.array(sin_rows)
 
 
 def _combine(cos: FloatArray, sin: FloatArray, poly: TrigPoly) -> FloatArray:

@@ -69,6 +69,8 @@ class OptimizeRequest:
         from_pose: the robot's current pose 'q1,q2,...' (limits file units): writes
             approach.csv and retreat.csv.
         dry_run_scale: also write the trajectory slowed down by this factor (>= 1).
+        processes: processes evaluating candidates, or None for the default of
+            :func:`excit_cli.excitation.solve`; the result is the same for any number.
     """
 
     robot: str | None = None
@@ -84,6 +86,7 @@ class OptimizeRequest:
     time_budget: float | None = None
     from_pose: str | None = None
     dry_run_scale: float | None = None
+    processes: int | None = None
 
 
 @dataclass(frozen=True)
@@ -174,6 +177,8 @@ def run_optimize(
         raise SettingsError(
             f"the time budget must be a positive number of seconds, got {request.time_budget}"
         )
+    if request.processes is not None and request.processes < 1:
+        raise SettingsError(f"--processes must be at least 1, got {request.processes}")
     output_period = (
         settings.sample_period if request.output_period is None else request.output_period
     )
@@ -204,7 +209,14 @@ def _optimize_into(
         rest_to_rest(from_pose, from_pose, limits)
     if request.dry_run_scale is not None:
         slowed(problem.decode(np.zeros(problem.n_vars)), request.dry_run_scale, output_period)
-    result = solve(problem, request.tlbo, request.seed, request.time_budget, on_evaluation)
+    result = solve(
+        problem,
+        request.tlbo,
+        request.seed,
+        request.time_budget,
+        on_evaluation,
+        processes=request.processes,
+    )
     if not result.feasible:  # Algorithm 1 guarantees feasibility: this is a bug, write nothing
         raise RuntimeError(
             "internal error: the optimised trajectory violates a bound: "
@@ -311,6 +323,7 @@ def build_report(
         "base_parameters": list(problem.base.names),
         "evaluations": result.evaluations,
         "wall_time_s": result.wall_time_s,
+        "processes": result.processes,
         "total_time_s": None,
         "feasible": result.feasible,
         "stopped_early": result.stopped_early,

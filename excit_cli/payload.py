@@ -10,12 +10,14 @@ is Y[:, :, cols(j)] @ T, exactly in the payload frame (DESIGN.md section 2, issu
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
 
+from excit_cli.batched import BatchedRegressor, body_columns, body_terms
 from excit_cli.errors import UnknownChoiceError
-from excit_cli.regressor import INERTIAL, inertial_regressor
+from excit_cli.regressor import INERTIAL
 from excit_cli.robot import Robot
 
 FloatArray = NDArray[np.float64]
@@ -122,8 +124,30 @@ class PayloadPlan:
     def n_base(self) -> int:
         return 10
 
+    @cached_property
+    def _kernel(self) -> BatchedRegressor:
+        return BatchedRegressor.from_robot(self.robot)
+
+    def stacked(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
+        """H_b^T, rows joint-major: (10, n_rows, N); the same Gram and cond as H_b.
+
+        Only the carrying body's columns are computed, for its ancestors with a row; the
+        other rows are zero (the payload does not load those joints).
+        """
+        kernel = self._kernel
+        body = self.frame.joint
+        motion = kernel.motion(q, qd, qdd)
+        terms = body_terms(motion.vel[body : body + 1], motion.acc[body : body + 1])
+        values = body_columns(terms, 0, motion.twists[body], range(10))  # (10, d, N)
+        row_of = {int(j): r for r, j in enumerate(self.rows)}
+        kept = [(k, row_of[j]) for k, j in enumerate(motion.ancestors[body]) if j in row_of]
+        out = np.zeros((10, len(self.rows), q.shape[0]))
+        if kept:
+            at, rows = zip(*kept, strict=True)
+            out[:, list(rows)] = values[:, list(at)]
+        # pi_j = T pi_f: the columns in the payload frame are Y_j T, i.e. T^T on H^T.
+        return (self.frame.transform.T @ out.reshape(10, -1)).reshape(out.shape)
+
     def __call__(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
         """(N * n_rows, 10): torque rows of the moving joints per unit payload parameter."""
-        j = self.frame.joint
-        y = inertial_regressor(self.robot, q, qd, qdd)[:, self.rows, 10 * j : 10 * j + 10]
-        return (y @ self.frame.transform).reshape(-1, 10)
+        return self.stacked(q, qd, qdd).transpose(2, 1, 0).reshape(-1, 10)

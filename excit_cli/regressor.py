@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from excit_cli.batched import BatchedRegressor, body_columns, body_terms, fill_body_columns
 from excit_cli.errors import ShapeError
 from excit_cli.robot import Robot
 
@@ -119,8 +120,8 @@ def inertial_regressor(
 ) -> FloatArray:
     """Pinocchio's joint-torque regressor at N states, (N, n, 10 n).
 
-    One C++ call per state (about 3 us each); measured faster here than the batched numpy
-    pass of :mod:`excit_cli.batched`, which computes the same matrix.
+    One C++ call per state (about 3 us each): the reference the batched numpy pass of
+    :mod:`excit_cli.batched` is tested against (H_b itself is filled by that pass).
     """
     import pinocchio as pin
 
@@ -136,30 +137,49 @@ def inertial_regressor(
 
 
 @dataclass(frozen=True)
+class BodyBlock:
+    """Where one body's base columns go in H_b^T.
+
+    Attributes:
+        body: the body (joint index).
+        columns: its parameter columns 0..9 that are base columns.
+        at: (len(columns),) their positions in H_b.
+        ancestors: (k,) positions, in the body's ancestor list, of the ancestors with a row.
+        rows: (k,) those ancestors' positions in the plan's rows.
+    """
+
+    body: int
+    columns: tuple[int, ...]
+    at: NDArray[np.intp]
+    ancestors: NDArray[np.intp]
+    rows: NDArray[np.intp]
+
+
+@dataclass(frozen=True)
 class ObservationPlan:
-    """How to fill H_b's base columns straight from the inertial regressor and the drives.
+    """How to fill H_b's base columns straight from the batched regressor and the drives.
 
     Attributes:
         robot: the robot.
         rows: (n_rows,) joints whose torques are rows of H_b (the moving joints).
-        inertial_at: (n_inertial,) positions in H_b of inertial base columns.
-        inertial_cols: (n_inertial,) their columns in the (10 n) inertial regressor.
+        blocks: the bodies with base columns, and where they go.
         drive_at: (n_drive,) positions in H_b of drive base columns.
         drive_row: (n_drive,) the row (index into ``rows``) each drive column lives in.
         drive_joint: (n_drive,) its joint.
         drive_kind: (n_drive,) 'Ia', 'fv', 'fc' or 'fo'.
         n_base: number of columns.
+        kernel: the batched Newton-Euler regressor of the robot.
     """
 
     robot: Robot
     rows: NDArray[np.intp]
-    inertial_at: NDArray[np.intp]
-    inertial_cols: NDArray[np.intp]
+    blocks: tuple[BodyBlock, ...]
     drive_at: NDArray[np.intp]
     drive_row: NDArray[np.intp]
     drive_joint: NDArray[np.intp]
     drive_kind: tuple[str, ...]
     n_base: int
+    kernel: BatchedRegressor
 
     @classmethod
     def build(
@@ -168,31 +188,73 @@ class ObservationPlan:
         """Plan for standard-parameter ``columns`` (e.g. a base set) and torque ``rows``."""
         width = drives.per_joint()
         names = drives.drive_names()
-        inertial_at, inertial_cols = [], []
-        drive_at, drive_row, drive_joint, drive_kind = [], [], [], []
+        kernel = BatchedRegressor.from_robot(robot)
+        ancestors = kernel.ancestors()
         row_of = {int(j): r for r, j in enumerate(rows)}
+        inertial: dict[int, list[tuple[int, int]]] = {}
+        drive_at, drive_row, drive_joint, drive_kind = [], [], [], []
         for pos, col in enumerate(columns):
             joint, local = divmod(int(col), width)
             if local < 10:
-                inertial_at.append(pos)
-                inertial_cols.append(10 * joint + local)
+                inertial.setdefault(joint, []).append((local, pos))
             elif joint in row_of:  # a drive of a joint without a row is a zero column
                 drive_at.append(pos)
                 drive_row.append(row_of[joint])
                 drive_joint.append(joint)
                 drive_kind.append(names[local - 10])
         ints = lambda v: np.asarray(v, dtype=np.intp)  # noqa: E731
+        blocks = []
+        for body, cols in sorted(inertial.items()):
+            kept = [(k, row_of[j]) for k, j in enumerate(ancestors[body]) if j in row_of]
+            blocks.append(
+                BodyBlock(
+                    body,
+                    tuple(c for c, _ in cols),
+                    ints([p for _, p in cols]),
+                    ints([k for k, _ in kept]),
+                    ints([r for _, r in kept]),
+                )
+            )
         return cls(
             robot,
             ints(rows),
-            ints(inertial_at),
-            ints(inertial_cols),
+            tuple(blocks),
             ints(drive_at),
             ints(drive_row),
             ints(drive_joint),
             tuple(drive_kind),
             len(columns),
+            kernel,
         )
+
+    def stacked(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
+        """H_b^T at N states, rows joint-major: (n_base, n_rows, N).
+
+        Its Gram matrix, condition number and R factor are those of H_b (eq. 3): the rows of
+        H_b are only taken in another order. Filling it this way needs no transposition.
+
+        Args:
+            q, qd, qdd: (N, n) SI.
+        """
+        n_samples = q.shape[0]
+        motion = self.kernel.motion(q, qd, qdd)
+        terms = body_terms(motion.vel, motion.acc)
+        out = np.zeros((self.n_base, len(self.rows), n_samples))
+        for block in self.blocks:
+            twist = motion.twists[block.body]
+            if block.rows.size == twist.shape[0] and np.array_equal(block.rows, block.ancestors):
+                # Every ancestor has a row, in the same order (a chain, all joints moving):
+                # write straight into H_b^T.
+                dest = [out[at, : block.rows.size] for at in block.at]
+                fill_body_columns(terms, block.body, twist, block.columns, dest)
+            else:
+                values = body_columns(terms, block.body, twist, block.columns)
+                out[block.at[:, None], block.rows[None, :]] = values[:, block.ancestors]
+        for pos, row, joint, kind in zip(
+            self.drive_at, self.drive_row, self.drive_joint, self.drive_kind, strict=True
+        ):
+            out[pos, row] = _drive_value(kind, qd[:, joint], qdd[:, joint])
+        return out
 
     def __call__(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
         """H_b at N states (eq. 3): (N * n_rows, n_base), rows sample-major.
@@ -200,15 +262,7 @@ class ObservationPlan:
         Args:
             q, qd, qdd: (N, n) SI.
         """
-        n_samples = q.shape[0]
-        y = inertial_regressor(self.robot, q, qd, qdd)
-        h = np.zeros((n_samples, len(self.rows), self.n_base))
-        h[:, :, self.inertial_at] = y[:, self.rows[:, None], self.inertial_cols[None, :]]
-        for pos, row, joint, kind in zip(
-            self.drive_at, self.drive_row, self.drive_joint, self.drive_kind, strict=True
-        ):
-            h[:, row, pos] = _drive_value(kind, qd[:, joint], qdd[:, joint])
-        return h.reshape(-1, self.n_base)
+        return self.stacked(q, qd, qdd).transpose(2, 1, 0).reshape(-1, self.n_base)
 
 
 def _drive_value(kind: str, qd: FloatArray, qdd: FloatArray) -> FloatArray:

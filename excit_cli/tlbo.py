@@ -63,6 +63,10 @@ class TLBOResult:
     stopped_early: bool
 
 
+# A batch evaluator: raw candidates in, (corrected vector, objective value) out, in order.
+BatchEvaluator = Callable[[list[FloatArray]], list[tuple[FloatArray, float]]]
+
+
 def tlbo(
     objective: Callable[[FloatArray], float],
     correct: Callable[[FloatArray], FloatArray],
@@ -71,6 +75,7 @@ def tlbo(
     rng: np.random.Generator,
     should_stop: Callable[[], bool] | None = None,
     on_evaluation: Callable[[int, float], None] | None = None,
+    batch: BatchEvaluator | None = None,
 ) -> TLBOResult:
     """Minimise ``objective`` over corrected vectors.
 
@@ -80,35 +85,54 @@ def tlbo(
         n_vars: length of the decision vector.
         settings: population, iterations, init range.
         rng: the only source of randomness.
-        should_stop: polled after every evaluation; True ends the run with the best member
-            evaluated so far (every member is feasible, so any stop is a valid answer).
+        should_stop: polled after every evaluation (after every batch with ``batch``); True
+            ends the run with the best member evaluated so far (every member is feasible, so
+            any stop is a valid answer).
         on_evaluation: called with (evaluations so far, best value so far).
+        batch: evaluates several candidates at once (e.g. on two processes), exactly as
+            ``objective(correct(x))`` would. Only candidates that do not depend on each
+            other's outcome are batched (a whole class in the initialisation and teacher
+            phase; runs of learners whose partner is not an earlier member of the run), so the
+            result is the same with or without it.
     """
     n_pop = settings.population
     count = 0
     best = float("inf")
 
-    def evaluate(x: FloatArray) -> float:
+    def evaluate(raws: list[FloatArray]) -> list[tuple[FloatArray, float]]:
         nonlocal count, best
-        value = objective(x)
-        count += 1
-        best = min(best, value)
-        if on_evaluation is not None:
-            on_evaluation(count, best)
-        return value
+        if batch is None or len(raws) == 1:
+            results = []
+            for raw in raws:
+                x = correct(raw)
+                results.append((x, objective(x)))
+        else:
+            results = batch(raws)
+        for _, value in results:
+            count += 1
+            best = min(best, value)
+            if on_evaluation is not None:
+                on_evaluation(count, best)
+        return results
 
     def stop() -> bool:
         return should_stop is not None and should_stop()
+
+    # Without a batch evaluator every group is one member: the stop is polled after each.
+    size = n_pop if batch is not None else 1
+    members = [list(range(d, min(d + size, n_pop))) for d in range(0, n_pop, size)]
 
     # Step 1: initialisation, every member corrected before evaluation.
     init = rng.uniform(-settings.init_range, settings.init_range, size=(n_pop, n_vars))
     pop = np.empty_like(init)
     fit = np.full(n_pop, np.inf)
-    for d in range(n_pop):
-        pop[d] = correct(init[d])
-        fit[d] = evaluate(pop[d])
+    done = 0
+    for group in members:
+        for d, (x, value) in zip(group, evaluate([init[d] for d in group]), strict=True):
+            pop[d], fit[d] = x, value
+        done = group[-1] + 1
         if stop():  # the budget can end even the first class: best so far
-            i_best = int(np.argmin(fit[: d + 1]))
+            i_best = int(np.argmin(fit[:done]))
             return TLBOResult(
                 pop[i_best].copy(), float(fit[i_best]), np.array([fit[i_best]]), count, True
             )
@@ -116,37 +140,42 @@ def tlbo(
     stopped = False
 
     for _ in range(settings.iterations):
-        # Step 2: teacher phase (eq. 33-36).
+        # Step 2: teacher phase (eq. 33-36): one step for the class, members independent.
         ties = np.flatnonzero(fit == fit.min())
         teacher = pop[ties[0] if len(ties) == 1 else rng.choice(ties)].copy()
         mean = pop.mean(axis=0)
         r = rng.uniform(size=n_vars)
         t_f = int(rng.integers(1, 3))
         step = r * (teacher - t_f * mean)
-        for d in range(n_pop):
-            candidate = correct(pop[d] + step)
-            value = evaluate(candidate)
-            if value < fit[d]:
-                pop[d], fit[d] = candidate, value
+        for group in members:
+            results = evaluate([pop[d] + step for d in group])
+            for d, (candidate, value) in zip(group, results, strict=True):
+                if value < fit[d]:
+                    pop[d], fit[d] = candidate, value
             if stop():
                 stopped = True
                 break
         if stopped:
             history.append(float(fit.min()))
             break
-        # Step 3: learner phase (eq. 37).
+        # Step 3: learner phase (eq. 37). The draws are made in the order of the members, as
+        # one by one; a learner waits for its partner's update only if the partner comes first.
+        partners, weights = [], []
         for d in range(n_pop):
             s = int(rng.integers(n_pop - 1))
-            s += s >= d
-            r_d = rng.uniform(size=n_vars)
-            if fit[d] > fit[s]:
-                candidate = pop[d] + r_d * (pop[s] - pop[d])
-            else:
-                candidate = pop[d] + r_d * (pop[d] - pop[s])
-            candidate = correct(candidate)
-            value = evaluate(candidate)
-            if value < fit[d]:
-                pop[d], fit[d] = candidate, value
+            partners.append(s + (s >= d))
+            weights.append(rng.uniform(size=n_vars))
+        for group in _learner_groups(partners, size):
+            raws = []
+            for d in group:
+                s, r_d = partners[d], weights[d]
+                if fit[d] > fit[s]:
+                    raws.append(pop[d] + r_d * (pop[s] - pop[d]))
+                else:
+                    raws.append(pop[d] + r_d * (pop[d] - pop[s]))
+            for d, (candidate, value) in zip(group, evaluate(raws), strict=True):
+                if value < fit[d]:
+                    pop[d], fit[d] = candidate, value
             if stop():
                 stopped = True
                 break
@@ -156,3 +185,14 @@ def tlbo(
     # Step 4: the best member is the answer.
     i_best = int(np.argmin(fit))
     return TLBOResult(pop[i_best].copy(), float(fit[i_best]), np.array(history), count, stopped)
+
+
+def _learner_groups(partners: list[int], size: int) -> list[list[int]]:
+    """Consecutive learners, at most ``size`` each, none partnered with an earlier one."""
+    groups: list[list[int]] = []
+    for d, s in enumerate(partners):
+        if groups and len(groups[-1]) < size and s not in groups[-1]:
+            groups[-1].append(d)
+        else:
+            groups.append([d])
+    return groups

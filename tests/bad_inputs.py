@@ -105,6 +105,12 @@ OPTIMIZE = [
         "error: the time budget must be a positive number of seconds, got 0.0",
     ),
     (
+        "processes-0",
+        {},
+        ["optimize", "--processes", "0"],
+        "error: --processes must be at least 1, got 0",
+    ),
+    (
         "payload-frame-unknown",
         {},
         ["optimize", "--model", "payload", "--payload-frame", "tool"],

@@ -92,7 +92,7 @@ def test_batched_regressor_matches_pinocchio_to_1e_10(any_robot):
 
 
 def test_observation_plan_fills_the_base_columns_of_the_full_regressor(co605):
-    """H_b from the plan equals the moving rows and base columns of the standard regressor."""
+    """H_b from the plan equals the moving rows and base columns of pinocchio's regressor."""
     import dataclasses
 
     from excit_cli.base_params import select_base_parameters
@@ -111,4 +111,9 @@ def test_observation_plan_fills_the_base_columns_of_the_full_regressor(co605):
     full = body_regressor(robot, q, qd, qdd, drives)
     expected = full[:, held.moving][:, :, base.columns].reshape(-1, base.n_base)
     plan = ObservationPlan.build(robot, held.moving, base.columns, drives)
-    np.testing.assert_array_equal(plan(q, qd, qdd), expected)
+    np.testing.assert_allclose(plan(q, qd, qdd), expected, rtol=0, atol=1e-10)
+    stacked = plan.stacked(q, qd, qdd)
+    assert stacked.shape == (base.n_base, held.moving.size, 40)
+    np.testing.assert_array_equal(
+        stacked.transpose(2, 1, 0).reshape(-1, base.n_base), plan(q, qd, qdd)
+    )

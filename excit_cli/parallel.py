@@ -1,0 +1,119 @@
+"""Evaluating a batch of candidates on several processes: this one and forked workers.
+
+A worker is a fork of this process, so it starts with the problem already built (nothing is
+pickled but the candidates and their results), and it runs the very same code on the same
+numbers: a candidate's result does not depend on which process computed it. Where fork is
+not available (or only one core is), the batch is evaluated here, one candidate at a time.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing
+import os
+from collections.abc import Callable
+from multiprocessing.connection import Connection
+from types import TracebackType
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from excit_cli.errors import EXIT_INTERNAL, ExcitError
+
+FloatArray = NDArray[np.float64]
+Work = Callable[[FloatArray], tuple[FloatArray, float]]
+
+
+class WorkerError(ExcitError):
+    """A worker process failed or vanished during an evaluation (exit code 1: internal)."""
+
+    exit_code = EXIT_INTERNAL
+
+
+def available_cores() -> int:
+    """Cores this process may run on (the affinity mask where the OS has one)."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
+def can_fork() -> bool:
+    return "fork" in multiprocessing.get_all_start_methods()
+
+
+def _serve(conn: Connection, work: Work) -> None:
+    """Worker loop: a list of candidates in, their results out; None ends it."""
+    while True:
+        try:
+            batch = conn.recv()
+        except (EOFError, KeyboardInterrupt):
+            return
+        if batch is None:
+            return
+        try:
+            conn.send([work(x) for x in batch])
+        except Exception as exc:
+            conn.send(WorkerError(f"a worker process failed: {type(exc).__name__}: {exc}"))
+
+
+class Pool:
+    """``processes`` processes evaluating ``work`` on batches: use as a context manager.
+
+    Calling the pool with a list of candidates returns their results in order; this process
+    takes the first share, each worker one of the others.
+
+    Args:
+        work: maps a candidate to (corrected vector, value); it must be deterministic.
+        processes: processes in all, this one included (1 evaluates everything here).
+    """
+
+    def __init__(self, work: Work, processes: int) -> None:
+        self.work = work
+        self.processes = processes if can_fork() else 1
+        self._workers: list[tuple[Any, Connection]] = []
+
+    def __enter__(self) -> Pool:
+        context = multiprocessing.get_context("fork")
+        for _ in range(self.processes - 1):
+            parent, child = context.Pipe()
+            process = context.Process(target=_serve, args=(child, self.work), daemon=True)
+            process.start()
+            child.close()  # the worker holds its end: EOF here means it is gone
+            self._workers.append((process, parent))
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        for _, conn in self._workers:
+            with contextlib.suppress(OSError):  # a worker already gone needs no goodbye
+                conn.send(None)
+            conn.close()
+        for process, _ in self._workers:
+            process.join(timeout=1.0)
+            if process.is_alive():
+                process.terminate()
+                process.join()
+        self._workers = []
+
+    def __call__(self, batch: list[FloatArray]) -> list[tuple[FloatArray, float]]:
+        shares = np.array_split(np.arange(len(batch)), 1 + len(self._workers))
+        sent = []
+        for (_, conn), share in zip(self._workers, shares[1:], strict=True):
+            if share.size:
+                conn.send([batch[k] for k in share])
+                sent.append(conn)
+        results = [self.work(batch[k]) for k in shares[0]]
+        for conn in sent:
+            try:
+                answer = conn.recv()
+            except (EOFError, OSError) as exc:
+                raise WorkerError("a worker process ended during an evaluation") from exc
+            if isinstance(answer, WorkerError):
+                raise answer
+            results.extend(answer)
+        return results

@@ -1,0 +1,120 @@
+"""Two processes evaluate a class's independent candidates: the result is the one-process one."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from excit_cli.errors import EXIT_INTERNAL, SettingsError
+from excit_cli.excitation import ExcitationSettings, build_problem, solve
+from excit_cli.parallel import Pool, WorkerError, available_cores, can_fork
+from excit_cli.tlbo import TLBOSettings, _learner_groups, tlbo
+
+needs_two = pytest.mark.skipif(
+    not can_fork() or available_cores() < 2, reason="needs fork and two cores"
+)
+
+
+def _sphere(x: np.ndarray) -> float:
+    return float(np.sum((x - 1.0) ** 2))
+
+
+def _clip(x: np.ndarray) -> np.ndarray:
+    return np.clip(x, -2.0, 2.0)
+
+
+def _one_by_one(raws: list[np.ndarray]) -> list[tuple[np.ndarray, float]]:
+    return [(_clip(r), _sphere(_clip(r))) for r in raws]
+
+
+@pytest.mark.parametrize("population", [2, 3, 7, 15])
+def test_batched_tlbo_makes_the_same_moves_as_one_candidate_at_a_time(population):
+    """Batching whole classes and independent learners changes no draw and no acceptance."""
+    for seed in range(5):
+        settings = TLBOSettings(population, 6)
+        serial = tlbo(_sphere, _clip, 5, settings, np.random.default_rng(seed))
+        batched = tlbo(_sphere, _clip, 5, settings, np.random.default_rng(seed), batch=_one_by_one)
+        np.testing.assert_array_equal(batched.x, serial.x)
+        np.testing.assert_array_equal(batched.history, serial.history)
+        assert batched.evaluations == serial.evaluations
+
+
+@given(st.lists(st.integers(0, 14), min_size=2, max_size=15), st.integers(1, 15))
+def test_a_learner_group_never_holds_a_partner_that_comes_before_its_learner(partners, size):
+    """Groups are consecutive, at most ``size`` long, and independent within."""
+    partners = [s if s != d else (d + 1) % len(partners) for d, s in enumerate(partners)]
+    groups = _learner_groups(partners, size)
+    assert [d for g in groups for d in g] == list(range(len(partners)))
+    for group in groups:
+        assert len(group) <= size
+        for position, d in enumerate(group):
+            assert partners[d] not in group[:position]
+
+
+@needs_two
+def test_two_processes_find_byte_identical_trajectories_to_one(co605):
+    """Same seed, same coefficients, history and cond on 1 and 2 processes (co605 body)."""
+    robot, limits = co605
+    problem = build_problem(robot, limits, ExcitationSettings())
+    one = solve(problem, TLBOSettings(5, 3), seed=4, processes=1)
+    two = solve(problem, TLBOSettings(5, 3), seed=4, processes=2)
+    assert (one.processes, two.processes) == (1, 2)
+    for name in ("a", "b", "q0", "qd0", "qdd0"):
+        np.testing.assert_array_equal(
+            getattr(two.coefficients, name), getattr(one.coefficients, name)
+        )
+    np.testing.assert_array_equal(two.history, one.history)
+    assert two.cond == one.cond and two.evaluations == one.evaluations == 35
+
+
+def test_short_runs_stay_in_one_process_and_long_ones_use_two_cores(co605):
+    """The default: one process below 100 evaluations, two above where two cores are free."""
+    robot, limits = co605
+    problem = build_problem(robot, limits, ExcitationSettings())
+    assert solve(problem, TLBOSettings(2, 1), seed=0).processes == 1
+    long_run = solve(problem, TLBOSettings(4, 12), seed=0)  # 100 evaluations
+    assert long_run.processes == (2 if can_fork() and available_cores() >= 2 else 1)
+
+
+def test_fewer_than_one_process_is_refused(co605):
+    """processes = 0 is a settings error with the value in the message."""
+    robot, limits = co605
+    problem = build_problem(robot, limits, ExcitationSettings())
+    with pytest.raises(SettingsError) as caught:
+        solve(problem, TLBOSettings(2, 1), seed=0, processes=0)
+    assert str(caught.value) == "the number of processes must be at least 1, got 0"
+
+
+@needs_two
+def test_a_failing_worker_is_reported_as_an_internal_error():
+    """An exception in a worker comes back as a WorkerError (exit code 1), in words."""
+    parent = os.getpid()
+
+    def work(x: np.ndarray) -> tuple[np.ndarray, float]:
+        if os.getpid() != parent:
+            raise ValueError("boom")
+        return x, 0.0
+
+    with Pool(work, 2) as pool, pytest.raises(WorkerError) as caught:
+        pool([np.zeros(2), np.ones(2)])
+    assert str(caught.value) == "a worker process failed: ValueError: boom"
+    assert caught.value.exit_code == EXIT_INTERNAL
+
+
+@needs_two
+def test_a_worker_that_dies_is_reported_not_waited_for():
+    """A worker process that exits mid-batch ends the call with a WorkerError, no hang."""
+    parent = os.getpid()
+
+    def work(x: np.ndarray) -> tuple[np.ndarray, float]:
+        if os.getpid() != parent:
+            os._exit(3)
+        return x, 0.0
+
+    with Pool(work, 2) as pool, pytest.raises(WorkerError) as caught:
+        pool([np.zeros(2), np.ones(2)])
+    assert str(caught.value) == "a worker process ended during an evaluation"
