@@ -20,7 +20,7 @@ translation along it (prismatic). Per body:
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
@@ -75,6 +75,7 @@ class BatchedRegressor:
         axis: (n, 3) joint axis u in the joint frame.
         revolute: (n,) True for revolute/continuous joints, False for prismatic.
         gravity: (3,) gravity in the base frame [m/s^2].
+        z_axis: (n,) joints whose axis is the frame's z axis (the common case, written out).
     """
 
     parents: NDArray[np.intp]
@@ -82,6 +83,7 @@ class BatchedRegressor:
     axis: FloatArray
     revolute: NDArray[np.bool_]
     gravity: FloatArray
+    z_axis: NDArray[np.bool_] = field(init=False, repr=False)
 
     def ancestors(self) -> tuple[tuple[int, ...], ...]:
         """Per joint, its ancestor joints, root first, itself last."""
