@@ -92,13 +92,8 @@ class BatchedRegressor:
             out.append((*out[parent], k) if parent >= 0 else (k,))
         return tuple(out)
 
-    @property
-    def z_axis(self) -> NDArray[np.bool_]:
-        """(n,) joints whose axis is the frame's z axis (the common case, written out)."""
-        return self._z_axis
-
     def __post_init__(self) -> None:
-        object.__setattr__(self, "_z_axis", np.all(self.axis == np.array([0.0, 0.0, 1.0]), axis=1))
+        object.__setattr__(self, "z_axis", np.all(self.axis == np.array([0.0, 0.0, 1.0]), axis=1))
 
     @classmethod
     def from_robot(cls, robot: Robot) -> BatchedRegressor:
