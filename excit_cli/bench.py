@@ -23,6 +23,7 @@ import numpy as np
 
 from excit_cli.criteria import condition_number_qr
 from excit_cli.excitation import ExcitationProblem, ExcitationSettings, build_problem, solve
+from excit_cli.payload import PayloadPlan
 from excit_cli.regressor import body_regressor, inertial_regressor
 from excit_cli.tlbo import TLBOSettings
 
@@ -54,62 +55,28 @@ def _problem(settings: ExcitationSettings) -> ExcitationProblem:
 
 def speed(repeats: int = 5) -> None:
     """Print the speed tables for the co605 body and payload models."""
+    from excit_cli.parallel import available_cores
+
     print(
         f"machine: {platform.machine()}, {platform.processor() or 'cpu'}, "
-        f"python {platform.python_version()}, numpy {np.__version__}; median of {repeats}"
+        f"{available_cores()} cores free, python {platform.python_version()}, "
+        f"numpy {np.__version__}; median of {repeats}"
     )
     _speed_body(repeats)
     _speed_payload(repeats)
 
 
-def _speed_payload(repeats: int) -> None:
-    from excit_cli.payload import PayloadPlan
-
-    problem = _problem(ExcitationSettings(model="payload"))
-    assert isinstance(problem.plan, PayloadPlan)
-    plan = problem.plan
-    rng = np.random.default_rng(0)
-    xs = [problem.correct(rng.uniform(-3, 3, problem.n_vars)) for _ in range(20)]
-
-    def baseline(x: np.ndarray) -> float:
-        coeffs = problem.decode(x)
-        q, qd, qdd = coeffs.evaluate(problem.times)
-        full = body_regressor(problem.robot, q.T, qd.T, qdd.T, problem.settings.drives)
-        j = plan.frame.joint
-        width = problem.settings.drives.per_joint()
-        y = full[:, plan.rows][:, :, width * j : width * j + 10] @ plan.frame.transform
-        return condition_number_qr(y.reshape(-1, 10))
-
-    def per_eval(func: Callable[[np.ndarray], Any]) -> float:
-        return _median_time(lambda: [func(x) for x in xs], repeats) / len(xs)
-
-    base_eval = per_eval(baseline)
-    fast_eval = per_eval(problem.objective)
-    correct = per_eval(problem.correct)
-    run = _median_time(lambda: solve(problem, TLBOSettings(6, 2), seed=0), repeats)
-    print(
-        f"co605 payload model (Table XIII): H_b {plan.rows.size * len(problem.times)} x 10, "
-        "30 evaluations per run (N_pop 6, N_iter 2)"
-    )
-    for name, value in (
-        ("objective, straightforward (per-sample pinocchio, QR)", base_eval),
-        ("objective, excit", fast_eval),
-        ("Algorithm 1 per candidate", correct),
-        ("full run (wall_time_s)", run),
-    ):
-        print(f"{name:<52}{value * 1e3:>9.2f} ms")
-    print(
-        f"ratio evaluation straightforward / excit: "
-        f"{(correct + base_eval) / (correct + fast_eval):.2f}x"
-    )
+def _print_table(rows: list[tuple[str, float]]) -> None:
+    print(f"{'item':<60}{'time':>12}")
+    for name, value in rows:
+        print(f"{name:<60}{value * 1e3:>9.2f} ms")
 
 
 def _speed_body(repeats: int) -> None:
-    from excit_cli.batched import BatchedRegressor
-
     problem = _problem(ExcitationSettings())
     rng = np.random.default_rng(0)
-    xs = [problem.correct(rng.uniform(-3, 3, problem.n_vars)) for _ in range(20)]
+    raws = [rng.uniform(-3, 3, problem.n_vars) for _ in range(20)]
+    xs = [problem.correct(raw) for raw in raws]
     for x in xs[:2]:  # warm-up
         problem.objective(x)
         straightforward_objective(problem, x)
@@ -117,41 +84,104 @@ def _speed_body(repeats: int) -> None:
     baseline_values = [straightforward_objective(problem, x) for x in xs]
     worst = max(abs(a / b - 1.0) for a, b in zip(values, baseline_values, strict=True))
 
-    def per_eval(func: Callable[[np.ndarray], Any]) -> float:
-        return _median_time(lambda: [func(x) for x in xs], repeats) / len(xs)
+    def per_item(func: Callable[[np.ndarray], Any], items: list[np.ndarray]) -> float:
+        return _median_time(lambda: [func(x) for x in items], repeats) / len(items)
 
-    base_eval = per_eval(lambda x: straightforward_objective(problem, x))
-    fast_eval = per_eval(problem.objective)
-    correct = per_eval(problem.correct)
+    base_eval = per_item(lambda raw: straightforward_objective(problem, problem.correct(raw)), raws)
+    fast_eval = per_item(problem.evaluate, raws)
+    correct = per_item(problem.correct, raws)
     q, qd, qdd = problem.decode(xs[0]).evaluate(problem.times)
     states = (q.T, qd.T, qdd.T)
-    batched = BatchedRegressor.from_robot(problem.robot)
     t_pin = _median_time(lambda: inertial_regressor(problem.robot, *states), 3 * repeats)
-    t_batched = _median_time(lambda: batched(*states), 3 * repeats)
-    run_default = _median_time(lambda: solve(problem, TLBOSettings(15, 10), seed=0), repeats)
+    t_batched = _median_time(lambda: problem.plan.stacked(*states, problem.work), 3 * repeats)
+    default = TLBOSettings(15, 10)
+    run_one = _median_time(lambda: solve(problem, default, seed=0, processes=1), repeats)
+    run_default = _median_time(lambda: solve(problem, default, seed=0), repeats)
+    processes = solve(problem, TLBOSettings(15, 10), seed=0).processes
     run_single = _median_time(lambda: solve(problem, TLBOSettings(2, 1), seed=0), repeats)
+    per_run_eval = run_default / 315
 
     rows_h = problem.n_moving * len(problem.times)
     print(f"co605 body model: H_b {rows_h} x {problem.base.n_base}, 315 evaluations per run")
-    print(f"{'item':<52}{'time':>12}")
-    table = [
-        ("objective, straightforward (per-sample pinocchio, QR)", base_eval),
-        ("objective, excit (H_b plan, Gram cond + QR fallback)", fast_eval),
-        ("Algorithm 1 per candidate", correct),
-        ("evaluation = Algorithm 1 + objective, straightforward", correct + base_eval),
-        ("evaluation = Algorithm 1 + objective, excit", correct + fast_eval),
-        ("regressor only, pinocchio per sample (750 states)", t_pin),
-        ("regressor only, batched numpy (750 states)", t_batched),
-        ("full default run (N_pop 15, N_iter 10)", run_default),
-        ("single-step run (N_pop 2, N_iter 1)", run_single),
-    ]
-    for name, value in table:
-        print(f"{name:<52}{value * 1e3:>9.2f} ms")
+    _print_table(
+        [
+            ("evaluation, straightforward (per-sample pinocchio, QR)", base_eval),
+            ("evaluation, excit, one process (Algorithm 1 + objective)", fast_eval),
+            ("  of which Algorithm 1", correct),
+            ("H_b only, pinocchio per sample (750 states, regressor)", t_pin),
+            ("H_b only, excit batched Newton-Euler (H_b^T, base columns)", t_batched),
+            ("straightforward default run (315 x evaluation, estimate)", 315 * base_eval),
+            ("full default run, one process (N_pop 15, N_iter 10)", run_one),
+            (f"full default run, default ({processes} processes)", run_default),
+            ("  per evaluation (run / 315)", per_run_eval),
+            ("single-step run (N_pop 2, N_iter 1)", run_single),
+        ]
+    )
     print(
-        f"ratio objective straightforward / excit: {base_eval / fast_eval:.2f}x; "
-        f"evaluation: {(correct + base_eval) / (correct + fast_eval):.2f}x"
+        f"ratio evaluation straightforward / excit: {base_eval / fast_eval:.2f}x one process, "
+        f"{base_eval / per_run_eval:.2f}x in the default run"
     )
     print(f"largest relative cond difference between the two objectives: {worst:.1e}")
+
+
+def _speed_payload(repeats: int) -> None:
+    problem = _problem(ExcitationSettings(model="payload"))
+    plan = problem.plan
+    assert isinstance(plan, PayloadPlan)
+    rng = np.random.default_rng(0)
+    raws = [rng.uniform(-3, 3, problem.n_vars) for _ in range(20)]
+
+    def baseline(raw: np.ndarray) -> float:
+        coeffs = problem.decode(problem.correct(raw))
+        q, qd, qdd = coeffs.evaluate(problem.times)
+        full = body_regressor(problem.robot, q.T, qd.T, qdd.T, problem.settings.drives)
+        j = plan.frame.joint
+        width = problem.settings.drives.per_joint()
+        y = full[:, plan.rows][:, :, width * j : width * j + 10] @ plan.frame.transform
+        return condition_number_qr(y.reshape(-1, 10))
+
+    def per_item(func: Callable[[np.ndarray], Any]) -> float:
+        return _median_time(lambda: [func(raw) for raw in raws], repeats) / len(raws)
+
+    base_eval = per_item(baseline)
+    fast_eval = per_item(problem.evaluate)
+    correct = per_item(problem.correct)
+    walls = [solve(problem, TLBOSettings(6, 2), seed=0).wall_time_s for _ in range(repeats)]
+    command = _median_time(_payload_command, repeats)
+    print(
+        f"co605 payload model (Table XIII): H_b {plan.rows.size * len(problem.times)} x 10, "
+        "30 evaluations per run (N_pop 6, N_iter 2)"
+    )
+    _print_table(
+        [
+            ("evaluation, straightforward (per-sample pinocchio, QR)", base_eval),
+            ("evaluation, excit (Algorithm 1 + objective)", fast_eval),
+            ("  of which Algorithm 1", correct),
+            ("straightforward run (30 x evaluation, estimate)", 30 * base_eval),
+            ("full run (wall_time_s)", statistics.median(walls)),
+            ("whole command, start-up included (excit optimize --model payload)", command),
+        ]
+    )
+    print(f"ratio evaluation straightforward / excit: {base_eval / fast_eval:.2f}x")
+
+
+_PAYLOAD_COMMAND = (
+    sys.executable,
+    *("-m", "excit_cli", "optimize", "--model", "payload", "--population", "6"),
+    *("--iterations", "2"),
+)
+
+
+def _payload_command() -> None:
+    import subprocess
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as out:
+        subprocess.run(
+            [*_PAYLOAD_COMMAND, "--out", out],
+            check=True,
+            capture_output=True,
+        )
 
 
 def study(runs: int, population: int, iterations: int, model: str) -> None:

@@ -38,19 +38,30 @@ def condition_number_qr(h: FloatArray) -> float:
     return float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
 
 
+def gram_condition(g: FloatArray) -> float | None:
+    """cond(H) from its Gram matrix G = H^T H where that is accurate, else None.
+
+    G's eigenvalues carry an absolute error of about eps * sigma_max^2, so the estimate is
+    trusted only for cond(H) <= GRAM_COND_LIMIT (error below 1e-9 relative); None asks for
+    the QR route.
+    """
+    if not np.all(np.isfinite(g)):
+        return None
+    eig = np.linalg.eigvalsh(g)
+    if eig[0] > 0 and eig[-1] <= GRAM_COND_LIMIT**2 * eig[0]:
+        return float(np.sqrt(eig[-1] / eig[0]))
+    return None
+
+
 def condition_number(h: FloatArray) -> float:
     """cond(H), fast: from the eigenvalues of H^T H while cond <= 1e3, else from R.
 
-    H^T H is a (n_base x n_base) product (a tenth of the cost of a QR of H); its eigenvalues
-    carry an absolute error of about eps * sigma_max^2, so the estimate is trusted only
-    where that error is below 1e-9 relative and the QR route decides everything else.
+    H^T H is a (n_base x n_base) product (a tenth of the cost of a QR of H).
     """
     if not np.all(np.isfinite(h)):
         return float("inf")
-    eig = np.linalg.eigvalsh(h.T @ h)
-    if eig[0] > 0 and eig[-1] <= GRAM_COND_LIMIT**2 * eig[0]:
-        return float(np.sqrt(eig[-1] / eig[0]))
-    return condition_number_qr(h)
+    value = gram_condition(h.T @ h)
+    return condition_number_qr(h) if value is None else value
 
 
 def log_det(h: FloatArray) -> float:

@@ -16,8 +16,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli.base_params import BaseParameters, select_base_parameters
+from excit_cli.batched import Workspace
+from excit_cli.blas import one_blas_thread
 from excit_cli.constraints import Margins, MovingBounds, apply_algorithm1, margins
-from excit_cli.criteria import condition_number, get_criterion
+from excit_cli.criteria import condition_number, get_criterion, gram_condition
 from excit_cli.errors import SettingsError, UnknownChoiceError
 from excit_cli.fourier import FourierCoefficients, SampleBasis, whole_count
 from excit_cli.limits import JointLimits
@@ -43,7 +45,13 @@ class Plan(Protocol):
 
     def __call__(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray: ...
 
-    def stacked(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray: ...
+    def stacked(
+        self, q: FloatArray, qd: FloatArray, qdd: FloatArray, work: Workspace | None = None
+    ) -> FloatArray: ...
+
+    def gram(
+        self, q: FloatArray, qd: FloatArray, qdd: FloatArray, work: Workspace | None = None
+    ) -> FloatArray: ...
 
 
 @dataclass(frozen=True)
@@ -106,6 +114,7 @@ class ExcitationProblem:
         times: (N_m,) sample times t_j = j dt, j = 1..N_m [s].
         basis: cos/sin of every harmonic at ``times``.
         plan: fills H_b from the states (an ObservationPlan or a PayloadPlan).
+        work: buffers the objective reuses from one evaluation to the next.
     """
 
     robot: Robot
@@ -116,6 +125,7 @@ class ExcitationProblem:
     times: FloatArray
     basis: SampleBasis
     plan: Plan
+    work: Workspace = field(default_factory=dict, compare=False, repr=False)
 
     @property
     def n_moving(self) -> int:
@@ -163,12 +173,26 @@ class ExcitationProblem:
     def objective(self, x: FloatArray) -> float:
         """The criterion of H_b for a corrected decision vector.
 
-        H_b is filled transposed, rows joint-major (:meth:`ObservationPlan.stacked`): every
-        criterion depends only on H_b^T H_b or on the column norms, which the order of the
-        rows does not change.
+        cond comes from the Gram matrix H_b^T H_b (:meth:`ObservationPlan.gram`) wherever
+        that is accurate (cond <= 1e3, :func:`gram_condition`), with unit-norm columns
+        D^-1 H^T H D^-1 if asked. Otherwise, and for the other criteria, H_b is filled
+        transposed, rows joint-major (:meth:`ObservationPlan.stacked`): every criterion
+        depends only on H_b^T H_b or on the column norms, which the order of the rows does
+        not change.
         """
         q, qd, qdd = self.decode(x).evaluate(self.times, self.basis)
-        h_t = self.plan.stacked(q.T, qd.T, qdd.T)
+        states = (q.T, qd.T, qdd.T)
+        if self.settings.criterion == "cond":
+            g = self.plan.gram(*states, self.work)
+            if self.settings.normalize_columns:
+                norms = np.sqrt(np.diag(g))
+                if not np.all(norms > 0):
+                    return float("inf")
+                g = g / np.outer(norms, norms)
+            value = gram_condition(g)
+            if value is not None:
+                return value
+        h_t = self.plan.stacked(*states, self.work)
         return self.score(h_t.reshape(h_t.shape[0], -1).T)
 
     def evaluate(self, raw: FloatArray) -> tuple[FloatArray, float]:
@@ -275,7 +299,7 @@ def solve(
         processes = min(2, available_cores()) if evaluations >= PARALLEL_MIN_EVALUATIONS else 1
     if processes < 1:
         raise SettingsError(f"the number of processes must be at least 1, got {processes}")
-    with Pool(problem.evaluate, processes) as pool:
+    with one_blas_thread(), Pool(problem.evaluate, processes) as pool:
         run = tlbo(
             problem.objective,
             problem.correct,

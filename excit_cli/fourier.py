@@ -27,6 +27,9 @@ FloatArray = NDArray[np.float64]
 # Extra grid points per harmonic checked beside the derivative's roots: a cheap second opinion
 # that also covers signals whose derivative vanishes identically.
 _GRID_PER_HARMONIC = 16
+# Newton steps polishing each root of f' (the companion roots are already accurate to about
+# 1e-12 of the period for simple roots; an error d in time moves the value by f'' d^2 / 2).
+NEWTON_STEPS = 2
 
 
 class SampleBasis(NamedTuple):
@@ -106,7 +109,7 @@ class TrigPoly(NamedTuple):
         phase = t[:, :, None] * (self.omega * i)
         return self.const[:, None] + _combine(np.cos(phase), np.sin(phase), self)
 
-    def stationary_times(self) -> FloatArray:
+    def stationary_times(self, d1: TrigPoly | None = None) -> FloatArray:
         """Candidate times of every local extremum, from the roots of f'.
 
         With theta = w t = theta_0 + phi and x = tan(phi / 2), (1 + x^2)^L f'(t) is a real
@@ -118,12 +121,15 @@ class TrigPoly(NamedTuple):
         of every root is returned as a time: a candidate that is not a stationary point can
         never make an extremum larger than the true one.
 
+        Args:
+            d1: the derivative, if the caller has it.
+
         Returns:
             (m, 2L) times in [0, T) [s]; signals whose derivative vanishes give t = 0.
         """
         m, n_h = self.cos.shape
         k = np.arange(1, n_h + 1)
-        d1 = self.derivative()
+        d1 = self.derivative() if d1 is None else d1
         # |f'| on 8 points per harmonic: the far point phi = pi goes to the largest.
         probe = 2.0 * np.pi * np.arange(8 * n_h) / (8 * n_h)
         far = probe[
@@ -165,24 +171,35 @@ class TrigPoly(NamedTuple):
             (max, min), each (m,).
         """
         n_grid = max(_GRID_PER_HARMONIC * self.harmonics, 32)
-        period = 2.0 * np.pi / self.omega
-        h = period / n_grid
-        grid = np.broadcast_to(np.arange(n_grid) * h, (self.const.shape[0], n_grid))
-        start = self.stationary_times()
+        h = 2.0 * np.pi / self.omega / n_grid
+        grid_cos, grid_sin = _grid_basis(self.harmonics, n_grid)
+        on_grid = self.cos @ grid_cos + self.sin @ grid_sin
         d1 = self.derivative()
         d2 = d1.derivative()
-        i = np.arange(1, self.harmonics + 1)
-        t = start.copy()
-        for _ in range(4):
-            phase = t[:, :, None] * (self.omega * i)
+        start = self.stationary_times(d1)
+        wi = self.omega * np.arange(1, self.harmonics + 1)
+        t = start
+        for _ in range(NEWTON_STEPS):
+            phase = t[:, :, None] * wi
             c, s = np.cos(phase), np.sin(phase)  # shared by f' and f''
             slope = _combine(c, s, d1)
             curve = _combine(c, s, d2)
-            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-                step = np.where(curve != 0.0, -slope / curve, 0.0)
-            t = t + np.clip(np.nan_to_num(step), -h, h)
-        values = np.concatenate([self.at(grid), self.at(start), self.at(t)], axis=1)
-        return values.max(axis=1), values.min(axis=1)
+            with np.errstate(over="ignore"):
+                step = np.divide(slope, curve, out=np.zeros_like(slope), where=curve != 0.0)
+            t = t - np.clip(step, -h, h)
+        times = np.concatenate([start, t], axis=1)
+        phase = times[:, :, None] * wi
+        at_roots = _combine(np.cos(phase), np.sin(phase), self)
+        hi = np.maximum(on_grid.max(axis=1), at_roots.max(axis=1))
+        lo = np.minimum(on_grid.min(axis=1), at_roots.min(axis=1))
+        return self.const + hi, self.const + lo
+
+
+@functools.cache
+def _grid_basis(harmonics: int, n_grid: int) -> tuple[FloatArray, FloatArray]:
+    """cos(i theta_g), sin(i theta_g) at theta_g = 2 pi g / n_grid: (L, n_grid) each."""
+    phase = np.outer(np.arange(1, harmonics + 1), 2.0 * np.pi * np.arange(n_grid) / n_grid)
+    return np.cos(phase), np.sin(phase)
 
 
 @functools.cache

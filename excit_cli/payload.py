@@ -15,7 +15,7 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
-from excit_cli.batched import BatchedRegressor, body_columns, body_terms
+from excit_cli.batched import BatchedRegressor, Workspace, body_columns, body_terms
 from excit_cli.errors import UnknownChoiceError
 from excit_cli.regressor import INERTIAL
 from excit_cli.robot import Robot
@@ -128,17 +128,22 @@ class PayloadPlan:
     def _kernel(self) -> BatchedRegressor:
         return BatchedRegressor.from_robot(self.robot)
 
-    def stacked(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
+    def stacked(
+        self, q: FloatArray, qd: FloatArray, qdd: FloatArray, work: Workspace | None = None
+    ) -> FloatArray:
         """H_b^T, rows joint-major: (10, n_rows, N); the same Gram and cond as H_b.
 
         Only the carrying body's columns are computed, for its ancestors with a row; the
         other rows are zero (the payload does not load those joints).
+
+        Args:
+            work: buffers kept between calls (see :meth:`ObservationPlan.stacked`).
         """
         kernel = self._kernel
         body = self.frame.joint
-        motion = kernel.motion(q, qd, qdd)
+        motion = kernel.motion(q, qd, qdd, work)
         terms = body_terms(motion.vel[body : body + 1], motion.acc[body : body + 1])
-        values = body_columns(terms, 0, motion.twists[body], range(10))  # (10, d, N)
+        values = body_columns(terms, 0, motion.twists[body], range(10), work=work)  # (10, d, N)
         row_of = {int(j): r for r, j in enumerate(self.rows)}
         kept = [(k, row_of[j]) for k, j in enumerate(motion.ancestors[body]) if j in row_of]
         out = np.zeros((10, len(self.rows), q.shape[0]))
@@ -147,6 +152,13 @@ class PayloadPlan:
             out[:, list(rows)] = values[:, list(at)]
         # pi_j = T pi_f: the columns in the payload frame are Y_j T, i.e. T^T on H^T.
         return (self.frame.transform.T @ out.reshape(10, -1)).reshape(out.shape)
+
+    def gram(
+        self, q: FloatArray, qd: FloatArray, qdd: FloatArray, work: Workspace | None = None
+    ) -> FloatArray:
+        """H_b^T H_b, (10, 10)."""
+        h_t = self.stacked(q, qd, qdd, work).reshape(10, -1)
+        return h_t @ h_t.T
 
     def __call__(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
         """(N * n_rows, 10): torque rows of the moving joints per unit payload parameter."""

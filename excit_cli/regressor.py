@@ -20,7 +20,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from excit_cli.batched import BatchedRegressor, body_columns, body_terms, fill_body_columns
+from excit_cli.batched import (
+    BatchedRegressor,
+    Workspace,
+    body_columns,
+    body_terms,
+    scratch,
+)
 from excit_cli.errors import ShapeError
 from excit_cli.robot import Robot
 
@@ -169,6 +175,13 @@ class ObservationPlan:
         drive_kind: (n_drive,) 'Ia', 'fv', 'fc' or 'fo'.
         n_base: number of columns.
         kernel: the batched Newton-Euler regressor of the robot.
+        order: (n_base,) H_b's columns in the order they are filled: bodies from the last
+            to the first, each body's inertial columns then its joint's drive columns. A
+            joint's torque only depends on the bodies it carries, so in this order every row
+            of H_b is zero past a leading block (``leading``): the Gram matrix is the sum of
+            one small product per joint, about half the work of the full product.
+        leading: (n_rows,) length of each joint row's leading block.
+        ``at`` of the blocks and ``drive_at`` are positions in ``order``.
     """
 
     robot: Robot
@@ -180,6 +193,8 @@ class ObservationPlan:
     drive_kind: tuple[str, ...]
     n_base: int
     kernel: BatchedRegressor
+    order: NDArray[np.intp]
+    leading: NDArray[np.intp]
 
     @classmethod
     def build(
@@ -203,58 +218,101 @@ class ObservationPlan:
                 drive_joint.append(joint)
                 drive_kind.append(names[local - 10])
         ints = lambda v: np.asarray(v, dtype=np.intp)  # noqa: E731
+        key = {p: (-body, 0, p) for body, cols in inertial.items() for _, p in cols}
+        key.update({p: (-j, 1, p) for p, j in zip(drive_at, drive_joint, strict=True)})
+        key.update({p: (1, 2, p) for p in range(len(columns)) if p not in key})  # zero columns
+        order = ints(sorted(range(len(columns)), key=key.__getitem__))
+        filled_at = np.argsort(order)  # position in ``order`` of each H_b column
         blocks = []
+        leading = np.zeros(len(rows), dtype=np.intp)
         for body, cols in sorted(inertial.items()):
             kept = [(k, row_of[j]) for k, j in enumerate(ancestors[body]) if j in row_of]
-            blocks.append(
-                BodyBlock(
-                    body,
-                    tuple(c for c, _ in cols),
-                    ints([p for _, p in cols]),
-                    ints([k for k, _ in kept]),
-                    ints([r for _, r in kept]),
-                )
+            block = BodyBlock(
+                body,
+                tuple(c for c, _ in cols),
+                filled_at[[p for _, p in cols]],
+                ints([k for k, _ in kept]),
+                ints([r for _, r in kept]),
             )
+            blocks.append(block)
+            leading[block.rows] = np.maximum(leading[block.rows], block.at.max() + 1)
+        drive_filled = filled_at[ints(drive_at)]
+        for at, row in zip(drive_filled, drive_row, strict=True):
+            leading[row] = max(leading[row], at + 1)
         return cls(
             robot,
             ints(rows),
             tuple(blocks),
-            ints(drive_at),
+            drive_filled,
             ints(drive_row),
             ints(drive_joint),
             tuple(drive_kind),
             len(columns),
             kernel,
+            order,
+            leading,
         )
 
-    def stacked(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
-        """H_b^T at N states, rows joint-major: (n_base, n_rows, N).
-
-        Its Gram matrix, condition number and R factor are those of H_b (eq. 3): the rows of
-        H_b are only taken in another order. Filling it this way needs no transposition.
-
-        Args:
-            q, qd, qdd: (N, n) SI.
-        """
+    def _fill(
+        self, q: FloatArray, qd: FloatArray, qdd: FloatArray, work: Workspace | None
+    ) -> FloatArray:
+        """H_b^T with its rows in ``order``, (n_base, n_rows, N)."""
         n_samples = q.shape[0]
-        motion = self.kernel.motion(q, qd, qdd)
+        motion = self.kernel.motion(q, qd, qdd, work)
         terms = body_terms(motion.vel, motion.acc)
-        out = np.zeros((self.n_base, len(self.rows), n_samples))
+        # Every call writes the same entries, so a kept buffer's other entries stay zero.
+        out = scratch(work, "stacked", (self.n_base, len(self.rows), n_samples))
         for block in self.blocks:
             twist = motion.twists[block.body]
-            if block.rows.size == twist.shape[0] and np.array_equal(block.rows, block.ancestors):
-                # Every ancestor has a row, in the same order (a chain, all joints moving):
-                # write straight into H_b^T.
-                dest = [out[at, : block.rows.size] for at in block.at]
-                fill_body_columns(terms, block.body, twist, block.columns, dest)
+            first, last = block.at[0], block.at[-1] + 1
+            if (
+                block.rows.size == twist.shape[0]
+                and np.array_equal(block.rows, block.ancestors)
+                and last - first == block.at.size
+            ):
+                # Every ancestor has a row, in the same order (a chain, all joints moving),
+                # and the body's columns are consecutive: write straight into H_b^T.
+                dest = out[first:last, : block.rows.size]
+                body_columns(terms, block.body, twist, block.columns, dest, work)
             else:
-                values = body_columns(terms, block.body, twist, block.columns)
+                values = body_columns(terms, block.body, twist, block.columns, work=work)
                 out[block.at[:, None], block.rows[None, :]] = values[:, block.ancestors]
         for pos, row, joint, kind in zip(
             self.drive_at, self.drive_row, self.drive_joint, self.drive_kind, strict=True
         ):
             out[pos, row] = _drive_value(kind, qd[:, joint], qdd[:, joint])
         return out
+
+    def stacked(
+        self, q: FloatArray, qd: FloatArray, qdd: FloatArray, work: Workspace | None = None
+    ) -> FloatArray:
+        """H_b^T at N states, its columns joint-major: (n_base, n_rows, N).
+
+        Its Gram matrix, condition number and R factor are those of H_b (eq. 3): the rows of
+        H_b are only taken in another order. Filling it this way needs no transposition.
+
+        Args:
+            q, qd, qdd: (N, n) SI.
+            work: buffers kept between calls of this plan (the result is a new array).
+        """
+        return self._fill(q, qd, qdd, work)[np.argsort(self.order)]
+
+    def gram(
+        self, q: FloatArray, qd: FloatArray, qdd: FloatArray, work: Workspace | None = None
+    ) -> FloatArray:
+        """H_b^T H_b at N states, (n_base, n_base), one product per joint row (``leading``).
+
+        Args:
+            q, qd, qdd: (N, n) SI.
+            work: buffers kept between calls of this plan.
+        """
+        filled = self._fill(q, qd, qdd, work)
+        g = np.zeros((self.n_base, self.n_base))
+        for row, size in enumerate(self.leading):
+            part = filled[:size, row]
+            g[:size, :size] += part @ part.T
+        back = np.argsort(self.order)
+        return g[back[:, None], back[None, :]]
 
     def __call__(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
         """H_b at N states (eq. 3): (N * n_rows, n_base), rows sample-major.
