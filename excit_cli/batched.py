@@ -19,6 +19,7 @@ translation along it (prismatic). Per body:
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import NamedTuple
@@ -93,7 +94,12 @@ class BatchedRegressor:
         axis: (n, 3) joint axis u in the joint frame.
         revolute: (n,) True for revolute/continuous joints, False for prismatic.
         gravity: (3,) gravity in the base frame [m/s^2].
+        held: (n,) joints held still at a fixed value: their motion is folded into their
+            ``placement`` (a constant transform), and they are nobody's ancestor row (they
+            have no torque row and no twist in :class:`BodyMotion`). States passed in must
+            have them at that value, at rest.
         z_axis: (n,) joints whose axis is the frame's z axis (the common case, written out).
+        own_twist: (n, 6) each joint's axis twist S in its own frame.
     """
 
     parents: NDArray[np.intp]
@@ -101,20 +107,28 @@ class BatchedRegressor:
     axis: FloatArray
     revolute: NDArray[np.bool_]
     gravity: FloatArray
+    held: NDArray[np.bool_]
     z_axis: NDArray[np.bool_] = field(init=False, repr=False)
+    own_twist: FloatArray = field(init=False, repr=False)
 
     def ancestors(self) -> tuple[tuple[int, ...], ...]:
-        """Per joint, its ancestor joints, root first, itself last."""
+        """Per joint, its ancestor joints that are not held, root first, itself last."""
         out: list[tuple[int, ...]] = []
         for k, parent in enumerate(self.parents):
-            out.append((*out[parent], k) if parent >= 0 else (k,))
+            own = () if self.held[k] else (k,)
+            out.append((*out[parent], *own) if parent >= 0 else own)
         return tuple(out)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "z_axis", np.all(self.axis == np.array([0.0, 0.0, 1.0]), axis=1))
+        own = np.zeros((len(self.axis), 6))
+        own[self.revolute, 3:] = self.axis[self.revolute]
+        own[~self.revolute, :3] = self.axis[~self.revolute]
+        object.__setattr__(self, "own_twist", own)
 
     @classmethod
-    def from_robot(cls, robot: Robot) -> BatchedRegressor:
+    def from_robot(cls, robot: Robot, held: dict[int, float] | None = None) -> BatchedRegressor:
+        """The kernel of a robot; ``held`` maps joints held still to their value [rad or m]."""
         model = robot.model
         n = robot.n_joints
         placement, axis = np.zeros((n, 6, 6)), np.zeros((n, 3))
@@ -134,7 +148,18 @@ class BatchedRegressor:
             placement[k, :3, 3:] = -rt @ _skew(t)
         parents = np.array([model.parents[k + 1] - 1 for k in range(n)], dtype=np.intp)
         gravity = np.asarray(model.gravity.linear, dtype=float).copy()
-        return cls(parents, placement, axis, revolute, gravity)
+        free = cls(parents, placement, axis, revolute, gravity, np.zeros(n, dtype=bool))
+        if not held:
+            return free
+        folded = placement.copy()
+        for k, value in held.items():
+            # The joint's own motion is linear in the motion vectors: apply it to the columns.
+            columns = folded[k][:, :, None].copy()  # (6, 6, 1)
+            free._general_joint_motion(k, columns, np.array([value]))
+            folded[k] = columns[:, :, 0]
+        mask = np.zeros(n, dtype=bool)
+        mask[list(held)] = True
+        return cls(parents, folded, axis, revolute, gravity, mask)
 
     def motion(
         self, q: FloatArray, qd: FloatArray, qdd: FloatArray, work: Workspace | None = None
@@ -161,16 +186,18 @@ class BatchedRegressor:
             parent = self.parents[k]
             source = base if parent < 0 else buffers[parent]
             slots = source.shape[0]
+            if self.held[k]:  # a constant transform, no motion of its own, no twist
+                buf = scratch(work, f"motion{k}", source.shape)
+                np.matmul(self.placement[k], source, out=buf)
+                buffers.append(buf)
+                continue
             buf = scratch(work, f"motion{k}", (slots + 1, 6, n_samples))
             placed = buf[:slots]
-            np.matmul(self.placement[k], source, out=placed)
-            u = self.axis[k]
-            buf[slots] = np.concatenate([np.zeros(3), u] if self.revolute[k] else [u, np.zeros(3)])[
-                :, None
-            ]
+            buf[slots] = self.own_twist[k][:, None]
             v, a = buf[0], buf[1]  # (6, N) each
             if self.revolute[k] and self.z_axis[k]:
                 # Rotation by -q about z of the (x, y) pairs of both halves of every slot.
+                np.matmul(self.placement[k], source, out=placed)
                 halves = placed.reshape(slots, 2, 3, n_samples)
                 x, y = halves[:, :, 0], halves[:, :, 1]
                 c, s = cos[k], sin[k]
@@ -188,8 +215,9 @@ class BatchedRegressor:
                 a2[:, 1] -= v2[:, 0] * qd[k]
                 buffers.append(buf)
                 continue
+            np.matmul(self.placement[k], source, out=placed)
             self._general_joint_motion(k, placed.transpose(1, 0, 2), q[k])
-            uu = u[:, None]
+            uu = self.axis[k][:, None]
             if self.revolute[k]:
                 v[3:] += uu * qd[k]
                 a[3:] += uu * qdd[k]
@@ -243,6 +271,8 @@ class BatchedRegressor:
 
 
 # Twist components: 0-2 linear, 3-5 angular (pinocchio's [linear; angular] order).
+# Columns 4..9 (the inertia) only see the angular components.
+_FIRST_INERTIA = 4
 Terms = tuple[tuple[tuple[FloatArray, int], ...], ...]
 
 
@@ -299,22 +329,31 @@ def body_columns(
 
     This is Y[j, 10 i + c] of the joint-torque regressor for body i: the torque of joint j per
     unit parameter c of the body (zero for joints that are not its ancestors). The terms are
-    laid out as a dense (columns, 6) coefficient matrix per sample (zeros where a component
-    does not enter) and contracted with the twists in one pass, which measured 2.6x faster
-    here than a multiply-add per term.
+    laid out as a dense coefficient matrix per sample (zeros where a component does not
+    enter) and contracted with the twists in one pass, which measured 2.6x faster here than a
+    multiply-add per term; a run of inertia columns (c >= 4) only needs the angular
+    components.
 
     Args:
         terms: from :func:`body_terms`; ``body`` indexes its bodies.
         twist: (d, 6, N) the body's ancestor twists (:attr:`BodyMotion.twists`).
         columns: parameter columns 0..9 wanted.
         out: (len(columns), d, N) array or view to write into.
-        work: buffers kept between calls (the coefficient matrix).
+        work: buffers kept between calls (the coefficient matrices).
 
     Returns:
         (len(columns), d, N), ``out`` if given.
     """
-    coef = scratch(work, f"coef{body}:{tuple(columns)}", (len(columns), 6, twist.shape[2]))
-    for row, c in enumerate(columns):
-        for value, k in terms[c]:
-            coef[row, k] = value[body]
-    return np.einsum("ckn,dkn->cdn", coef, twist, out=out)
+    if out is None:
+        out = np.empty((len(columns), twist.shape[0], twist.shape[2]))
+    start = 0
+    for angular, group in itertools.groupby(columns, key=lambda c: c >= _FIRST_INERTIA):
+        run = tuple(group)
+        first = 3 if angular else 0
+        coef = scratch(work, f"coef{body}:{run}", (len(run), 6 - first, twist.shape[2]))
+        for row, c in enumerate(run):
+            for value, k in terms[c]:
+                coef[row, k - first] = value[body]
+        np.einsum("ckn,dkn->cdn", coef, twist[:, first:], out=out[start : start + len(run)])
+        start += len(run)
+    return out

@@ -11,6 +11,7 @@ the libraries this process has loaded (numpy's and scipy's), and put back afterw
 from __future__ import annotations
 
 import ctypes
+import functools
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -20,8 +21,12 @@ _SUFFIXES = ("64_", "")
 _PREFIXES = ("scipy_openblas", "openblas")
 
 
+@functools.cache
 def _loaded_openblas() -> list[tuple[Any, Any]]:
-    """(set, get) thread-count functions of every OpenBLAS loaded here (Linux only)."""
+    """(set, get) thread-count functions of every OpenBLAS loaded here (Linux only).
+
+    Looked up once: numpy's and scipy's are loaded by the time a search runs.
+    """
     maps = Path("/proc/self/maps")
     if not maps.exists():
         return []

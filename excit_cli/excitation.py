@@ -215,14 +215,16 @@ def build_problem(
 ) -> ExcitationProblem:
     """Fix bounds, sample times and the base-parameter set for a task."""
     bounds = MovingBounds.from_limits(limits, settings.margin)
+    # Held joints sit exactly at their value in every decoded trajectory (a = b = 0).
+    held = {int(k): float(limits.fixed_value[k]) for k in np.flatnonzero(limits.fixed)}
     plan: Plan
     if settings.model == "payload":
         frame = payload_frame(robot, settings.payload_frame)
         base = BaseParameters(np.arange(10), PAYLOAD_NAMES, np.eye(10), PAYLOAD_NAMES)
-        plan = PayloadPlan(robot, limits.moving, frame)
+        plan = PayloadPlan(robot, limits.moving, frame, held)
     else:
         base = select_base_parameters(robot, limits, settings.drives)
-        plan = ObservationPlan.build(robot, limits.moving, base.columns, settings.drives)
+        plan = ObservationPlan.build(robot, limits.moving, base.columns, settings.drives, held)
     times = np.asarray(
         settings.sample_period * np.arange(1, settings.n_samples + 1), dtype=np.float64
     )

@@ -15,7 +15,7 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
-from excit_cli.batched import BatchedRegressor, Workspace, body_columns, body_terms
+from excit_cli.batched import BatchedRegressor, Workspace, body_columns, body_terms, scratch
 from excit_cli.errors import UnknownChoiceError
 from excit_cli.regressor import INERTIAL
 from excit_cli.robot import Robot
@@ -114,11 +114,14 @@ class PayloadPlan:
         robot: the robot carrying the payload.
         rows: (n_rows,) joints whose torques are rows (the moving joints).
         frame: where the payload sits.
+        held: joints (without a row) held still at these values [rad or m], folded into the
+            kernel (see :class:`excit_cli.batched.BatchedRegressor`).
     """
 
     robot: Robot
     rows: NDArray[np.intp]
     frame: PayloadFrame
+    held: dict[int, float] | None = None
 
     @property
     def n_base(self) -> int:
@@ -126,39 +129,52 @@ class PayloadPlan:
 
     @cached_property
     def _kernel(self) -> BatchedRegressor:
-        return BatchedRegressor.from_robot(self.robot)
+        return BatchedRegressor.from_robot(self.robot, self.held)
+
+    def _joint_frame(
+        self, q: FloatArray, qd: FloatArray, qdd: FloatArray, work: Workspace | None
+    ) -> FloatArray:
+        """H_b^T for the payload's parameters in its joint's frame, (10, n_rows, N).
+
+        Only the carrying body's columns are computed, for its ancestors with a row; the
+        other rows are zero (the payload does not load those joints).
+        """
+        body = self.frame.joint
+        motion = self._kernel.motion(q, qd, qdd, work)
+        terms = body_terms(motion.vel[body : body + 1], motion.acc[body : body + 1])
+        row_of = {int(j): r for r, j in enumerate(self.rows)}
+        kept = [(k, row_of[j]) for k, j in enumerate(motion.ancestors[body]) if j in row_of]
+        out = scratch(work, "payload", (10, len(self.rows), q.shape[0]))
+        if not kept:
+            return out
+        at, rows = (list(v) for v in zip(*kept, strict=True))
+        twist = motion.twists[body][at]
+        if rows == list(range(len(self.rows))):
+            body_columns(terms, 0, twist, range(10), out, work)
+        else:
+            out[:, rows] = body_columns(terms, 0, twist, range(10), work=work)
+        return out
 
     def stacked(
         self, q: FloatArray, qd: FloatArray, qdd: FloatArray, work: Workspace | None = None
     ) -> FloatArray:
         """H_b^T, rows joint-major: (10, n_rows, N); the same Gram and cond as H_b.
 
-        Only the carrying body's columns are computed, for its ancestors with a row; the
-        other rows are zero (the payload does not load those joints).
-
         Args:
-            work: buffers kept between calls (see :meth:`ObservationPlan.stacked`).
+            work: buffers kept between calls (see :meth:`ObservationPlan.stacked`); the
+                result is a new array.
         """
-        kernel = self._kernel
-        body = self.frame.joint
-        motion = kernel.motion(q, qd, qdd, work)
-        terms = body_terms(motion.vel[body : body + 1], motion.acc[body : body + 1])
-        values = body_columns(terms, 0, motion.twists[body], range(10), work=work)  # (10, d, N)
-        row_of = {int(j): r for r, j in enumerate(self.rows)}
-        kept = [(k, row_of[j]) for k, j in enumerate(motion.ancestors[body]) if j in row_of]
-        out = np.zeros((10, len(self.rows), q.shape[0]))
-        if kept:
-            at, rows = zip(*kept, strict=True)
-            out[:, list(rows)] = values[:, list(at)]
+        h_j = self._joint_frame(q, qd, qdd, work)
         # pi_j = T pi_f: the columns in the payload frame are Y_j T, i.e. T^T on H^T.
-        return (self.frame.transform.T @ out.reshape(10, -1)).reshape(out.shape)
+        return (self.frame.transform.T @ h_j.reshape(10, -1)).reshape(h_j.shape)
 
     def gram(
         self, q: FloatArray, qd: FloatArray, qdd: FloatArray, work: Workspace | None = None
     ) -> FloatArray:
-        """H_b^T H_b, (10, 10)."""
-        h_t = self.stacked(q, qd, qdd, work).reshape(10, -1)
-        return h_t @ h_t.T
+        """H_b^T H_b, (10, 10): T^T (H_j^T H_j) T, the 10 x 10 transform applied last."""
+        h_j = self._joint_frame(q, qd, qdd, work).reshape(10, -1)
+        t = self.frame.transform
+        return t.T @ (h_j @ h_j.T) @ t
 
     def __call__(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
         """(N * n_rows, 10): torque rows of the moving joints per unit payload parameter."""

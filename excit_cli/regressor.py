@@ -198,12 +198,25 @@ class ObservationPlan:
 
     @classmethod
     def build(
-        cls, robot: Robot, rows: NDArray[np.intp], columns: NDArray[np.intp], drives: DriveModel
+        cls,
+        robot: Robot,
+        rows: NDArray[np.intp],
+        columns: NDArray[np.intp],
+        drives: DriveModel,
+        held: dict[int, float] | None = None,
     ) -> ObservationPlan:
-        """Plan for standard-parameter ``columns`` (e.g. a base set) and torque ``rows``."""
+        """Plan for standard-parameter ``columns`` (e.g. a base set) and torque ``rows``.
+
+        Args:
+            held: joints (without a row) held still at these values [rad or m]; their
+                constant transforms are folded in (see :class:`BatchedRegressor`), so the
+                states passed later must have them there, at rest.
+        """
         width = drives.per_joint()
         names = drives.drive_names()
-        kernel = BatchedRegressor.from_robot(robot)
+        if held and set(held) & {int(r) for r in rows}:
+            raise ValueError("a held joint cannot have a torque row")
+        kernel = BatchedRegressor.from_robot(robot, held)
         ancestors = kernel.ancestors()
         row_of = {int(j): r for r, j in enumerate(rows)}
         inertial: dict[int, list[tuple[int, int]]] = {}
@@ -218,14 +231,16 @@ class ObservationPlan:
                 drive_joint.append(joint)
                 drive_kind.append(names[local - 10])
         ints = lambda v: np.asarray(v, dtype=np.intp)  # noqa: E731
-        key = {p: (-body, 0, p) for body, cols in inertial.items() for _, p in cols}
-        key.update({p: (-j, 1, p) for p, j in zip(drive_at, drive_joint, strict=True)})
-        key.update({p: (1, 2, p) for p in range(len(columns)) if p not in key})  # zero columns
+        # Within a body, inertia columns first: one contraction over angular components only.
+        key = {p: (-body, 0, c < 4, p) for body, cols in inertial.items() for c, p in cols}
+        key.update({p: (-j, 1, False, p) for p, j in zip(drive_at, drive_joint, strict=True)})
+        key.update({p: (1, 2, False, p) for p in range(len(columns)) if p not in key})  # zeros
         order = ints(sorted(range(len(columns)), key=key.__getitem__))
         filled_at = np.argsort(order)  # position in ``order`` of each H_b column
         blocks = []
         leading = np.zeros(len(rows), dtype=np.intp)
         for body, cols in sorted(inertial.items()):
+            cols.sort(key=lambda cp: key[cp[1]])  # in the order they are filled
             kept = [(k, row_of[j]) for k, j in enumerate(ancestors[body]) if j in row_of]
             block = BodyBlock(
                 body,
@@ -277,10 +292,13 @@ class ObservationPlan:
             else:
                 values = body_columns(terms, block.body, twist, block.columns, work=work)
                 out[block.at[:, None], block.rows[None, :]] = values[:, block.ancestors]
+        drive: dict[str, FloatArray] = {}
         for pos, row, joint, kind in zip(
             self.drive_at, self.drive_row, self.drive_joint, self.drive_kind, strict=True
         ):
-            out[pos, row] = _drive_value(kind, qd[:, joint], qdd[:, joint])
+            if kind not in drive:
+                drive[kind] = _drive_value(kind, qd, qdd)
+            out[pos, row] = drive[kind][:, joint]
         return out
 
     def stacked(

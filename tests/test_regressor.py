@@ -117,3 +117,31 @@ def test_observation_plan_fills_the_base_columns_of_the_full_regressor(co605):
     np.testing.assert_array_equal(
         stacked.transpose(2, 1, 0).reshape(-1, base.n_base), plan(q, qd, qdd)
     )
+
+
+def test_a_plan_with_held_joints_folded_in_equals_the_plain_plan(any_robot):
+    """Folding held joints into constant transforms changes H_b by round-off only."""
+    import dataclasses
+
+    from excit_cli.base_params import select_base_parameters
+    from excit_cli.regressor import ObservationPlan
+
+    robot, limits = any_robot
+    fixed = limits.fixed.copy()
+    fixed[[0, 2]] = True
+    values = limits.fixed_value.copy()
+    values[[0, 2]] = 0.5 * (limits.q_min[[0, 2]] + limits.q_max[[0, 2]]) + 0.1
+    held_limits = dataclasses.replace(limits, fixed=fixed, fixed_value=values)
+    drives = DriveModel()
+    base = select_base_parameters(robot, held_limits, drives)
+    q, qd, qdd = random_task_states(held_limits, 30, np.random.default_rng(12))
+    held = {int(k): float(values[k]) for k in np.flatnonzero(fixed)}
+    plain = ObservationPlan.build(robot, held_limits.moving, base.columns, drives)
+    folded = ObservationPlan.build(robot, held_limits.moving, base.columns, drives, held)
+    expected = plain(q, qd, qdd)
+    np.testing.assert_allclose(
+        folded(q, qd, qdd), expected, rtol=0, atol=1e-12 * np.abs(expected).max()
+    )
+    np.testing.assert_allclose(
+        folded.gram(q, qd, qdd), expected.T @ expected, rtol=1e-12, atol=1e-12
+    )
