@@ -131,16 +131,13 @@ class TrigPoly(NamedTuple):
         k = np.arange(1, n_h + 1)
         d1 = self.derivative() if d1 is None else d1
         # |f'| on 8 points per harmonic: the far point phi = pi goes to the largest.
-        probe = 2.0 * np.pi * np.arange(8 * n_h) / (8 * n_h)
-        far = probe[
-            np.argmax(
-                np.abs(d1.cos @ np.cos(np.outer(k, probe)) + d1.sin @ np.sin(np.outer(k, probe))),
-                axis=1,
-            )
-        ]
-        theta0 = far - np.pi
-        # f' in phi: cos-coefficients c_k, sin-coefficients s_k after rotating by k theta_0.
-        cr, sr = np.cos(np.outer(theta0, k)), np.sin(np.outer(theta0, k))
+        probe_cos, probe_sin = _grid_basis(n_h, 8 * n_h)
+        far = np.argmax(np.abs(d1.cos @ probe_cos + d1.sin @ probe_sin), axis=1)
+        theta0 = 2.0 * np.pi * far / (8 * n_h) - np.pi
+        # f' in phi: cos-coefficients c_k, sin-coefficients s_k after rotating by k theta_0
+        # (cos k theta_0 = (-1)^k cos k theta_far, the same for sin).
+        sign = np.where(k % 2 == 0, 1.0, -1.0)
+        cr, sr = probe_cos[:, far].T * sign, probe_sin[:, far].T * sign
         c = d1.cos * cr + d1.sin * sr
         s_ = d1.sin * cr - d1.cos * sr
         basis_cos, basis_sin = _half_angle_basis(n_h)

@@ -3,7 +3,7 @@
 A worker is a fork of this process, so it starts with the problem already built (nothing is
 pickled but the candidates and their results), and it runs the very same code on the same
 numbers: a candidate's result does not depend on which process computed it. Where fork is
-not available (or only one core is), the batch is evaluated here, one candidate at a time.
+not available (not Linux), the batch is evaluated here, one candidate at a time.
 """
 
 from __future__ import annotations
@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
+import sys
 from collections.abc import Callable
 from multiprocessing.connection import Connection
 from types import TracebackType
@@ -39,7 +40,8 @@ def available_cores() -> int:
 
 
 def can_fork() -> bool:
-    return "fork" in multiprocessing.get_all_start_methods()
+    """Fork is used on Linux only (macOS's system libraries are not fork-safe)."""
+    return sys.platform.startswith("linux") and "fork" in multiprocessing.get_all_start_methods()
 
 
 def _serve(conn: Connection, work: Work) -> None:

@@ -68,6 +68,7 @@ def test_report_json_has_every_documented_key(tmp_path):
         "n_base",
         "evaluations",
         "wall_time_s",
+        "processes",
         "total_time_s",
         "feasible",
         "start_pose",
@@ -79,6 +80,7 @@ def test_report_json_has_every_documented_key(tmp_path):
     assert report == json.loads((tmp_path / "report.json").read_text())
     assert len(report["inputs"]["urdf"]["sha256"]) == 64
     assert report["evaluations"] == 6 and len(report["history"]) == 2
+    assert report["processes"] == 1  # 6 evaluations: not worth a second process
 
 
 def test_single_step_run_writes_a_feasible_trajectory(tmp_path):

@@ -51,3 +51,30 @@ def test_unknown_criterion_lists_the_valid_ones():
         "'cond'\\?\\); valid: cond, hadamard, logdet",
     ):
         get_criterion("kond")
+
+
+@pytest.mark.parametrize("model", ["body", "payload"])
+def test_the_objective_equals_numpys_cond_of_the_pinocchio_observation_matrix(co605, model):
+    """Batched regressor + leading-block Gram + eigenvalue cond = numpy cond to 1e-8."""
+    from excit_cli.excitation import ExcitationSettings, build_problem
+    from excit_cli.optimize import resolve_inputs
+    from excit_cli.payload import PayloadPlan
+    from excit_cli.regressor import inertial_regressor
+
+    robot, limits = resolve_inputs("co605", None, None, model)
+    problem = build_problem(robot, limits, ExcitationSettings(model=model))
+    rng = np.random.default_rng(30)
+    for _ in range(10):
+        x = problem.correct(rng.uniform(-3, 3, problem.n_vars))
+        q, qd, qdd = problem.decode(x).evaluate(problem.times)
+        y = inertial_regressor(robot, q.T, qd.T, qdd.T)[:, limits.moving]
+        if isinstance(problem.plan, PayloadPlan):
+            j = problem.plan.frame.joint
+            h = (y[:, :, 10 * j : 10 * j + 10] @ problem.plan.frame.transform).reshape(-1, 10)
+        else:
+            width = problem.settings.drives.per_joint()  # 10 inertial + drive columns
+            h = problem.plan(q.T, qd.T, qdd.T)  # drive columns as the plan fills them
+            inertial = [k for k, c in enumerate(problem.base.columns) if c % width < 10]
+            cols = [10 * (c // width) + c % width for c in problem.base.columns if c % width < 10]
+            h[:, inertial] = y[:, :, cols].reshape(-1, len(cols))
+        assert problem.objective(x) == pytest.approx(np.linalg.cond(h), rel=1e-8)

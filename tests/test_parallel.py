@@ -118,3 +118,12 @@ def test_a_worker_that_dies_is_reported_not_waited_for():
     with Pool(work, 2) as pool, pytest.raises(WorkerError) as caught:
         pool([np.zeros(2), np.ones(2)])
     assert str(caught.value) == "a worker process ended during an evaluation"
+
+
+def test_the_default_run_finds_the_trajectory_it_found_before_the_speed_work(co605):
+    """Seed 3, paper settings: cond 61.8893216126, as with the per-sample pinocchio objective."""
+    robot, limits = co605
+    problem = build_problem(robot, limits, ExcitationSettings())
+    result = solve(problem, TLBOSettings(15, 10), seed=3)
+    assert result.cond == pytest.approx(61.8893216126, rel=1e-10)
+    assert result.evaluations == 315 and result.feasible
