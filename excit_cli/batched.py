@@ -248,10 +248,10 @@ class BatchedRegressor:
         """
         n_samples, n = q.shape
         motion = self.motion(q, qd, qdd)
-        terms = body_terms(motion.vel, motion.acc)
+        coefficients = body_coefficients(motion.vel, motion.acc)
         out = np.zeros((n, n, 10, n_samples))
         for body, joints in enumerate(motion.ancestors):
-            values = body_columns(terms, body, motion.twists[body], range(10))  # (10, d, N)
+            values = body_columns(coefficients[body], motion.twists[body], range(10))
             out[list(joints), body] = values.transpose(1, 0, 2)
         return out.transpose(3, 0, 1, 2).reshape(n_samples, n, 10 * n)
 
@@ -273,11 +273,12 @@ class BatchedRegressor:
 # Twist components: 0-2 linear, 3-5 angular (pinocchio's [linear; angular] order).
 # Columns 4..9 (the inertia) only see the angular components.
 _FIRST_INERTIA = 4
-Terms = tuple[tuple[tuple[FloatArray, int], ...], ...]
 
 
-def body_terms(vel: FloatArray, acc: FloatArray) -> Terms:
-    """Row S^T A_i of every body as sums of (coefficient, twist component) terms.
+def body_coefficients(
+    vel: FloatArray, acc: FloatArray, work: Workspace | None = None
+) -> FloatArray:
+    """The rows S^T A_i of every body as dense coefficients of the twist components.
 
     A_i maps the body's 10 parameters to its spatial force f = I a + v x* (I v) about its
     origin. With w, alpha the angular velocity and acceleration, v the linear velocity and
@@ -291,10 +292,13 @@ def body_terms(vel: FloatArray, acc: FloatArray) -> Terms:
 
     Args:
         vel, acc: (m, 6, N) motion of m bodies (rows of :attr:`BodyMotion.vel` and ``acc``).
+        work: buffers kept between calls (the structural zeros are written once).
 
     Returns:
-        terms[c]: ((coefficient (m, N), component), ...) for parameter column c = 0..9.
+        (m, 10, 6, N): entry [i, c, k] multiplies twist component k in column c of body i.
     """
+    m, _, n_samples = vel.shape
+    out = scratch(work, f"coefficients{m}", (10, 6, m, n_samples))
     vx, vy, vz = vel[:, 0], vel[:, 1], vel[:, 2]
     wx, wy, wz = vel[:, 3], vel[:, 4], vel[:, 5]
     ax = acc[:, 0] + wy * vz - wz * vy
@@ -303,43 +307,38 @@ def body_terms(vel: FloatArray, acc: FloatArray) -> Terms:
     alx, aly, alz = acc[:, 3], acc[:, 4], acc[:, 5]
     xx, yy, zz = wx * wx, wy * wy, wz * wz
     xy, xz, yz = wx * wy, wx * wz, wy * wz
-    return (
-        ((ax, 0), (ay, 1), (az, 2)),
-        ((-(yy + zz), 0), (xy + alz, 1), (xz - aly, 2), (-az, 4), (ay, 5)),
-        ((xy - alz, 0), (-(xx + zz), 1), (yz + alx, 2), (az, 3), (-ax, 5)),
-        ((xz + aly, 0), (yz - alx, 1), (-(xx + yy), 2), (-ay, 3), (ax, 4)),
-        ((alx, 3), (xz, 4), (-xy, 5)),
-        ((aly - xz, 3), (alx + yz, 4), (xx - yy, 5)),
-        ((-yz, 3), (aly, 4), (xy, 5)),
-        ((alz + xy, 3), (zz - xx, 4), (alx - yz, 5)),
-        ((yy - zz, 3), (alz - xy, 4), (aly + xz, 5)),
-        ((yz, 3), (-xz, 4), (alz, 5)),
-    )
+    out[0, 0], out[0, 1], out[0, 2] = ax, ay, az
+    out[1, 0], out[1, 1], out[1, 2], out[1, 4], out[1, 5] = -(yy + zz), xy + alz, xz - aly, -az, ay
+    out[2, 0], out[2, 1], out[2, 2], out[2, 3], out[2, 5] = xy - alz, -(xx + zz), yz + alx, az, -ax
+    out[3, 0], out[3, 1], out[3, 2], out[3, 3], out[3, 4] = xz + aly, yz - alx, -(xx + yy), -ay, ax
+    out[4, 3], out[4, 4], out[4, 5] = alx, xz, -xy
+    out[5, 3], out[5, 4], out[5, 5] = aly - xz, alx + yz, xx - yy
+    out[6, 3], out[6, 4], out[6, 5] = -yz, aly, xy
+    out[7, 3], out[7, 4], out[7, 5] = alz + xy, zz - xx, alx - yz
+    out[8, 3], out[8, 4], out[8, 5] = yy - zz, alz - xy, aly + xz
+    out[9, 3], out[9, 4], out[9, 5] = yz, -xz, alz
+    return out.transpose(2, 0, 1, 3)
 
 
 def body_columns(
-    terms: Terms,
-    body: int,
+    coefficients: FloatArray,
     twist: FloatArray,
     columns: Sequence[int],
     out: FloatArray | None = None,
-    work: Workspace | None = None,
 ) -> FloatArray:
     """S_j^T A[:, c] of one body for every ancestor twist S_j and column c.
 
     This is Y[j, 10 i + c] of the joint-torque regressor for body i: the torque of joint j per
-    unit parameter c of the body (zero for joints that are not its ancestors). The terms are
-    laid out as a dense coefficient matrix per sample (zeros where a component does not
-    enter) and contracted with the twists in one pass, which measured 2.6x faster here than a
-    multiply-add per term; a run of inertia columns (c >= 4) only needs the angular
+    unit parameter c of the body (zero for joints that are not its ancestors): the dense
+    coefficients contracted with the twists in one pass (measured 2.6x faster here than a
+    multiply-add per term); a run of inertia columns (c >= 4) only needs the angular
     components.
 
     Args:
-        terms: from :func:`body_terms`; ``body`` indexes its bodies.
+        coefficients: (10, 6, N) the body's entry of :func:`body_coefficients`.
         twist: (d, 6, N) the body's ancestor twists (:attr:`BodyMotion.twists`).
         columns: parameter columns 0..9 wanted.
         out: (len(columns), d, N) array or view to write into.
-        work: buffers kept between calls (the coefficient matrices).
 
     Returns:
         (len(columns), d, N), ``out`` if given.
@@ -348,12 +347,12 @@ def body_columns(
         out = np.empty((len(columns), twist.shape[0], twist.shape[2]))
     start = 0
     for angular, group in itertools.groupby(columns, key=lambda c: c >= _FIRST_INERTIA):
-        run = tuple(group)
+        run = list(group)
         first = 3 if angular else 0
-        coef = scratch(work, f"coef{body}:{run}", (len(run), 6 - first, twist.shape[2]))
-        for row, c in enumerate(run):
-            for value, k in terms[c]:
-                coef[row, k - first] = value[body]
+        if run == list(range(run[0], run[-1] + 1)):
+            coef = coefficients[run[0] : run[-1] + 1, first:]
+        else:
+            coef = coefficients[run, first:]
         np.einsum("ckn,dkn->cdn", coef, twist[:, first:], out=out[start : start + len(run)])
         start += len(run)
     return out

@@ -50,7 +50,12 @@ class Plan(Protocol):
     ) -> FloatArray: ...
 
     def gram(
-        self, q: FloatArray, qd: FloatArray, qdd: FloatArray, work: Workspace | None = None
+        self,
+        q: FloatArray,
+        qd: FloatArray,
+        qdd: FloatArray,
+        work: Workspace | None = None,
+        base_order: bool = True,
     ) -> FloatArray: ...
 
 
@@ -183,7 +188,7 @@ class ExcitationProblem:
         q, qd, qdd = self.decode(x).evaluate(self.times, self.basis)
         states = (q.T, qd.T, qdd.T)
         if self.settings.criterion == "cond":
-            g = self.plan.gram(*states, self.work)
+            g = self.plan.gram(*states, self.work, base_order=False)
             if self.settings.normalize_columns:
                 norms = np.sqrt(np.diag(g))
                 if not np.all(norms > 0):

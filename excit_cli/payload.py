@@ -15,7 +15,7 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
-from excit_cli.batched import BatchedRegressor, Workspace, body_columns, body_terms, scratch
+from excit_cli.batched import BatchedRegressor, Workspace, body_coefficients, body_columns, scratch
 from excit_cli.errors import UnknownChoiceError
 from excit_cli.regressor import INERTIAL
 from excit_cli.robot import Robot
@@ -141,7 +141,9 @@ class PayloadPlan:
         """
         body = self.frame.joint
         motion = self._kernel.motion(q, qd, qdd, work)
-        terms = body_terms(motion.vel[body : body + 1], motion.acc[body : body + 1])
+        coefficients = body_coefficients(
+            motion.vel[body : body + 1], motion.acc[body : body + 1], work
+        )[0]
         row_of = {int(j): r for r, j in enumerate(self.rows)}
         kept = [(k, row_of[j]) for k, j in enumerate(motion.ancestors[body]) if j in row_of]
         out = scratch(work, "payload", (10, len(self.rows), q.shape[0]))
@@ -150,9 +152,9 @@ class PayloadPlan:
         at, rows = (list(v) for v in zip(*kept, strict=True))
         twist = motion.twists[body][at]
         if rows == list(range(len(self.rows))):
-            body_columns(terms, 0, twist, range(10), out, work)
+            body_columns(coefficients, twist, range(10), out)
         else:
-            out[:, rows] = body_columns(terms, 0, twist, range(10), work=work)
+            out[:, rows] = body_columns(coefficients, twist, range(10))
         return out
 
     def stacked(
@@ -169,9 +171,18 @@ class PayloadPlan:
         return (self.frame.transform.T @ h_j.reshape(10, -1)).reshape(h_j.shape)
 
     def gram(
-        self, q: FloatArray, qd: FloatArray, qdd: FloatArray, work: Workspace | None = None
+        self,
+        q: FloatArray,
+        qd: FloatArray,
+        qdd: FloatArray,
+        work: Workspace | None = None,
+        base_order: bool = True,
     ) -> FloatArray:
-        """H_b^T H_b, (10, 10): T^T (H_j^T H_j) T, the 10 x 10 transform applied last."""
+        """H_b^T H_b, (10, 10): T^T (H_j^T H_j) T, the 10 x 10 transform applied last.
+
+        Args:
+            base_order: accepted for the plans' common interface (always in order here).
+        """
         h_j = self._joint_frame(q, qd, qdd, work).reshape(10, -1)
         t = self.frame.transform
         return t.T @ (h_j @ h_j.T) @ t

@@ -23,8 +23,8 @@ from numpy.typing import NDArray
 from excit_cli.batched import (
     BatchedRegressor,
     Workspace,
+    body_coefficients,
     body_columns,
-    body_terms,
     scratch,
 )
 from excit_cli.errors import ShapeError
@@ -152,6 +152,8 @@ class BodyBlock:
         at: (len(columns),) their positions in H_b.
         ancestors: (k,) positions, in the body's ancestor list, of the ancestors with a row.
         rows: (k,) those ancestors' positions in the plan's rows.
+        direct: every ancestor has a row, in the same order (a chain, all joints moving),
+            and the body's columns are consecutive: its values go straight into H_b^T.
     """
 
     body: int
@@ -159,6 +161,7 @@ class BodyBlock:
     at: NDArray[np.intp]
     ancestors: NDArray[np.intp]
     rows: NDArray[np.intp]
+    direct: bool
 
 
 @dataclass(frozen=True)
@@ -242,12 +245,20 @@ class ObservationPlan:
         for body, cols in sorted(inertial.items()):
             cols.sort(key=lambda cp: key[cp[1]])  # in the order they are filled
             kept = [(k, row_of[j]) for k, j in enumerate(ancestors[body]) if j in row_of]
+            at = filled_at[[p for _, p in cols]]
+            in_rows = [r for _, r in kept]
+            direct = (
+                len(kept) == len(ancestors[body])
+                and in_rows == list(range(len(kept)))
+                and at[-1] + 1 - at[0] == at.size
+            )
             block = BodyBlock(
                 body,
                 tuple(c for c, _ in cols),
-                filled_at[[p for _, p in cols]],
+                at,
                 ints([k for k, _ in kept]),
-                ints([r for _, r in kept]),
+                ints(in_rows),
+                direct,
             )
             blocks.append(block)
             leading[block.rows] = np.maximum(leading[block.rows], block.at.max() + 1)
@@ -274,23 +285,16 @@ class ObservationPlan:
         """H_b^T with its rows in ``order``, (n_base, n_rows, N)."""
         n_samples = q.shape[0]
         motion = self.kernel.motion(q, qd, qdd, work)
-        terms = body_terms(motion.vel, motion.acc)
+        coefficients = body_coefficients(motion.vel, motion.acc, work)
         # Every call writes the same entries, so a kept buffer's other entries stay zero.
         out = scratch(work, "stacked", (self.n_base, len(self.rows), n_samples))
         for block in self.blocks:
             twist = motion.twists[block.body]
-            first, last = block.at[0], block.at[-1] + 1
-            if (
-                block.rows.size == twist.shape[0]
-                and np.array_equal(block.rows, block.ancestors)
-                and last - first == block.at.size
-            ):
-                # Every ancestor has a row, in the same order (a chain, all joints moving),
-                # and the body's columns are consecutive: write straight into H_b^T.
-                dest = out[first:last, : block.rows.size]
-                body_columns(terms, block.body, twist, block.columns, dest, work)
+            if block.direct:
+                dest = out[block.at[0] : block.at[-1] + 1, : block.rows.size]
+                body_columns(coefficients[block.body], twist, block.columns, dest)
             else:
-                values = body_columns(terms, block.body, twist, block.columns, work=work)
+                values = body_columns(coefficients[block.body], twist, block.columns)
                 out[block.at[:, None], block.rows[None, :]] = values[:, block.ancestors]
         drive: dict[str, FloatArray] = {}
         for pos, row, joint, kind in zip(
@@ -316,19 +320,28 @@ class ObservationPlan:
         return self._fill(q, qd, qdd, work)[np.argsort(self.order)]
 
     def gram(
-        self, q: FloatArray, qd: FloatArray, qdd: FloatArray, work: Workspace | None = None
+        self,
+        q: FloatArray,
+        qd: FloatArray,
+        qdd: FloatArray,
+        work: Workspace | None = None,
+        base_order: bool = True,
     ) -> FloatArray:
         """H_b^T H_b at N states, (n_base, n_base), one product per joint row (``leading``).
 
         Args:
             q, qd, qdd: (N, n) SI.
             work: buffers kept between calls of this plan.
+            base_order: rows and columns in H_b's order; False leaves them in ``order``
+                (a symmetric permutation: the same eigenvalues, for cond).
         """
         filled = self._fill(q, qd, qdd, work)
         g = np.zeros((self.n_base, self.n_base))
         for row, size in enumerate(self.leading):
             part = filled[:size, row]
             g[:size, :size] += part @ part.T
+        if not base_order:
+            return g
         back = np.argsort(self.order)
         return g[back[:, None], back[None, :]]
 
