@@ -49,6 +49,7 @@ def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
 
 
 # Buffers reused from one call to the next: fresh large arrays cost a page fault per 4 KiB.
+# A workspace belongs to one plan (one ExcitationProblem): its keys are not tied to a plan.
 Workspace = dict[str, FloatArray]
 
 
@@ -56,7 +57,7 @@ def scratch(work: Workspace | None, key: str, shape: tuple[int, ...]) -> FloatAr
     """A buffer of ``shape`` from the workspace (zeros when first made), or a new one.
 
     A caller that writes the same entries on every call may rely on the others staying
-    zero.
+    zero (which is why a workspace must not be shared between plans).
     """
     if work is None:
         return np.zeros(shape)
@@ -100,6 +101,7 @@ class BatchedRegressor:
             have them at that value, at rest.
         z_axis: (n,) joints whose axis is the frame's z axis (the common case, written out).
         own_twist: (n, 6) each joint's axis twist S in its own frame.
+        ancestry: what :meth:`ancestors` returns, worked out once.
     """
 
     parents: NDArray[np.intp]
@@ -110,9 +112,13 @@ class BatchedRegressor:
     held: NDArray[np.bool_]
     z_axis: NDArray[np.bool_] = field(init=False, repr=False)
     own_twist: FloatArray = field(init=False, repr=False)
+    ancestry: tuple[tuple[int, ...], ...] = field(init=False, repr=False)
 
     def ancestors(self) -> tuple[tuple[int, ...], ...]:
         """Per joint, its ancestor joints that are not held, root first, itself last."""
+        return self.ancestry
+
+    def _ancestry(self) -> tuple[tuple[int, ...], ...]:
         out: list[tuple[int, ...]] = []
         for k, parent in enumerate(self.parents):
             own = () if self.held[k] else (k,)
@@ -120,6 +126,7 @@ class BatchedRegressor:
         return tuple(out)
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "ancestry", self._ancestry())
         object.__setattr__(self, "z_axis", np.all(self.axis == np.array([0.0, 0.0, 1.0]), axis=1))
         own = np.zeros((len(self.axis), 6))
         own[self.revolute, 3:] = self.axis[self.revolute]
@@ -230,12 +237,11 @@ class BatchedRegressor:
                 # v x S qd with S = [u; 0]: [w x u; 0] qd.
                 a[:3] += _cross(v[3:], uu) * qd[k]
             buffers.append(buf)
-        return BodyMotion(
-            np.stack([b[0] for b in buffers]),
-            np.stack([b[1] for b in buffers]),
-            tuple(b[2:] for b in buffers),
-            self.ancestors(),
-        )
+        vel = scratch(work, "vel", (n, 6, n_samples))
+        acc = scratch(work, "acc", (n, 6, n_samples))
+        for k, buf in enumerate(buffers):
+            vel[k], acc[k] = buf[0], buf[1]
+        return BodyMotion(vel, acc, tuple(b[2:] for b in buffers), self.ancestors())
 
     def __call__(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
         """Inertial regressor at N states.

@@ -59,7 +59,7 @@ def speed(repeats: int = 5) -> None:
 
     print(
         f"machine: {platform.machine()}, {platform.processor() or 'cpu'}, "
-        f"{available_cores()} cores free, python {platform.python_version()}, "
+        f"{available_cores()} cores available, python {platform.python_version()}, "
         f"numpy {np.__version__}; median of {repeats}"
     )
     _speed_body(repeats)

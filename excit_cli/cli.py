@@ -149,8 +149,9 @@ def optimize(
     processes: Annotated[
         int | None,
         typer.Option(
-            help="Processes evaluating candidates (default: 2 for long runs where two cores "
-            "are free); the result is the same for any number."
+            help="Processes evaluating candidates (default: 2 for long runs where this "
+            "process may use two cores); without --time-budget the result is the same for "
+            "any number."
         ),
     ] = None,
     json_out: JsonOpt = False,

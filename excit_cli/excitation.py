@@ -286,9 +286,10 @@ def solve(
         time_budget: stop after this many seconds [s] with the best member so far (every
             member is feasible, so any stop is a valid answer); None runs every iteration.
         processes: processes evaluating candidates, this one included; None uses two where
-            two cores are free and the run has at least PARALLEL_MIN_EVALUATIONS
-            evaluations. The result is the same for any number (tlbo batches only
-            candidates that do not depend on each other).
+            this process may run on two cores (its CPU affinity) and the run has at least
+            PARALLEL_MIN_EVALUATIONS evaluations. Without a time budget the result is the
+            same for any number (tlbo batches only candidates that do not depend on each
+            other); a budget is polled after each batch.
     """
     if time_budget is not None and not time_budget > 0:
         raise SettingsError(

@@ -70,7 +70,8 @@ class OptimizeRequest:
             approach.csv and retreat.csv.
         dry_run_scale: also write the trajectory slowed down by this factor (>= 1).
         processes: processes evaluating candidates, or None for the default of
-            :func:`excit_cli.excitation.solve`; the result is the same for any number.
+            :func:`excit_cli.excitation.solve`; without a time budget the result is the
+            same for any number.
     """
 
     robot: str | None = None

@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
+import signal
 import sys
 from collections.abc import Callable
 from multiprocessing.connection import Connection
@@ -44,26 +45,43 @@ def can_fork() -> bool:
     return sys.platform.startswith("linux") and "fork" in multiprocessing.get_all_start_methods()
 
 
-def _serve(conn: Connection, work: Work) -> None:
-    """Worker loop: a list of candidates in, their results out; None ends it."""
-    while True:
-        try:
+# How often an idle worker checks that the process that forked it is still there [s].
+_PARENT_CHECK_S = 1.0
+
+
+def _serve(conn: Connection, work: Work, parent: int, inherited: list[Connection]) -> None:
+    """Worker loop: a list of candidates in, their results out; None or EOF ends it.
+
+    The worker ignores Ctrl-C (the main process handles it and ends the workers), drops the
+    pipe ends it inherited from the main process (or it would keep them open and never see
+    EOF), and ends by itself when the main process is gone, however it ended.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for other in inherited:
+        other.close()
+    try:
+        while True:
+            while not conn.poll(_PARENT_CHECK_S):
+                if os.getppid() != parent:
+                    return
             batch = conn.recv()
-        except (EOFError, KeyboardInterrupt):
-            return
-        if batch is None:
-            return
-        try:
-            conn.send([work(x) for x in batch])
-        except Exception as exc:
-            conn.send(WorkerError(f"a worker process failed: {type(exc).__name__}: {exc}"))
+            if batch is None:
+                return
+            try:
+                answer: object = [work(x) for x in batch]
+            except Exception as exc:  # reported to the main process, in words
+                answer = WorkerError(f"a worker process failed: {type(exc).__name__}: {exc}")
+            conn.send(answer)
+    except (EOFError, OSError):  # the main process closed the pipe or is gone
+        return
 
 
 class Pool:
     """``processes`` processes evaluating ``work`` on batches: use as a context manager.
 
     Calling the pool with a list of candidates returns their results in order; this process
-    takes the first share, each worker one of the others.
+    takes the first share, each worker one of the others. If a worker cannot be started
+    (fork refused), the pool runs with the processes it has.
 
     Args:
         work: maps a candidate to (corrected vector, value); it must be deterministic.
@@ -78,11 +96,20 @@ class Pool:
     def __enter__(self) -> Pool:
         context = multiprocessing.get_context("fork")
         for _ in range(self.processes - 1):
-            parent, child = context.Pipe()
-            process = context.Process(target=_serve, args=(child, self.work), daemon=True)
-            process.start()
-            child.close()  # the worker holds its end: EOF here means it is gone
-            self._workers.append((process, parent))
+            parent_end, child_end = context.Pipe()
+            inherited = [parent_end] + [conn for _, conn in self._workers]
+            process = context.Process(
+                target=_serve, args=(child_end, self.work, os.getpid(), inherited), daemon=True
+            )
+            try:
+                process.start()
+            except OSError:
+                parent_end.close()
+                child_end.close()
+                break
+            child_end.close()  # the worker holds its end: EOF here means it is gone
+            self._workers.append((process, parent_end))
+        self.processes = 1 + len(self._workers)
         return self
 
     def __exit__(
@@ -107,15 +134,22 @@ class Pool:
         sent = []
         for (_, conn), share in zip(self._workers, shares[1:], strict=True):
             if share.size:
-                conn.send([batch[k] for k in share])
+                try:
+                    conn.send([batch[k] for k in share])
+                except OSError as exc:
+                    raise WorkerError("a worker process ended between evaluations") from exc
                 sent.append(conn)
         results = [self.work(batch[k]) for k in shares[0]]
+        # Every answer is read before any error is raised, so no pipe holds a stale one.
+        answers: list[object] = []
         for conn in sent:
             try:
-                answer = conn.recv()
-            except (EOFError, OSError) as exc:
-                raise WorkerError("a worker process ended during an evaluation") from exc
+                answers.append(conn.recv())
+            except (EOFError, OSError):
+                answers.append(WorkerError("a worker process ended during an evaluation"))
+        for answer in answers:
             if isinstance(answer, WorkerError):
                 raise answer
+            assert isinstance(answer, list)
             results.extend(answer)
         return results

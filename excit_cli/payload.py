@@ -140,22 +140,27 @@ class PayloadPlan:
         other rows are zero (the payload does not load those joints).
         """
         body = self.frame.joint
-        motion = self._kernel.motion(q, qd, qdd, work)
-        coefficients = body_coefficients(
-            motion.vel[body : body + 1], motion.acc[body : body + 1], work
-        )[0]
-        row_of = {int(j): r for r, j in enumerate(self.rows)}
-        kept = [(k, row_of[j]) for k, j in enumerate(motion.ancestors[body]) if j in row_of]
+        at, rows = self._ancestor_rows
         out = scratch(work, "payload", (10, len(self.rows), q.shape[0]))
-        if not kept:
+        if not at:
             return out
-        at, rows = (list(v) for v in zip(*kept, strict=True))
+        motion = self._kernel.motion(q, qd, qdd, work)
+        one = slice(body, body + 1)
+        coefficients = body_coefficients(motion.vel[one], motion.acc[one], work)[0]
         twist = motion.twists[body][at]
         if rows == list(range(len(self.rows))):
             body_columns(coefficients, twist, range(10), out)
         else:
             out[:, rows] = body_columns(coefficients, twist, range(10))
         return out
+
+    @cached_property
+    def _ancestor_rows(self) -> tuple[list[int], list[int]]:
+        """Positions of the carrying body's ancestors that have a row, and their rows."""
+        row_of = {int(j): r for r, j in enumerate(self.rows)}
+        ancestors = self._kernel.ancestors()[self.frame.joint]
+        kept = [(k, row_of[j]) for k, j in enumerate(ancestors) if j in row_of]
+        return [k for k, _ in kept], [r for _, r in kept]
 
     def stacked(
         self, q: FloatArray, qd: FloatArray, qdd: FloatArray, work: Workspace | None = None

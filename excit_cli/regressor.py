@@ -152,8 +152,9 @@ class BodyBlock:
         at: (len(columns),) their positions in H_b.
         ancestors: (k,) positions, in the body's ancestor list, of the ancestors with a row.
         rows: (k,) those ancestors' positions in the plan's rows.
-        direct: every ancestor has a row, in the same order (a chain, all joints moving),
-            and the body's columns are consecutive: its values go straight into H_b^T.
+        direct: every ancestor in the kernel (held joints are not ancestors there) has a
+            row, in the same order, and the body's columns are consecutive: its values go
+            straight into H_b^T.
     """
 
     body: int

@@ -127,3 +127,105 @@ def test_the_default_run_finds_the_trajectory_it_found_before_the_speed_work(co6
     result = solve(problem, TLBOSettings(15, 10), seed=3)
     assert result.cond == pytest.approx(61.8893216126, rel=1e-10)
     assert result.evaluations == 315 and result.feasible
+
+
+@needs_two
+def test_a_worker_gone_between_batches_is_reported_in_words():
+    """Sending to a worker that has exited raises a WorkerError, not a BrokenPipeError."""
+    with Pool(lambda x: (x, 0.0), 2) as pool:
+        process, _ = pool._workers[0]
+        process.kill()
+        process.join()
+        with pytest.raises(WorkerError) as caught:
+            for _ in range(3):  # the first send may still fit in the pipe's buffer
+                pool([np.zeros(2), np.ones(2)])
+    assert str(caught.value) in (
+        "a worker process ended between evaluations",
+        "a worker process ended during an evaluation",
+    )
+
+
+@needs_two
+def test_a_refused_fork_leaves_a_pool_of_the_processes_it_has(monkeypatch):
+    """If a worker cannot be started, the pool evaluates with one process, same results."""
+    import multiprocessing.process
+
+    def refuse(self):
+        raise OSError(11, "Resource temporarily unavailable")
+
+    monkeypatch.setattr(multiprocessing.process.BaseProcess, "start", refuse)
+    with Pool(lambda x: (x, float(x.sum())), 2) as pool:
+        assert pool.processes == 1
+        assert [v for _, v in pool([np.zeros(2), np.ones(2)])] == [0.0, 2.0]
+
+
+@needs_two
+def test_workers_end_when_the_main_process_is_killed(tmp_path):
+    """SIGKILL of the main process leaves no worker behind (they notice within a second)."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = tmp_path / "main.py"
+    script.write_text(
+        "import os, sys, time\n"
+        "import numpy as np\n"
+        "from excit_cli.parallel import Pool\n"
+        "with Pool(lambda x: (x, 0.0), 2) as pool:\n"
+        "    print(pool._workers[0][0].pid, flush=True)\n"
+        "    time.sleep(60)\n"
+    )
+    main = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    worker = int(main.stdout.readline())
+    main.send_signal(signal.SIGKILL)
+    main.wait()
+    deadline = time.monotonic() + 5.0
+    while time.monotonic() < deadline:
+        try:
+            os.kill(worker, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.1)
+    else:
+        os.kill(worker, signal.SIGKILL)
+        pytest.fail("the worker outlived its main process")
+
+
+@needs_two
+def test_ctrl_c_during_a_two_process_run_prints_no_worker_traceback(tmp_path):
+    """SIGINT reaches both processes; the worker ignores it and exits quietly."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = tmp_path / "main.py"
+    script.write_text(
+        "import time\n"
+        "import numpy as np\n"
+        "from excit_cli.parallel import Pool\n"
+        "def work(x):\n"
+        "    time.sleep(0.05)\n"
+        "    return x, 0.0\n"
+        "try:\n"
+        "    with Pool(work, 2) as pool:\n"
+        "        print('ready', flush=True)\n"
+        "        while True:\n"
+        "            pool([np.zeros(2)] * 4)\n"
+        "except KeyboardInterrupt:\n"
+        "    print('interrupted', flush=True)\n"
+    )
+    main = subprocess.Popen(
+        [sys.executable, str(script)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    assert main.stdout.readline() == "ready\n"
+    time.sleep(0.3)
+    os.killpg(main.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
+    out, err = main.communicate(timeout=10)
+    assert out == "interrupted\n"
+    assert "Traceback" not in err
