@@ -130,7 +130,8 @@ class ExcitationProblem:
     times: FloatArray
     basis: SampleBasis
     plan: Plan
-    work: Workspace = field(default_factory=dict, compare=False, repr=False)
+    # Not an init field: a copy made with dataclasses.replace gets its own buffers.
+    work: Workspace = field(init=False, default_factory=dict, compare=False, repr=False)
 
     @property
     def n_moving(self) -> int:
