@@ -47,6 +47,14 @@ class MovingBounds:
     qd_max: FloatArray
     qdd_max: FloatArray
 
+    def tiled(self, copies: int) -> MovingBounds:
+        """The same bounds repeated for ``copies`` candidates stacked row-wise."""
+        if copies == 1:
+            return self
+        return MovingBounds(
+            *(np.tile(v, copies) for v in (self.q_min, self.q_max, self.qd_max, self.qdd_max))
+        )
+
     @classmethod
     def from_limits(cls, limits: JointLimits, margin: float = 0.0) -> MovingBounds:
         """Bounds of the moving joints, each shrunk by ``margin`` (a fraction in [0, 1)).

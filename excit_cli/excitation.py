@@ -147,12 +147,19 @@ class ExcitationProblem:
 
     def correct(self, x: FloatArray) -> FloatArray:
         """Algorithm 1 on a decision vector; returns the corrected vector."""
+        return self.correct_many([x])[0]
+
+    def correct_many(self, xs: list[FloatArray]) -> list[FloatArray]:
+        """Algorithm 1 on several decision vectors in one pass (row by row, so each result
+        is the one :meth:`correct` gives, to the bit)."""
         n_h = self.settings.harmonics
-        parts = self._split(x)
+        parts = np.concatenate([self._split(x) for x in xs])
+        bounds = self.bounds.tiled(len(xs))
         a, b, q0, qd0, qdd0 = apply_algorithm1(
-            parts[:, :n_h], parts[:, n_h : 2 * n_h], self.bounds, self.settings.period
+            parts[:, :n_h], parts[:, n_h : 2 * n_h], bounds, self.settings.period
         )
-        return np.column_stack([a, b, q0, qd0, qdd0]).ravel()
+        flat = np.column_stack([a, b, q0, qd0, qdd0])
+        return [row.ravel() for row in np.split(flat, len(xs))]
 
     def decode(self, x: FloatArray) -> FourierCoefficients:
         """Coefficients of every robot joint; fixed joints rest at their value."""
@@ -205,6 +212,10 @@ class ExcitationProblem:
         """Algorithm 1 then the objective: (corrected vector, its criterion)."""
         x = self.correct(raw)
         return x, self.objective(x)
+
+    def evaluate_many(self, raws: list[FloatArray]) -> list[tuple[FloatArray, float]]:
+        """:meth:`evaluate` on several candidates, Algorithm 1 in one pass for all."""
+        return [(x, self.objective(x)) for x in self.correct_many(raws)]
 
     def score(self, h: FloatArray) -> float:
         """The criterion of an observation matrix (columns normalised if asked)."""
@@ -308,7 +319,7 @@ def solve(
         processes = min(2, available_cores()) if evaluations >= PARALLEL_MIN_EVALUATIONS else 1
     if processes < 1:
         raise SettingsError(f"the number of processes must be at least 1, got {processes}")
-    with one_blas_thread(), Pool(problem.evaluate, processes) as pool:
+    with one_blas_thread(), Pool(problem.evaluate_many, processes) as pool:
         run = tlbo(
             problem.objective,
             problem.correct,
@@ -317,7 +328,9 @@ def solve(
             rng,
             should_stop=should_stop,
             on_evaluation=on_evaluation,
-            batch=pool if pool.processes > 1 else None,
+            # One process batches too (Algorithm 1 in one pass per batch), except under a
+            # time budget, which is then polled after every single evaluation.
+            batch=pool if pool.processes > 1 or time_budget is None else None,
         )
     wall = time.perf_counter() - start
     coeffs = problem.decode(run.x)

@@ -132,7 +132,7 @@ class TrigPoly(NamedTuple):
         d1 = self.derivative() if d1 is None else d1
         # |f'| on 8 points per harmonic: the far point phi = pi goes to the largest.
         probe_cos, probe_sin = _grid_basis(n_h, 8 * n_h)
-        far = np.argmax(np.abs(d1.cos @ probe_cos + d1.sin @ probe_sin), axis=1)
+        far = np.argmax(np.abs(_rows(d1.cos, probe_cos) + _rows(d1.sin, probe_sin)), axis=1)
         theta0 = 2.0 * np.pi * far / (8 * n_h) - np.pi
         # f' in phi: cos-coefficients c_k, sin-coefficients s_k after rotating by k theta_0
         # (cos k theta_0 = (-1)^k cos k theta_far, the same for sin).
@@ -141,7 +141,7 @@ class TrigPoly(NamedTuple):
         c = d1.cos * cr + d1.sin * sr
         s_ = d1.sin * cr - d1.cos * sr
         basis_cos, basis_sin = _half_angle_basis(n_h)
-        poly = c @ basis_cos + s_ @ basis_sin  # (m, 2L + 1), lowest power first
+        poly = _rows(c, basis_cos) + _rows(s_, basis_sin)  # (m, 2L + 1), lowest power first
         lead = poly[:, -1]
         size = np.abs(poly).max(axis=1)
         usable = (size > 1e-280) & (np.abs(lead) > 0)
@@ -170,7 +170,7 @@ class TrigPoly(NamedTuple):
         n_grid = max(_GRID_PER_HARMONIC * self.harmonics, 32)
         h = 2.0 * np.pi / self.omega / n_grid
         grid_cos, grid_sin = _grid_basis(self.harmonics, n_grid)
-        on_grid = self.cos @ grid_cos + self.sin @ grid_sin
+        on_grid = _rows(self.cos, grid_cos) + _rows(self.sin, grid_sin)
         d1 = self.derivative()
         d2 = d1.derivative()
         start = self.stationary_times(d1)
@@ -220,6 +220,16 @@ def _half_angle_basis(harmonics: int) -> tuple[FloatArray, FloatArray]:
         cos_rows.append(power.real)
         sin_rows.append(power.imag)
     return np.array(cos_rows), np.array(sin_rows)
+
+
+def _rows(a: FloatArray, b: FloatArray) -> FloatArray:
+    """a @ b computed row by row, so a row's result never depends on the other rows.
+
+    A BLAS product may round a row differently with the number of rows (its kernels block
+    rows); Algorithm 1 runs on one candidate or on a batch of them, and both must agree to
+    the bit for the result not to depend on the number of processes.
+    """
+    return np.einsum("mk,kg->mg", a, b)
 
 
 def _combine(cos: FloatArray, sin: FloatArray, poly: TrigPoly) -> FloatArray:

@@ -24,7 +24,8 @@ from numpy.typing import NDArray
 from excit_cli.errors import EXIT_INTERNAL, ExcitError
 
 FloatArray = NDArray[np.float64]
-Work = Callable[[FloatArray], tuple[FloatArray, float]]
+# A batch of candidates in, (corrected vector, value) of each out, in order.
+Work = Callable[[list[FloatArray]], list[tuple[FloatArray, float]]]
 
 
 class WorkerError(ExcitError):
@@ -68,7 +69,7 @@ def _serve(conn: Connection, work: Work, parent: int, inherited: list[Connection
             if batch is None:
                 return
             try:
-                answer: object = [work(x) for x in batch]
+                answer: object = work(batch)
             except Exception as exc:  # reported to the main process, in words
                 answer = WorkerError(f"a worker process failed: {type(exc).__name__}: {exc}")
             conn.send(answer)
@@ -84,7 +85,8 @@ class Pool:
     (fork refused), the pool runs with the processes it has.
 
     Args:
-        work: maps a candidate to (corrected vector, value); it must be deterministic.
+        work: maps a batch of candidates to their (corrected vector, value), each result
+            the same whatever else is in the batch; it must be deterministic.
         processes: processes in all, this one included (1 evaluates everything here).
     """
 
@@ -139,7 +141,7 @@ class Pool:
                 except OSError as exc:
                     raise WorkerError("a worker process ended between evaluations") from exc
                 sent.append(conn)
-        results = [self.work(batch[k]) for k in shares[0]]
+        results = self.work([batch[k] for k in shares[0]]) if shares[0].size else []
         # Every answer is read before any error is raised, so no pipe holds a stale one.
         answers: list[object] = []
         for conn in sent:

@@ -94,10 +94,10 @@ def test_a_failing_worker_is_reported_as_an_internal_error():
     """An exception in a worker comes back as a WorkerError (exit code 1), in words."""
     parent = os.getpid()
 
-    def work(x: np.ndarray) -> tuple[np.ndarray, float]:
+    def work(xs: list[np.ndarray]) -> list[tuple[np.ndarray, float]]:
         if os.getpid() != parent:
             raise ValueError("boom")
-        return x, 0.0
+        return [(x, 0.0) for x in xs]
 
     with Pool(work, 2) as pool, pytest.raises(WorkerError) as caught:
         pool([np.zeros(2), np.ones(2)])
@@ -110,10 +110,10 @@ def test_a_worker_that_dies_is_reported_not_waited_for():
     """A worker process that exits mid-batch ends the call with a WorkerError, no hang."""
     parent = os.getpid()
 
-    def work(x: np.ndarray) -> tuple[np.ndarray, float]:
+    def work(xs: list[np.ndarray]) -> list[tuple[np.ndarray, float]]:
         if os.getpid() != parent:
             os._exit(3)
-        return x, 0.0
+        return [(x, 0.0) for x in xs]
 
     with Pool(work, 2) as pool, pytest.raises(WorkerError) as caught:
         pool([np.zeros(2), np.ones(2)])
@@ -132,7 +132,7 @@ def test_the_default_run_finds_the_trajectory_it_found_before_the_speed_work(co6
 @needs_two
 def test_a_worker_gone_between_batches_is_reported_in_words():
     """Sending to a worker that has exited raises a WorkerError, not a BrokenPipeError."""
-    with Pool(lambda x: (x, 0.0), 2) as pool:
+    with Pool(lambda xs: [(x, 0.0) for x in xs], 2) as pool:
         process, _ = pool._workers[0]
         process.kill()
         process.join()
@@ -154,7 +154,7 @@ def test_a_refused_fork_leaves_a_pool_of_the_processes_it_has(monkeypatch):
         raise OSError(11, "Resource temporarily unavailable")
 
     monkeypatch.setattr(multiprocessing.process.BaseProcess, "start", refuse)
-    with Pool(lambda x: (x, float(x.sum())), 2) as pool:
+    with Pool(lambda xs: [(x, float(x.sum())) for x in xs], 2) as pool:
         assert pool.processes == 1
         assert [v for _, v in pool([np.zeros(2), np.ones(2)])] == [0.0, 2.0]
 
@@ -172,7 +172,7 @@ def test_workers_end_when_the_main_process_is_killed(tmp_path):
         "import os, sys, time\n"
         "import numpy as np\n"
         "from excit_cli.parallel import Pool\n"
-        "with Pool(lambda x: (x, 0.0), 2) as pool:\n"
+        "with Pool(lambda xs: [(x, 0.0) for x in xs], 2) as pool:\n"
         "    print(pool._workers[0][0].pid, flush=True)\n"
         "    time.sleep(60)\n"
     )
@@ -205,9 +205,9 @@ def test_ctrl_c_during_a_two_process_run_prints_no_worker_traceback(tmp_path):
         "import time\n"
         "import numpy as np\n"
         "from excit_cli.parallel import Pool\n"
-        "def work(x):\n"
+        "def work(xs):\n"
         "    time.sleep(0.05)\n"
-        "    return x, 0.0\n"
+        "    return [(x, 0.0) for x in xs]\n"
         "try:\n"
         "    with Pool(work, 2) as pool:\n"
         "        print('ready', flush=True)\n"
@@ -229,3 +229,21 @@ def test_ctrl_c_during_a_two_process_run_prints_no_worker_traceback(tmp_path):
     out, err = main.communicate(timeout=10)
     assert out == "interrupted\n"
     assert "Traceback" not in err
+
+
+@pytest.mark.parametrize("model", ["body", "payload"])
+def test_algorithm1_on_a_batch_gives_each_candidate_the_bits_it_gets_alone(model):
+    """correct_many = correct, to the bit, whatever the batch: the basis of 1 = 2 processes."""
+    from excit_cli.optimize import resolve_inputs
+
+    robot, limits = resolve_inputs("co605", None, None, model)
+    problem = build_problem(robot, limits, ExcitationSettings(model=model))
+    rng = np.random.default_rng(40)
+    for size in (1, 2, 3, 7, 8, 15):
+        raws = [
+            rng.uniform(-3, 3, problem.n_vars) * 10.0 ** rng.uniform(-3, 3) for _ in range(size)
+        ]
+        raws[0][: problem.n_vars // 2] = 0.0  # a degenerate candidate among ordinary ones
+        together = problem.correct_many(raws)
+        for raw, x in zip(raws, together, strict=True):
+            np.testing.assert_array_equal(x, problem.correct(raw))
