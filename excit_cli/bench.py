@@ -89,6 +89,7 @@ def _speed_body(repeats: int) -> None:
 
     base_eval = per_item(lambda raw: straightforward_objective(problem, problem.correct(raw)), raws)
     fast_eval = per_item(problem.evaluate, raws)
+    batched_eval = _median_time(lambda: problem.evaluate_many(raws[:15]), repeats) / 15
     correct = per_item(problem.correct, raws)
     q, qd, qdd = problem.decode(xs[0]).evaluate(problem.times)
     states = (q.T, qd.T, qdd.T)
@@ -108,6 +109,7 @@ def _speed_body(repeats: int) -> None:
             ("evaluation, straightforward (per-sample pinocchio, QR)", base_eval),
             ("evaluation, excit, one process (Algorithm 1 + objective)", fast_eval),
             ("  of which Algorithm 1", correct),
+            ("evaluation, excit, in a class of 15 (Algorithm 1 in one pass)", batched_eval),
             ("H_b only, pinocchio per sample (750 states, regressor)", t_pin),
             ("H_b only, excit batched Newton-Euler (H_b^T, base columns)", t_batched),
             ("straightforward default run (315 x evaluation, estimate)", 315 * base_eval),
@@ -118,7 +120,8 @@ def _speed_body(repeats: int) -> None:
         ]
     )
     print(
-        f"ratio evaluation straightforward / excit: {base_eval / fast_eval:.2f}x one process, "
+        f"ratio evaluation straightforward / excit: {base_eval / fast_eval:.2f}x one at a "
+        f"time, {base_eval / batched_eval:.2f}x in a class, "
         f"{base_eval / per_run_eval:.2f}x in the default run"
     )
     print(f"largest relative cond difference between the two objectives: {worst:.1e}")
@@ -145,6 +148,7 @@ def _speed_payload(repeats: int) -> None:
 
     base_eval = per_item(baseline)
     fast_eval = per_item(problem.evaluate)
+    batched_eval = _median_time(lambda: problem.evaluate_many(raws[:6]), repeats) / 6
     correct = per_item(problem.correct)
     walls = [solve(problem, TLBOSettings(6, 2), seed=0).wall_time_s for _ in range(repeats)]
     command = _median_time(_payload_command, repeats)
@@ -157,6 +161,7 @@ def _speed_payload(repeats: int) -> None:
             ("evaluation, straightforward (per-sample pinocchio, QR)", base_eval),
             ("evaluation, excit (Algorithm 1 + objective)", fast_eval),
             ("  of which Algorithm 1", correct),
+            ("evaluation, excit, in a class of 6 (Algorithm 1 in one pass)", batched_eval),
             ("straightforward run (30 x evaluation, estimate)", 30 * base_eval),
             ("full run (wall_time_s)", statistics.median(walls)),
             ("whole command, start-up included (excit optimize --model payload)", command),
