@@ -150,8 +150,11 @@ class ExcitationProblem:
         return self.correct_many([x])[0]
 
     def correct_many(self, xs: list[FloatArray]) -> list[FloatArray]:
-        """Algorithm 1 on several decision vectors in one pass (row by row, so each result
-        is the one :meth:`correct` gives, to the bit)."""
+        """Algorithm 1 on several decision vectors in one pass.
+
+        Its products are taken row by row, so each result is the one :meth:`correct` gives,
+        to the bit, whatever else is in the batch.
+        """
         n_h = self.settings.harmonics
         parts = np.concatenate([self._split(x) for x in xs])
         bounds = self.bounds.tiled(len(xs))
