@@ -20,7 +20,7 @@ translation along it (prismatic). Per body:
 from __future__ import annotations
 
 import itertools
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -65,6 +65,32 @@ def scratch(work: Workspace | None, key: str, shape: tuple[int, ...]) -> FloatAr
     if buffer is None or buffer.shape != shape:
         buffer = work[key] = np.zeros(shape)
     return buffer
+
+
+# Long logs are turned into H_b this many samples at a time: the pass's intermediate arrays
+# grow with the samples (about 4 kB per sample for a 6-joint arm), H_b itself does not wait.
+CHUNK_SAMPLES = 4096
+
+
+def in_chunks(
+    fill: Callable[[FloatArray, FloatArray, FloatArray], FloatArray],
+    q: FloatArray,
+    qd: FloatArray,
+    qdd: FloatArray,
+    chunk: int = CHUNK_SAMPLES,
+) -> FloatArray:
+    """``fill`` (states -> sample-major rows) over consecutive chunks of the samples."""
+    n_samples = q.shape[0]
+    if n_samples <= chunk:
+        return fill(q, qd, qdd)
+    first = fill(q[:chunk], qd[:chunk], qdd[:chunk])
+    rows = first.shape[0] // chunk  # rows per sample
+    out = np.empty((n_samples * rows, first.shape[1]))
+    out[: first.shape[0]] = first
+    for s in range(chunk, n_samples, chunk):
+        e = min(s + chunk, n_samples)
+        out[s * rows : e * rows] = fill(q[s:e], qd[s:e], qdd[s:e])
+    return out
 
 
 class BodyMotion(NamedTuple):

@@ -15,7 +15,14 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
-from excit_cli.batched import BatchedRegressor, Workspace, body_coefficients, body_columns, scratch
+from excit_cli.batched import (
+    BatchedRegressor,
+    Workspace,
+    body_coefficients,
+    body_columns,
+    in_chunks,
+    scratch,
+)
 from excit_cli.errors import UnknownChoiceError
 from excit_cli.regressor import INERTIAL
 from excit_cli.robot import Robot
@@ -193,5 +200,11 @@ class PayloadPlan:
         return t.T @ (h_j @ h_j.T) @ t
 
     def __call__(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
-        """(N * n_rows, 10): torque rows of the moving joints per unit payload parameter."""
+        """(N * n_rows, 10): torque rows of the moving joints per unit payload parameter.
+
+        Long logs are filled in chunks of :data:`~excit_cli.batched.CHUNK_SAMPLES`.
+        """
+        return in_chunks(self._sample_major, q, qd, qdd)
+
+    def _sample_major(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
         return self.stacked(q, qd, qdd).transpose(2, 1, 0).reshape(-1, 10)

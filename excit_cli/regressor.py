@@ -25,6 +25,7 @@ from excit_cli.batched import (
     Workspace,
     body_coefficients,
     body_columns,
+    in_chunks,
     scratch,
 )
 from excit_cli.errors import ShapeError
@@ -349,9 +350,14 @@ class ObservationPlan:
     def __call__(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
         """H_b at N states (eq. 3): (N * n_rows, n_base), rows sample-major.
 
+        Long logs are filled in chunks of :data:`~excit_cli.batched.CHUNK_SAMPLES`.
+
         Args:
             q, qd, qdd: (N, n) SI.
         """
+        return in_chunks(self._sample_major, q, qd, qdd)
+
+    def _sample_major(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
         return self.stacked(q, qd, qdd).transpose(2, 1, 0).reshape(-1, self.n_base)
 
 

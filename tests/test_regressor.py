@@ -145,3 +145,22 @@ def test_a_plan_with_held_joints_folded_in_equals_the_plain_plan(any_robot):
     np.testing.assert_allclose(
         folded.gram(q, qd, qdd), expected.T @ expected, rtol=1e-12, atol=1e-12
     )
+
+
+def test_long_logs_are_filled_in_chunks_that_join_to_the_whole(co605):
+    """H_b over 9000 samples (three chunks) equals H_b filled in one go, to the bit."""
+    from excit_cli import batched
+    from excit_cli.base_params import select_base_parameters
+    from excit_cli.payload import PayloadPlan, payload_frame
+    from excit_cli.regressor import ObservationPlan
+
+    robot, limits = co605
+    drives = DriveModel()
+    base = select_base_parameters(robot, limits, drives)
+    q, qd, qdd = random_task_states(limits, 9000, np.random.default_rng(5))
+    body = ObservationPlan.build(robot, limits.moving, base.columns, drives)
+    payload = PayloadPlan(robot, limits.moving, payload_frame(robot))
+    for plan in (body, payload):
+        whole = plan._sample_major(q, qd, qdd)
+        assert batched.CHUNK_SAMPLES < 9000 < 3 * batched.CHUNK_SAMPLES
+        np.testing.assert_array_equal(plan(q, qd, qdd), whole)
