@@ -97,8 +97,11 @@ def _speed_body(repeats: int) -> None:
     t_batched = _median_time(lambda: problem.plan.stacked(*states, problem.work), 3 * repeats)
     default = TLBOSettings(15, 10)
     run_one = _median_time(lambda: solve(problem, default, seed=0, processes=1), repeats)
-    run_default = _median_time(lambda: solve(problem, default, seed=0), repeats)
-    processes = solve(problem, TLBOSettings(15, 10), seed=0).processes
+    used: list[int] = []  # the processes the default chose, read off the timed runs
+    run_default = _median_time(
+        lambda: used.append(solve(problem, default, seed=0).processes), repeats
+    )
+    processes = used[-1]
     run_single = _median_time(lambda: solve(problem, TLBOSettings(2, 1), seed=0), repeats)
     per_run_eval = run_default / 315
 

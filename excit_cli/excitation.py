@@ -213,8 +213,7 @@ class ExcitationProblem:
 
     def evaluate(self, raw: FloatArray) -> tuple[FloatArray, float]:
         """Algorithm 1 then the objective: (corrected vector, its criterion)."""
-        x = self.correct(raw)
-        return x, self.objective(x)
+        return self.evaluate_many([raw])[0]
 
     def evaluate_many(self, raws: list[FloatArray]) -> list[tuple[FloatArray, float]]:
         """:meth:`evaluate` on several candidates, Algorithm 1 in one pass for all."""
