@@ -4,6 +4,8 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 DEMO_OUT ?= demo-out
+# Property-test budget: dev (quick loop) or ci (10,000 examples; what .ci/run asks for).
+HYPOTHESIS_PROFILE ?= dev
 
 .PHONY: demo test lint bench clean
 
@@ -17,7 +19,7 @@ demo: $(STAMP)
 	$(BIN)/excit optimize --out $(DEMO_OUT)
 
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	EXCIT_HYPOTHESIS_PROFILE=$(HYPOTHESIS_PROFILE) $(BIN)/python -m pytest
 
 lint: $(STAMP)
 	$(BIN)/ruff check excit_cli tests

@@ -1,7 +1,8 @@
-"""Shared fixtures: shipped robots, the example-robot-data URDFs, a fixed hypothesis profile."""
+"""Shared fixtures: shipped robots, the example-robot-data URDFs, the hypothesis profiles."""
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -16,8 +17,13 @@ from excit_cli.robot import Robot, load_robot
 ROOT = Path(__file__).resolve().parents[1]
 ASSETS = Path(__file__).parent / "assets"
 
-settings.register_profile("excit", derandomize=True, deadline=None, print_blob=True)
-settings.load_profile("excit")
+# Two example budgets for the property tests, chosen by EXCIT_HYPOTHESIS_PROFILE (the Makefile
+# passes HYPOTHESIS_PROFILE on): "dev" keeps `make test` a quick loop, "ci" is what `.ci/run`
+# asks for, 10,000 examples for the property tests that take the profile's count. Both are
+# derandomized, so a failure reproduces from the same run.
+settings.register_profile("dev", derandomize=True, deadline=None, print_blob=True, max_examples=200)
+settings.register_profile("ci", settings.get_profile("dev"), max_examples=10_000)
+settings.load_profile(os.environ.get("EXCIT_HYPOTHESIS_PROFILE", "dev"))
 
 
 def random_coefficients(

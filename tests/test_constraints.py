@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from excit_cli.constraints import BOUND_TOL, DEGENERATE_SHAPE, MovingBounds, apply_algorithm1
@@ -80,7 +80,6 @@ def _check_feasible(a, b, q0, qd0, qdd0, bounds):
     )
 
 
-@settings(max_examples=10_000)
 @given(
     st.integers(1, 6).flatmap(
         lambda h: st.tuples(
