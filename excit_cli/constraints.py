@@ -20,8 +20,9 @@ from excit_cli.limits import JointLimits
 
 FloatArray = NDArray[np.float64]
 
-# Feasibility tolerances (DESIGN.md section 2): position to 1e-9 of the range, velocity and
-# acceleration to 1e-9 of the bound, initial conditions to 1e-12 of the bound.
+# Feasibility tolerances (docs/design.md, "Algorithm 1, with its gaps closed"): position to
+# 1e-9 of the range, velocity and acceleration to 1e-9 of the bound, initial conditions to
+# 1e-12 of the bound.
 BOUND_TOL = 1e-9
 START_TOL = 1e-12
 # The offsets of eq. 15 and 17 cancel the first harmonic exactly: the motion of a joint is set

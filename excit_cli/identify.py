@@ -1,4 +1,4 @@
-"""Identification: logged joint data -> dynamic parameters (DESIGN.md section 3).
+"""Identification: logged joint data -> dynamic parameters (docs/design.md, "Identification").
 
 Body model: torques are linear in the base parameters, tau = W_b(q, qd, qdd) x_b (the same
 H_b as excitation, rows of the moving joints). Estimators:

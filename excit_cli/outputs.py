@@ -1,4 +1,4 @@
-"""Output files of ``excit optimize`` (formats in the README and DESIGN.md section 4).
+"""Output files of ``excit optimize`` (formats in the README and docs/design.md).
 
 Every file is first written into a temporary folder inside the output directory and moved
 into place only when all of them are complete, so a failed run leaves nothing half-written.

@@ -4,7 +4,8 @@ Pinocchio merges bodies attached by fixed joints (a tool flange) into their pare
 body, so the joint-torque regressor only has columns for the parameters of joint bodies,
 expressed in the joint frame. A payload's parameters pi_f in its own frame f (placement jMf in
 the frame of its parent joint j) enter linearly: pi_j = T(jMf) pi_f, so the payload regressor
-is Y[:, :, cols(j)] @ T, exactly in the payload frame (DESIGN.md section 2, issue 3).
+is Y[:, :, cols(j)] @ T, exactly in the payload frame (docs/design.md, "Observation matrix
+and base parameters").
 """
 
 from __future__ import annotations

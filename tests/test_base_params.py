@@ -1,4 +1,4 @@
-"""The classical base-parameter set (DESIGN.md section 2)."""
+"""The classical base-parameter set (docs/design.md, "Observation matrix and base parameters")."""
 
 from __future__ import annotations
 
@@ -32,7 +32,7 @@ def _strip(name: str) -> str:
 
 
 def test_co605_has_the_papers_52_base_parameters_with_khalils_grouping(co605):
-    """36 inertial + 4 armature + 12 friction, joint by joint as DESIGN.md lists."""
+    """36 inertial + 4 armature + 12 friction, joint by joint as docs/design.md lists."""
     robot, limits = co605
     base = select_base_parameters(robot, limits, DriveModel())
     assert base.n_base == 52

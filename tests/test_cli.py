@@ -53,7 +53,7 @@ def test_default_run_as_a_subprocess_writes_every_file_with_non_negative_margins
 
 
 def test_report_json_has_every_documented_key(tmp_path):
-    """report.json carries the keys consumers rely on (DESIGN.md section 4)."""
+    """report.json carries the keys consumers rely on (docs/design.md, "Files, units ...")."""
     result = runner.invoke(app, ["optimize", *SMALL, "--out", str(tmp_path), "--json"])
     assert result.exit_code == 0, result.stderr
     report = json.loads(result.stdout)
