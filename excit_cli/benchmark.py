@@ -196,6 +196,32 @@ def _problem(scenario: Scenario) -> ExcitationProblem:
     )
 
 
+def parse_methods(text: str) -> tuple[str, ...]:
+    """``--methods ours,A1,...`` to method names, each once (see :func:`run_benchmark`).
+
+    Raises:
+        SettingsError: no method, an empty item, or a method given twice.
+        UnknownChoiceError: an unknown method.
+    """
+    methods = tuple(m.strip() for m in text.split(","))
+    _check_methods(methods)
+    return methods
+
+
+def _check_methods(methods: tuple[str, ...]) -> None:
+    if not any(methods):
+        raise SettingsError(
+            f"--methods: expected one or more of {', '.join(ALL_METHODS)}, separated by commas"
+        )
+    for k, method in enumerate(methods):
+        if not method:
+            raise SettingsError(f"--methods: item {k + 1} is empty (a doubled or trailing comma?)")
+        if method not in ALL_METHODS:
+            raise UnknownChoiceError("method", method, ALL_METHODS)
+        if method in methods[:k]:
+            raise SettingsError(f"--methods: '{method}' is given twice")
+
+
 def run_benchmark(
     name: str,
     runs: int,
@@ -206,7 +232,7 @@ def run_benchmark(
 
     Raises:
         UnknownChoiceError: an unknown scenario or method.
-        SettingsError: runs < 1.
+        SettingsError: runs < 1, no method or a method twice.
     """
     if name == "quick":
         scenario = QUICK
@@ -214,9 +240,7 @@ def run_benchmark(
         scenario = SCENARIOS[name]
     else:
         raise UnknownChoiceError("scenario", name, [*SCENARIOS, "quick"])
-    for method in methods:
-        if method not in ALL_METHODS:
-            raise UnknownChoiceError("method", method, ALL_METHODS)
+    _check_methods(tuple(methods))
     if runs < 1:
         raise SettingsError(f"--runs must be at least 1, got {runs}")
     problem = _problem(scenario)

@@ -288,18 +288,10 @@ def _print_summary(outcome: Any) -> None:
     out_console.print(summary)
 
 
-def _floats(text: str | None, count: int, option: str) -> list[float] | None:
-    from excit_cli.errors import SettingsError
+def _floats(text: str | None, count: int, option: str, names: str) -> list[float] | None:
+    from excit_cli.options import parse_numbers
 
-    if text is None:
-        return None
-    try:
-        values = [float(v) for v in text.split(",")]
-    except ValueError:
-        values = []
-    if len(values) != count:
-        raise SettingsError(f"{option}: expected {count} comma-separated numbers, got '{text}'")
-    return values
+    return None if text is None else parse_numbers(text, option, count, names.split(","))
 
 
 @app.command()
@@ -347,8 +339,10 @@ def simulate(
         coeffs = read_coefficients(coefficients, robot_model.joint_names)
         payload = None
         if payload_mass is not None:
-            com = _floats(payload_com or "0,0,0", 3, "--payload-com")
-            inertia = _floats(payload_inertia or "0,0,0,0,0,0", 6, "--payload-inertia")
+            com = _floats(payload_com or "0,0,0", 3, "--payload-com", "x,y,z")
+            inertia = _floats(
+                payload_inertia or "0,0,0,0,0,0", 6, "--payload-inertia", "ixx,ixy,ixz,iyy,iyz,izz"
+            )
             assert com is not None and inertia is not None
             ixx, ixy, ixz, iyy, iyz, izz = inertia
             payload = Payload(
@@ -569,10 +563,10 @@ def benchmark(
     json_out: JsonOpt = False,
 ) -> None:
     """Reproduce the paper's comparison (Tables III, XI, XIV) on this machine."""
-    from excit_cli.benchmark import run_benchmark, table_rows, write_benchmark
+    from excit_cli.benchmark import parse_methods, run_benchmark, table_rows, write_benchmark
 
-    chosen = tuple(m.strip() for m in methods.split(",") if m.strip())
     with _reported():
+        chosen = parse_methods(methods)
         prepare = "quick" if quick else scenario
 
         def progress(method: str, seed: int, feasible: bool, cond: float) -> None:

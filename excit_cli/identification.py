@@ -34,6 +34,7 @@ from excit_cli.identify import (
 from excit_cli.lmi import pseudo_inertia
 from excit_cli.logs import parse_columns, read_log
 from excit_cli.optimize import resolve_robot
+from excit_cli.options import parse_numbers
 from excit_cli.outputs import (
     atomic_outputs,
     finite_or_none,
@@ -95,15 +96,8 @@ class IdentifyOutcome:
 
 
 def _scale(text: str | None, n: int) -> list[float] | None:
-    if text is None:
-        return None
-    try:
-        values = [float(v) for v in text.split(",")]
-    except ValueError:
-        raise SettingsError(
-            f"--torque-scale: expected {n} comma-separated gains, got '{text}'"
-        ) from None
-    return values
+    # the count is checked against the joints actually read (logs.py)
+    return None if text is None else parse_numbers(text, "--torque-scale")
 
 
 def _sha(path: Path) -> str:

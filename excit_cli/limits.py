@@ -10,6 +10,12 @@ File format (DESIGN.md section 4)::
 
 Velocity and acceleration are a bound or a symmetric interval. Everything is converted to SI
 here; the rest of the code never sees degrees.
+
+Accepted ranges (SI: rad or m, per s, per s^2): velocity and acceleration bounds in
+[1e-6, 1e6], positions within +-1e6 and position intervals at least 1e-6 wide. No robot has
+limits outside these, and inside them every quantity the regressor builds (qd^2, qdd, their
+products with link parameters) and cond(H_b) stay far from float64's 1e-308..1e308, where a
+bound of 1e-300 gave a cond of 1e303 and a bound of 1e308 an overflow.
 """
 
 from __future__ import annotations
@@ -24,9 +30,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from excit_cli.errors import ConfigError
+from excit_cli.errors import ConfigError, SettingsError
+from excit_cli.options import parse_number
 from excit_cli.robot import Robot
-from excit_cli.yamlio import read_yaml
+from excit_cli.yamlio import quote, read_yaml
 
 FloatArray = NDArray[np.float64]
 
@@ -34,6 +41,9 @@ _TOP_KEYS = ("schema", "units", "joints")
 _MOVING_KEYS = ("position", "velocity", "acceleration")
 _UNITS = ("deg", "rad")
 SCHEMA = "excit.limits/1"
+MAX_POSITION = 1e6  # [rad or m]
+MIN_WIDTH = 1e-6  # narrowest position interval [rad or m]
+BOUND_RANGE = (1e-6, 1e6)  # velocity [rad/s or m/s] and acceleration [rad/s^2 or m/s^2] bounds
 
 
 @dataclass(frozen=True)
@@ -112,21 +122,18 @@ def parse_hold(text: str) -> dict[str, float]:
     """``joint=value,joint=value`` (the ``--hold`` option) to a mapping.
 
     Raises:
-        SettingsError: malformed text.
+        SettingsError: malformed text, a value that is not a finite number, a joint twice.
     """
-    from excit_cli.errors import SettingsError
-
     out: dict[str, float] = {}
     for part in (p.strip() for p in text.split(",") if p.strip()):
         name, sep, value = part.partition("=")
-        try:
-            if not sep or not name.strip():
-                raise ValueError
-            out[name.strip()] = float(value)
-        except ValueError:
+        if not sep or not name.strip():
             raise SettingsError(
-                f"--hold: expected joint=value pairs separated by commas, got '{part}'"
-            ) from None
+                f"--hold: expected joint=value pairs separated by commas, got {quote(part)}"
+            )
+        if name.strip() in out:
+            raise SettingsError(f"--hold: {quote(name.strip())} is given twice")
+        out[name.strip()] = parse_number(value, "--hold", name.strip())
     return out
 
 
@@ -138,11 +145,20 @@ def parse_limits(
     if not isinstance(data, dict):
         raise ConfigError(where, "expected a mapping with keys 'units' and 'joints'")
     if hold and isinstance(data.get("joints"), dict):
+        listed = [j for j in hold if j in data["joints"]]
+        if listed:
+            raise SettingsError(
+                f"--hold: {quote(listed[0])} has an entry in {where}; --hold is only for joints "
+                "the limits file leaves out (edit its entry to {fixed: value} to hold it)"
+            )
         data = {**data, "joints": {**data["joints"], **{j: {"fixed": v} for j, v in hold.items()}}}
     _reject_unknown(where, data, _TOP_KEYS, "top-level key")
+    schema = data.get("schema", SCHEMA)
+    if schema != SCHEMA:
+        raise ConfigError(where, f"schema: {quote(schema)} is not supported; valid: {SCHEMA}")
     units = data.get("units", "rad")
-    if units not in _UNITS:
-        raise ConfigError(where, f"units: '{units}' is not one of {', '.join(_UNITS)}")
+    if not isinstance(units, str) or units not in _UNITS:
+        raise ConfigError(where, f"units: {quote(units)} is not one of {', '.join(_UNITS)}")
     joints = data.get("joints")
     if not isinstance(joints, dict) or not joints:
         raise ConfigError(where, "joints: expected a mapping from joint name to its bounds")
@@ -153,7 +169,7 @@ def parse_limits(
         hint = f" (did you mean '{close[0]}'?)" if close else ""
         raise ConfigError(
             where,
-            f"joint '{unknown[0]}' is not in the URDF{hint}; its joints are: "
+            f"joint {quote(unknown[0])} is not in the URDF{hint}; its joints are: "
             + ", ".join(robot.joint_names),
         )
     missing = [j for j in robot.joint_names if j not in joints]
@@ -184,13 +200,15 @@ def parse_limits(
         unit = "m" if prismatic[k] else units
         if "fixed" in entry:
             if len(entry) != 1:
-                others = ", ".join(str(x) for x in entry if x != "fixed")
+                others = ", ".join(str(x) for x in entry if x != "fixed")[:60]
                 raise ConfigError(where, f"{key}: a fixed joint takes no other keys (got {others})")
-            value = _number(where, f"{key}.fixed", entry["fixed"]) * to_si[k]
+            most = MAX_POSITION / to_si[k]
+            shown = _number(where, f"{key}.fixed", entry["fixed"], unit, (-most, most))
+            value = shown * to_si[k]
             if not robot.lower[k] - 1e-12 <= value <= robot.upper[k] + 1e-12:
                 raise ConfigError(
                     where,
-                    f"{key}.fixed: {entry['fixed']} {unit} is outside the URDF limits "
+                    f"{key}.fixed: {shown:g} {unit} is outside the URDF limits "
                     f"[{robot.lower[k] / to_si[k]:.6g}, {robot.upper[k] / to_si[k]:.6g}] {unit}",
                 )
             fixed[k] = True
@@ -206,8 +224,7 @@ def parse_limits(
         for required in _MOVING_KEYS:
             if required not in entry:
                 raise ConfigError(where, f"{key}: missing '{required}'")
-        lo, hi = _interval(where, f"{key}.position", entry["position"])
-        lo, hi = lo * to_si[k], hi * to_si[k]
+        lo, hi = _position(where, f"{key}.position", entry["position"], unit, to_si[k])
         if lo < robot.lower[k] or hi > robot.upper[k]:
             new_lo, new_hi = max(lo, robot.lower[k]), min(hi, robot.upper[k])
             if not new_lo < new_hi:
@@ -221,7 +238,7 @@ def parse_limits(
                 f"[{new_lo / to_si[k]:.6g}, {new_hi / to_si[k]:.6g}] {unit} (the URDF wins)"
             )
             lo, hi = new_lo, new_hi
-        vel, note = _bound(where, f"{key}.velocity", entry["velocity"], unit + "/s")
+        vel, note = _bound(where, f"{key}.velocity", entry["velocity"], unit + "/s", to_si[k])
         notes.extend(note)
         vel *= to_si[k]
         if vel > robot.velocity_limit[k]:
@@ -230,7 +247,9 @@ def parse_limits(
                 f"using {robot.velocity_limit[k] / to_si[k]:.6g} {unit}/s (the URDF wins)"
             )
             vel = robot.velocity_limit[k]
-        acc, note = _bound(where, f"{key}.acceleration", entry["acceleration"], unit + "/s^2")
+        acc, note = _bound(
+            where, f"{key}.acceleration", entry["acceleration"], unit + "/s^2", to_si[k]
+        )
         notes.extend(note)
         q_min[k], q_max[k], qd_max[k], qdd_max[k] = lo, hi, vel, acc * to_si[k]
     if fixed.all():
@@ -271,41 +290,68 @@ def _reject_unknown(where: Any, mapping: dict[Any, Any], valid: tuple[str, ...],
         if key not in valid:
             close = difflib.get_close_matches(str(key), valid, n=1)
             hint = f"did you mean '{close[0]}'?" if close else f"valid: {', '.join(valid)}"
-            raise ConfigError(where, f"unknown {what} '{key}' ({hint})")
+            raise ConfigError(where, f"unknown {what} {quote(key)} ({hint})")
 
 
-def _number(where: Any, key: str, value: Any) -> float:
+def _raw(where: Any, key: str, value: Any) -> int | float:
+    """A finite YAML number as read (an int may be far beyond float range)."""
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ConfigError(where, f"{key}: expected a number, got {value!r}")
-    if not math.isfinite(value):
-        raise ConfigError(where, f"{key}: expected a finite number, got {value!r}")
-    return float(value)
+        raise ConfigError(where, f"{key}: expected a number, got {quote(value)}")
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ConfigError(where, f"{key}: expected a finite number, got {quote(value)}")
+    return value
 
 
-def _interval(where: Any, key: str, value: Any) -> tuple[float, float]:
+def _number(where: Any, key: str, value: Any, unit: str, accepted: tuple[float, float]) -> float:
+    """A finite number within ``accepted`` (file units), compared before any conversion."""
+    raw = _raw(where, key, value)
+    low, high = accepted
+    if not low <= raw <= high:  # exact for ints of any size, so no overflow here
+        raise ConfigError(
+            where,
+            f"{key}: {quote(raw)} {unit} is outside the accepted range [{low:.6g}, {high:.6g}] "
+            f"{unit}",
+        )
+    return float(raw)
+
+
+def _interval(where: Any, key: str, value: Any, unit: str, most: float) -> tuple[float, float]:
     if not isinstance(value, list | tuple) or len(value) != 2:
-        raise ConfigError(where, f"{key}: expected an interval [min, max], got {value!r}")
-    lo, hi = (_number(where, key, v) for v in value)
+        raise ConfigError(where, f"{key}: expected an interval [min, max], got {quote(value)}")
+    lo, hi = (_number(where, key, v, unit, (-most, most)) for v in value)
     if not lo < hi:
         raise ConfigError(where, f"{key}: min {lo:g} must be below max {hi:g}")
     return lo, hi
 
 
-def _bound(where: Any, key: str, value: Any, unit: str) -> tuple[float, list[str]]:
+def _position(where: Any, key: str, value: Any, unit: str, to_si: float) -> tuple[float, float]:
+    """A position interval [min, max] in file units to SI."""
+    lo, hi = _interval(where, key, value, unit, MAX_POSITION / to_si)
+    if (hi - lo) * to_si < MIN_WIDTH:
+        raise ConfigError(
+            where,
+            f"{key}: [{lo:g}, {hi:g}] {unit} is narrower than the accepted "
+            f"{MIN_WIDTH / to_si:.6g} {unit}; hold the joint with {{fixed: value}} instead",
+        )
+    return lo * to_si, hi * to_si
+
+
+def _bound(where: Any, key: str, value: Any, unit: str, to_si: float) -> tuple[float, list[str]]:
     """A symmetric bound given as a scalar or an interval [-v, v] (in file units)."""
     notes: list[str] = []
+    accepted = (BOUND_RANGE[0] / to_si, BOUND_RANGE[1] / to_si)
     if isinstance(value, list | tuple):
-        lo, hi = _interval(where, key, value)
+        lo, hi = _interval(where, key, value, unit, accepted[1])
         if not lo < 0 < hi:
             raise ConfigError(where, f"{key}: the interval [{lo:g}, {hi:g}] must contain 0")
-        bound = min(-lo, hi)
+        bound = _number(where, key, min(-lo, hi), unit, accepted)
         if -lo != hi:
             notes.append(
                 f"{key}: [{lo:g}, {hi:g}] is not symmetric; narrowed to "
                 f"[{-bound:g}, {bound:g}] {unit}"
             )
         return bound, notes
-    bound = _number(where, key, value)
-    if not bound > 0:
-        raise ConfigError(where, f"{key}: the bound must be positive, got {bound:g}")
-    return bound, notes
+    raw = _raw(where, key, value)
+    if not raw > 0:
+        raise ConfigError(where, f"{key}: the bound must be positive, got {quote(raw)}")
+    return _number(where, key, raw, unit, accepted), notes

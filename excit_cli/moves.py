@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 from excit_cli.errors import SettingsError
 from excit_cli.fourier import FourierCoefficients, whole_count
 from excit_cli.limits import JointLimits
+from excit_cli.options import parse_numbers
 
 FloatArray = NDArray[np.float64]
 
@@ -112,22 +113,10 @@ def parse_pose(text: str, limits: JointLimits) -> FloatArray:
     """``q1,q2,...`` in the limits file's units (m for prismatic joints) to SI.
 
     Raises:
-        SettingsError: not one number per joint.
+        SettingsError: not one finite number per joint (the message names the joint).
     """
-    parts = [p.strip() for p in text.split(",") if p.strip()]
-    n = len(limits.joint_names)
-    try:
-        values = np.array([float(p) for p in parts])
-    except ValueError:
-        raise SettingsError(
-            f"--from-pose: expected {n} comma-separated numbers, got '{text}'"
-        ) from None
-    if len(values) != n or not np.all(np.isfinite(values)):
-        raise SettingsError(
-            f"--from-pose: expected {n} numbers ({', '.join(limits.joint_names)}), "
-            f"got {len(values)}"
-        )
-    return np.asarray(values / limits.display_scale(), dtype=np.float64)
+    values = parse_numbers(text, "--from-pose", len(limits.joint_names), limits.joint_names)
+    return np.asarray(np.array(values) / limits.display_scale(), dtype=np.float64)
 
 
 def slowed(coeffs: FourierCoefficients, factor: float, output_period: float) -> FourierCoefficients:

@@ -23,6 +23,7 @@ from excit_cli.excitation import (
 from excit_cli.fourier import whole_count
 from excit_cli.limits import JointLimits, load_limits, parse_hold
 from excit_cli.moves import parse_pose, rest_to_rest, slowed
+from excit_cli.options import check_seed
 from excit_cli.outputs import (
     REPORT_SCHEMA,
     atomic_outputs,
@@ -60,7 +61,7 @@ class OptimizeRequest:
         urdf: a URDF path; needs ``limits``.
         limits: a limits YAML; defaults to the robot's body config.
         out: output directory.
-        seed: seed of the run's random choices.
+        seed: seed of the run's random choices, 0..2^32 - 1.
         settings, tlbo: trajectory/objective and optimiser settings.
         output_period: row spacing of trajectory.csv [s]; defaults to the sample period.
         cycles: periods written to trajectory.csv.
@@ -88,6 +89,9 @@ class OptimizeRequest:
     from_pose: str | None = None
     dry_run_scale: float | None = None
     processes: int | None = None
+
+    def __post_init__(self) -> None:
+        check_seed(self.seed)
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 from excit_cli.drives import DriveValues
 from excit_cli.errors import OutputError, SettingsError
 from excit_cli.fourier import FourierCoefficients, whole_count
+from excit_cli.options import check_seed
 from excit_cli.robot import Robot
 
 FloatArray = NDArray[np.float64]
@@ -42,10 +43,14 @@ class Payload:
 
     def __post_init__(self) -> None:
         inertia = np.asarray(self.inertia, dtype=float)
+        if not np.isfinite(self.mass):
+            raise SettingsError(f"--payload-mass must be a finite number [kg], got {self.mass}")
         if not self.mass > 0:
             raise SettingsError(f"the payload mass must be positive, got {self.mass}")
         if np.shape(self.com) != (3,) or inertia.shape != (3, 3):
             raise SettingsError("the payload needs a 3-vector com and a 3 x 3 inertia")
+        if not (np.all(np.isfinite(self.com)) and np.all(np.isfinite(inertia))):
+            raise SettingsError("the payload com and inertia must be finite numbers")
         eig = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
         if eig[0] < 0 or eig[2] > eig[0] + eig[1] + 1e-12:
             raise SettingsError(
@@ -71,7 +76,7 @@ class SimulationSettings:
         position_noise: standard deviation of the position noise [rad or m].
         torque_noise: standard deviation of the torque noise, a fraction of each joint's RMS
             torque over the log.
-        seed: seed of the noise.
+        seed: seed of the noise, 0..2^32 - 1.
     """
 
     rate: float = 1000.0
@@ -85,8 +90,13 @@ class SimulationSettings:
             raise SettingsError(f"the sample rate must be positive, got {self.rate}")
         if self.periods < 1:
             raise SettingsError(f"at least one period must be logged, got {self.periods}")
-        if self.position_noise < 0 or self.torque_noise < 0:
-            raise SettingsError("noise levels must be 0 or more")
+        for option, value in (
+            ("--position-noise", self.position_noise),
+            ("--torque-noise", self.torque_noise),
+        ):
+            if not (np.isfinite(value) and value >= 0):
+                raise SettingsError(f"{option} must be a finite number of 0 or more, got {value}")
+        check_seed(self.seed)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,72 @@
+"""Numbers given on the command line: one policy for every option that takes them.
+
+Comma-separated lists (``--from-pose``, ``--payload-com``, ``--payload-inertia``,
+``--torque-scale``, the values of ``--hold``) refuse empty items (a doubled or trailing comma
+is a typo, not a missing value) and values that are not finite numbers; every message names
+the option and the item. Seeds are checked here too.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from excit_cli.errors import SettingsError
+from excit_cli.yamlio import quote
+
+MAX_SEED = 2**32 - 1
+
+
+def parse_number(text: str, option: str, label: str) -> float:
+    """One finite number of an option; ``label`` names the item in messages (a joint, 'x').
+
+    Raises:
+        SettingsError: empty, not a number, or not finite (nan, inf).
+    """
+    item = text.strip()
+    if not item:
+        raise SettingsError(f"{option}: {label} is empty")
+    try:
+        value = float(item)
+    except ValueError:
+        raise SettingsError(f"{option}: {label} = {quote(item)} is not a number") from None
+    if not math.isfinite(value):
+        raise SettingsError(f"{option}: {label} = {item} is not a finite number")
+    return value
+
+
+def parse_numbers(
+    text: str, option: str, count: int | None = None, names: Sequence[str] | None = None
+) -> list[float]:
+    """``v1,v2,...`` to finite numbers.
+
+    Args:
+        count: how many numbers are expected (None: any number, at least one).
+        names: what each item is (joints, 'x', 'y', 'z'), for the messages.
+
+    Raises:
+        SettingsError: a wrong count, an empty item, or an item that is not a finite number.
+    """
+    items = text.split(",")
+    labels = [
+        names[k] if names is not None and k < len(names) else f"item {k + 1}"
+        for k in range(len(items))
+    ]
+    for item, label in zip(items, labels, strict=True):
+        if not item.strip():
+            raise SettingsError(f"{option}: {label} is empty (a doubled or trailing comma?)")
+    if count is not None and len(items) != count:
+        listed = f" ({', '.join(names)})" if names else ""
+        raise SettingsError(f"{option}: expected {count} numbers{listed}, got {len(items)}")
+    return [parse_number(item, option, label) for item, label in zip(items, labels, strict=True)]
+
+
+def check_seed(seed: int, option: str = "--seed") -> int:
+    """A seed numpy takes, in the documented range 0..2^32 - 1.
+
+    Raises:
+        SettingsError: outside the range.
+    """
+    if not 0 <= seed <= MAX_SEED:
+        raise SettingsError(f"{option} must be in 0..{MAX_SEED} (2^32 - 1), got {seed}")
+    return seed
