@@ -305,7 +305,7 @@ def _raw(where: Any, key: str, value: Any) -> int | float:
 def _number(where: Any, key: str, value: Any, unit: str, accepted: tuple[float, float]) -> float:
     """A finite number within ``accepted`` (file units), compared before any conversion."""
     raw = _raw(where, key, value)
-    low, high = accepted
+    low, high = float(accepted[0]), float(accepted[1])  # numpy scalars overflow on big ints
     if not low <= raw <= high:  # exact for ints of any size, so no overflow here
         raise ConfigError(
             where,
@@ -330,7 +330,7 @@ def _position(where: Any, key: str, value: Any, unit: str, to_si: float) -> tupl
     if (hi - lo) * to_si < MIN_WIDTH:
         raise ConfigError(
             where,
-            f"{key}: [{lo:g}, {hi:g}] {unit} is narrower than the accepted "
+            f"{key}: [{lo:.10g}, {hi:.10g}] {unit} is narrower than the accepted "
             f"{MIN_WIDTH / to_si:.6g} {unit}; hold the joint with {{fixed: value}} instead",
         )
     return lo * to_si, hi * to_si

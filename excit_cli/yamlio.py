@@ -135,9 +135,7 @@ def _construct_int(loader: _StrictLoader, node: ScalarNode) -> int:
     text = str(loader.construct_scalar(node))
     digits = text.lstrip("+-")
     if len(digits) > MAX_INT_DIGITS:
-        raise ConstructorError(
-            None, None, f"an integer of {len(digits)} digits is out of range", node.start_mark
-        )
+        raise _BudgetError(f"an integer of {len(digits)} digits is out of range", node)
     try:
         if digits.startswith(("0o", "0x")):
             return int(digits[2:], 8 if digits[1] == "o" else 16)
