@@ -83,7 +83,7 @@ class _StrictLoader(yaml.SafeLoader):
                 )
             node = super().compose_node(parent, index)
             assert node is not None  # an alias always names a node
-            self._count(self._sizes[id(node)], node)
+            self._count(self._sizes[id(node)], event)  # at the alias, not its anchor
             return node
         self._depth += 1
         if self._depth > MAX_DEPTH:

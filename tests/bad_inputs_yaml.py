@@ -45,21 +45,21 @@ YAML_CASES: list[tuple[str, dict[str, str], list[str], str]] = [
         "yaml-bomb-position",
         {"l.yaml": billion_laughs("position")},
         CHECK,
-        "error: {tmp}/l.yaml: YAML refused at line 8, column 247: more than 100000 nodes once "
+        "error: {tmp}/l.yaml: YAML refused at line 8, column 295: more than 100000 nodes once "
         "aliases are expanded (the limit of excit's YAML reader)",
     ),
     (
         "yaml-bomb-units",
         {"l.yaml": billion_laughs("units")},
         CHECK,
-        "error: {tmp}/l.yaml: YAML refused at line 1, column 199: more than 100000 nodes once "
+        "error: {tmp}/l.yaml: YAML refused at line 1, column 247: more than 100000 nodes once "
         "aliases are expanded (the limit of excit's YAML reader)",
     ),
     (
         "yaml-bomb-fixed",
         {"l.yaml": billion_laughs("fixed")},
         CHECK,
-        "error: {tmp}/l.yaml: YAML refused at line 8, column 210: more than 100000 nodes once "
+        "error: {tmp}/l.yaml: YAML refused at line 8, column 258: more than 100000 nodes once "
         "aliases are expanded (the limit of excit's YAML reader)",
     ),
     (
