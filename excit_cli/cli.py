@@ -163,7 +163,7 @@ def optimize(
     started = time.perf_counter()
     with _reported():
         robot_model, joint_limits = resolve_inputs(robot, urdf, limits, model, hold)
-        for note in joint_limits.warnings:
+        for note in (*robot_model.warnings, *joint_limits.warnings):
             err_console.print(
                 f"[yellow]warning:[/] {escape(note)}", highlight=False, soft_wrap=True
             )
@@ -338,6 +338,10 @@ def simulate(
 
     with _reported():
         robot_model, shipped = resolve_robot(robot, urdf)
+        for note in robot_model.warnings:
+            err_console.print(
+                f"[yellow]warning:[/] {escape(note)}", highlight=False, soft_wrap=True
+            )
         drives_path = drives or shipped
         values = (
             load_drives(drives_path, robot_model.joint_names)
@@ -434,6 +438,8 @@ def identify(
     )
     with _reported():
         outcome = run_identify(request)
+    for note in outcome.report["inputs"]["urdf"]["warnings"]:
+        err_console.print(f"[yellow]warning:[/] {escape(note)}", highlight=False, soft_wrap=True)
     if json_out:
         sys.stdout.write(json.dumps(outcome.report, indent=2) + "\n")
     else:

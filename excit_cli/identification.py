@@ -291,7 +291,11 @@ def _report(
         "excit_version": __version__,
         "units": "SI (kg, m, s, N m); eps_r is a fraction",
         "inputs": {
-            "urdf": {"path": str(robot.path), "sha256": robot.sha256()},
+            "urdf": {
+                "path": str(robot.path),
+                "sha256": robot.sha256(),
+                "warnings": list(robot.warnings),
+            },
             "logs": [{"path": str(p), "sha256": _sha(p)} for p in request.logs],
             "unloaded_logs": [{"path": str(p), "sha256": _sha(p)} for p in request.unloaded_logs],
             "coefficients": str(request.coefficients) if request.coefficients else None,

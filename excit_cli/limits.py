@@ -187,6 +187,11 @@ def parse_limits(
                 others = ", ".join(str(x) for x in entry if x != "fixed")
                 raise ConfigError(where, f"{key}: a fixed joint takes no other keys (got {others})")
             value = _number(where, f"{key}.fixed", entry["fixed"]) * to_si[k]
+            if robot.is_locked()[k] and abs(value - robot.lower[k]) > 1e-12:
+                raise ConfigError(
+                    where,
+                    f"{key}.fixed: {entry['fixed']} {unit}; " + _locked(robot, k, to_si[k], unit),
+                )
             if not robot.lower[k] - 1e-12 <= value <= robot.upper[k] + 1e-12:
                 raise ConfigError(
                     where,
@@ -196,6 +201,8 @@ def parse_limits(
             fixed[k] = True
             fixed_value[k] = q_min[k] = q_max[k] = value
             continue
+        if robot.is_locked()[k]:
+            raise ConfigError(where, f"{key}: " + _locked(robot, k, to_si[k], unit))
         if name in robot.mimic:
             raise ConfigError(
                 where,
@@ -263,6 +270,15 @@ def parse_limits(
         prismatic=prismatic,
         path=path,
         warnings=tuple(notes),
+    )
+
+
+def _locked(robot: Robot, k: int, to_si: float, unit: str) -> str:
+    """Why a joint the URDF locks (lower == upper) must be held at that value."""
+    name, value = robot.joint_names[k], repr(float(robot.lower[k] / to_si))
+    return (
+        f"the URDF locks '{name}' at {value} {unit} (lower = upper); hold it there with "
+        f"{{fixed: {value}}} or --hold {name}={value}"
     )
 
 

@@ -8,7 +8,12 @@ from __future__ import annotations
 
 import hashlib
 import logging
+import os
+import sys
+import tempfile
 import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -17,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli.errors import UrdfError
+from excit_cli.urdf_check import check_urdf
 
 FloatArray = NDArray[np.float64]
 JointKind = Literal["revolute", "continuous", "prismatic"]
@@ -34,11 +40,13 @@ class Robot:
         model: the pinocchio model (gravity along -z of the base, 9.81 m/s^2).
         joint_names: (n,) movable joints in model order.
         kinds: (n,) "revolute", "continuous" or "prismatic".
-        lower, upper: (n,) URDF position limits [rad or m]; -inf / +inf where absent.
+        lower, upper: (n,) URDF position limits [rad or m]; -inf / +inf where absent;
+            lower == upper for a joint the URDF locks (it must be held at that value).
         velocity_limit: (n,) URDF velocity limits [rad/s or m/s]; +inf where absent or zero.
         effort_limit: (n,) URDF effort limits [N m or N]; +inf where absent or zero.
         mimic: joint name -> (the joint it mimics, multiplier, offset) for URDF mimic joints:
             q = multiplier * q_master + offset.
+        warnings: one-line notes about the URDF (inconsistent inertias), for the user.
     """
 
     path: Path
@@ -51,10 +59,15 @@ class Robot:
     velocity_limit: FloatArray
     effort_limit: FloatArray
     mimic: dict[str, tuple[str, float, float]] = field(default_factory=dict)
+    warnings: tuple[str, ...] = ()
 
     @property
     def n_joints(self) -> int:
         return len(self.joint_names)
+
+    def is_locked(self) -> NDArray[np.bool_]:
+        """(n,) True for joints whose URDF limits are one value (lower == upper)."""
+        return np.asarray(self.lower == self.upper)
 
     def index(self, joint: str) -> int:
         return self.joint_names.index(joint)
@@ -98,13 +111,15 @@ def load_robot(path: str | Path) -> Robot:
     stop an excitation run).
 
     Raises:
-        UrdfError: missing or malformed file, or a joint type excit does not support
-            (floating, planar), or a URDF pinocchio cannot read.
+        UrdfError: missing or malformed file, a joint type excit does not support (floating,
+            planar), a URDF that fails the checks of :mod:`excit_cli.urdf_check`, or one
+            pinocchio cannot read.
     """
     path = Path(path)
     if not path.is_file():
         raise UrdfError(path, "no such URDF file")
     urdf = _parse_structure(path)
+    notes = check_urdf(path, urdf.robot)
     model = _build_pinocchio(path)
 
     names: list[str] = []
@@ -128,8 +143,8 @@ def load_robot(path: str | Path) -> Robot:
         limit = joint.limit
         lo = getattr(limit, "lower", None)
         hi = getattr(limit, "upper", None)
-        if joint.type == "continuous" or lo is None or hi is None or not lo < hi:
-            lo, hi = -np.inf, np.inf
+        if joint.type == "continuous" or lo is None or hi is None:
+            lo, hi = -np.inf, np.inf  # check_urdf made sure that lo <= hi otherwise
         lower.append(float(lo))
         upper.append(float(hi))
         v = getattr(limit, "velocity", None)
@@ -154,6 +169,7 @@ def load_robot(path: str | Path) -> Robot:
         velocity_limit=np.array(vel),
         effort_limit=np.array(eff),
         mimic=mimic,
+        warnings=notes,
     )
 
 
@@ -187,9 +203,42 @@ def _parse_structure(path: Path) -> Any:
 def _build_pinocchio(path: Path) -> Any:
     import pinocchio as pin
 
-    try:
-        model = pin.buildModelFromUrdf(str(path))
-    except Exception as exc:  # pinocchio raises ValueError/RuntimeError with C++ messages
-        raise UrdfError(path, f"pinocchio cannot build a model ({exc})") from exc
+    error: Exception | None = None
+    with _stderr_captured() as urdfdom_says:
+        try:
+            model = pin.buildModelFromUrdf(str(path))
+        except Exception as exc:  # pinocchio raises ValueError/RuntimeError with C++ messages
+            error = exc
+    # urdfdom reports what it drops (an inertial it cannot read, say) on stderr and carries
+    # on; a model missing part of the file is refused like one that failed.
+    said = [line.strip()[len("Error:") :].strip() for line in urdfdom_says if "Error:" in line]
+    if error is not None or said:
+        because = f" (urdfdom: {said[0]})" if said else ""
+        if error is not None:
+            raise UrdfError(path, f"pinocchio cannot build a model ({error}){because}") from error
+        raise UrdfError(path, f"pinocchio cannot read the whole URDF{because}")
     model.gravity = pin.Motion(np.array([0.0, 0.0, -9.81, 0.0, 0.0, 0.0]))
     return model
+
+
+@contextmanager
+def _stderr_captured() -> Iterator[list[str]]:
+    """Collect what C++ code writes to file descriptor 2 (urdfdom's errors) into a list.
+
+    The descriptor itself is redirected, so the text never reaches the terminal; it is
+    restored even if the body raises.
+    """
+    lines: list[str] = []
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with tempfile.TemporaryFile() as sink:
+            os.dup2(sink.fileno(), 2)
+            try:
+                yield lines
+            finally:
+                os.dup2(saved, 2)
+                sink.seek(0)
+                lines.extend(sink.read().decode(errors="replace").splitlines())
+    finally:
+        os.close(saved)

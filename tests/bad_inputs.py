@@ -266,7 +266,8 @@ OPTIMIZE = [
         {"r.urdf": "<robot name='x'><link name='a'></robot>"},
         ["optimize", "--urdf", "{tmp}/r.urdf", "--limits", BODY],
         "error: {tmp}/r.urdf: pinocchio cannot build a model (The file {tmp}/r.urdf does not "
-        "contain a valid URDF model.)",
+        "contain a valid URDF model.) (urdfdom: Error=XML_ERROR_MISMATCHED_ELEMENT ErrorID=14 "
+        "(0xe) Line number=1: XMLElement name=link)",
     ),
     (
         "urdf-floating",
