@@ -229,8 +229,13 @@ def _stderr_captured() -> Iterator[list[str]]:
     restored even if the body raises.
     """
     lines: list[str] = []
-    sys.stderr.flush()
-    saved = os.dup(2)
+    if sys.stderr is not None:  # None when Python started with stderr closed
+        sys.stderr.flush()
+    try:
+        saved = os.dup(2)
+    except OSError:  # stderr closed (2>&-): nothing can leak, so nothing to capture
+        yield lines
+        return
     try:
         with tempfile.TemporaryFile() as sink:
             os.dup2(sink.fileno(), 2)

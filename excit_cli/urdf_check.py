@@ -91,6 +91,8 @@ def _check_tree(path: Path, robot: Any) -> None:
             raise UrdfError(path, f"joint '{joint.name}' is defined more than once")
         joint_names.add(joint.name)
         for role, link in (("parent", joint.parent), ("child", joint.child)):
+            if link is None:
+                raise UrdfError(path, f"joint '{joint.name}' has no {role} link")
             if link not in known:
                 raise UrdfError(
                     path,

@@ -53,6 +53,12 @@ URDF_EDITS = [
         "joint 'joint3' names the parent link 'link9', which is not defined",
     ),
     (
+        "urdf-joint-without-parent-link",
+        '<parent link="link2"/>',
+        "<parent/>",
+        "joint 'joint3' has no parent link",
+    ),
+    (
         "urdf-zero-axis",
         JOINT1_AXIS,
         '<axis xyz="0 0 0"/>',
