@@ -79,10 +79,11 @@ def _check_tree(path: Path, robot: Any) -> None:
     links = [str(link.name) for link in robot.links]
     if not links:
         raise UrdfError(path, "the URDF has no links")
+    known: set[str] = set()
     for name in links:
-        if links.count(name) > 1:
+        if name in known:
             raise UrdfError(path, f"link '{name}' is defined more than once")
-    known = set(links)
+        known.add(name)
     parent_of: dict[str, str] = {}
     children: dict[str, list[str]] = {}
     joint_names: set[str] = set()

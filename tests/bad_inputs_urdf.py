@@ -59,6 +59,12 @@ URDF_EDITS = [
         "joint 'joint3' has no parent link",
     ),
     (
+        "urdf-duplicate-link",
+        '<link name="link3">',
+        '<link name="link2">',
+        "link 'link2' is defined more than once",
+    ),
+    (
         "urdf-zero-axis",
         JOINT1_AXIS,
         '<axis xyz="0 0 0"/>',
