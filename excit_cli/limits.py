@@ -205,6 +205,10 @@ def parse_limits(
             most = MAX_POSITION / to_si[k]
             shown = _number(where, f"{key}.fixed", entry["fixed"], unit, (-most, most))
             value = shown * to_si[k]
+            if robot.is_locked()[k] and abs(value - robot.lower[k]) > 1e-12:
+                raise ConfigError(
+                    where, f"{key}.fixed: {shown} {unit}; " + _locked(robot, k, to_si[k], unit)
+                )
             if not robot.lower[k] - 1e-12 <= value <= robot.upper[k] + 1e-12:
                 raise ConfigError(
                     where,
@@ -214,6 +218,8 @@ def parse_limits(
             fixed[k] = True
             fixed_value[k] = q_min[k] = q_max[k] = value
             continue
+        if robot.is_locked()[k]:
+            raise ConfigError(where, f"{key}: " + _locked(robot, k, to_si[k], unit))
         if name in robot.mimic:
             raise ConfigError(
                 where,
@@ -282,6 +288,19 @@ def parse_limits(
         prismatic=prismatic,
         path=path,
         warnings=tuple(notes),
+    )
+
+
+def _locked(robot: Robot, k: int, to_si: float, unit: str) -> str:
+    """Why a joint the URDF locks (lower == upper) must be held at that value.
+
+    Only said of a joint the limits file lists, so its entry is the place to hold it (--hold
+    is for joints the file leaves out).
+    """
+    name, value = robot.joint_names[k], repr(float(robot.lower[k] / to_si))
+    return (
+        f"the URDF locks '{name}' at {value} {unit} (lower = upper); hold it there with "
+        f"{{fixed: {value}}}"
     )
 
 
