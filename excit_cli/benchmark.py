@@ -28,7 +28,7 @@ from excit_cli.errors import SettingsError, UnknownChoiceError
 from excit_cli.excitation import ExcitationProblem, ExcitationSettings, build_problem, solve
 from excit_cli.fourier import FourierCoefficients
 from excit_cli.limits import JointLimits
-from excit_cli.outputs import atomic_outputs, finite_or_none, margins_csv, prepare_output_dir
+from excit_cli.outputs import atomic_outputs, finite_or_none, margins_csv
 from excit_cli.plots import plot_conds
 from excit_cli.tlbo import TLBOSettings
 
@@ -196,6 +196,23 @@ def _problem(scenario: Scenario) -> ExcitationProblem:
     )
 
 
+def benchmark_scenario(name: str, runs: int, methods: tuple[str, ...]) -> Scenario:
+    """The scenario of a benchmark request, checked (before any folder is made).
+
+    Raises:
+        UnknownChoiceError: an unknown scenario or method.
+        SettingsError: runs < 1.
+    """
+    if name != "quick" and name not in SCENARIOS:
+        raise UnknownChoiceError("scenario", name, [*SCENARIOS, "quick"])
+    for method in methods:
+        if method not in ALL_METHODS:
+            raise UnknownChoiceError("method", method, ALL_METHODS)
+    if runs < 1:
+        raise SettingsError(f"--runs must be at least 1, got {runs}")
+    return QUICK if name == "quick" else SCENARIOS[name]
+
+
 def run_benchmark(
     name: str,
     runs: int,
@@ -208,17 +225,7 @@ def run_benchmark(
         UnknownChoiceError: an unknown scenario or method.
         SettingsError: runs < 1.
     """
-    if name == "quick":
-        scenario = QUICK
-    elif name in SCENARIOS:
-        scenario = SCENARIOS[name]
-    else:
-        raise UnknownChoiceError("scenario", name, [*SCENARIOS, "quick"])
-    for method in methods:
-        if method not in ALL_METHODS:
-            raise UnknownChoiceError("method", method, ALL_METHODS)
-    if runs < 1:
-        raise SettingsError(f"--runs must be at least 1, got {runs}")
+    scenario = benchmark_scenario(name, runs, methods)
     problem = _problem(scenario)
     start = time.perf_counter()
     collected: list[MethodRuns] = []
@@ -316,11 +323,20 @@ def csv_text(result: BenchmarkResult) -> str:
     return buf.getvalue()
 
 
+# Every file a benchmark run can write: a rerun with fewer methods leaves no older margins file.
+BENCHMARK_FILES = (
+    "benchmark.md",
+    "benchmark.csv",
+    "benchmark.json",
+    "benchmark.png",
+    *(f"margins_{m}.csv" for m in ALL_METHODS),
+)
+
+
 def write_benchmark(result: BenchmarkResult, out: Path) -> list[Path]:
     """benchmark.md, benchmark.csv, benchmark.json, benchmark.png, margins_<method>.csv."""
-    prepare_output_dir(out)
     names = ["benchmark.md", "benchmark.csv", "benchmark.json", "benchmark.png"]
-    with atomic_outputs(out) as stage:
+    with atomic_outputs(out, BENCHMARK_FILES) as stage:
         (stage / "benchmark.md").write_text(markdown(result))
         (stage / "benchmark.csv").write_text(csv_text(result))
         doc = {

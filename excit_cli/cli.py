@@ -7,6 +7,7 @@ Exit codes (README): 0 done; 1 internal error (a bug); 2 bad input (nothing writ
 from __future__ import annotations
 
 import json
+import signal
 import sys
 import time
 from collections.abc import Callable, Iterator
@@ -569,11 +570,13 @@ def benchmark(
     json_out: JsonOpt = False,
 ) -> None:
     """Reproduce the paper's comparison (Tables III, XI, XIV) on this machine."""
-    from excit_cli.benchmark import run_benchmark, table_rows, write_benchmark
+    from excit_cli.benchmark import benchmark_scenario, run_benchmark, table_rows, write_benchmark
+    from excit_cli.outputs import claim_output_dir
 
     chosen = tuple(m.strip() for m in methods.split(",") if m.strip())
     with _reported():
         prepare = "quick" if quick else scenario
+        benchmark_scenario(prepare, runs, chosen)
 
         def progress(method: str, seed: int, feasible: bool, cond: float) -> None:
             if not json_out:
@@ -581,8 +584,9 @@ def benchmark(
                     f"{method} seed {seed}: feasible {feasible}, cond {cond:.4g}", highlight=False
                 )
 
-        result = run_benchmark(prepare, 2 if quick and runs == 20 else runs, chosen, progress)
-        files = write_benchmark(result, out)
+        with claim_output_dir(out):  # a folder it cannot write fails now, not after the run
+            result = run_benchmark(prepare, 2 if quick and runs == 20 else runs, chosen, progress)
+            files = write_benchmark(result, out)
     if json_out:
         sys.stdout.write((out / "benchmark.json").read_text())
         return
@@ -627,7 +631,11 @@ def robots(json_out: JsonOpt = False) -> None:
 
 
 def main() -> None:
-    """Console-script entry point: usage errors, too, end in one line and exit code 2."""
+    """Console-script entry point: usage errors, too, end in one line and exit code 2.
+
+    SIGTERM ends a run the way Ctrl-C (SIGINT) does: staging folders removed, nothing written.
+    """
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
     try:  # typer vendors click in recent releases
         from typer._click.exceptions import ClickException
     except ImportError:  # pragma: no cover - older typer uses click itself

@@ -37,7 +37,6 @@ from excit_cli.optimize import resolve_robot
 from excit_cli.outputs import (
     atomic_outputs,
     finite_or_none,
-    prepare_output_dir,
     read_coefficients,
     report_json,
 )
@@ -200,7 +199,7 @@ def run_identify(request: IdentifyRequest) -> IdentifyOutcome:
         eps, eps_joint = errors(data[0]) if len(data) == 1 else _pooled(data, predict)
     report = _report(request, robot, data, fit, body, payload, eps, eps_joint, drives_path)
     files = ["parameters.yaml", "report.json"]
-    out = prepare_output_dir(request.out)  # only now: a bad input leaves no folder behind
+    out = request.out  # made only now (by atomic_outputs): a bad input leaves no folder
     with atomic_outputs(out, IDENTIFY_FILES) as stage:
         (stage / "parameters.yaml").write_text(parameters_yaml(robot, body, payload, drives))
         if validation is not None:

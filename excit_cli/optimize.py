@@ -9,8 +9,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from excit_cli import __version__
+from excit_cli.budgets import MAX_OUTPUT_ROWS, check_optimize_sizes, check_rows, steps
 from excit_cli.constraints import margins
 from excit_cli.errors import ExcitError, SettingsError
 from excit_cli.excitation import (
@@ -26,13 +28,13 @@ from excit_cli.moves import parse_pose, rest_to_rest, slowed
 from excit_cli.outputs import (
     REPORT_SCHEMA,
     atomic_outputs,
+    claim_output_dir,
     coefficients_yaml,
     finite_or_none,
     margins_csv,
     motion_csv,
-    prepare_output_dir,
     report_json,
-    trajectory_csv,
+    write_trajectory_csv,
 )
 from excit_cli.payload import PayloadPlan
 from excit_cli.resources import DEFAULT_ROBOT, data_dir, find_robot
@@ -184,21 +186,21 @@ def run_optimize(
         settings.sample_period if request.output_period is None else request.output_period
     )
     whole_count(settings.period, output_period, "output period")
-    created = not request.out.exists()
-    out = prepare_output_dir(request.out)
-    try:
-        return _optimize_into(request, robot, limits, out, output_period, on_evaluation, started)
-    except BaseException:
-        if created and out.is_dir() and not any(out.iterdir()):
-            out.rmdir()  # leave the file system as it was
-        raise
+    check_optimize_sizes(
+        settings,
+        request.tlbo.population,
+        request.cycles,
+        request.dry_run_scale,
+        output_period,
+        (len(limits.moving), len(limits.joint_names)),
+    )
+    return _optimize_into(request, robot, limits, output_period, on_evaluation, started)
 
 
 def _optimize_into(
     request: OptimizeRequest,
     robot: Robot,
     limits: JointLimits,
-    out: Path,
     output_period: float,
     on_evaluation: Callable[[int, float], None] | None,
     started: float,
@@ -210,6 +212,25 @@ def _optimize_into(
         rest_to_rest(from_pose, from_pose, limits)
     if request.dry_run_scale is not None:
         slowed(problem.decode(np.zeros(problem.n_vars)), request.dry_run_scale, output_period)
+    # The inputs passed: only now is the folder made, and held until the files are in.
+    with claim_output_dir(request.out) as out:
+        return _search_and_write(
+            request, robot, limits, problem, from_pose, out, output_period, on_evaluation, started
+        )
+
+
+def _search_and_write(
+    request: OptimizeRequest,
+    robot: Robot,
+    limits: JointLimits,
+    problem: ExcitationProblem,
+    from_pose: NDArray[np.float64] | None,
+    out: Path,
+    output_period: float,
+    on_evaluation: Callable[[int, float], None] | None,
+    started: float,
+) -> OptimizeOutcome:
+    settings = request.settings
     result = solve(
         problem,
         request.tlbo,
@@ -231,9 +252,8 @@ def _optimize_into(
     coeffs = result.coefficients
     files = list(OUTPUT_FILES)
     with atomic_outputs(out, OUTPUT_FILES + OPTIONAL_FILES) as stage:
-        (stage / "trajectory.csv").write_text(
-            trajectory_csv(coeffs, robot.joint_names, output_period, request.cycles)
-        )
+        with (stage / "trajectory.csv").open("w") as f:
+            write_trajectory_csv(f, coeffs, robot.joint_names, output_period, request.cycles)
         (stage / "coefficients.yaml").write_text(coefficients_yaml(coeffs, limits))
         (stage / "margins.csv").write_text(margins_csv(result.margins, limits))
         if from_pose is not None:
@@ -241,6 +261,13 @@ def _optimize_into(
             margin = settings.margin
             approach = rest_to_rest(from_pose, start_pose, limits, output_period, margin)
             retreat = rest_to_rest(start_pose, from_pose, limits, output_period, margin)
+            check_rows(
+                f"--from-pose: the {approach.duration:g} s move at --output-period "
+                f"{output_period:g} s",
+                steps(approach.duration, output_period),
+                "approach.csv",
+                MAX_OUTPUT_ROWS,
+            )
             for name, move in (("approach.csv", approach), ("retreat.csv", retreat)):
                 (stage / name).write_text(
                     motion_csv(*move.samples(output_period), robot.joint_names)
@@ -250,9 +277,8 @@ def _optimize_into(
         if request.dry_run_scale is not None:
             slow = slowed(coeffs, request.dry_run_scale, output_period)
             slow_margins = margins(slow, limits)
-            (stage / "dry_run.csv").write_text(
-                trajectory_csv(slow, robot.joint_names, output_period, 1)
-            )
+            with (stage / "dry_run.csv").open("w") as f:
+                write_trajectory_csv(f, slow, robot.joint_names, output_period, 1)
             (stage / "dry_run_margins.csv").write_text(margins_csv(slow_margins, limits))
             files += ["dry_run.csv", "dry_run_margins.csv"]
             report["dry_run"] = {

@@ -1,7 +1,8 @@
 """Output files of ``excit optimize`` (formats in the README and DESIGN.md section 4).
 
-Every file is first written into a temporary folder inside the output directory and moved
-into place only when all of them are complete, so a failed run leaves nothing half-written.
+Every file is first written into a staging folder inside the output directory and switched
+into place as one set when all of them are complete (:mod:`excit_cli.outfolder`), so a failed
+run leaves nothing half-written and the folder never mixes two runs.
 """
 
 from __future__ import annotations
@@ -9,22 +10,19 @@ from __future__ import annotations
 import csv
 import io
 import json
-import os
-import shutil
-import tempfile
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
 import numpy as np
 import yaml
 from numpy.typing import NDArray
 
 from excit_cli.constraints import Margins
-from excit_cli.errors import ConfigError, OutputError
+from excit_cli.errors import ConfigError
 from excit_cli.fourier import FourierCoefficients, whole_count
 from excit_cli.limits import JointLimits
+from excit_cli.outfolder import atomic_outputs as atomic_outputs
+from excit_cli.outfolder import claim_output_dir as claim_output_dir
 from excit_cli.yamlio import read_yaml
 
 FloatArray = NDArray[np.float64]
@@ -33,43 +31,9 @@ COEFFICIENTS_SCHEMA = "excit.coefficients/1"
 REPORT_SCHEMA = "excit.report/1"
 
 
-def prepare_output_dir(out: Path) -> Path:
-    """Create ``out`` if needed and prove it is writable, before any long computation.
-
-    Raises:
-        OutputError: the directory cannot be created or written.
-    """
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(dir=out, prefix=".excit-probe-"):
-            pass
-    except OSError as exc:
-        raise OutputError(f"{out}: cannot write the output directory ({exc.strerror})") from exc
-    return out
-
-
-@contextmanager
-def atomic_outputs(out: Path, managed: tuple[str, ...] = ()) -> Iterator[Path]:
-    """Yield a staging folder; on success move every file in it to ``out``.
-
-    Args:
-        managed: every file name the command can write; those this run did not write are
-            removed, so no file of an earlier run (an approach move to an older trajectory's
-            start, say) is left beside the new ones.
-    """
-    stage = Path(tempfile.mkdtemp(dir=out, prefix=".excit-stage-"))
-    try:
-        yield stage
-        written = {item.name for item in stage.iterdir()}
-        for item in sorted(stage.iterdir()):
-            os.replace(item, out / item.name)
-        for name in managed:
-            if name not in written and (out / name).is_file():
-                (out / name).unlink()
-    except OSError as exc:
-        raise OutputError(f"{out}: cannot write the outputs ({exc.strerror})") from exc
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
+# Rows evaluated and formatted at once: a long file is written in bounded memory. The default
+# run's files (750 rows) are one chunk, so their bytes are those of an unchunked evaluation.
+CHUNK_ROWS = 100_000
 
 
 def trajectory_rows(
@@ -82,25 +46,53 @@ def trajectory_rows(
     return t, q, qd, qdd
 
 
+def write_trajectory_csv(
+    f: TextIO,
+    coeffs: FourierCoefficients,
+    joint_names: tuple[str, ...],
+    output_period: float,
+    cycles: int,
+) -> None:
+    """Write the trajectory.csv format (see :func:`trajectory_csv`) in chunks of rows."""
+    total = whole_count(coeffs.period, output_period, "output period") * cycles
+    f.write(motion_header(joint_names))
+    for first in range(0, total, CHUNK_ROWS):
+        j = np.arange(first, min(first + CHUNK_ROWS, total))
+        t = np.asarray(output_period * j, dtype=np.float64)
+        write_motion_rows(f, t, *coeffs.evaluate(t))
+
+
 def trajectory_csv(
     coeffs: FourierCoefficients, joint_names: tuple[str, ...], output_period: float, cycles: int
 ) -> str:
     """CSV text: header t, then q_<joint>, qd_<joint>, qdd_<joint> per joint; SI, %.17g."""
-    return motion_csv(*trajectory_rows(coeffs, output_period, cycles), joint_names)
+    buf = io.StringIO()
+    write_trajectory_csv(buf, coeffs, joint_names, output_period, cycles)
+    return buf.getvalue()
+
+
+def motion_header(joint_names: tuple[str, ...]) -> str:
+    """Header line of the trajectory.csv format."""
+    return ",".join(["t"] + [f"{p}_{j}" for j in joint_names for p in ("q", "qd", "qdd")]) + "\n"
+
+
+def write_motion_rows(
+    f: TextIO, t: FloatArray, q: FloatArray, qd: FloatArray, qdd: FloatArray
+) -> None:
+    """Rows of a motion (q, qd, qdd each (n_joints, rows)) in the trajectory.csv format."""
+    columns = [t]
+    for k in range(len(q)):
+        columns += [q[k], qd[k], qdd[k]]
+    np.savetxt(f, np.column_stack(columns), fmt="%.17g", delimiter=",")
 
 
 def motion_csv(
     t: FloatArray, q: FloatArray, qd: FloatArray, qdd: FloatArray, joint_names: tuple[str, ...]
 ) -> str:
     """Rows of a motion (q, qd, qdd each (n_joints, rows)) in the trajectory.csv format."""
-    header = ["t"] + [f"{p}_{j}" for j in joint_names for p in ("q", "qd", "qdd")]
-    columns = [t]
-    for k in range(len(joint_names)):
-        columns += [q[k], qd[k], qdd[k]]
-    table = np.column_stack(columns)
     buf = io.StringIO()
-    buf.write(",".join(header) + "\n")
-    np.savetxt(buf, table, fmt="%.17g", delimiter=",")
+    buf.write(motion_header(joint_names))
+    write_motion_rows(buf, t, q, qd, qdd)
     return buf.getvalue()
 
 

@@ -58,6 +58,7 @@ def _serve(conn: Connection, work: Work, parent: int, inherited: list[Connection
     EOF), and ends by itself when the main process is gone, however it ended.
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # the main process's handler raises
     for other in inherited:
         other.close()
     try:

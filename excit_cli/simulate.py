@@ -7,15 +7,18 @@ Gaussian noise. This is how users without a robot try the tool, and how tests kn
 
 from __future__ import annotations
 
+import contextlib
+import glob
 import io
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TextIO
 
 import numpy as np
 from numpy.typing import NDArray
 
+from excit_cli.budgets import check_log_rows
 from excit_cli.drives import DriveValues
 from excit_cli.errors import OutputError, SettingsError
 from excit_cli.fourier import FourierCoefficients, whole_count
@@ -156,6 +159,7 @@ def simulate(
 ) -> SimulatedLog:
     """Log ``settings.periods`` periods of the trajectory at ``settings.rate``."""
     per_period = whole_count(coeffs.period, 1.0 / settings.rate, "controller sample period")
+    check_log_rows(settings.rate, settings.periods, coeffs.period, 1 + 2 * robot.n_joints)
     t = np.arange(per_period * settings.periods) / settings.rate
     q, qd, qdd = (v.T for v in coeffs.evaluate(t))
     tau = robot_torques(robot, q, qd, qdd, drives, payload)
@@ -168,15 +172,22 @@ def simulate(
 
 def log_csv(log: SimulatedLog, joint_names: tuple[str, ...], derivatives: bool = False) -> str:
     """CSV as a controller records it: t, q_<joint>..., tau_<joint>... (qd/qdd if asked)."""
+    buf = io.StringIO()
+    write_log_csv(buf, log, joint_names, derivatives)
+    return buf.getvalue()
+
+
+def write_log_csv(
+    f: TextIO, log: SimulatedLog, joint_names: tuple[str, ...], derivatives: bool = False
+) -> None:
+    """Write the :func:`log_csv` text to ``f`` (straight to the file: no copy of it in memory)."""
     header = ["t"] + [f"q_{j}" for j in joint_names] + [f"tau_{j}" for j in joint_names]
     columns = [log.t[:, None], log.q, log.tau]
     if derivatives:
         header += [f"qd_{j}" for j in joint_names] + [f"qdd_{j}" for j in joint_names]
         columns += [log.qd_true, log.qdd_true]
-    buf = io.StringIO()
-    buf.write(",".join(header) + "\n")
-    np.savetxt(buf, np.hstack(columns), fmt="%.17g", delimiter=",")
-    return buf.getvalue()
+    f.write(",".join(header) + "\n")
+    np.savetxt(f, np.hstack(columns), fmt="%.17g", delimiter=",")
 
 
 def run_simulate(
@@ -188,16 +199,46 @@ def run_simulate(
     payload: Payload | None = None,
     derivatives: bool = False,
 ) -> SimulatedLog:
-    """Simulate and write the log CSV atomically (a temporary file renamed into place)."""
+    """Simulate and write the log CSV atomically (a temporary file renamed into place).
+
+    The temporary file, ``.<name>.excit-<pid>.tmp`` beside the log, is made with the
+    permissions of a normal file (the umask applies); those of killed runs (their pid gone)
+    are removed by the next run writing the same log.
+    """
     path = Path(out)
     log = simulate(robot, coeffs, drives, settings, payload)
-    text = log_csv(log, robot.joint_names, derivatives)
+    tmp = path.parent / f".{path.name}.excit-{os.getpid()}.tmp"
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".excit-", suffix=".csv")
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        os.replace(tmp, path)
+        _remove_stale(path)
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
+        try:
+            with os.fdopen(fd, "w") as f:
+                write_log_csv(f, log, robot.joint_names, derivatives)
+            os.replace(tmp, path)
+        except BaseException:
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+            raise
     except OSError as exc:
         raise OutputError(f"{path}: cannot write the log ({exc.strerror})") from exc
     return log
+
+
+def _remove_stale(path: Path) -> None:
+    """Remove the temporary files of runs that wrote ``path`` and were killed."""
+    for left in path.parent.glob(f".{glob.escape(path.name)}.excit-*.tmp"):
+        pid = left.name[len(path.name) + 8 : -4]
+        if pid.isdigit() and not _alive(int(pid)):
+            with contextlib.suppress(OSError):
+                left.unlink()
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    return True
