@@ -34,7 +34,7 @@ MAX_POPULATION = 10_000
 MAX_OUTPUT_ROWS = 10_000_000
 
 # Bytes of one run's whole set on disk (estimated with BYTES_PER_VALUE): two tables at the row
-# limit for a 6-joint robot fit, a mistake of orders of magnitude does not.
+# limit for a 6-joint robot (9.1 GB) fit, a mistake of orders of magnitude does not.
 MAX_OUTPUT_BYTES = 10_000_000_000
 
 # Rows of a simulated log. The torques come from one RNEA call per sample (~20 us), and the log
@@ -89,15 +89,15 @@ def check_rows(cause: str, rows: float, what: str, limit: int, size: float | Non
         )
 
 
-def check_total_bytes(size: float) -> None:
-    """Refuse a set of output files estimated above MAX_OUTPUT_BYTES.
+def check_total_bytes(size: float, what: str = "the output files") -> None:
+    """Refuse output files (``what``) estimated above MAX_OUTPUT_BYTES together.
 
     Raises:
         SettingsError: the estimate is above the limit.
     """
     if not size <= MAX_OUTPUT_BYTES:
         raise SettingsError(
-            f"the output files would take about {human_bytes(size)}; the limit is "
+            f"{what} would take about {human_bytes(size)} together; the limit is "
             f"{human_bytes(MAX_OUTPUT_BYTES)}"
         )
 
@@ -159,8 +159,7 @@ def check_optimize_sizes(
         check_rows(
             f"--dry-run-scale {dry_run_scale:g}", slow, "dry_run.csv", MAX_OUTPUT_ROWS, slow_size
         )
-        size += slow_size
-    check_total_bytes(size)
+        check_total_bytes(size + slow_size, "trajectory.csv and dry_run.csv")
 
 
 def check_log_rows(rate: float, periods: int, period: float, columns: int) -> None:

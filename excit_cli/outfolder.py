@@ -19,6 +19,7 @@ import fcntl
 import os
 import shutil
 import signal
+import time
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -65,7 +66,7 @@ def _lock(out: Path) -> int:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            holder = os.read(fd, 32).decode(errors="replace").strip()
+            holder = _holder(fd)
             os.close(fd)
             who = f" (pid {holder})" if holder.isdigit() else ""
             raise OutputError(
@@ -82,6 +83,16 @@ def _lock(out: Path) -> int:
             return fd
         os.close(fd)  # we locked a file its holder had just removed: try the new one
     raise OutputError(f"{out}: the output directory's lock keeps changing; try again")
+
+
+def _holder(fd: int) -> str:
+    """The pid the holder wrote in the lock file (it writes it just after locking)."""
+    for _ in range(50):
+        text = os.pread(fd, 32, 0).decode(errors="replace").strip()
+        if text:
+            return text
+        time.sleep(0.01)
+    return ""
 
 
 def _unlock(out: Path, fd: int) -> None:
