@@ -46,6 +46,10 @@ def can_fork() -> bool:
     return sys.platform.startswith("linux") and "fork" in multiprocessing.get_all_start_methods()
 
 
+# Held while a worker is forked: Python drops an exception raised in its fork handlers, so a
+# Ctrl-C or SIGTERM arriving then would be lost; held, it arrives just after.
+_HELD = {signal.SIGINT, signal.SIGTERM}
+
 # How often an idle worker checks that the process that forked it is still there [s].
 _PARENT_CHECK_S = 1.0
 
@@ -59,6 +63,7 @@ def _serve(conn: Connection, work: Work, parent: int, inherited: list[Connection
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # the main process's handler raises
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, _HELD)  # held by the main process for the fork
     for other in inherited:
         other.close()
     try:
@@ -98,6 +103,15 @@ class Pool:
 
     def __enter__(self) -> Pool:
         context = multiprocessing.get_context("fork")
+        previous = signal.pthread_sigmask(signal.SIG_BLOCK, _HELD)
+        try:
+            self._start(context)
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+        self.processes = 1 + len(self._workers)
+        return self
+
+    def _start(self, context: Any) -> None:
         for _ in range(self.processes - 1):
             parent_end, child_end = context.Pipe()
             inherited = [parent_end] + [conn for _, conn in self._workers]
@@ -112,8 +126,6 @@ class Pool:
                 break
             child_end.close()  # the worker holds its end: EOF here means it is gone
             self._workers.append((process, parent_end))
-        self.processes = 1 + len(self._workers)
-        return self
 
     def __exit__(
         self,
