@@ -18,9 +18,9 @@ if TYPE_CHECKING:
     from excit_cli.excitation import ExcitationSettings
 
 # Rows of H_b (samples per period x moving joints). The paper's runs have 750 x 6 = 4500 rows;
-# 500 000 rows is a 1 kHz grid over an 83 s period for 6 joints (100x the paper). One H_b of
-# that size with ~60 base columns is 240 MB, and the batched regressor keeps a few arrays of
-# that order, so the peak stays around 1 GB and one evaluation well under a second.
+# 500 000 rows is a 1 kHz grid over an 83 s period for 6 joints (100x the paper). Measured at
+# 498 000 rows (co605, 2 candidates, no iteration): 17 s and 1.37 GB peak RSS, so a run at the
+# limit stays within the memory of a laptop; its time grows with the evaluations asked for.
 MAX_HB_ROWS = 500_000
 
 # TLBO population. The paper uses 15 to 100 candidates; 10 000 is 100x that. Every candidate
@@ -37,9 +37,10 @@ MAX_OUTPUT_ROWS = 10_000_000
 # limit for a 6-joint robot (9.1 GB) fit, a mistake of orders of magnitude does not.
 MAX_OUTPUT_BYTES = 10_000_000_000
 
-# Rows of a simulated log. The torques come from one RNEA call per sample (~20 us), and the log
-# and its truth are held in memory (7 arrays of rows x joints): 2 million rows (33 min at
-# 1 kHz, 20x a typical identification log) take about a minute and 0.7 GB.
+# Rows of a simulated log. The torques come from one RNEA call per sample and the log and its
+# truth are held in memory (7 arrays of rows x joints). Measured at 204 000 rows (co605):
+# 5.6 s and 295 MB peak RSS (180 MB of it the imports), so 2 million rows (33 min at 1 kHz,
+# 20x a long identification log) take about a minute and 1.3 GB.
 MAX_LOG_ROWS = 2_000_000
 
 # An upper estimate of one value written with '%.17g' and its separator:
