@@ -127,7 +127,10 @@ def claim_output_dir(out: Path) -> Iterator[Path]:
             raise _cannot(out, exc) from exc
         _claimed[key] = fd
         try:
-            recover(out)
+            try:
+                recover(out)
+            except OSError as exc:
+                raise _cannot(out, exc) from exc
             yield out
         finally:
             del _claimed[key]
