@@ -32,7 +32,7 @@ from excit_cli.identify import (
     relative_error,
 )
 from excit_cli.lmi import pseudo_inertia
-from excit_cli.logs import parse_columns, read_log
+from excit_cli.logs import JointLog, parse_columns, read_log
 from excit_cli.optimize import resolve_robot
 from excit_cli.outputs import (
     atomic_outputs,
@@ -107,7 +107,11 @@ def _scale(text: str | None, n: int) -> list[float] | None:
 
 
 def _sha(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
+    digest = hashlib.sha256()
+    with path.open("rb") as f:  # in blocks: a log may be larger than the memory it may use
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
 
 
 def run_identify(request: IdentifyRequest) -> IdentifyOutcome:
@@ -153,6 +157,7 @@ def run_identify(request: IdentifyRequest) -> IdentifyOutcome:
             start=request.start,
             end=request.end,
         )
+        _check_torques_vary(log)
         if request.non_periodic:
             data = process_nonperiodic(log, request.cutoff, request.decimation)
         else:
@@ -247,6 +252,19 @@ def _check_repeats(log: Any, data: ProcessedData, period: float, settle: int) ->
             f"the positions do not repeat every {period:g} s ({log.joint_names[k]} differs by "
             f"{100 * spread[k] / span[k]:.0f} % of its range from period to period); is the "
             "period (--period or the coefficients file) the one this log was recorded with?",
+        )
+
+
+def _check_torques_vary(log: JointLog) -> None:
+    """Refuse a log whose every torque column is constant: it says nothing of the dynamics."""
+    flat = np.all(log.tau == log.tau[0], axis=0)
+    if np.all(flat):
+        raise LogError(
+            log.path,
+            f"every torque column is constant (tau_{log.joint_names[0]} is "
+            f"{log.tau[0, 0]:g} throughout); a log whose torques are all zero or constant "
+            "carries no information: check that the drives' torques were logged, or map "
+            "their columns with --columns",
         )
 
 

@@ -108,12 +108,7 @@ def consistent_least_squares(
         constraints.append(x[nonnegative] >= 0)
     problem = cp.Problem(cp.Minimize(objective), constraints)
     start = time.perf_counter()
-    try:
-        with warnings.catch_warnings():  # an inaccurate solve is reported by its status
-            warnings.simplefilter("ignore")
-            problem.solve(solver=cp.CLARABEL)
-    except cp.error.SolverError as exc:
-        raise ExcitError(f"the LMI solver (Clarabel) failed: {exc}") from exc
+    _solve(problem)
     elapsed = time.perf_counter() - start
     if x.value is None or problem.status not in ("optimal", "optimal_inaccurate"):
         raise ExcitError(
@@ -142,7 +137,33 @@ def base_admits_consistent_parameters(
     # A small tolerance on the equality: the base values themselves carry round-off.
     constraints.append(cp.abs((regroup @ x - base) / scale) <= 1e-6)
     problem = cp.Problem(cp.Minimize(0), constraints)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        problem.solve(solver=cp.CLARABEL)
+    _solve(problem)
     return problem.status in ("optimal", "optimal_inaccurate")
+
+
+# Longest part of a backend's own message quoted in ours (a Rust panic can run to many lines).
+_SHOWN_REASON = 160
+
+
+def _solve(problem: Any) -> None:
+    """Solve with Clarabel; any failure of the backend is re-raised as one ExcitError line.
+
+    Besides cvxpy's SolverError, the Rust solver can panic on extreme numbers; pyo3 raises
+    that as a PanicException, which derives from BaseException, so everything but the
+    interpreter's own exits and MemoryError is caught.
+    """
+    import cvxpy as cp
+
+    try:
+        with warnings.catch_warnings():  # an inaccurate solve is reported by its status
+            warnings.simplefilter("ignore")
+            problem.solve(solver=cp.CLARABEL)
+    except (KeyboardInterrupt, SystemExit, GeneratorExit, MemoryError):
+        raise
+    except BaseException as exc:  # a Rust panic: see the docstring
+        lines = str(exc).strip().splitlines() or [type(exc).__name__]
+        reason = lines[0][:_SHOWN_REASON]
+        raise ExcitError(
+            f"the LMI solver (Clarabel) failed ({type(exc).__name__}: {reason}); check the "
+            "log's magnitudes or try --estimator ols"
+        ) from exc

@@ -20,7 +20,6 @@ jitter), then convert units and apply the drive gains. Everything after this mod
 
 from __future__ import annotations
 
-import csv
 import difflib
 import math
 import re
@@ -33,6 +32,7 @@ from numpy.typing import NDArray
 from scipy.interpolate import CubicSpline
 
 from excit_cli.errors import LogError, SettingsError, ShapeError
+from excit_cli.logfile import MIN_ROWS, Layout, read_numbers
 
 FloatArray = NDArray[np.float64]
 
@@ -43,7 +43,16 @@ RESAMPLE_JITTER = 0.01
 # Stamps within this fraction of a step of the ideal grid differ only by the round-off of
 # writing them out; they are replaced by the exact grid so that dt is exact downstream.
 SNAP_JITTER = 1e-6
-MIN_ROWS = 3
+# A step longer than this many median steps is a gap (the log is not one recording), not
+# jitter or a few dropped samples that interpolation can bridge.
+GAP_STEPS = 10.0
+# A resampled grid holds at most this many samples per row read (memory stays bounded by the
+# file's size: only the spacing of irregular stamps, not one stamp, decides the grid's size).
+RESAMPLE_BUDGET = 2
+# Sanity bounds on the magnitudes read, SI units: far beyond any robot joint, but small enough
+# that squares and products in the regressor and the solver stay finite and meaningful.
+MAX_TORQUE = 1e6  # [N m or N]
+MAX_POSITION = 1e6  # [rad or m]
 UNITS = ("rad", "deg")
 _DERIVATIVES = ("qd", "qdd")
 _INDEX = re.compile(r"\d+")
@@ -159,35 +168,53 @@ def read_log(
     path = Path(path)
     names = tuple(joint_names)
     revolute, scale = _check_settings(path, names, prismatic, units, torque_scale, start, end)
-    table = _read_table(path)
-    index, labels, optional, has_header = _resolve_columns(path, table, names, columns)
-    data = _numbers(path, table, index, labels, has_header)
-    _check_time(path, data[:, 0], table.body(has_header).linenos)
+    n = len(names)
+    found: list[tuple[str, ...]] = []
+    labels: list[str] = []
 
-    t = data[:, 0]
-    # Inclusive up to round-off: --end 0.009 keeps a stamp computed as 9 * 0.001.
+    def layout_of(header: list[str], first_line: int) -> Layout:
+        index, shown, optional, has_header = _resolve_columns(
+            path, header, first_line, names, columns
+        )
+        found.append(optional)
+        labels.extend(shown)
+        groups = [index[:1]] + [
+            index[1 + k * n : 1 + (k + 1) * n] for k in range(2 + len(optional))
+        ]
+        return Layout(tuple(tuple(g) for g in groups), tuple(shown), has_header)
+
+    numbers = read_numbers(path, layout_of)
+    optional = found[0]
+    t, linenos = numbers.arrays[0][:, 0], numbers.linenos
+    _check_time(path, t, linenos)
+
+    # Inclusive up to round-off: --end 0.009 keeps a stamp computed as 9 * 0.001. The stamps
+    # increase, so the window is a slice (views, no copy).
     slack = SNAP_JITTER * float(np.median(np.diff(t)))
-    keep = np.ones(t.shape[0], dtype=bool)
-    if start is not None:
-        keep &= t >= start - slack
-    if end is not None:
-        keep &= t <= end + slack
-    if keep.sum() < MIN_ROWS:
+    first = 0 if start is None else int(np.searchsorted(t, start - slack, side="left"))
+    last = t.shape[0] if end is None else int(np.searchsorted(t, end + slack, side="right"))
+    kept = max(last - first, 0)
+    if kept < MIN_ROWS:
         lo = t[0] if start is None else start
         hi = t[-1] if end is None else end
         raise LogError(
             path,
-            f"the window {lo:g} s to {hi:g} s keeps {int(keep.sum())} of the {t.shape[0]} rows "
+            f"the window {lo:g} s to {hi:g} s keeps {kept} of the {t.shape[0]} rows "
             f"(the log spans {t[0]:g} s to {t[-1]:g} s); at least {MIN_ROWS} are needed: "
             "widen --start/--end",
         )
-    data = data[keep]
-
-    n = len(names)
-    blocks = {"q": data[:, 1 : 1 + n], "tau": data[:, 1 + n : 1 + 2 * n]}
+    window = slice(first, last)
+    t, linenos = t[window], linenos[window]
+    blocks = {"q": numbers.arrays[1][window], "tau": numbers.arrays[2][window]}
     for k, name in enumerate(optional):
-        blocks[name] = data[:, 1 + (2 + k) * n : 1 + (3 + k) * n]
-    t, blocks, resampled = _uniform(path, data[:, 0], blocks)
+        blocks[name] = numbers.arrays[3 + k][window]
+    _check_gaps(path, t, linenos)
+    to_si = np.where(revolute, math.pi / 180, 1.0) if units == "deg" else np.ones(n)
+    q_labels, tau_labels = labels[1 : 1 + n], labels[1 + n : 1 + 2 * n]
+    _check_magnitude(path, blocks["q"], to_si, q_labels, linenos, "positions")
+    scaled = torque_scale is not None
+    _check_magnitude(path, blocks["tau"], scale, tau_labels, linenos, "torques", scaled)
+    t, blocks, resampled = _uniform(path, t, blocks)
 
     if units == "deg":
         for name in ("q", *optional):
@@ -254,60 +281,22 @@ def _check_settings(
     return revolute, scale
 
 
-@dataclass(frozen=True)
-class _Table:
-    """The file's fields as text: an optional header and the data rows with their line numbers."""
-
-    rows: list[list[str]]
-    linenos: list[int]
-
-    @property
-    def first(self) -> list[str]:
-        return self.rows[0]
-
-    def body(self, has_header: bool) -> _Table:
-        """The data rows: all rows, or all but the header."""
-        skip = 1 if has_header else 0
-        return _Table(self.rows[skip:], self.linenos[skip:])
-
-
-def _read_table(path: Path) -> _Table:
-    if not path.exists():
-        raise LogError(path, "no such file; check the path")
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except (OSError, UnicodeDecodeError) as exc:
-        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
-        raise LogError(
-            path, f"cannot read the file ({reason}); give a readable UTF-8 CSV file"
-        ) from exc
-    lines: list[str] = []
-    linenos: list[int] = []
-    for number, line in enumerate(text.splitlines(), start=1):
-        stripped = line.strip()
-        if stripped and not stripped.startswith("#"):
-            lines.append(stripped)
-            linenos.append(number)
-    if not lines:
-        raise LogError(path, "the file is empty; give a CSV log with a header and data rows")
-    delimiter = next((d for d in ",;\t" if d in lines[0]), None)
-    if delimiter is None:
-        rows = [line.split() for line in lines]
-    else:
-        rows = [[field.strip() for field in row] for row in csv.reader(lines, delimiter=delimiter)]
-    if len(rows) != len(lines):
-        raise LogError(path, "a quoted field spans several lines; write one sample per line")
-    return _Table(rows, linenos)
-
-
 def _canonical(names: tuple[str, ...], prefix: str) -> list[str]:
     return [f"{prefix}_{name}" for name in names]
 
 
 def _resolve_columns(
-    path: Path, table: _Table, names: tuple[str, ...], columns: Mapping[str, str] | None
+    path: Path,
+    header: list[str],
+    first_line: int,
+    names: tuple[str, ...],
+    columns: Mapping[str, str] | None,
 ) -> tuple[list[int], list[str], tuple[str, ...], bool]:
     """Column indices of t, q, tau (and qd, qdd when complete), in that order.
+
+    Args:
+        header: the fields of the first line (the header, or the first row of a headerless
+            file), first_line its 1-based line number.
 
     Returns:
         indices, a label per index for messages, the derivative blocks found ("qd", "qdd"),
@@ -334,9 +323,8 @@ def _resolve_columns(
             "with a header line, indices for a file without one",
         )
     if mapping and all(is_index):
-        return _resolve_indices(path, table, mapping, required, optional)
+        return _resolve_indices(path, header, first_line, mapping, required, optional)
 
-    header = table.first
     position: dict[str, int] = {}
     for i, field in enumerate(header):
         position.setdefault(field, i)
@@ -376,7 +364,8 @@ def _resolve_columns(
 
 def _resolve_indices(
     path: Path,
-    table: _Table,
+    first: list[str],
+    first_line: int,
     mapping: dict[str, str],
     required: list[str],
     optional: dict[str, list[str]],
@@ -391,13 +380,13 @@ def _resolve_indices(
         )
     found = tuple(d for d in _DERIVATIVES if all(c in mapping for c in optional[d]))
     wanted = required + [c for d in found for c in optional[d]]
-    width = len(table.first)
+    width = len(first)
     for c in wanted:
         i = int(mapping[c])
         if i >= width:
             raise LogError(
                 path,
-                f"--columns maps {c} to column {i} but line {table.linenos[0]} has {width} "
+                f"--columns maps {c} to column {i} but line {first_line} has {width} "
                 f"columns (0-based indices 0..{width - 1})",
             )
     labels = [f"{int(mapping[c])} ({c})" for c in wanted]
@@ -412,61 +401,7 @@ def _all_numbers(fields: list[str]) -> bool:
     return True
 
 
-def _numbers(
-    path: Path, table: _Table, index: list[int], labels: list[str], has_header: bool
-) -> FloatArray:
-    """(rows, len(index)) floats of the used columns, every cell checked."""
-    width, first_line = len(table.first), table.linenos[0]
-    table = table.body(has_header)
-    if len(table.rows) < MIN_ROWS:
-        raise LogError(
-            path,
-            f"the file has {len(table.rows)} data row(s); at least {MIN_ROWS} are needed",
-        )
-    for row, line in zip(table.rows, table.linenos, strict=True):
-        if len(row) != width:
-            raise LogError(
-                path,
-                f"line {line} has {len(row)} fields, line {first_line} has {width}; "
-                "every row needs the same number of fields",
-            )
-    cells = [[row[i] for i in index] for row in table.rows]
-    try:
-        data = np.array(cells, dtype=float)
-    except ValueError:
-        data = None
-    if data is None:
-        for r, row in enumerate(cells):
-            for c, cell in enumerate(row):
-                try:
-                    float(cell)
-                except ValueError:
-                    line = table.linenos[r]
-                    what = f"'{cell}' is not a number" if cell else "the cell is empty"
-                    hint = (
-                        " (integer --columns read a file without header line)"
-                        if not has_header and r == 0
-                        else ""
-                    )
-                    raise LogError(
-                        path,
-                        f"line {line}, column {labels[c]}: {what}; every used cell must be a "
-                        f"decimal number{hint}",
-                    ) from None
-        raise LogError(path, "a used cell is not a number")  # numpy stricter than float()
-    bad = np.argwhere(~np.isfinite(data))
-    if bad.size:
-        r, c = (int(v) for v in bad[0])
-        kind = "NaN" if np.isnan(data[r, c]) else "inf"
-        raise LogError(
-            path,
-            f"column {labels[c]} has {kind} at line {table.linenos[r]}; repair or remove the "
-            "row, or cut it off with --start/--end",
-        )
-    return data
-
-
-def _check_time(path: Path, t: FloatArray, linenos: list[int]) -> None:
+def _check_time(path: Path, t: FloatArray, linenos: NDArray[np.int64]) -> None:
     steps = np.diff(t)
     bad = np.flatnonzero(steps <= 0)
     if bad.size == 0:
@@ -483,6 +418,60 @@ def _check_time(path: Path, t: FloatArray, linenos: list[int]) -> None:
         path,
         f"time goes back at line {after} ({t[k + 1]:g} s after {t[k]:g} s at line {before}); "
         "time stamps must be strictly increasing: sort the rows or cut with --start/--end",
+    )
+
+
+def _check_gaps(path: Path, t: FloatArray, linenos: NDArray[np.int64]) -> None:
+    """Refuse a jump in the stamps, before resampling could bridge it with made-up samples."""
+    steps = np.diff(t)
+    h = float(np.median(steps))
+    gaps = np.flatnonzero(steps > GAP_STEPS * h)
+    if gaps.size:
+        k = int(gaps[0])
+        raise LogError(
+            path,
+            f"the time stamps jump by {steps[k]:g} s after t = {t[k]:g} s at line "
+            f"{linenos[k]} ({steps[k] / h:.3g} times the median step {h:g} s)"
+            + (f", and {gaps.size - 1} more time(s) later" if gaps.size > 1 else "")
+            + "; a log must be one continuous recording: cut it with --start/--end",
+        )
+
+
+# kind -> (bound, revolute unit, prismatic unit, the option that scales it)
+_BOUNDS = {
+    "positions": (MAX_POSITION, "rad", "m", "--units"),
+    "torques": (MAX_TORQUE, "N m", "N", "--torque-scale"),
+}
+
+
+def _check_magnitude(
+    path: Path,
+    values: FloatArray,
+    to_si: FloatArray,
+    labels: list[str],
+    linenos: NDArray[np.int64],
+    kind: str,
+    scaled: bool = False,
+) -> None:
+    """Refuse a column whose SI value (``values * to_si``) exceeds its sanity bound anywhere.
+
+    Args:
+        kind: "positions" or "torques".
+        scaled: whether to_si holds gains from --torque-scale (said in the message).
+    """
+    bound, unit, other, option = _BOUNDS[kind]
+    peak = np.max(np.abs(values), axis=0) * to_si
+    over = np.flatnonzero(peak > bound)
+    if over.size == 0:
+        return
+    c = int(over[0])
+    r = int(np.flatnonzero(np.abs(values[:, c]) * to_si[c] > bound)[0])
+    raise LogError(
+        path,
+        f"column {labels[c]} reaches {values[r, c] * to_si[c]:g} {unit}"
+        + (" (times --torque-scale)" if scaled else "")
+        + f" at line {linenos[r]}; {kind} must stay within {bound:g} {unit} (or {other}): "
+        f"check the column's unit and {option}",
     )
 
 
@@ -503,6 +492,15 @@ def _uniform(
             raise LogError(
                 path, f"only {count} samples remain after resampling; at least {MIN_ROWS} needed"
             )
+        budget = RESAMPLE_BUDGET * t.shape[0]
+        if count > budget:
+            raise LogError(
+                path,
+                f"resampling the irregular time stamps onto a uniform grid of the median step "
+                f"{h:g} s would make {count} samples from {t.shape[0]} rows (the budget is "
+                f"{RESAMPLE_BUDGET} x the rows, {budget}); check the logger's clock, or cut "
+                "a regular stretch with --start/--end",
+            )
         grid = t[0] + h * np.arange(count)
         out = {}
         for name, values in blocks.items():
@@ -514,4 +512,4 @@ def _uniform(
     ideal = t[0] + h * np.arange(t.shape[0])
     if np.max(np.abs(t - ideal)) < SNAP_JITTER * h:
         t = ideal
-    return t, {name: values.copy() for name, values in blocks.items()}, False
+    return t, blocks, False  # the arrays are read_log's own: no copy

@@ -334,8 +334,9 @@ IDENTIFY = [
         "log-nan",
         {"log.csv": lambda t: _set_cell(t, 20, 3, "nan")},
         IDENTIFY_BASE,
-        "error: {tmp}/log.csv: column 'q_joint3' has NaN at line 21; repair or remove the row, or "
-        "cut it off with --start/--end",
+        "error: {tmp}/log.csv: line 21, column 'q_joint3': the cell is NaN; every used cell must "
+        "be a finite number: delete the row (its neighbours are interpolated over) or fix the "
+        "logger",
     ),
     (
         "log-time-backwards",

@@ -295,14 +295,14 @@ HEADERLESS_MAP = {"t": "0", "q_j1": "1", "q_j2": "2", "tau_j1": "3", "tau_j2": "
         (
             HEADER + "\n0,1,2,3,4\n0.001,1,2,nan,4\n0.002,1,inf,3,4\n",
             {},
-            "column 'tau_j1' has NaN at line 3; repair or remove the row, or cut it off with "
-            "--start/--end",
+            "line 3, column 'tau_j1': the cell is NaN; every used cell must be a finite number: "
+            "delete the row (its neighbours are interpolated over) or fix the logger",
         ),
         (
             HEADER + "\n0,1,2,3,4\n0.001,1,2,3,4\n0.002,1,-inf,3,4\n",
             {},
-            "column 'q_j2' has inf at line 4; repair or remove the row, or cut it off with "
-            "--start/--end",
+            "line 4, column 'q_j2': the cell is inf; every used cell must be a finite number: "
+            "delete the row (its neighbours are interpolated over) or fix the logger",
         ),
         (
             HEADER + "\n0,1,2,3,4\n0.001,1,2,3,4\n0.001,1,2,3,4\n",

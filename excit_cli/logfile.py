@@ -1,0 +1,301 @@
+"""A log CSV file read in bounded memory: blocks of lines parsed into preallocated float arrays.
+
+The file is read twice: once to count its lines (the capacity of the arrays, so they are
+allocated once and never grown), then block by block (about :data:`BLOCK_BYTES` of text at a
+time). Each block's used cells are parsed by numpy's C reader; a block it refuses is parsed
+again cell by cell, which names the first bad cell. So the peak memory is the floats kept plus
+one block of text, whatever the file's size.
+
+Lines are split as ``str.splitlines`` does, stripped, and skipped when blank or starting with
+``#``. The first remaining line is the header (or the first data row of a headerless file); its
+fields decide the delimiter (the first of comma, semicolon, tab that it holds; else blanks) and
+the number of fields every row must have.
+"""
+
+from __future__ import annotations
+
+import codecs
+import csv
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from excit_cli.errors import LogError
+
+FloatArray = NDArray[np.float64]
+# Text parsed at a time [bytes]: large enough that the per-block cost vanishes, small enough
+# to be negligible next to the floats of any log worth identifying.
+BLOCK_BYTES = 1 << 20
+# A longer line is not one sample of a log (and would have to be held whole to be split).
+MAX_LINE_BYTES = 1 << 20
+MIN_ROWS = 3
+_DELIMITERS = ",;\t"
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Which columns to read, decided from the first line of the file.
+
+    Attributes:
+        groups: for each output array, the 0-based file columns it holds, in order.
+        labels: a label per used column (groups flattened), for messages.
+        has_header: whether the first line is a header (else it is the first data row).
+    """
+
+    groups: tuple[tuple[int, ...], ...]
+    labels: tuple[str, ...]
+    has_header: bool
+
+
+@dataclass(frozen=True)
+class Numbers:
+    """The used cells of every data row.
+
+    Attributes:
+        arrays: one C-contiguous (rows, len(group)) array per group of the layout.
+        linenos: (rows,) the 1-based file line of each row.
+    """
+
+    arrays: tuple[FloatArray, ...]
+    linenos: NDArray[np.int64]
+
+
+@dataclass(frozen=True)
+class _Format:
+    delimiter: str | None
+    width: int
+    first_line: int
+    index: tuple[int, ...]
+    labels: tuple[str, ...]
+    has_header: bool
+
+
+def split_fields(line: str, delimiter: str | None) -> list[str]:
+    """The stripped fields of one line (a quoted field may hold the delimiter)."""
+    if delimiter is None:
+        return line.split()
+    return [field.strip() for row in csv.reader([line], delimiter=delimiter) for field in row]
+
+
+def read_numbers(path: Path, layout_of: Callable[[list[str], int], Layout]) -> Numbers:
+    """Read the used columns of a log as floats, every cell checked.
+
+    Args:
+        path: the CSV file.
+        layout_of: (fields of the first line, its 1-based line number) -> the columns to read;
+            it raises LogError when the first line does not fit.
+
+    Raises:
+        LogError: for a missing, unreadable or non-UTF-8 file, an empty one, a row with another
+            number of fields than the first line, a cell that is not a finite number, or fewer
+            than MIN_ROWS data rows.
+    """
+    if not path.exists():
+        raise LogError(path, "no such file; check the path")
+    capacity = _count_lines(path) + 1
+    blocks = _blocks(path)
+    fmt: _Format | None = None
+    out: list[FloatArray] = []
+    linenos = np.empty(capacity, dtype=np.int64)
+    rows = 0
+    for numbers, lines, quoted in blocks:
+        if fmt is None:
+            if not lines:
+                continue
+            fmt, out = _start(path, lines[0], numbers[0], layout_of, capacity)
+            if fmt.has_header:
+                numbers, lines = numbers[1:], lines[1:]
+        if not lines:
+            continue
+        block = _parse_block(path, fmt, numbers, lines, quoted)
+        end = rows + block.shape[0]
+        column = 0
+        for array in out:
+            array[rows:end] = block[:, column : column + array.shape[1]]
+            column += array.shape[1]
+        linenos[rows:end] = numbers
+        rows = end
+    if fmt is None:
+        raise LogError(path, "the file is empty; give a CSV log with a header and data rows")
+    if rows < MIN_ROWS:
+        raise LogError(path, f"the file has {rows} data row(s); at least {MIN_ROWS} are needed")
+    return Numbers(tuple(a[:rows] for a in out), linenos[:rows])
+
+
+def _start(
+    path: Path,
+    first: str,
+    number: int,
+    layout_of: Callable[[list[str], int], Layout],
+    capacity: int,
+) -> tuple[_Format, list[FloatArray]]:
+    """The format read off the first line, and the arrays to fill."""
+    delimiter = next((d for d in _DELIMITERS if d in first), None)
+    fields = split_fields(first, delimiter)
+    layout = layout_of(fields, number)
+    index = tuple(i for group in layout.groups for i in group)
+    fmt = _Format(delimiter, len(fields), number, index, layout.labels, layout.has_header)
+    return fmt, [np.empty((capacity, len(group))) for group in layout.groups]
+
+
+def _fail_read(path: Path, reason: str, exc: Exception) -> LogError:
+    error = LogError(path, f"cannot read the file ({reason}); give a readable UTF-8 CSV file")
+    error.__cause__ = exc
+    return error
+
+
+def _count_lines(path: Path) -> int:
+    try:
+        with path.open("rb") as f:
+            return sum(chunk.count(b"\n") for chunk in iter(lambda: f.read(BLOCK_BYTES), b""))
+    except OSError as exc:
+        raise _fail_read(path, exc.strerror or str(exc), exc) from exc
+
+
+def _decode(path: Path, data: bytes, offset: int) -> str:
+    """UTF-8 text of a block; an error gives its position in the file (after any BOM)."""
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        start, end = offset + exc.start, offset + exc.end
+        where = (
+            f"byte 0x{data[exc.start]:02x} in position {start}"
+            if end - start == 1
+            else f"bytes in position {start}-{end - 1}"
+        )
+        reason = f"'utf-8' codec can't decode {where}: {exc.reason}"
+        raise _fail_read(path, reason, exc) from exc
+
+
+def _blocks(path: Path) -> Iterator[tuple[list[int], list[str], bool]]:
+    """(line numbers, stripped content lines, whether a quote occurs) of each block of text."""
+    try:
+        with path.open("rb") as f:
+            yield from _split_blocks(path, f)
+    except OSError as exc:
+        raise _fail_read(path, exc.strerror or str(exc), exc) from exc
+
+
+def _split_blocks(path: Path, f: object) -> Iterator[tuple[list[int], list[str], bool]]:
+    read = f.read  # type: ignore[attr-defined]
+    carry, offset, lineno, first = b"", 0, 0, True
+    while True:
+        chunk = read(BLOCK_BYTES)
+        buffer = carry + chunk
+        if first and buffer.startswith(codecs.BOM_UTF8):
+            buffer = buffer[len(codecs.BOM_UTF8) :]
+        first = False
+        if not chunk and not buffer:
+            return
+        # A line ends at \n, or at a lone \r (a \r last in the buffer may precede a \n).
+        end = max(buffer.rfind(b"\n"), buffer.rfind(b"\r", 0, len(buffer) - 1))
+        cut = end + 1 if chunk else len(buffer)
+        if cut == 0:
+            if len(buffer) > MAX_LINE_BYTES:
+                raise LogError(
+                    path,
+                    f"line {lineno + 1} is longer than {MAX_LINE_BYTES} bytes; a log holds one "
+                    "sample per line: is this a CSV log?",
+                )
+            carry = buffer
+            continue
+        data, carry = buffer[:cut], buffer[cut:]
+        text = _decode(path, data, offset)
+        offset += len(data)
+        numbers: list[int] = []
+        lines: list[str] = []
+        for line in text.splitlines():
+            lineno += 1
+            stripped = line.strip()
+            if stripped and stripped[0] != "#":
+                numbers.append(lineno)
+                lines.append(stripped)
+        yield numbers, lines, '"' in text
+        if not chunk:
+            return
+
+
+def _parse_block(
+    path: Path, fmt: _Format, numbers: list[int], lines: list[str], quoted: bool
+) -> FloatArray:
+    """(len(lines), len(fmt.index)) finite floats."""
+    if fmt.delimiter is not None and not quoted:
+        widths = [line.count(fmt.delimiter) + 1 for line in lines]
+        if min(widths) != fmt.width or max(widths) != fmt.width:
+            k = next(k for k, w in enumerate(widths) if w != fmt.width)
+            _wrong_width(path, fmt, numbers[k], widths[k])
+        try:
+            data = np.loadtxt(
+                lines,
+                delimiter=fmt.delimiter,
+                usecols=fmt.index,
+                dtype=np.float64,
+                comments=None,
+                quotechar=None,
+                ndmin=2,
+            )
+        except ValueError:
+            data = _parse_cells(path, fmt, numbers, [line.split(fmt.delimiter) for line in lines])
+    else:
+        data = _parse_cells(path, fmt, numbers, _split(path, fmt, lines))
+    finite = np.isfinite(data)
+    if not finite.all():
+        r, c = (int(v) for v in np.argwhere(~finite)[0])
+        kind = "NaN" if np.isnan(data[r, c]) else "inf"
+        raise LogError(
+            path,
+            f"line {numbers[r]}, column {fmt.labels[c]}: the cell is {kind}; every used cell "
+            "must be a finite number: delete the row (its neighbours are interpolated over) "
+            "or fix the logger",
+        )
+    return data
+
+
+def _split(path: Path, fmt: _Format, lines: list[str]) -> list[list[str]]:
+    if fmt.delimiter is None:
+        return [line.split() for line in lines]
+    # The empty sentinel line comes back as an empty row unless a quote left open swallowed it.
+    rows = list(csv.reader([*lines, ""], delimiter=fmt.delimiter))
+    if len(rows) != len(lines) + 1 or rows[-1]:
+        raise LogError(path, "a quoted field spans several lines; write one sample per line")
+    return [[field.strip() for field in row] for row in rows[:-1]]
+
+
+def _wrong_width(path: Path, fmt: _Format, line: int, width: int) -> None:
+    raise LogError(
+        path,
+        f"line {line} has {width} fields, line {fmt.first_line} has {fmt.width}; "
+        "every row needs the same number of fields",
+    )
+
+
+def _parse_cells(path: Path, fmt: _Format, numbers: list[int], rows: list[list[str]]) -> FloatArray:
+    """The used cells of split rows, with the first bad one named."""
+    for row, line in zip(rows, numbers, strict=True):
+        if len(row) != fmt.width:
+            _wrong_width(path, fmt, line, len(row))
+    cells = [[row[i].strip() for i in fmt.index] for row in rows]
+    try:
+        return np.array(cells, dtype=np.float64).reshape(len(rows), len(fmt.index))
+    except ValueError:
+        pass
+    for r, row in enumerate(cells):
+        for c, cell in enumerate(row):
+            try:
+                float(cell)
+            except ValueError:
+                what = f"'{cell}' is not a number" if cell else "the cell is empty"
+                hint = (
+                    " (integer --columns read a file without header line)"
+                    if not fmt.has_header and numbers[r] == fmt.first_line
+                    else ""
+                )
+                raise LogError(
+                    path,
+                    f"line {numbers[r]}, column {fmt.labels[c]}: {what}; every used cell must be "
+                    f"a decimal number{hint}",
+                ) from None
+    raise LogError(path, "a used cell is not a number")  # numpy stricter than float()
