@@ -13,8 +13,13 @@ as many rows as there are unknowns.
 
 from __future__ import annotations
 
+import os
+import sys
+import tempfile
 import time
 import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
@@ -145,6 +150,28 @@ def base_admits_consistent_parameters(
 _SHOWN_REASON = 160
 
 
+@contextmanager
+def _stderr_kept_on_success() -> Iterator[None]:
+    """Hold back what the solve writes to file descriptor 2 until it succeeds.
+
+    A Rust panic prints its message and a backtrace straight to the process's stderr, past
+    Python's sys.stderr; our one-line message replaces that text when the solve fails.
+    """
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as sink:
+        os.dup2(sink.fileno(), 2)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+        sink.seek(0)
+        held = sink.read()
+    if held:  # reached only on success: nothing is hidden then
+        sys.stderr.write(held.decode("utf-8", "replace"))
+
+
 def _solve(problem: Any) -> None:
     """Solve with Clarabel; any failure of the backend is re-raised as one ExcitError line.
 
@@ -155,8 +182,8 @@ def _solve(problem: Any) -> None:
     import cvxpy as cp
 
     try:
-        with warnings.catch_warnings():  # an inaccurate solve is reported by its status
-            warnings.simplefilter("ignore")
+        with warnings.catch_warnings(), _stderr_kept_on_success():
+            warnings.simplefilter("ignore")  # an inaccurate solve is reported by its status
             problem.solve(solver=cp.CLARABEL)
     except (KeyboardInterrupt, SystemExit, GeneratorExit, MemoryError):
         raise

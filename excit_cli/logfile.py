@@ -19,6 +19,7 @@ import csv
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,7 +29,7 @@ from excit_cli.errors import LogError
 FloatArray = NDArray[np.float64]
 # Text parsed at a time [bytes]: large enough that the per-block cost vanishes, small enough
 # to be negligible next to the floats of any log worth identifying.
-BLOCK_BYTES = 1 << 20
+BLOCK_BYTES = 1 << 18
 # A longer line is not one sample of a log (and would have to be held whole to be split).
 MAX_LINE_BYTES = 1 << 20
 MIN_ROWS = 3
@@ -73,11 +74,16 @@ class _Format:
     has_header: bool
 
 
-def split_fields(line: str, delimiter: str | None) -> list[str]:
-    """The stripped fields of one line (a quoted field may hold the delimiter)."""
-    if delimiter is None:
-        return line.split()
-    return [field.strip() for row in csv.reader([line], delimiter=delimiter) for field in row]
+def _csv_rows(path: Path, lines: list[str], numbers: list[int], delimiter: str) -> list[list[str]]:
+    """csv.reader's rows of the lines; its own errors (a field over its size limit) as ours."""
+    reader = csv.reader(lines, delimiter=delimiter)
+    try:
+        return list(reader)
+    except csv.Error as exc:
+        line = numbers[min(max(reader.line_num - 1, 0), len(numbers) - 1)]
+        raise LogError(
+            path, f"line {line} cannot be split into fields ({exc}); write one sample per line"
+        ) from exc
 
 
 def read_numbers(path: Path, layout_of: Callable[[list[str], int], Layout]) -> Numbers:
@@ -112,6 +118,9 @@ def read_numbers(path: Path, layout_of: Callable[[list[str], int], Layout]) -> N
             continue
         block = _parse_block(path, fmt, numbers, lines, quoted)
         end = rows + block.shape[0]
+        if end > linenos.shape[0]:
+            out = [_grown(a, end) for a in out]
+            linenos = _grown(linenos, end)
         column = 0
         for array in out:
             array[rows:end] = block[:, column : column + array.shape[1]]
@@ -134,11 +143,21 @@ def _start(
 ) -> tuple[_Format, list[FloatArray]]:
     """The format read off the first line, and the arrays to fill."""
     delimiter = next((d for d in _DELIMITERS if d in first), None)
-    fields = split_fields(first, delimiter)
+    if delimiter is None:
+        fields = first.split()
+    else:
+        fields = [f.strip() for row in _csv_rows(path, [first], [number], delimiter) for f in row]
     layout = layout_of(fields, number)
     index = tuple(i for group in layout.groups for i in group)
     fmt = _Format(delimiter, len(fields), number, index, layout.labels, layout.has_header)
     return fmt, [np.empty((capacity, len(group))) for group in layout.groups]
+
+
+def _grown(array: NDArray[np.generic], rows: int) -> NDArray[Any]:
+    """The array with room for at least ``rows`` rows (and half as many again)."""
+    bigger = np.empty((rows + rows // 2, *array.shape[1:]), dtype=array.dtype)
+    bigger[: array.shape[0]] = array
+    return bigger
 
 
 def _fail_read(path: Path, reason: str, exc: Exception) -> LogError:
@@ -148,9 +167,12 @@ def _fail_read(path: Path, reason: str, exc: Exception) -> LogError:
 
 
 def _count_lines(path: Path) -> int:
+    """Line ends in the file, \r\n counted twice: an upper bound on the rows, for \n, \r\n
+    and \r files (rarer separators of str.splitlines make the arrays grow instead)."""
     try:
         with path.open("rb") as f:
-            return sum(chunk.count(b"\n") for chunk in iter(lambda: f.read(BLOCK_BYTES), b""))
+            blocks = iter(lambda: f.read(BLOCK_BYTES), b"")
+            return sum(chunk.count(b"\n") + chunk.count(b"\r") for chunk in blocks)
     except OSError as exc:
         raise _fail_read(path, exc.strerror or str(exc), exc) from exc
 
@@ -194,10 +216,10 @@ def _split_blocks(path: Path, f: object) -> Iterator[tuple[list[int], list[str],
         end = max(buffer.rfind(b"\n"), buffer.rfind(b"\r", 0, len(buffer) - 1))
         cut = end + 1 if chunk else len(buffer)
         if cut == 0:
-            if len(buffer) > MAX_LINE_BYTES:
+            if len(buffer) >= MAX_LINE_BYTES:
                 raise LogError(
                     path,
-                    f"line {lineno + 1} is longer than {MAX_LINE_BYTES} bytes; a log holds one "
+                    f"line {lineno + 1} is {MAX_LINE_BYTES} bytes long or longer; a log holds one "
                     "sample per line: is this a CSV log?",
                 )
             carry = buffer
@@ -240,7 +262,7 @@ def _parse_block(
         except ValueError:
             data = _parse_cells(path, fmt, numbers, [line.split(fmt.delimiter) for line in lines])
     else:
-        data = _parse_cells(path, fmt, numbers, _split(path, fmt, lines))
+        data = _parse_cells(path, fmt, numbers, _split(path, fmt, numbers, lines))
     finite = np.isfinite(data)
     if not finite.all():
         r, c = (int(v) for v in np.argwhere(~finite)[0])
@@ -254,11 +276,11 @@ def _parse_block(
     return data
 
 
-def _split(path: Path, fmt: _Format, lines: list[str]) -> list[list[str]]:
+def _split(path: Path, fmt: _Format, numbers: list[int], lines: list[str]) -> list[list[str]]:
     if fmt.delimiter is None:
         return [line.split() for line in lines]
     # The empty sentinel line comes back as an empty row unless a quote left open swallowed it.
-    rows = list(csv.reader([*lines, ""], delimiter=fmt.delimiter))
+    rows = _csv_rows(path, [*lines, ""], [*numbers, numbers[-1]], fmt.delimiter)
     if len(rows) != len(lines) + 1 or rows[-1]:
         raise LogError(path, "a quoted field spans several lines; write one sample per line")
     return [[field.strip() for field in row] for row in rows[:-1]]
