@@ -13,16 +13,17 @@ ignored. ``qd_<joint>`` and ``qdd_<joint>`` are used only when present for every
 semicolons, tabs or blanks, detected from the first line); blank lines and lines starting with
 ``#`` are skipped. Error messages give 1-based line numbers of the file.
 
-Order of operations: parse and check every used cell, check that time increases, cut the
-``start``/``end`` window, put the samples on a uniform grid (resampling when the stamps
-jitter), then convert units and apply the drive gains. Everything after this module is SI.
+Order of operations: parse and check every used cell (in blocks, see
+:mod:`excit_cli.logfile`), check that time increases, cut the ``start``/``end`` window, refuse
+gaps in the stamps and magnitudes beyond the sanity bounds, put the samples on a uniform grid
+(resampling when the stamps jitter, within a budget of samples), then convert units and apply
+the drive gains. Everything after this module is SI. The column mapping is
+:mod:`excit_cli.logcolumns`.
 """
 
 from __future__ import annotations
 
-import difflib
 import math
-import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,8 +32,12 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.interpolate import CubicSpline
 
-from excit_cli.errors import LogError, SettingsError, ShapeError
+from excit_cli.errors import LogError, ShapeError
+from excit_cli.logcolumns import DERIVATIVES as _DERIVATIVES
+from excit_cli.logcolumns import parse_columns, resolve_columns
 from excit_cli.logfile import MIN_ROWS, Layout, read_numbers
+
+__all__ = ["JointLog", "parse_columns", "read_log"]
 
 FloatArray = NDArray[np.float64]
 
@@ -54,10 +59,6 @@ RESAMPLE_BUDGET = 2
 MAX_TORQUE = 1e6  # [N m or N]
 MAX_POSITION = 1e6  # [rad or m]
 UNITS = ("rad", "deg")
-_DERIVATIVES = ("qd", "qdd")
-_INDEX = re.compile(r"\d+")
-# Headers longer than this are abbreviated in error messages to keep them on one line.
-_SHOWN_HEADER = 12
 
 
 @dataclass(frozen=True)
@@ -112,31 +113,6 @@ class JointLog:
         return len(self.joint_names)
 
 
-def parse_columns(text: str) -> dict[str, str]:
-    """Parse the command-line column mapping "t=time,q_joint1=pos1,tau_joint1=cur1".
-
-    Returns:
-        canonical name -> file column (a header name, or a 0-based index as a string).
-
-    Raises:
-        SettingsError: for an empty text, an item that is not NAME=COLUMN, or a name given twice.
-    """
-    example = "write NAME=COLUMN pairs separated by commas, e.g. t=time,q_joint1=pos1"
-    if not text.strip():
-        raise SettingsError(f"--columns: the mapping is empty; {example}")
-    mapping: dict[str, str] = {}
-    for item in text.split(","):
-        key, sep, value = (part.strip() for part in item.partition("="))
-        if not item.strip():
-            raise SettingsError(f"--columns: empty item in '{text}' (doubled or trailing comma)")
-        if not sep or not key or not value or "=" in value:
-            raise SettingsError(f"--columns: '{item.strip()}' is not NAME=COLUMN; {example}")
-        if key in mapping:
-            raise SettingsError(f"--columns: '{key}' is mapped twice")
-        mapping[key] = value
-    return mapping
-
-
 def read_log(
     path: str | Path,
     joint_names: Sequence[str],
@@ -173,7 +149,7 @@ def read_log(
     labels: list[str] = []
 
     def layout_of(header: list[str], first_line: int) -> Layout:
-        index, shown, optional, has_header = _resolve_columns(
+        index, shown, optional, has_header = resolve_columns(
             path, header, first_line, names, columns
         )
         found.append(optional)
@@ -279,126 +255,6 @@ def _check_settings(
         if value is not None and not math.isfinite(value):
             raise LogError(path, f"--{name} must be a finite time in seconds, got {value}")
     return revolute, scale
-
-
-def _canonical(names: tuple[str, ...], prefix: str) -> list[str]:
-    return [f"{prefix}_{name}" for name in names]
-
-
-def _resolve_columns(
-    path: Path,
-    header: list[str],
-    first_line: int,
-    names: tuple[str, ...],
-    columns: Mapping[str, str] | None,
-) -> tuple[list[int], list[str], tuple[str, ...], bool]:
-    """Column indices of t, q, tau (and qd, qdd when complete), in that order.
-
-    Args:
-        header: the fields of the first line (the header, or the first row of a headerless
-            file), first_line its 1-based line number.
-
-    Returns:
-        indices, a label per index for messages, the derivative blocks found ("qd", "qdd"),
-        and whether the first row is a header.
-    """
-    mapping = dict(columns or {})
-    required = ["t", *_canonical(names, "q"), *_canonical(names, "tau")]
-    optional = {d: _canonical(names, d) for d in _DERIVATIVES}
-    valid = set(required).union(*optional.values())
-    for key in mapping:
-        if key not in valid:
-            close = difflib.get_close_matches(key, sorted(valid), n=1)
-            hint = f" (did you mean '{close[0]}'?)" if close else ""
-            raise LogError(
-                path,
-                f"--columns maps unknown name '{key}'{hint}; valid names are t, q_<joint>, "
-                f"tau_<joint>, qd_<joint>, qdd_<joint> for joints {', '.join(names)}",
-            )
-    is_index = [bool(_INDEX.fullmatch(v.strip())) for v in mapping.values()]
-    if any(is_index) and not all(is_index):
-        raise LogError(
-            path,
-            "--columns mixes header names and 0-based column indices; use names for a file "
-            "with a header line, indices for a file without one",
-        )
-    if mapping and all(is_index):
-        return _resolve_indices(path, header, first_line, mapping, required, optional)
-
-    position: dict[str, int] = {}
-    for i, field in enumerate(header):
-        position.setdefault(field, i)
-
-    def file_name(canonical: str) -> str:
-        return mapping.get(canonical, canonical).strip()
-
-    missing = [c for c in required if file_name(c) not in position]
-    if missing:
-        shown = [c if file_name(c) == c else f"'{file_name(c)}' (for {c})" for c in missing]
-        listed = ", ".join(header[:_SHOWN_HEADER]) + (
-            ", ..." if len(header) > _SHOWN_HEADER else ""
-        )
-        if _all_numbers(header):
-            hint = (
-                "the file seems to have no header line: map 0-based column indices with "
-                "--columns t=0,q_<joint>=1,..."
-            )
-        else:
-            hint = "name them so, or map other names with --columns (e.g. t=time,q_joint1=pos1)"
-        raise LogError(
-            path, f"missing column(s) {', '.join(shown)}; the header has {listed}; {hint}"
-        )
-    found = tuple(d for d in _DERIVATIVES if all(file_name(c) in position for c in optional[d]))
-    wanted = required + [c for d in found for c in optional[d]]
-    for c in wanted:
-        count = header.count(file_name(c))
-        if count > 1:
-            raise LogError(
-                path,
-                f"column '{file_name(c)}' appears {count} times in the header; rename the "
-                "duplicates or map another column with --columns",
-            )
-    labels = [f"'{file_name(c)}'" for c in wanted]
-    return [position[file_name(c)] for c in wanted], labels, found, True
-
-
-def _resolve_indices(
-    path: Path,
-    first: list[str],
-    first_line: int,
-    mapping: dict[str, str],
-    required: list[str],
-    optional: dict[str, list[str]],
-) -> tuple[list[int], list[str], tuple[str, ...], bool]:
-    """Column indices of a headerless file, from a mapping of canonical names to indices."""
-    missing = [c for c in required if c not in mapping]
-    if missing:
-        raise LogError(
-            path,
-            "a mapping to 0-based column indices (a file without header) must give every "
-            f"required column; missing: {', '.join(missing)}",
-        )
-    found = tuple(d for d in _DERIVATIVES if all(c in mapping for c in optional[d]))
-    wanted = required + [c for d in found for c in optional[d]]
-    width = len(first)
-    for c in wanted:
-        i = int(mapping[c])
-        if i >= width:
-            raise LogError(
-                path,
-                f"--columns maps {c} to column {i} but line {first_line} has {width} "
-                f"columns (0-based indices 0..{width - 1})",
-            )
-    labels = [f"{int(mapping[c])} ({c})" for c in wanted]
-    return [int(mapping[c]) for c in wanted], labels, found, False
-
-
-def _all_numbers(fields: list[str]) -> bool:
-    try:
-        [float(f) for f in fields]
-    except ValueError:
-        return False
-    return True
 
 
 def _check_time(path: Path, t: FloatArray, linenos: NDArray[np.int64]) -> None:
