@@ -101,7 +101,8 @@ def read_numbers(path: Path, layout_of: Callable[[list[str], int], Layout]) -> N
     """
     if not path.exists():
         raise LogError(path, "no such file; check the path")
-    capacity = _count_lines(path) + 1
+    # A pipe cannot be read twice: its arrays grow instead.
+    capacity = _count_lines(path) + 1 if path.is_file() else 4096
     blocks = _blocks(path)
     fmt: _Format | None = None
     out: list[FloatArray] = []

@@ -3,8 +3,10 @@ magnitudes and solver failures refused in one line."""
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
+import threading
 import tracemalloc
 from pathlib import Path
 
@@ -249,3 +251,22 @@ def test_the_panic_text_of_the_solver_never_reaches_stderr():
         "error: the LMI solver (Clarabel) failed (PanicException: Eigval error: Eigen(1)); "
         "check the log's magnitudes or try --estimator ols"
     ]
+
+
+def test_a_log_from_a_pipe_is_read_in_one_pass_with_growing_arrays(tmp_path, long_rows):
+    """A FIFO cannot be read twice (no line count first): the arrays grow as rows come."""
+    fifo = tmp_path / "log.fifo"
+    os.mkfifo(fifo)
+    text = _text(long_rows).encode()
+
+    def feed() -> None:
+        with fifo.open("wb") as f:
+            f.write(text)
+
+    writer = threading.Thread(target=feed)
+    writer.start()
+    try:
+        log = read_log(fifo, JOINTS)
+    finally:
+        writer.join(timeout=10)
+    np.testing.assert_array_equal(log.tau, long_rows[:, 3:5])
