@@ -1,10 +1,11 @@
 """A log CSV file read in bounded memory: blocks of lines parsed into preallocated float arrays.
 
-The file is read twice: once to count its lines (the capacity of the arrays, so they are
-allocated once and never grown), then block by block (about :data:`BLOCK_BYTES` of text at a
-time). Each block's used cells are parsed by numpy's C reader; a block it refuses is parsed
-again cell by cell, which names the first bad cell. So the peak memory is the floats kept plus
-one block of text, whatever the file's size.
+A regular file is read twice: once to count its line ends (the capacity of the arrays, so
+they are allocated once and never grown), then block by block (about :data:`BLOCK_BYTES` of
+text at a time); a pipe is read once, its arrays growing by half as rows come. Each block's
+used cells are parsed by numpy's C reader; a block it refuses is parsed again cell by cell,
+which names the first bad cell. So the peak memory is the floats kept plus one block of text,
+whatever the file's size.
 
 Lines are split as ``str.splitlines`` does, stripped, and skipped when blank or starting with
 ``#``. The first remaining line is the header (or the first data row of a headerless file); its
@@ -19,7 +20,7 @@ import csv
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO, NoReturn
 
 import numpy as np
 from numpy.typing import NDArray
@@ -168,12 +169,12 @@ def _fail_read(path: Path, reason: str, exc: Exception) -> LogError:
 
 
 def _count_lines(path: Path) -> int:
-    """Line ends in the file, \r\n counted twice: an upper bound on the rows, for \n, \r\n
-    and \r files (rarer separators of str.splitlines make the arrays grow instead)."""
+    """Line ends (LF, CRLF or CR) in the file: an upper bound on its rows (a CRLF split by a
+    block edge counts twice; rarer separators of str.splitlines make the arrays grow)."""
     try:
         with path.open("rb") as f:
             blocks = iter(lambda: f.read(BLOCK_BYTES), b"")
-            return sum(chunk.count(b"\n") + chunk.count(b"\r") for chunk in blocks)
+            return sum(c.count(b"\n") + c.count(b"\r") - c.count(b"\r\n") for c in blocks)
     except OSError as exc:
         raise _fail_read(path, exc.strerror or str(exc), exc) from exc
 
@@ -202,8 +203,8 @@ def _blocks(path: Path) -> Iterator[tuple[list[int], list[str], bool]]:
         raise _fail_read(path, exc.strerror or str(exc), exc) from exc
 
 
-def _split_blocks(path: Path, f: object) -> Iterator[tuple[list[int], list[str], bool]]:
-    read = f.read  # type: ignore[attr-defined]
+def _split_blocks(path: Path, f: BinaryIO) -> Iterator[tuple[list[int], list[str], bool]]:
+    read = f.read
     carry, offset, lineno, first = b"", 0, 0, True
     while True:
         chunk = read(BLOCK_BYTES)
@@ -287,7 +288,7 @@ def _split(path: Path, fmt: _Format, numbers: list[int], lines: list[str]) -> li
     return [[field.strip() for field in row] for row in rows[:-1]]
 
 
-def _wrong_width(path: Path, fmt: _Format, line: int, width: int) -> None:
+def _wrong_width(path: Path, fmt: _Format, line: int, width: int) -> NoReturn:
     raise LogError(
         path,
         f"line {line} has {width} fields, line {fmt.first_line} has {fmt.width}; "
