@@ -13,8 +13,13 @@ as many rows as there are unknowns.
 
 from __future__ import annotations
 
+import os
+import sys
+import tempfile
 import time
 import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
@@ -108,12 +113,7 @@ def consistent_least_squares(
         constraints.append(x[nonnegative] >= 0)
     problem = cp.Problem(cp.Minimize(objective), constraints)
     start = time.perf_counter()
-    try:
-        with warnings.catch_warnings():  # an inaccurate solve is reported by its status
-            warnings.simplefilter("ignore")
-            problem.solve(solver=cp.CLARABEL)
-    except cp.error.SolverError as exc:
-        raise ExcitError(f"the LMI solver (Clarabel) failed: {exc}") from exc
+    _solve(problem)
     elapsed = time.perf_counter() - start
     if x.value is None or problem.status not in ("optimal", "optimal_inaccurate"):
         raise ExcitError(
@@ -142,7 +142,55 @@ def base_admits_consistent_parameters(
     # A small tolerance on the equality: the base values themselves carry round-off.
     constraints.append(cp.abs((regroup @ x - base) / scale) <= 1e-6)
     problem = cp.Problem(cp.Minimize(0), constraints)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        problem.solve(solver=cp.CLARABEL)
+    _solve(problem)
     return problem.status in ("optimal", "optimal_inaccurate")
+
+
+# Longest part of a backend's own message quoted in ours (a Rust panic can run to many lines).
+_SHOWN_REASON = 160
+
+
+@contextmanager
+def _stderr_kept_on_success() -> Iterator[None]:
+    """Hold back what the solve writes to file descriptor 2 until it succeeds.
+
+    A Rust panic prints its message and a backtrace straight to the process's stderr, past
+    Python's sys.stderr; our one-line message replaces that text when the solve fails.
+    """
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as sink:
+        os.dup2(sink.fileno(), 2)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+        sink.seek(0)
+        held = sink.read()
+    if held:  # reached only on success: nothing is hidden then
+        sys.stderr.write(held.decode("utf-8", "replace"))
+
+
+def _solve(problem: Any) -> None:
+    """Solve with Clarabel; any failure of the backend is re-raised as one ExcitError line.
+
+    Besides cvxpy's SolverError, the Rust solver can panic on extreme numbers; pyo3 raises
+    that as a PanicException, which derives from BaseException, so everything but the
+    interpreter's own exits and MemoryError is caught.
+    """
+    import cvxpy as cp
+
+    try:
+        with warnings.catch_warnings(), _stderr_kept_on_success():
+            warnings.simplefilter("ignore")  # an inaccurate solve is reported by its status
+            problem.solve(solver=cp.CLARABEL)
+    except (KeyboardInterrupt, SystemExit, GeneratorExit, MemoryError):
+        raise
+    except BaseException as exc:  # a Rust panic: see the docstring
+        lines = str(exc).strip().splitlines() or [type(exc).__name__]
+        reason = lines[0][:_SHOWN_REASON]
+        raise ExcitError(
+            f"the LMI solver (Clarabel) failed ({type(exc).__name__}: {reason}); check the "
+            "log's magnitudes or try --estimator ols"
+        ) from exc
