@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli.errors import ShapeError
+from excit_cli.roots import unit_circle_stationary_times
 
 FloatArray = NDArray[np.float64]
 
@@ -30,6 +31,15 @@ _GRID_PER_HARMONIC = 16
 # Newton steps polishing each root of f' (the companion roots are already accurate to about
 # 1e-12 of the period for simple roots; an error d in time moves the value by f'' d^2 / 2).
 NEWTON_STEPS = 2
+# The half-angle polynomial of degree 2L in x = tan(phi / 2) is in the monomial basis on the
+# real line, which loses about L/3 digits: measured worst relative error of the maximum 3e-15
+# up to L = 32, 1e-13 at L = 40, 2e-11 to 7e-8 at L = 50, 1e-2 at L = 64 (docs/design.md). It
+# is kept where it is exact with a margin (it is the default run's path, three times cheaper
+# than the complex eigenvalues); above, the roots come from the unit circle in z.
+HALF_ANGLE_MAX_HARMONICS = 16
+# Newton steps above HALF_ANGLE_MAX_HARMONICS: the unit-circle roots are already accurate; the
+# grid's extreme points start up to half a grid spacing away and converge quadratically.
+POLISH_STEPS = 6
 
 
 class SampleBasis(NamedTuple):
@@ -162,7 +172,10 @@ class TrigPoly(NamedTuple):
         Candidates are the roots of f', polished by Newton steps on f' = 0 (clamped to a grid
         spacing), and a grid of 16 points per harmonic as a second opinion. Every candidate is
         a real time, so the result never exceeds the true extremum, and the true one is reached
-        to round-off from its root.
+        to round-off from its root. Up to :data:`HALF_ANGLE_MAX_HARMONICS` the roots come from
+        the half-angle polynomial (:meth:`stationary_times`); above, from the unit circle in
+        z = exp(i w t) (:func:`~excit_cli.roots.unit_circle_stationary_times`), with the
+        grid's largest and smallest points also polished (docs/design.md, measured accuracy).
 
         Returns:
             (max, min), each (m,).
@@ -173,10 +186,16 @@ class TrigPoly(NamedTuple):
         on_grid = _rows(self.cos, grid_cos) + _rows(self.sin, grid_sin)
         d1 = self.derivative()
         d2 = d1.derivative()
-        start = self.stationary_times(d1)
+        if self.harmonics <= HALF_ANGLE_MAX_HARMONICS:
+            start, steps = self.stationary_times(d1), NEWTON_STEPS
+        else:
+            grid = h * np.arange(n_grid)
+            best = grid[np.stack([on_grid.argmax(axis=1), on_grid.argmin(axis=1)], axis=1)]
+            roots = unit_circle_stationary_times(d1.cos, d1.sin, self.omega)
+            start, steps = np.concatenate([roots, best], axis=1), POLISH_STEPS
         wi = self.omega * np.arange(1, self.harmonics + 1)
         t = start
-        for _ in range(NEWTON_STEPS):
+        for _ in range(steps):
             phase = t[:, :, None] * wi
             c, s = np.cos(phase), np.sin(phase)  # shared by f' and f''
             slope = _combine(c, s, d1)
