@@ -21,7 +21,13 @@ from excit_cli.blas import one_blas_thread
 from excit_cli.constraints import Margins, MovingBounds, apply_algorithm1, margins
 from excit_cli.criteria import condition_number, get_criterion, gram_condition
 from excit_cli.errors import SettingsError, UnknownChoiceError
-from excit_cli.fourier import FourierCoefficients, SampleBasis, whole_count
+from excit_cli.fourier import (
+    FourierCoefficients,
+    SampleBasis,
+    check_harmonics_cap,
+    check_period,
+    whole_count,
+)
 from excit_cli.limits import JointLimits
 from excit_cli.parallel import Pool, available_cores
 from excit_cli.payload import PAYLOAD_NAMES, PayloadPlan, payload_frame
@@ -93,7 +99,16 @@ class ExcitationSettings:
                 "the number of harmonics must be at least 2 (the offsets cancel a first "
                 f"harmonic alone), got {self.harmonics}"
             )
-        whole_count(self.period, self.sample_period)
+        check_harmonics_cap(self.harmonics)
+        check_period(self.period)
+        n_samples = whole_count(self.period, self.sample_period)
+        if n_samples <= 2 * self.harmonics:
+            # Harmonic L needs more than 2L samples per period, or H_b sees it aliased.
+            raise SettingsError(
+                f"the {n_samples} samples per period (T_f / sample period) must exceed twice the "
+                f"{self.harmonics} harmonics ({2 * self.harmonics}), or H_b aliases them; "
+                "shorten --sample-period"
+            )
         get_criterion(self.criterion)
         if self.model not in MODELS:
             raise UnknownChoiceError("model", self.model, MODELS)

@@ -20,7 +20,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from excit_cli.errors import ShapeError
+from excit_cli.errors import SettingsError, ShapeError
 from excit_cli.roots import unit_circle_stationary_times
 
 FloatArray = NDArray[np.float64]
@@ -40,6 +40,46 @@ HALF_ANGLE_MAX_HARMONICS = 16
 # Newton steps above HALF_ANGLE_MAX_HARMONICS: the unit-circle roots are already accurate; the
 # grid's extreme points start up to half a grid spacing away and converge quadratically.
 POLISH_STEPS = 6
+
+
+# The largest number of harmonics L accepted anywhere (optimize, identify, coefficients.yaml).
+# Physics: the top harmonic is L / T_f Hz; at the default T_f = 6 s, L = 100 is 16.7 Hz, past
+# the ~10 Hz bandwidth of typical joint position/velocity control, so more harmonics would not
+# be tracked. Numerics: the extrema were measured exact (relative error < 1e-14) up to L = 200
+# (docs/design.md), twice this bound; their cost grows as L^3 (complex eigenvalues of 2L x 2L).
+MAX_HARMONICS = 100
+# The accepted trajectory periods T_f [s]. Below 0.01 s the fundamental alone is 100 Hz, ten
+# times a joint-control bandwidth (and w^2 scales accelerations out of range as T_f -> 0); above
+# an hour a single period is no longer one excitation run (sizes grow with T_f / dt).
+MIN_PERIOD = 0.01
+MAX_PERIOD = 3600.0
+
+
+def check_period(period: float) -> None:
+    """Refuse a trajectory period outside [MIN_PERIOD, MAX_PERIOD]: the one rule for T_f.
+
+    Raises:
+        SettingsError: the period is not a number of seconds in that range.
+    """
+    if not (np.isfinite(period) and period > 0):
+        raise SettingsError(f"the period must be a positive number of seconds, got {period}")
+    if not MIN_PERIOD <= period <= MAX_PERIOD:
+        raise SettingsError(
+            f"the period must be between {MIN_PERIOD:g} s and {MAX_PERIOD:g} s, got {period:g} s"
+        )
+
+
+def check_harmonics_cap(harmonics: int) -> None:
+    """Refuse more than MAX_HARMONICS harmonics (README, --harmonics: why this bound).
+
+    Raises:
+        SettingsError: harmonics > MAX_HARMONICS.
+    """
+    if harmonics > MAX_HARMONICS:
+        raise SettingsError(
+            f"the number of harmonics must be at most {MAX_HARMONICS}, got {harmonics} (the top "
+            "harmonic L / T_f would pass typical joint-control bandwidths)"
+        )
 
 
 class SampleBasis(NamedTuple):
@@ -345,8 +385,6 @@ def whole_count(period: float, step: float, what: str = "sample period") -> int:
     Raises:
         SettingsError: if the ratio is not a whole number or the inputs are not positive.
     """
-    from excit_cli.errors import SettingsError
-
     if not (np.isfinite(period) and period > 0):
         raise SettingsError(f"the period must be a positive number of seconds, got {period}")
     if not (np.isfinite(step) and step > 0):

@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 from excit_cli import __version__
 from excit_cli.drives import DriveValues, load_drives
 from excit_cli.errors import ConfigError, LogError, SettingsError, UnknownChoiceError
+from excit_cli.fourier import check_harmonics_cap, check_period
 from excit_cli.identify import (
     ESTIMATORS,
     STILL,
@@ -124,6 +125,9 @@ def run_identify(request: IdentifyRequest) -> IdentifyOutcome:
         raise SettingsError("give exactly one of --coefficients, --period or --non-periodic")
     if request.model == "body" and request.unloaded_logs:
         raise SettingsError("--unloaded-log is for --model payload")
+    if request.period is not None:
+        check_period(request.period)
+        check_harmonics_cap(request.harmonics)
     robot, shipped_drives = resolve_robot(request.robot, request.urdf)
     names = robot.joint_names
     period, harmonics = request.period, request.harmonics

@@ -22,8 +22,13 @@ import yaml
 from numpy.typing import NDArray
 
 from excit_cli.constraints import Margins
-from excit_cli.errors import ConfigError, OutputError
-from excit_cli.fourier import FourierCoefficients, whole_count
+from excit_cli.errors import ConfigError, OutputError, SettingsError
+from excit_cli.fourier import (
+    FourierCoefficients,
+    check_harmonics_cap,
+    check_period,
+    whole_count,
+)
 from excit_cli.limits import JointLimits
 from excit_cli.yamlio import read_yaml
 
@@ -243,11 +248,13 @@ def read_coefficients(path: Path, joint_names: tuple[str, ...]) -> FourierCoeffi
         joints = data["joints"]
     except (KeyError, TypeError, ValueError) as exc:
         raise ConfigError(path, f"missing or invalid key {exc}") from exc
-    if not (np.isfinite(period) and period > 0 and harmonics >= 1):
-        raise ConfigError(
-            path,
-            f"period must be positive and harmonics at least 1 (got {period:g} s, {harmonics})",
-        )
+    try:  # before any allocation: harmonics sizes the arrays
+        check_period(period)
+        check_harmonics_cap(harmonics)
+    except SettingsError as exc:
+        raise ConfigError(path, str(exc)) from exc
+    if harmonics < 1:
+        raise ConfigError(path, f"the number of harmonics must be at least 1, got {harmonics}")
     if not isinstance(joints, dict):
         raise ConfigError(path, "joints: expected a mapping")
     unknown = sorted(set(map(str, joints)) - set(joint_names))
@@ -268,7 +275,11 @@ def read_coefficients(path: Path, joint_names: tuple[str, ...]) -> FourierCoeffi
             if "fixed" in entry:
                 q0[k] = float(entry["fixed"])
                 continue
-            a[k], b[k] = entry["a"], entry["b"]
+            for key, row in (("a", a[k]), ("b", b[k])):
+                values = np.asarray(entry[key], dtype=float)
+                if values.shape != (harmonics,):  # a single value would fill the whole row
+                    raise ValueError(f"{key} has shape {values.shape}")
+                row[:] = values
             q0[k], qd0[k], qdd0[k] = float(entry["q0"]), float(entry["qd0"]), float(entry["qdd0"])
             if not all(np.all(np.isfinite(v)) for v in (a[k], b[k], q0[k], qd0[k], qdd0[k])):
                 raise ValueError("every value must be a finite number")
