@@ -12,6 +12,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from excit_cli.blas import one_blas_thread
+
 FloatArray = NDArray[np.float64]
 
 # Harmonics of f' below this fraction of its largest are left out of the companion matrix: a
@@ -50,6 +52,7 @@ def unit_circle_stationary_times(cos: FloatArray, sin: FloatArray, omega: float)
         companion = np.zeros((rows.size, 2 * k, 2 * k), dtype=complex)
         companion[:, 0, :] = -p[:, -2::-1] / p[:, -1:]
         companion[:, np.arange(1, 2 * k), np.arange(2 * k - 1)] = 1.0
-        theta = np.angle(np.linalg.eigvals(companion))
+        with one_blas_thread():  # 2L x 2L: OpenBLAS's threads only oversubscribe the cores
+            theta = np.angle(np.linalg.eigvals(companion))
         times[rows[:, None], np.arange(2 * k)] = np.mod(theta / omega, period)
     return times

@@ -15,10 +15,11 @@ from excit_cli.outputs import coefficients_yaml
 from excit_cli.simulate import SimulationSettings, run_simulate
 from excit_cli.tlbo import TLBOSettings
 from tests.bad_inputs import CHECK, IDENTIFY, OPTIMIZE
+from tests.bad_inputs_extrema import EXTREMA_CASES
 from tests.conftest import ROOT
 
 runner = CliRunner()
-CASES = OPTIMIZE + IDENTIFY + CHECK
+CASES = OPTIMIZE + IDENTIFY + CHECK + EXTREMA_CASES
 
 
 @pytest.fixture(scope="module")
