@@ -23,6 +23,7 @@ from rich.table import Table
 from excit_cli import __version__
 from excit_cli.errors import EXIT_BAD_INPUT, EXIT_QUALITY_GATE, ExcitError
 from excit_cli.excitation import ExcitationSettings
+from excit_cli.fourier import MAX_HARMONICS
 from excit_cli.resources import DEFAULT_ROBOT, list_robots
 
 app = typer.Typer(
@@ -118,7 +119,9 @@ def optimize(
     population: Annotated[int, typer.Option(help="TLBO population N_pop.")] = 15,
     iterations: Annotated[int, typer.Option(help="TLBO iterations N_iter.")] = 10,
     init_range: Annotated[float, typer.Option(help="Initial variables in [-r, r].")] = 3.0,
-    harmonics: Annotated[int, typer.Option(help="Fourier harmonics L.")] = 4,
+    harmonics: Annotated[
+        int, typer.Option(help=f"Fourier harmonics L (2 to {MAX_HARMONICS}).")
+    ] = 4,
     period: Annotated[float, typer.Option(help="Trajectory period T_f [s].")] = 6.0,
     sample_period: Annotated[float, typer.Option(help="Sample spacing of H_b [s].")] = 0.008,
     output_period: Annotated[
@@ -379,7 +382,9 @@ def identify(
         Path | None, typer.Option(help="coefficients.yaml of the run (period, harmonics).")
     ] = None,
     period: Annotated[float | None, typer.Option(help="Trajectory period T_f [s].")] = None,
-    harmonics: Annotated[int, typer.Option(help="Harmonics kept with --period.")] = 4,
+    harmonics: Annotated[
+        int, typer.Option(help=f"Harmonics kept with --period (1 to {MAX_HARMONICS}).")
+    ] = 4,
     non_periodic: Annotated[bool, typer.Option(help="Butterworth + differences.")] = False,
     cutoff: Annotated[float, typer.Option(help="Low-pass cutoff for --non-periodic [Hz].")] = 10.0,
     validate: Annotated[
