@@ -87,6 +87,38 @@ def test_extrema_match_a_dense_reference_to_1e_12_at_every_accepted_degree(harmo
             np.testing.assert_array_less(lo - ref_lo, 1e-12 * scale)
 
 
+def certified_max(poly: TrigPoly, n: int) -> FloatArray:
+    """An upper bound of max f, proved by Taylor's theorem around every point of an n-grid.
+
+    Within h / 2 of a grid point, f <= f_j + f'_j s + f''_j s^2 / 2 + M3 |s|^3 / 6 with
+    M3 = sum_k (k w)^3 |c_k|, a bound of |f'''|; the quadratic's maximum is in closed form.
+    """
+    d1 = poly.derivative()
+    d2 = d1.derivative()
+    f, a, b = (dense_values(p, n) for p in (poly, d1, d2))
+    r = np.pi / poly.omega / n
+    k = poly.omega * np.arange(1, poly.harmonics + 1)
+    m3 = (k**3 * np.hypot(poly.cos, poly.sin)).sum(axis=1)
+    vertex = np.clip(-a / np.where(b < 0, b, -1.0), -r, r)
+    quadratic = np.maximum.reduce([f + a * s + b * s**2 / 2 for s in (-r, r, vertex)])
+    return poly.const + quadratic.max(axis=1) + m3 * r**3 / 6
+
+
+@pytest.mark.parametrize("harmonics", (17, 50, MAX_HARMONICS))
+def test_extrema_reach_a_certified_upper_bound_to_1e_10(harmonics):
+    """No maximum is missed: each is within 1e-10 of the signal's scale of a proved bound."""
+    rng = np.random.default_rng(100 + harmonics)
+    a, b = _coefficients(rng, 2, harmonics, 1.0)
+    coeffs = FourierCoefficients(a, b, rng.normal(size=2), a.sum(1), rng.normal(size=2), 6.0)
+    for poly in coeffs.signals(2):
+        for signal in (poly, TrigPoly(-poly.const, -poly.cos, -poly.sin, poly.omega)):
+            hi, lo = signal.extrema()
+            bound = certified_max(signal, 2**19)
+            scale = np.maximum(np.abs(hi), np.abs(lo))
+            assert np.all(hi <= bound)
+            np.testing.assert_array_less(bound - hi, 1e-10 * scale)
+
+
 def _assert_feasible(coeffs: FourierCoefficients, bounds: MovingBounds) -> None:
     """Within every bound (BOUND_TOL) on the dense grid and at the refined roots."""
     width = bounds.q_max - bounds.q_min
