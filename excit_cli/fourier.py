@@ -31,11 +31,9 @@ _GRID_PER_HARMONIC = 16
 # Newton steps polishing each root of f' (the companion roots are already accurate to about
 # 1e-12 of the period for simple roots; an error d in time moves the value by f'' d^2 / 2).
 NEWTON_STEPS = 2
-# The half-angle polynomial of degree 2L in x = tan(phi / 2) is in the monomial basis on the
-# real line, which loses about L/3 digits: measured worst relative error of the maximum 3e-15
-# up to L = 32, 1e-13 at L = 40, 2e-11 to 7e-8 at L = 50, 1e-2 at L = 64 (docs/design.md). It
-# is kept where it is exact with a margin (it is the default run's path, three times cheaper
-# than the complex eigenvalues); above, the roots come from the unit circle in z.
+# The half-angle polynomial (monomial basis on the real line) is exact up to L = 40 (worst
+# relative error of the maximum 1e-14), then fails: 6e-9 to 7e-8 at L = 50, 1e-2 from L = 64
+# (docs/design.md). Kept where exact with a margin: the default run's path, 3x cheaper.
 HALF_ANGLE_MAX_HARMONICS = 16
 # Newton steps above HALF_ANGLE_MAX_HARMONICS: the unit-circle roots are already accurate; the
 # grid's extreme points start up to half a grid spacing away and converge quadratically.
@@ -76,8 +74,10 @@ def check_harmonics_cap(harmonics: int) -> None:
         SettingsError: harmonics > MAX_HARMONICS.
     """
     if harmonics > MAX_HARMONICS:
+        digits = str(harmonics)
+        got = digits if len(digits) <= 20 else f"{digits[:6]}... ({len(digits)} digits)"
         raise SettingsError(
-            f"the number of harmonics must be at most {MAX_HARMONICS}, got {harmonics} (the top "
+            f"the number of harmonics must be at most {MAX_HARMONICS}, got {got} (the top "
             "harmonic L / T_f would pass typical joint-control bandwidths)"
         )
 

@@ -244,10 +244,13 @@ def read_coefficients(path: Path, joint_names: tuple[str, ...]) -> FourierCoeffi
         raise ConfigError(path, f"not a coefficients file (expected schema: {COEFFICIENTS_SCHEMA})")
     try:
         period = float(data["period"])
-        harmonics = int(data["harmonics"])
+        raw_harmonics = data["harmonics"]
+        harmonics = int(raw_harmonics)
         joints = data["joints"]
     except (KeyError, TypeError, ValueError) as exc:
         raise ConfigError(path, f"missing or invalid key {exc}") from exc
+    if isinstance(raw_harmonics, bool) or harmonics != raw_harmonics:  # 4.7 is not 4
+        raise ConfigError(path, f"harmonics: expected a whole number, got {raw_harmonics!r:.40}")
     try:  # before any allocation: harmonics sizes the arrays
         check_period(period)
         check_harmonics_cap(harmonics)

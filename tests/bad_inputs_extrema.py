@@ -71,6 +71,19 @@ EXTREMA_CASES = [
         f"error: {{tmp}}/c.yaml: the number of harmonics must be at most 100, got 1000000000 {CAP}",
     ),
     (
+        "coefficients-harmonics-400-digits",
+        {"c.yaml": _key("harmonics", "1" + "0" * 399)},
+        CHECK_C,
+        f"error: {{tmp}}/c.yaml: the number of harmonics must be at most 100, got 100000... "
+        f"(400 digits) {CAP}",
+    ),
+    (
+        "coefficients-harmonics-not-whole",
+        {"c.yaml": _key("harmonics", "4.7")},
+        CHECK_C,
+        "error: {tmp}/c.yaml: harmonics: expected a whole number, got 4.7",
+    ),
+    (
         "coefficients-harmonics-zero",
         {"c.yaml": _key("harmonics", "0")},
         CHECK_C,
