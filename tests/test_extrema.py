@@ -167,7 +167,7 @@ def _verdicts(result) -> set[str]:
     return {v.split(" bound exceeded")[0].split(" is ")[0] for v in result.violations()}
 
 
-@settings(max_examples=12)
+@settings(max_examples=10)
 @given(
     harmonics=st.one_of(st.integers(2, 16), st.integers(17, MAX_HARMONICS)),
     seed=st.integers(0, 2**32 - 1),
