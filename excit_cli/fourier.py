@@ -20,7 +20,8 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from excit_cli.errors import ShapeError
+from excit_cli.errors import SettingsError, ShapeError
+from excit_cli.roots import unit_circle_stationary_times
 
 FloatArray = NDArray[np.float64]
 
@@ -30,6 +31,55 @@ _GRID_PER_HARMONIC = 16
 # Newton steps polishing each root of f' (the companion roots are already accurate to about
 # 1e-12 of the period for simple roots; an error d in time moves the value by f'' d^2 / 2).
 NEWTON_STEPS = 2
+# The half-angle polynomial (monomial basis on the real line) is exact up to L = 40 (worst
+# relative error of the maximum 1e-14), then fails: 6e-9 to 7e-8 at L = 50, 1e-2 from L = 64
+# (docs/design.md). Kept where exact with a margin: the default run's path, 3x cheaper.
+HALF_ANGLE_MAX_HARMONICS = 16
+# Newton steps above HALF_ANGLE_MAX_HARMONICS: the unit-circle roots are already accurate; the
+# grid's extreme points start up to half a grid spacing away and converge quadratically.
+POLISH_STEPS = 6
+
+
+# The largest number of harmonics L accepted anywhere (optimize, identify, coefficients.yaml).
+# Physics: the top harmonic is L / T_f Hz; at the default T_f = 6 s, L = 100 is 16.7 Hz, past
+# the ~10 Hz bandwidth of typical joint position/velocity control, so more harmonics would not
+# be tracked. Numerics: the extrema were measured exact (relative error < 1e-14) up to L = 200
+# (docs/design.md), twice this bound; their cost grows as L^3 (complex eigenvalues of 2L x 2L).
+MAX_HARMONICS = 100
+# The accepted trajectory periods T_f [s]. Below 0.01 s the fundamental alone is 100 Hz, ten
+# times a joint-control bandwidth (and w^2 scales accelerations out of range as T_f -> 0); above
+# an hour a single period is no longer one excitation run (sizes grow with T_f / dt).
+MIN_PERIOD = 0.01
+MAX_PERIOD = 3600.0
+
+
+def check_period(period: float) -> None:
+    """Refuse a trajectory period outside [MIN_PERIOD, MAX_PERIOD]: the one rule for T_f.
+
+    Raises:
+        SettingsError: the period is not a number of seconds in that range.
+    """
+    if not (np.isfinite(period) and period > 0):
+        raise SettingsError(f"the period must be a positive number of seconds, got {period}")
+    if not MIN_PERIOD <= period <= MAX_PERIOD:
+        raise SettingsError(
+            f"the period must be between {MIN_PERIOD:g} s and {MAX_PERIOD:g} s, got {period:g} s"
+        )
+
+
+def check_harmonics_cap(harmonics: int) -> None:
+    """Refuse more than MAX_HARMONICS harmonics (README, --harmonics: why this bound).
+
+    Raises:
+        SettingsError: harmonics > MAX_HARMONICS.
+    """
+    if harmonics > MAX_HARMONICS:
+        digits = str(harmonics)
+        got = digits if len(digits) <= 20 else f"{digits[:6]}... ({len(digits)} digits)"
+        raise SettingsError(
+            f"the number of harmonics must be at most {MAX_HARMONICS}, got {got} (the top "
+            "harmonic L / T_f would pass typical joint-control bandwidths)"
+        )
 
 
 class SampleBasis(NamedTuple):
@@ -162,7 +212,10 @@ class TrigPoly(NamedTuple):
         Candidates are the roots of f', polished by Newton steps on f' = 0 (clamped to a grid
         spacing), and a grid of 16 points per harmonic as a second opinion. Every candidate is
         a real time, so the result never exceeds the true extremum, and the true one is reached
-        to round-off from its root.
+        to round-off from its root. Up to :data:`HALF_ANGLE_MAX_HARMONICS` the roots come from
+        the half-angle polynomial (:meth:`stationary_times`); above, from the unit circle in
+        z = exp(i w t) (:func:`~excit_cli.roots.unit_circle_stationary_times`), with the
+        grid's largest and smallest points also polished (docs/design.md, measured accuracy).
 
         Returns:
             (max, min), each (m,).
@@ -173,10 +226,16 @@ class TrigPoly(NamedTuple):
         on_grid = _rows(self.cos, grid_cos) + _rows(self.sin, grid_sin)
         d1 = self.derivative()
         d2 = d1.derivative()
-        start = self.stationary_times(d1)
+        if self.harmonics <= HALF_ANGLE_MAX_HARMONICS:
+            start, steps = self.stationary_times(d1), NEWTON_STEPS
+        else:
+            grid = h * np.arange(n_grid)
+            best = grid[np.stack([on_grid.argmax(axis=1), on_grid.argmin(axis=1)], axis=1)]
+            roots = unit_circle_stationary_times(d1.cos, d1.sin, self.omega)
+            start, steps = np.concatenate([roots, best], axis=1), POLISH_STEPS
         wi = self.omega * np.arange(1, self.harmonics + 1)
         t = start
-        for _ in range(NEWTON_STEPS):
+        for _ in range(steps):
             phase = t[:, :, None] * wi
             c, s = np.cos(phase), np.sin(phase)  # shared by f' and f''
             slope = _combine(c, s, d1)
@@ -326,8 +385,6 @@ def whole_count(period: float, step: float, what: str = "sample period") -> int:
     Raises:
         SettingsError: if the ratio is not a whole number or the inputs are not positive.
     """
-    from excit_cli.errors import SettingsError
-
     if not (np.isfinite(period) and period > 0):
         raise SettingsError(f"the period must be a positive number of seconds, got {period}")
     if not (np.isfinite(step) and step > 0):

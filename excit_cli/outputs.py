@@ -18,8 +18,13 @@ import yaml
 from numpy.typing import NDArray
 
 from excit_cli.constraints import Margins
-from excit_cli.errors import ConfigError
-from excit_cli.fourier import FourierCoefficients, whole_count
+from excit_cli.errors import ConfigError, SettingsError
+from excit_cli.fourier import (
+    FourierCoefficients,
+    check_harmonics_cap,
+    check_period,
+    whole_count,
+)
 from excit_cli.limits import JointLimits
 from excit_cli.outfolder import atomic_outputs as atomic_outputs
 from excit_cli.outfolder import claim_output_dir as claim_output_dir
@@ -231,15 +236,20 @@ def read_coefficients(path: Path, joint_names: tuple[str, ...]) -> FourierCoeffi
         raise ConfigError(path, f"not a coefficients file (expected schema: {COEFFICIENTS_SCHEMA})")
     try:
         period = float(data["period"])
-        harmonics = int(data["harmonics"])
+        raw_harmonics = data["harmonics"]
+        harmonics = int(raw_harmonics)
         joints = data["joints"]
     except (KeyError, TypeError, ValueError) as exc:
         raise ConfigError(path, f"missing or invalid key {exc}") from exc
-    if not (np.isfinite(period) and period > 0 and harmonics >= 1):
-        raise ConfigError(
-            path,
-            f"period must be positive and harmonics at least 1 (got {period:g} s, {harmonics})",
-        )
+    if isinstance(raw_harmonics, bool) or harmonics != raw_harmonics:  # 4.7 is not 4
+        raise ConfigError(path, f"harmonics: expected a whole number, got {raw_harmonics!r:.40}")
+    try:  # before any allocation: harmonics sizes the arrays
+        check_period(period)
+        check_harmonics_cap(harmonics)
+    except SettingsError as exc:
+        raise ConfigError(path, str(exc)) from exc
+    if harmonics < 1:
+        raise ConfigError(path, f"the number of harmonics must be at least 1, got {harmonics}")
     if not isinstance(joints, dict):
         raise ConfigError(path, "joints: expected a mapping")
     unknown = sorted(set(map(str, joints)) - set(joint_names))
@@ -260,7 +270,11 @@ def read_coefficients(path: Path, joint_names: tuple[str, ...]) -> FourierCoeffi
             if "fixed" in entry:
                 q0[k] = float(entry["fixed"])
                 continue
-            a[k], b[k] = entry["a"], entry["b"]
+            for key, row in (("a", a[k]), ("b", b[k])):
+                values = np.asarray(entry[key], dtype=float)
+                if values.shape != (harmonics,):  # a single value would fill the whole row
+                    raise ValueError(f"{key} has shape {values.shape}")
+                row[:] = values
             q0[k], qd0[k], qdd0[k] = float(entry["q0"]), float(entry["qd0"]), float(entry["qdd0"])
             if not all(np.all(np.isfinite(v)) for v in (a[k], b[k], q0[k], qd0[k], qdd0[k])):
                 raise ValueError("every value must be a finite number")

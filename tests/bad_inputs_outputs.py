@@ -7,11 +7,11 @@ SIMULATE = ["simulate", "--coefficients", "{tmp}/c.yaml", "--out", "{out}/s.csv"
 
 OUTPUTS_CASES = [
     (
-        "period-huge",
+        "period-long-hb-rows",
         {},
-        ["optimize", "--period", "1e6"],
-        "error: --sample-period 0.008 s over a period of 1e+06 s gives 750000000 rows of H_b "
-        "(125000000 samples x 6 moving joints); the limit is 500000 rows",
+        ["optimize", "--period", "3600"],
+        "error: --sample-period 0.008 s over a period of 3600 s gives 2700000 rows of H_b "
+        "(450000 samples x 6 moving joints); the limit is 500000 rows",
     ),
     (
         "sample-period-tiny",

@@ -15,6 +15,7 @@ from excit_cli.outputs import coefficients_yaml
 from excit_cli.simulate import SimulationSettings, run_simulate
 from excit_cli.tlbo import TLBOSettings
 from tests.bad_inputs import CHECK, IDENTIFY, OPTIMIZE
+from tests.bad_inputs_extrema import EXTREMA_CASES
 from tests.bad_inputs_logs import LOGS_CASES
 from tests.bad_inputs_outputs import OUTPUTS_CASES
 from tests.bad_inputs_urdf import URDF_CASES
@@ -22,7 +23,16 @@ from tests.bad_inputs_yaml import YAML_CASES
 from tests.conftest import ROOT
 
 runner = CliRunner()
-CASES = OPTIMIZE + IDENTIFY + CHECK + YAML_CASES + URDF_CASES + OUTPUTS_CASES + LOGS_CASES
+CASES = (
+    OPTIMIZE
+    + IDENTIFY
+    + CHECK
+    + YAML_CASES
+    + URDF_CASES
+    + OUTPUTS_CASES
+    + LOGS_CASES
+    + EXTREMA_CASES
+)
 
 
 @pytest.fixture(scope="module")
