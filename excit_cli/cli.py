@@ -23,9 +23,9 @@ from rich.table import Table
 
 from excit_cli import __version__
 from excit_cli.errors import EXIT_BAD_INPUT, EXIT_QUALITY_GATE, ExcitError
-from excit_cli.excitation import ExcitationSettings
-from excit_cli.fourier import MAX_HARMONICS
-from excit_cli.resources import DEFAULT_ROBOT, list_robots
+from excit_cli.excitation.problem import ExcitationSettings
+from excit_cli.files.resources import DEFAULT_ROBOT, list_robots
+from excit_cli.trajectory.fourier import MAX_HARMONICS
 
 app = typer.Typer(
     name="excit",
@@ -161,8 +161,8 @@ def optimize(
     json_out: JsonOpt = False,
 ) -> None:
     """Optimise an excitation trajectory for the robot body or payload model."""
-    from excit_cli.optimize import OptimizeRequest, resolve_inputs, run_optimize
-    from excit_cli.tlbo import TLBOSettings
+    from excit_cli.commands.optimize import OptimizeRequest, resolve_inputs, run_optimize
+    from excit_cli.excitation.tlbo import TLBOSettings
 
     started = time.perf_counter()
     with _reported():
@@ -243,7 +243,7 @@ def _progress(total: int, criterion: str) -> Iterator[Callable[[int, float], Non
 
 
 def _margins_table(margins: Any, limits: Any, title: str) -> Table:
-    from excit_cli.outputs import margins_table
+    from excit_cli.files.outputs import margins_table
 
     rows = margins_table(margins, limits)
     table = Table(title=title)
@@ -327,10 +327,10 @@ def simulate(
     """Write a synthetic robot log (RNEA + drives + noise) for a trajectory."""
     import numpy as np
 
-    from excit_cli.drives import DriveValues, load_drives
-    from excit_cli.optimize import resolve_robot
-    from excit_cli.outputs import read_coefficients
-    from excit_cli.simulate import Payload, SimulationSettings, run_simulate
+    from excit_cli.commands.optimize import resolve_robot
+    from excit_cli.commands.simulate import Payload, SimulationSettings, run_simulate
+    from excit_cli.dynamics.drives import DriveValues, load_drives
+    from excit_cli.files.outputs import read_coefficients
 
     with _reported():
         robot_model, shipped = resolve_robot(robot, urdf)
@@ -411,7 +411,7 @@ def identify(
     json_out: JsonOpt = False,
 ) -> None:
     """Identify body or payload parameters from logged joint data."""
-    from excit_cli.identification import IdentifyRequest, run_identify
+    from excit_cli.commands.identify import IdentifyRequest, run_identify
 
     request = IdentifyRequest(
         logs=tuple(logs),
@@ -524,9 +524,9 @@ def check(
     json_out: JsonOpt = False,
 ) -> None:
     """Check a trajectory's margins against a limits file (exit 3 on any violation)."""
-    from excit_cli.check import TOLERANCES, check_file
-    from excit_cli.optimize import resolve_inputs
-    from excit_cli.outputs import margins_table
+    from excit_cli.commands.check import TOLERANCES, check_file
+    from excit_cli.commands.optimize import resolve_inputs
+    from excit_cli.files.outputs import margins_table
 
     with _reported():
         _, joint_limits = resolve_inputs(robot, urdf, limits, hold=hold)
@@ -575,14 +575,14 @@ def benchmark(
     json_out: JsonOpt = False,
 ) -> None:
     """Reproduce the paper's comparison (Tables III, XI, XIV) on this machine."""
-    from excit_cli.benchmark import (
+    from excit_cli.comparison.benchmark import (
         benchmark_scenario,
         parse_methods,
         run_benchmark,
         table_rows,
         write_benchmark,
     )
-    from excit_cli.outputs import claim_output_dir
+    from excit_cli.files.outputs import claim_output_dir
 
     with _reported():
         chosen = parse_methods(methods)

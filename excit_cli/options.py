@@ -12,7 +12,7 @@ import math
 from collections.abc import Sequence
 
 from excit_cli.errors import SettingsError
-from excit_cli.yamlio import quote
+from excit_cli.files.yamlio import quote
 
 MAX_SEED = 2**32 - 1
 

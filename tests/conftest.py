@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from hypothesis import settings
 
-from excit_cli.fourier import FourierCoefficients
-from excit_cli.limits import JointLimits, load_limits
-from excit_cli.resources import find_robot
-from excit_cli.robot import Robot, load_robot
+from excit_cli.dynamics.robot import Robot, load_robot
+from excit_cli.files.limits import JointLimits, load_limits
+from excit_cli.files.resources import find_robot
+from excit_cli.trajectory.fourier import FourierCoefficients
 
 ROOT = Path(__file__).resolve().parents[1]
 ASSETS = Path(__file__).parent / "assets"

@@ -9,11 +9,11 @@ import pytest
 from typer.testing import CliRunner
 
 from excit_cli.cli import app
-from excit_cli.excitation import ExcitationSettings, build_problem, solve
-from excit_cli.optimize import resolve_inputs
-from excit_cli.outputs import coefficients_yaml
-from excit_cli.simulate import SimulationSettings, run_simulate
-from excit_cli.tlbo import TLBOSettings
+from excit_cli.commands.optimize import resolve_inputs
+from excit_cli.commands.simulate import SimulationSettings, run_simulate
+from excit_cli.excitation.problem import ExcitationSettings, build_problem, solve
+from excit_cli.excitation.tlbo import TLBOSettings
+from excit_cli.files.outputs import coefficients_yaml
 from tests.bad_inputs import CHECK, IDENTIFY, OPTIMIZE
 from tests.bad_inputs_extrema import EXTREMA_CASES
 from tests.bad_inputs_logs import LOGS_CASES
@@ -38,7 +38,7 @@ CASES = (
 @pytest.fixture(scope="module")
 def good(tmp_path_factory) -> dict[str, str]:
     """A valid coefficients file and a 3-period log of it at 250 Hz."""
-    from excit_cli.drives import DriveValues
+    from excit_cli.dynamics.drives import DriveValues
 
     folder = tmp_path_factory.mktemp("good")
     robot, limits = resolve_inputs("co605", None, None)

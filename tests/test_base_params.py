@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from excit_cli.base_params import random_task_states, select_base_parameters
-from excit_cli.regressor import DriveModel, body_regressor
+from excit_cli.dynamics.base_params import random_task_states, select_base_parameters
+from excit_cli.dynamics.regressor import DriveModel, body_regressor
 
 PAPER_52 = [
     "ZZ1R",

@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from excit_cli.baselines import HybridTrajectory, run_baseline
-from excit_cli.benchmark import QUICK, _problem, continuous_margins, run_benchmark
 from excit_cli.cli import app
-from excit_cli.constraints import margins
-from excit_cli.excitation import solve
-from excit_cli.tlbo import TLBOSettings
+from excit_cli.comparison.baselines import HybridTrajectory, run_baseline
+from excit_cli.comparison.benchmark import QUICK, _problem, continuous_margins, run_benchmark
+from excit_cli.excitation.problem import solve
+from excit_cli.excitation.tlbo import TLBOSettings
+from excit_cli.trajectory.constraints import margins
 
 runner = CliRunner()
 

@@ -14,7 +14,7 @@ import pytest
 from typer.testing import CliRunner
 
 from excit_cli.cli import app
-from excit_cli.optimize import OUTPUT_FILES
+from excit_cli.commands.optimize import OUTPUT_FILES
 from tests.conftest import ROOT
 
 runner = CliRunner()

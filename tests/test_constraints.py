@@ -7,9 +7,14 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from excit_cli.constraints import BOUND_TOL, DEGENERATE_SHAPE, MovingBounds, apply_algorithm1
 from excit_cli.errors import SettingsError
-from excit_cli.fourier import FourierCoefficients
+from excit_cli.trajectory.constraints import (
+    BOUND_TOL,
+    DEGENERATE_SHAPE,
+    MovingBounds,
+    apply_algorithm1,
+)
+from excit_cli.trajectory.fourier import FourierCoefficients
 
 PERIOD = 6.0
 DENSE = np.linspace(0.0, PERIOD, 6001)
@@ -137,7 +142,7 @@ def test_all_zero_coefficients_rest_at_the_interval_centre_without_dividing_by_z
 
 def test_safety_margin_shrinks_every_bound_by_the_fraction():
     """A 10% margin keeps the trajectory within 90% of each bound, about the same centre."""
-    from excit_cli.limits import JointLimits
+    from excit_cli.files.limits import JointLimits
 
     limits = JointLimits(
         ("j",),

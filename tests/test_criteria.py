@@ -5,8 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from excit_cli.criteria import condition_number, condition_number_qr, get_criterion, hadamard
 from excit_cli.errors import UnknownChoiceError
+from excit_cli.excitation.criteria import (
+    condition_number,
+    condition_number_qr,
+    get_criterion,
+    hadamard,
+)
 
 
 def _matrix_with_cond(cond: float, seed: int, rows: int = 4500, cols: int = 52) -> np.ndarray:
@@ -56,10 +61,10 @@ def test_unknown_criterion_lists_the_valid_ones():
 @pytest.mark.parametrize("model", ["body", "payload"])
 def test_the_objective_equals_numpys_cond_of_the_pinocchio_observation_matrix(co605, model):
     """Batched regressor + leading-block Gram + eigenvalue cond = numpy cond to 1e-8."""
-    from excit_cli.excitation import ExcitationSettings, build_problem
-    from excit_cli.optimize import resolve_inputs
-    from excit_cli.payload import PayloadPlan
-    from excit_cli.regressor import inertial_regressor
+    from excit_cli.commands.optimize import resolve_inputs
+    from excit_cli.dynamics.payload import PayloadPlan
+    from excit_cli.dynamics.regressor import inertial_regressor
+    from excit_cli.excitation.problem import ExcitationSettings, build_problem
 
     robot, limits = resolve_inputs("co605", None, None, model)
     problem = build_problem(robot, limits, ExcitationSettings(model=model))

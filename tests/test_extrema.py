@@ -16,12 +16,12 @@ from hypothesis import strategies as st
 from numpy.typing import NDArray
 from typer.testing import CliRunner
 
-from excit_cli.check import check_file
 from excit_cli.cli import app
-from excit_cli.constraints import BOUND_TOL, START_TOL, MovingBounds, apply_algorithm1
-from excit_cli.fourier import MAX_HARMONICS, FourierCoefficients, TrigPoly
-from excit_cli.limits import JointLimits
-from excit_cli.outputs import coefficients_yaml, read_coefficients, trajectory_csv
+from excit_cli.commands.check import check_file
+from excit_cli.files.limits import JointLimits
+from excit_cli.files.outputs import coefficients_yaml, read_coefficients, trajectory_csv
+from excit_cli.trajectory.constraints import BOUND_TOL, START_TOL, MovingBounds, apply_algorithm1
+from excit_cli.trajectory.fourier import MAX_HARMONICS, FourierCoefficients, TrigPoly
 
 FloatArray = NDArray[np.float64]
 PERIOD = 6.0

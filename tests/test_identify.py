@@ -11,17 +11,17 @@ import pytest
 from typer.testing import CliRunner
 
 from excit_cli.cli import app
-from excit_cli.drives import load_drives
-from excit_cli.excitation import ExcitationSettings, build_problem, solve
-from excit_cli.identify import identify_body, identify_payload, relative_error
-from excit_cli.logs import read_log
-from excit_cli.optimize import resolve_inputs
-from excit_cli.outputs import coefficients_yaml
-from excit_cli.payload import payload_frame
-from excit_cli.preprocess import process_periodic
-from excit_cli.regressor import DriveModel, standard_parameters
-from excit_cli.simulate import Payload, SimulationSettings, run_simulate
-from excit_cli.tlbo import TLBOSettings
+from excit_cli.commands.optimize import resolve_inputs
+from excit_cli.commands.simulate import Payload, SimulationSettings, run_simulate
+from excit_cli.dynamics.drives import load_drives
+from excit_cli.dynamics.payload import payload_frame
+from excit_cli.dynamics.regressor import DriveModel, standard_parameters
+from excit_cli.excitation.problem import ExcitationSettings, build_problem, solve
+from excit_cli.excitation.tlbo import TLBOSettings
+from excit_cli.files.outputs import coefficients_yaml
+from excit_cli.identification.estimators import identify_body, identify_payload, relative_error
+from excit_cli.identification.log_reader import read_log
+from excit_cli.identification.preprocess import process_periodic
 from tests.conftest import ROOT
 
 runner = CliRunner()
@@ -161,7 +161,7 @@ def test_simulate_and_identify_through_the_cli(tmp_path):
         "torques.png",
         "identified.urdf",
     }
-    from excit_cli.robot import load_robot
+    from excit_cli.dynamics.robot import load_robot
 
     identified = load_robot(out / "identified.urdf")
     assert identified.joint_names == robot.joint_names
@@ -170,9 +170,9 @@ def test_simulate_and_identify_through_the_cli(tmp_path):
 def test_lmi_is_physically_consistent_where_ols_is_not():
     """A weakly excited wrist (joint 6 within +-2 deg) and 5 % torque noise: the OLS base
     parameters admit no physical mass distribution; the LMI estimate has one."""
-    from excit_cli.limits import parse_limits
-    from excit_cli.logs import JointLog
-    from excit_cli.simulate import simulate
+    from excit_cli.commands.simulate import simulate
+    from excit_cli.files.limits import parse_limits
+    from excit_cli.identification.log_reader import JointLog
 
     robot, _ = resolve_inputs("co605", None, None, "body")
     table_i = {

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from excit_cli.errors import ConfigError
-from excit_cli.limits import load_limits, parse_limits
+from excit_cli.files.limits import load_limits, parse_limits
 
 CO605_TABLE_I = {
     "joint1": ([-160, 160], 110, 380),

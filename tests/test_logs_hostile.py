@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 from excit_cli.errors import ExcitError, LogError
-from excit_cli.lmi import consistent_least_squares
-from excit_cli.logfile import BLOCK_BYTES
-from excit_cli.logs import read_log
+from excit_cli.identification.lmi import consistent_least_squares
+from excit_cli.identification.log_file import BLOCK_BYTES
+from excit_cli.identification.log_reader import read_log
 
 JOINTS = ("j1", "j2")
 HEADER = "t,q_j1,q_j2,tau_j1,tau_j2"
@@ -228,7 +228,7 @@ def test_the_panic_text_of_the_solver_never_reaches_stderr():
     """The Rust panic hook writes to file descriptor 2; only our line is printed."""
     script = (
         "import numpy as np\n"
-        "from excit_cli.lmi import consistent_least_squares\n"
+        "from excit_cli.identification.lmi import consistent_least_squares\n"
         "from excit_cli.errors import ExcitError\n"
         "rng = np.random.default_rng(0)\n"
         "a, y = rng.standard_normal((40, 10)), rng.standard_normal(40)\n"

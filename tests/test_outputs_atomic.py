@@ -16,7 +16,7 @@ from pathlib import Path
 from typer.testing import CliRunner
 
 from excit_cli.cli import app
-from excit_cli.outfolder import ASIDE, INCOMING, STAGE, claim_output_dir, recover
+from excit_cli.files.outfolder import ASIDE, INCOMING, STAGE, claim_output_dir, recover
 from tests.conftest import ROOT
 
 runner = CliRunner()

@@ -10,9 +10,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from excit_cli.errors import EXIT_INTERNAL, SettingsError
-from excit_cli.excitation import ExcitationSettings, build_problem, solve
-from excit_cli.parallel import Pool, WorkerError, available_cores, can_fork
-from excit_cli.tlbo import TLBOSettings, _learner_groups, tlbo
+from excit_cli.excitation.parallel import Pool, WorkerError, available_cores, can_fork
+from excit_cli.excitation.problem import ExcitationSettings, build_problem, solve
+from excit_cli.excitation.tlbo import TLBOSettings, _learner_groups, tlbo
 
 needs_two = pytest.mark.skipif(
     not can_fork() or available_cores() < 2, reason="needs fork and two cores"
@@ -171,7 +171,7 @@ def test_workers_end_when_the_main_process_is_killed(tmp_path):
     script.write_text(
         "import os, sys, time\n"
         "import numpy as np\n"
-        "from excit_cli.parallel import Pool\n"
+        "from excit_cli.excitation.parallel import Pool\n"
         "with Pool(lambda xs: [(x, 0.0) for x in xs], 2) as pool:\n"
         "    print(pool._workers[0][0].pid, flush=True)\n"
         "    time.sleep(60)\n"
@@ -204,7 +204,7 @@ def test_ctrl_c_during_a_two_process_run_prints_no_worker_traceback(tmp_path):
     script.write_text(
         "import time\n"
         "import numpy as np\n"
-        "from excit_cli.parallel import Pool\n"
+        "from excit_cli.excitation.parallel import Pool\n"
         "def work(xs):\n"
         "    time.sleep(0.05)\n"
         "    return [(x, 0.0) for x in xs]\n"
@@ -234,7 +234,7 @@ def test_ctrl_c_during_a_two_process_run_prints_no_worker_traceback(tmp_path):
 @pytest.mark.parametrize("model", ["body", "payload"])
 def test_algorithm1_on_a_batch_gives_each_candidate_the_bits_it_gets_alone(model):
     """correct_many = correct, to the bit, whatever the batch: the basis of 1 = 2 processes."""
-    from excit_cli.optimize import resolve_inputs
+    from excit_cli.commands.optimize import resolve_inputs
 
     robot, limits = resolve_inputs("co605", None, None, model)
     problem = build_problem(robot, limits, ExcitationSettings(model=model))

@@ -6,10 +6,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from excit_cli.base_params import random_task_states
+from excit_cli.dynamics.base_params import random_task_states
+from excit_cli.dynamics.payload import PayloadPlan, change_frame, payload_frame
+from excit_cli.dynamics.torques import inverse_dynamics
 from excit_cli.errors import UnknownChoiceError
-from excit_cli.payload import PayloadPlan, change_frame, payload_frame
-from excit_cli.torques import inverse_dynamics
 from tests.conftest import robot_and_limits
 
 PAYLOAD = pin.Inertia(
@@ -146,8 +146,8 @@ def test_a_budget_smaller_than_one_iteration_still_returns_a_feasible_trajectory
 
 def test_approach_and_retreat_start_and_end_at_rest_within_the_limits(tmp_path):
     """approach.csv goes from --from-pose to q(0), retreat.csv back, rest to rest, in bounds."""
-    from excit_cli.limits import load_limits
-    from excit_cli.robot import load_robot
+    from excit_cli.dynamics.robot import load_robot
+    from excit_cli.files.limits import load_limits
     from tests.conftest import ROOT
 
     pose = "82,-107,170,30,-20,100"
@@ -234,12 +234,12 @@ def test_dry_run_is_the_same_path_slower_with_its_own_margins(tmp_path):
 
 def test_column_normalised_score_keeps_the_plain_cond_in_the_report(tmp_path):
     """--normalize-columns scores unit-norm columns; report's cond is plain cond(H_b)."""
-    from excit_cli.criteria import condition_number
-    from excit_cli.excitation import ExcitationSettings, build_problem, solve
-    from excit_cli.tlbo import TLBOSettings
+    from excit_cli.excitation.criteria import condition_number
+    from excit_cli.excitation.problem import ExcitationSettings, build_problem, solve
+    from excit_cli.excitation.tlbo import TLBOSettings
 
     robot, _ = robot_and_limits("co605")
-    from excit_cli.optimize import resolve_inputs
+    from excit_cli.commands.optimize import resolve_inputs
 
     robot, limits = resolve_inputs("co605", None, None, "payload")
     problem = build_problem(
@@ -278,7 +278,7 @@ def test_a_rerun_leaves_no_stale_moves_of_an_older_trajectory(tmp_path):
 
 def test_approach_and_retreat_respect_the_safety_margin(tmp_path):
     """With --margin 0.2 the moves stay within 80 % of the velocity and acceleration bounds."""
-    from excit_cli.optimize import resolve_inputs
+    from excit_cli.commands.optimize import resolve_inputs
 
     _, limits = resolve_inputs("co605", None, None, "payload")
     result = runner.invoke(

@@ -5,9 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from excit_cli.base_params import random_task_states
-from excit_cli.regressor import DriveModel, body_regressor, coulomb_sign, standard_parameters
-from excit_cli.torques import inverse_dynamics
+from excit_cli.dynamics.base_params import random_task_states
+from excit_cli.dynamics.regressor import (
+    DriveModel,
+    body_regressor,
+    coulomb_sign,
+    standard_parameters,
+)
+from excit_cli.dynamics.torques import inverse_dynamics
 
 
 def test_regressor_times_urdf_parameters_equals_rnea_torques(any_robot):
@@ -52,7 +57,7 @@ def test_continuous_joints_use_cos_sin_configuration(tmp_path):
     urdf.write_text(
         text.replace('name="joint4" type="revolute"', 'name="joint4" type="continuous"')
     )
-    from excit_cli.robot import load_robot
+    from excit_cli.dynamics.robot import load_robot
 
     robot = load_robot(urdf)
     assert robot.kinds[3] == "continuous" and robot.model.nq == 5
@@ -76,8 +81,8 @@ def test_coulomb_column_is_zero_inside_the_dead_zone():
 
 def test_batched_regressor_matches_pinocchio_to_1e_10(any_robot):
     """The numpy Newton-Euler pass over all samples equals pinocchio's regressor."""
-    from excit_cli.batched import BatchedRegressor
-    from excit_cli.regressor import inertial_regressor
+    from excit_cli.dynamics.newton_euler import BatchedRegressor
+    from excit_cli.dynamics.regressor import inertial_regressor
 
     robot, limits = any_robot
     rng = np.random.default_rng(21)
@@ -95,8 +100,8 @@ def test_observation_plan_fills_the_base_columns_of_the_full_regressor(co605):
     """H_b from the plan equals the moving rows and base columns of pinocchio's regressor."""
     import dataclasses
 
-    from excit_cli.base_params import select_base_parameters
-    from excit_cli.regressor import ObservationPlan
+    from excit_cli.dynamics.base_params import select_base_parameters
+    from excit_cli.dynamics.regressor import ObservationPlan
 
     robot, limits = co605
     fixed = limits.fixed.copy()
@@ -123,8 +128,8 @@ def test_a_plan_with_held_joints_folded_in_equals_the_plain_plan(any_robot):
     """Folding held joints into constant transforms changes H_b by round-off only."""
     import dataclasses
 
-    from excit_cli.base_params import select_base_parameters
-    from excit_cli.regressor import ObservationPlan
+    from excit_cli.dynamics.base_params import select_base_parameters
+    from excit_cli.dynamics.regressor import ObservationPlan
 
     robot, limits = any_robot
     fixed = limits.fixed.copy()
@@ -149,10 +154,10 @@ def test_a_plan_with_held_joints_folded_in_equals_the_plain_plan(any_robot):
 
 def test_long_logs_are_filled_in_chunks_that_join_to_the_whole(co605):
     """H_b over 9000 samples (three chunks) equals H_b filled in one go, to the bit."""
-    from excit_cli import batched
-    from excit_cli.base_params import select_base_parameters
-    from excit_cli.payload import PayloadPlan, payload_frame
-    from excit_cli.regressor import ObservationPlan
+    from excit_cli.dynamics import newton_euler as batched
+    from excit_cli.dynamics.base_params import select_base_parameters
+    from excit_cli.dynamics.payload import PayloadPlan, payload_frame
+    from excit_cli.dynamics.regressor import ObservationPlan
 
     robot, limits = co605
     drives = DriveModel()

@@ -14,10 +14,10 @@ import pytest
 from typer.testing import CliRunner
 
 from excit_cli.cli import app
+from excit_cli.dynamics.robot import load_robot
 from excit_cli.errors import ConfigError, UrdfError
-from excit_cli.limits import load_limits
-from excit_cli.resources import find_robot
-from excit_cli.robot import load_robot
+from excit_cli.files.limits import load_limits
+from excit_cli.files.resources import find_robot
 from tests.bad_inputs_urdf import (
     CO605_TEXT,
     JOINT1_AXIS,

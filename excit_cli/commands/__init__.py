@@ -1,0 +1,1 @@
+"""One module per ``excit`` subcommand: typed request -> ``run_<command>`` -> outcome."""

@@ -1,0 +1,1 @@
+"""The paper's comparison: the fmincon-style baselines and the benchmark tables."""

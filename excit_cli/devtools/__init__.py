@@ -1,0 +1,1 @@
+"""Tools for developers, not for users: the speed benchmarks behind ``make bench``."""

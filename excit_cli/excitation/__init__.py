@@ -1,0 +1,1 @@
+"""Excitation optimisation: the problem (build / solve), criteria, TLBO and its worker processes."""

@@ -1,0 +1,1 @@
+"""File formats and output folders: YAML reading, limits files, writers, size budgets, plots."""

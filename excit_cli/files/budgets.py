@@ -1,0 +1,179 @@
+"""Size budgets checked before any work starts (issue 11, item 3).
+
+Every size a command will allocate or write grows with its options (period / sample period,
+cycles, dry-run scale, population, rate x periods). Each is estimated once, from the options
+alone, and refused up front when it is above its limit, with a message giving the size and the
+limit, instead of a MemoryError after minutes and gigabytes. The limits are generous for real
+use; each says why it is what it is.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+from excit_cli.errors import SettingsError
+
+if TYPE_CHECKING:
+    from excit_cli.excitation.problem import ExcitationSettings
+
+# Rows of H_b (samples per period x moving joints). The paper's runs have 750 x 6 = 4500 rows;
+# 500 000 rows is a 1 kHz grid over an 83 s period for 6 joints (100x the paper). Measured at
+# 498 000 rows (co605, 2 candidates, no iteration): 17 s and 1.37 GB peak RSS, so a run at the
+# limit stays within the memory of a laptop; its time grows with the evaluations asked for.
+MAX_HB_ROWS = 500_000
+
+# TLBO population. The paper uses 15 to 100 candidates; 10 000 is 100x that. Every candidate
+# costs one H_b per phase, so a larger population only spends time and memory without a
+# measurable gain.
+MAX_POPULATION = 10_000
+
+# Rows of one written table (trajectory.csv, dry_run.csv, approach.csv, retreat.csv). 10 million
+# rows is 2.8 h of a 1 kHz controller (e.g. a 6 s trajectory for 1666 cycles); writing them
+# takes about 90 s (np.savetxt, ~9 us a row for 6 joints) and ~4 GB of disk.
+MAX_OUTPUT_ROWS = 10_000_000
+
+# Bytes of one run's whole set on disk (estimated with BYTES_PER_VALUE): two tables at the row
+# limit for a 6-joint robot (9.1 GB) fit, a mistake of orders of magnitude does not.
+MAX_OUTPUT_BYTES = 10_000_000_000
+
+# Rows of a simulated log. The torques come from one RNEA call per sample and the log and its
+# truth are held in memory (7 arrays of rows x joints). Measured at 204 000 rows (co605):
+# 5.6 s and 295 MB peak RSS (180 MB of it the imports), so 2 million rows (33 min at 1 kHz,
+# 20x a long identification log) take about a minute and 1.3 GB.
+MAX_LOG_ROWS = 2_000_000
+
+# An upper estimate of one value written with '%.17g' and its separator:
+# '-1.2345678901234567e-05,' is 24 characters.
+BYTES_PER_VALUE = 24
+
+
+def count(value: float) -> str:
+    """A size as a whole number (huge ones in scientific notation)."""
+    return f"{value:.0f}" if value < 1e15 else f"{value:.3g}"
+
+
+def human_bytes(size: float) -> str:
+    """'about 190 GB' style (decimal units)."""
+    for unit in ("B", "kB", "MB", "GB", "TB", "PB"):
+        if size < 1000 or unit == "PB":
+            return f"{size:.3g} {unit}" if unit != "B" else f"{size:.0f} B"
+        size /= 1000
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+def steps(period: float, step: float) -> float:
+    """period / step as a float (no rounding, no overflow to an integer), for budgets only."""
+    return period / step if step > 0 and math.isfinite(period / step) else math.inf
+
+
+def table_bytes(rows: float, columns: int) -> float:
+    """Estimated size of a CSV table of ``rows`` x ``columns`` values [bytes]."""
+    return rows * columns * BYTES_PER_VALUE
+
+
+def check_rows(cause: str, rows: float, what: str, limit: int, size: float | None = None) -> None:
+    """Refuse ``rows`` rows of a table above ``limit``.
+
+    Args:
+        cause: the options responsible, with their values ('--output-period 1e-08 s').
+        what: the table ('trajectory.csv'), with any detail ('H_b (... samples x ...)').
+        size: the table's estimated size [bytes], quoted when given.
+
+    Raises:
+        SettingsError: ``rows`` is above ``limit``.
+    """
+    if not rows <= limit:
+        about = f" (about {human_bytes(size)})" if size is not None else ""
+        raise SettingsError(
+            f"{cause} gives {count(rows)} rows of {what}{about}; the limit is {limit} rows"
+        )
+
+
+def check_total_bytes(size: float, what: str = "the output files") -> None:
+    """Refuse output files (``what``) estimated above MAX_OUTPUT_BYTES together.
+
+    Raises:
+        SettingsError: the estimate is above the limit.
+    """
+    if not size <= MAX_OUTPUT_BYTES:
+        raise SettingsError(
+            f"{what} would take about {human_bytes(size)} together; the limit is "
+            f"{human_bytes(MAX_OUTPUT_BYTES)}"
+        )
+
+
+def check_population(population: int) -> None:
+    """Refuse a TLBO population above MAX_POPULATION.
+
+    Raises:
+        SettingsError: the population is above the limit.
+    """
+    if population > MAX_POPULATION:
+        raise SettingsError(
+            f"--population {population} gives {population} candidates per phase; "
+            f"the limit is {MAX_POPULATION}"
+        )
+
+
+def check_optimize_sizes(
+    settings: ExcitationSettings,
+    population: int,
+    cycles: int,
+    dry_run_scale: float | None,
+    output_period: float,
+    joints: tuple[int, int],
+) -> None:
+    """Every size ``excit optimize`` allocates or writes, against its limit.
+
+    Args:
+        output_period: row spacing of trajectory.csv [s].
+        joints: (moving, all) joint counts: H_b has rows for the moving ones, the files
+            columns for all.
+
+    Raises:
+        SettingsError: a size is above its limit.
+    """
+    period, (n_moving, n_joints) = settings.period, joints
+    samples = steps(period, settings.sample_period)
+    check_rows(
+        f"--sample-period {settings.sample_period:g} s over a period of {period:g} s",
+        samples * n_moving,
+        f"H_b ({count(samples)} samples x {n_moving} moving joints)",
+        MAX_HB_ROWS,
+    )
+    check_population(population)
+    columns = 1 + 3 * n_joints
+    rows = steps(period, output_period) * cycles
+    size = table_bytes(rows, columns)
+    check_rows(
+        f"--output-period {output_period:g} s over {cycles} cycle{'s' if cycles != 1 else ''} "
+        f"of {period:g} s",
+        rows,
+        "trajectory.csv",
+        MAX_OUTPUT_ROWS,
+        size,
+    )
+    if dry_run_scale is not None and math.isfinite(dry_run_scale):
+        slow = steps(period, output_period) * dry_run_scale
+        slow_size = table_bytes(slow, columns)
+        check_rows(
+            f"--dry-run-scale {dry_run_scale:g}", slow, "dry_run.csv", MAX_OUTPUT_ROWS, slow_size
+        )
+        check_total_bytes(size + slow_size, "trajectory.csv and dry_run.csv")
+
+
+def check_log_rows(rate: float, periods: int, period: float, columns: int) -> None:
+    """The rows of a simulated log (``rate`` [Hz] over ``periods`` of ``period`` [s]).
+
+    Raises:
+        SettingsError: above MAX_LOG_ROWS.
+    """
+    rows = steps(period * periods, 1.0 / rate) if rate > 0 else 0.0
+    check_rows(
+        f"--rate {rate:g} Hz over {periods} period{'s' if periods != 1 else ''} of {period:g} s",
+        rows,
+        "the log",
+        MAX_LOG_ROWS,
+        table_bytes(rows, columns),
+    )

@@ -1,0 +1,376 @@
+"""Joint limits for an excitation task (paper Tables I and XIII), read from YAML.
+
+File format (README, "Files and units"; docs/design.md, "Files, units and exit codes")::
+
+    schema: excit.limits/1        # optional
+    units: deg                    # deg or rad; revolute joints only, prismatic are always m
+    joints:
+      joint1: {fixed: 82}                                   # held still (Table XIII)
+      joint3: {position: [160, 200], velocity: 230, acceleration: [-780, 780]}
+
+Velocity and acceleration are a bound or a symmetric interval. Everything is converted to SI
+here; the rest of the code never sees degrees.
+
+Accepted ranges (SI: rad or m, per s, per s^2): velocity and acceleration bounds in
+[1e-6, 1e6], positions within +-1e6 and position intervals at least 1e-6 wide. No robot has
+limits outside these, and inside them every quantity the regressor builds (qd^2, qdd, their
+products with link parameters) and cond(H_b) stay far from float64's 1e-308..1e308, where a
+bound of 1e-300 gave a cond of 1e303 and a bound of 1e308 an overflow.
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from excit_cli.dynamics.robot import Robot
+from excit_cli.errors import ConfigError, SettingsError
+from excit_cli.files.yamlio import quote, read_yaml
+from excit_cli.options import parse_number
+
+FloatArray = NDArray[np.float64]
+
+_TOP_KEYS = ("schema", "units", "joints")
+_MOVING_KEYS = ("position", "velocity", "acceleration")
+_UNITS = ("deg", "rad")
+SCHEMA = "excit.limits/1"
+MAX_POSITION = 1e6  # [rad or m]
+MIN_WIDTH = 1e-6  # narrowest position interval [rad or m]
+BOUND_RANGE = (1e-6, 1e6)  # velocity [rad/s or m/s] and acceleration [rad/s^2 or m/s^2] bounds
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Bounds of every robot joint, SI units, in the robot's joint order.
+
+    Attributes:
+        joint_names: (n,) the robot's joints.
+        fixed: (n,) True for joints held still.
+        fixed_value: (n,) position of held joints [rad or m]; NaN for moving joints.
+        q_min, q_max: (n,) position interval of moving joints [rad or m]; for held joints
+            both equal the held value.
+        qd_max: (n,) velocity bound [rad/s or m/s]; 0 for held joints.
+        qdd_max: (n,) acceleration bound [rad/s^2 or m/s^2]; 0 for held joints.
+        units: "deg" or "rad", the file's units (used again for reports).
+        prismatic: (n,) True for prismatic joints (always in m, whatever ``units``).
+        path: the limits file, if any.
+        warnings: messages about bounds that were narrowed.
+    """
+
+    joint_names: tuple[str, ...]
+    fixed: NDArray[np.bool_]
+    fixed_value: FloatArray
+    q_min: FloatArray
+    q_max: FloatArray
+    qd_max: FloatArray
+    qdd_max: FloatArray
+    units: str
+    prismatic: NDArray[np.bool_]
+    path: Path | None = None
+    warnings: tuple[str, ...] = ()
+
+    @property
+    def moving(self) -> NDArray[np.intp]:
+        """Indices of the joints that move."""
+        return np.flatnonzero(~self.fixed)
+
+    @property
+    def centre(self) -> FloatArray:
+        """(n,) centre of each position interval (eq. 27) [rad or m]."""
+        return 0.5 * (self.q_min + self.q_max)
+
+    def display_scale(self) -> FloatArray:
+        """(n,) factor from SI to the file's units (180/pi for revolute joints in deg)."""
+        factor = 180.0 / math.pi if self.units == "deg" else 1.0
+        return np.where(self.prismatic, 1.0, factor)
+
+    def unit_names(self, joint: int) -> tuple[str, str, str]:
+        """Position, velocity and acceleration units of one joint, as shown to the user."""
+        base = "m" if self.prismatic[joint] else self.units
+        return base, f"{base}/s", f"{base}/s^2"
+
+    def sha256(self) -> str | None:
+        return hashlib.sha256(self.path.read_bytes()).hexdigest() if self.path else None
+
+
+def load_limits(
+    path: str | Path, robot: Robot, hold: dict[str, float] | None = None
+) -> JointLimits:
+    """Read a limits YAML and check it against the robot.
+
+    Args:
+        hold: joints to hold still at these values (file units), as if the file said
+            ``{fixed: value}``: for joints the file leaves out (a gripper's fingers).
+
+    Raises:
+        ConfigError: malformed file, unknown keys, missing or unknown joints, non-numeric or
+            inconsistent values, held values outside the URDF limits, mimic joints that move.
+    """
+    path = Path(path)
+    data = read_yaml(path)
+    return parse_limits(data, robot, path, hold)
+
+
+def parse_hold(text: str) -> dict[str, float]:
+    """``joint=value,joint=value`` (the ``--hold`` option) to a mapping.
+
+    Raises:
+        SettingsError: malformed text, a value that is not a finite number, a joint twice.
+    """
+    out: dict[str, float] = {}
+    for part in (p.strip() for p in text.split(",") if p.strip()):
+        name, sep, value = part.partition("=")
+        if not sep or not name.strip():
+            raise SettingsError(
+                f"--hold: expected joint=value pairs separated by commas, got {quote(part)}"
+            )
+        if name.strip() in out:
+            raise SettingsError(f"--hold: {quote(name.strip())} is given twice")
+        out[name.strip()] = parse_number(value, "--hold", name.strip())
+    return out
+
+
+def parse_limits(
+    data: Any, robot: Robot, path: Path | None = None, hold: dict[str, float] | None = None
+) -> JointLimits:
+    """Check a parsed limits document against the robot (see :func:`load_limits`)."""
+    where: Any = path if path is not None else "limits"
+    if not isinstance(data, dict):
+        raise ConfigError(where, "expected a mapping with keys 'units' and 'joints'")
+    if hold and isinstance(data.get("joints"), dict):
+        listed = [j for j in hold if j in data["joints"]]
+        if listed:
+            raise SettingsError(
+                f"--hold: {quote(listed[0])} has an entry in {where}; --hold is only for joints "
+                "the limits file leaves out (edit its entry to {fixed: value} to hold it)"
+            )
+        data = {**data, "joints": {**data["joints"], **{j: {"fixed": v} for j, v in hold.items()}}}
+    _reject_unknown(where, data, _TOP_KEYS, "top-level key")
+    schema = data.get("schema", SCHEMA)
+    if schema != SCHEMA:
+        raise ConfigError(where, f"schema: {quote(schema)} is not supported; valid: {SCHEMA}")
+    units = data.get("units", "rad")
+    if not isinstance(units, str) or units not in _UNITS:
+        raise ConfigError(where, f"units: {quote(units)} is not one of {', '.join(_UNITS)}")
+    joints = data.get("joints")
+    if not isinstance(joints, dict) or not joints:
+        raise ConfigError(where, "joints: expected a mapping from joint name to its bounds")
+
+    unknown = [str(j) for j in joints if j not in robot.joint_names]
+    if unknown:
+        close = difflib.get_close_matches(unknown[0], robot.joint_names, n=1)
+        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        raise ConfigError(
+            where,
+            f"joint {quote(unknown[0])} is not in the URDF{hint}; its joints are: "
+            + ", ".join(robot.joint_names),
+        )
+    missing = [j for j in robot.joint_names if j not in joints]
+    if missing:
+        raise ConfigError(
+            where,
+            "no bounds for joint(s) " + ", ".join(missing) + "; give each a position/velocity/"
+            "acceleration entry or hold it still with {fixed: value} (or --hold joint=value)",
+        )
+
+    n = robot.n_joints
+    prismatic = robot.is_prismatic()
+    to_si = np.where(prismatic, 1.0, math.pi / 180.0 if units == "deg" else 1.0)
+    fixed = np.zeros(n, dtype=bool)
+    fixed_value = np.full(n, np.nan)
+    q_min, q_max = np.zeros(n), np.zeros(n)
+    qd_max, qdd_max = np.zeros(n), np.zeros(n)
+    notes: list[str] = []
+    for k, name in enumerate(robot.joint_names):
+        entry = joints[name]
+        key = f"joints.{name}"
+        if not isinstance(entry, dict):
+            raise ConfigError(
+                where,
+                f"{key}: expected a mapping such as {{fixed: 0}} or "
+                "{position: [lo, hi], velocity: v, acceleration: a}",
+            )
+        unit = "m" if prismatic[k] else units
+        if "fixed" in entry:
+            if len(entry) != 1:
+                others = ", ".join(str(x) for x in entry if x != "fixed")[:60]
+                raise ConfigError(where, f"{key}: a fixed joint takes no other keys (got {others})")
+            most = MAX_POSITION / to_si[k]
+            shown = _number(where, f"{key}.fixed", entry["fixed"], unit, (-most, most))
+            value = shown * to_si[k]
+            if robot.is_locked()[k] and abs(value - robot.lower[k]) > 1e-12:
+                raise ConfigError(
+                    where, f"{key}.fixed: {shown} {unit}; " + _locked(robot, k, to_si[k], unit)
+                )
+            if not robot.lower[k] - 1e-12 <= value <= robot.upper[k] + 1e-12:
+                raise ConfigError(
+                    where,
+                    f"{key}.fixed: {shown:g} {unit} is outside the URDF limits "
+                    f"[{robot.lower[k] / to_si[k]:.6g}, {robot.upper[k] / to_si[k]:.6g}] {unit}",
+                )
+            fixed[k] = True
+            fixed_value[k] = q_min[k] = q_max[k] = value
+            continue
+        if robot.is_locked()[k]:
+            raise ConfigError(where, f"{key}: " + _locked(robot, k, to_si[k], unit))
+        if name in robot.mimic:
+            raise ConfigError(
+                where,
+                f"{key}: '{name}' is a URDF mimic joint of '{robot.mimic[name][0]}'; moving mimic "
+                "joints is not supported, hold it with {fixed: value}",
+            )
+        _reject_unknown(where, entry, _MOVING_KEYS, f"key of {key}")
+        for required in _MOVING_KEYS:
+            if required not in entry:
+                raise ConfigError(where, f"{key}: missing '{required}'")
+        lo, hi = _position(where, f"{key}.position", entry["position"], unit, to_si[k])
+        if lo < robot.lower[k] or hi > robot.upper[k]:
+            new_lo, new_hi = max(lo, robot.lower[k]), min(hi, robot.upper[k])
+            if not new_lo < new_hi:
+                raise ConfigError(
+                    where,
+                    f"{key}.position: the interval does not overlap the URDF limits "
+                    f"[{robot.lower[k] / to_si[k]:.6g}, {robot.upper[k] / to_si[k]:.6g}] {unit}",
+                )
+            notes.append(
+                f"{key}.position is wider than the URDF limits; using the intersection "
+                f"[{new_lo / to_si[k]:.6g}, {new_hi / to_si[k]:.6g}] {unit} (the URDF wins)"
+            )
+            lo, hi = new_lo, new_hi
+        vel, note = _bound(where, f"{key}.velocity", entry["velocity"], unit + "/s", to_si[k])
+        notes.extend(note)
+        vel *= to_si[k]
+        if vel > robot.velocity_limit[k]:
+            notes.append(
+                f"{key}.velocity {vel / to_si[k]:.6g} {unit}/s exceeds the URDF velocity limit; "
+                f"using {robot.velocity_limit[k] / to_si[k]:.6g} {unit}/s (the URDF wins)"
+            )
+            vel = robot.velocity_limit[k]
+        acc, note = _bound(
+            where, f"{key}.acceleration", entry["acceleration"], unit + "/s^2", to_si[k]
+        )
+        notes.extend(note)
+        q_min[k], q_max[k], qd_max[k], qdd_max[k] = lo, hi, vel, acc * to_si[k]
+    if fixed.all():
+        raise ConfigError(where, "every joint is held fixed; at least one joint must move")
+    for name, (master, multiplier, offset) in robot.mimic.items():
+        k, m = robot.index(name), robot.index(master)
+        if not fixed[m]:
+            raise ConfigError(
+                where,
+                f"joints.{master}: '{name}' mimics it in the URDF, so it cannot move while its "
+                "mimic is held; hold both with {fixed: value}",
+            )
+        expected = multiplier * fixed_value[m] + offset
+        if abs(fixed_value[k] - expected) > 1e-9 * max(1.0, abs(expected)):
+            unit = "m" if prismatic[k] else units
+            raise ConfigError(
+                where,
+                f"joints.{name}.fixed: the URDF makes it mimic {master} ({multiplier:g} x "
+                f"{master} + {offset:g}), so it must be held at {expected / to_si[k]:.6g} {unit}",
+            )
+    return JointLimits(
+        joint_names=robot.joint_names,
+        fixed=fixed,
+        fixed_value=fixed_value,
+        q_min=q_min,
+        q_max=q_max,
+        qd_max=qd_max,
+        qdd_max=qdd_max,
+        units=units,
+        prismatic=prismatic,
+        path=path,
+        warnings=tuple(notes),
+    )
+
+
+def _locked(robot: Robot, k: int, to_si: float, unit: str) -> str:
+    """Why a joint the URDF locks (lower == upper) must be held at that value.
+
+    Only said of a joint the limits file lists, so its entry is the place to hold it (--hold
+    is for joints the file leaves out).
+    """
+    name, value = robot.joint_names[k], repr(float(robot.lower[k] / to_si))
+    return (
+        f"the URDF locks '{name}' at {value} {unit} (lower = upper); hold it there with "
+        f"{{fixed: {value}}}"
+    )
+
+
+def _reject_unknown(where: Any, mapping: dict[Any, Any], valid: tuple[str, ...], what: str) -> None:
+    for key in mapping:
+        if key not in valid:
+            close = difflib.get_close_matches(str(key), valid, n=1)
+            hint = f"did you mean '{close[0]}'?" if close else f"valid: {', '.join(valid)}"
+            raise ConfigError(where, f"unknown {what} {quote(key)} ({hint})")
+
+
+def _raw(where: Any, key: str, value: Any) -> int | float:
+    """A finite YAML number as read (an int may be far beyond float range)."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ConfigError(where, f"{key}: expected a number, got {quote(value)}")
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ConfigError(where, f"{key}: expected a finite number, got {quote(value)}")
+    return value
+
+
+def _number(where: Any, key: str, value: Any, unit: str, accepted: tuple[float, float]) -> float:
+    """A finite number within ``accepted`` (file units), compared before any conversion."""
+    raw = _raw(where, key, value)
+    low, high = float(accepted[0]), float(accepted[1])  # numpy scalars overflow on big ints
+    if not low <= raw <= high:  # exact for ints of any size, so no overflow here
+        raise ConfigError(
+            where,
+            f"{key}: {quote(raw)} {unit} is outside the accepted range [{low:.6g}, {high:.6g}] "
+            f"{unit}",
+        )
+    return float(raw)
+
+
+def _interval(where: Any, key: str, value: Any, unit: str, most: float) -> tuple[float, float]:
+    if not isinstance(value, list | tuple) or len(value) != 2:
+        raise ConfigError(where, f"{key}: expected an interval [min, max], got {quote(value)}")
+    lo, hi = (_number(where, key, v, unit, (-most, most)) for v in value)
+    if not lo < hi:
+        raise ConfigError(where, f"{key}: min {lo:g} must be below max {hi:g}")
+    return lo, hi
+
+
+def _position(where: Any, key: str, value: Any, unit: str, to_si: float) -> tuple[float, float]:
+    """A position interval [min, max] in file units to SI."""
+    lo, hi = _interval(where, key, value, unit, MAX_POSITION / to_si)
+    if (hi - lo) * to_si < MIN_WIDTH:
+        raise ConfigError(
+            where,
+            f"{key}: [{lo:.10g}, {hi:.10g}] {unit} is narrower than the accepted "
+            f"{MIN_WIDTH / to_si:.6g} {unit}; hold the joint with {{fixed: value}} instead",
+        )
+    return lo * to_si, hi * to_si
+
+
+def _bound(where: Any, key: str, value: Any, unit: str, to_si: float) -> tuple[float, list[str]]:
+    """A symmetric bound given as a scalar or an interval [-v, v] (in file units)."""
+    notes: list[str] = []
+    accepted = (BOUND_RANGE[0] / to_si, BOUND_RANGE[1] / to_si)
+    if isinstance(value, list | tuple):
+        lo, hi = _interval(where, key, value, unit, accepted[1])
+        if not lo < 0 < hi:
+            raise ConfigError(where, f"{key}: the interval [{lo:g}, {hi:g}] must contain 0")
+        bound = _number(where, key, min(-lo, hi), unit, accepted)
+        if -lo != hi:
+            notes.append(
+                f"{key}: [{lo:g}, {hi:g}] is not symmetric; narrowed to "
+                f"[{-bound:g}, {bound:g}] {unit}"
+            )
+        return bound, notes
+    raw = _raw(where, key, value)
+    if not raw > 0:
+        raise ConfigError(where, f"{key}: the bound must be positive, got {quote(raw)}")
+    return _number(where, key, raw, unit, accepted), notes

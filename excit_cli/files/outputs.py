@@ -1,0 +1,287 @@
+"""Output files of ``excit optimize`` (formats in the README and docs/design.md).
+
+Every file is first written into a staging folder inside the output directory and switched
+into place as one set when all of them are complete (:mod:`excit_cli.files.outfolder`), so a failed
+run leaves nothing half-written and the folder never mixes two runs.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+from typing import Any, TextIO
+
+import numpy as np
+import yaml
+from numpy.typing import NDArray
+
+from excit_cli.errors import ConfigError, SettingsError
+from excit_cli.files.limits import JointLimits
+from excit_cli.files.outfolder import atomic_outputs as atomic_outputs
+from excit_cli.files.outfolder import claim_output_dir as claim_output_dir
+from excit_cli.files.yamlio import read_yaml
+from excit_cli.trajectory.constraints import Margins
+from excit_cli.trajectory.fourier import (
+    FourierCoefficients,
+    check_harmonics_cap,
+    check_period,
+    whole_count,
+)
+
+FloatArray = NDArray[np.float64]
+
+COEFFICIENTS_SCHEMA = "excit.coefficients/1"
+REPORT_SCHEMA = "excit.report/1"
+
+
+# Rows evaluated and formatted at once: a long file is written in bounded memory. The default
+# run's files (750 rows) are one chunk, so their bytes are those of an unchunked evaluation.
+CHUNK_ROWS = 100_000
+
+
+def trajectory_rows(
+    coeffs: FourierCoefficients, output_period: float, cycles: int
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Rows t = j * dt, j = 0 .. cycles * T_f / dt - 1, of q, qd, qdd (n_joints, rows)."""
+    per_period = whole_count(coeffs.period, output_period, "output period")
+    t = np.asarray(output_period * np.arange(per_period * cycles), dtype=np.float64)
+    q, qd, qdd = coeffs.evaluate(t)
+    return t, q, qd, qdd
+
+
+def write_trajectory_csv(
+    f: TextIO,
+    coeffs: FourierCoefficients,
+    joint_names: tuple[str, ...],
+    output_period: float,
+    cycles: int,
+) -> None:
+    """Write the trajectory.csv format (see :func:`trajectory_csv`) in chunks of rows."""
+    total = whole_count(coeffs.period, output_period, "output period") * cycles
+    f.write(motion_header(joint_names))
+    for first in range(0, total, CHUNK_ROWS):
+        j = np.arange(first, min(first + CHUNK_ROWS, total))
+        t = np.asarray(output_period * j, dtype=np.float64)
+        write_motion_rows(f, t, *coeffs.evaluate(t))
+
+
+def trajectory_csv(
+    coeffs: FourierCoefficients, joint_names: tuple[str, ...], output_period: float, cycles: int
+) -> str:
+    """CSV text: header t, then q_<joint>, qd_<joint>, qdd_<joint> per joint; SI, %.17g."""
+    buf = io.StringIO()
+    write_trajectory_csv(buf, coeffs, joint_names, output_period, cycles)
+    return buf.getvalue()
+
+
+def motion_header(joint_names: tuple[str, ...]) -> str:
+    """Header line of the trajectory.csv format."""
+    return ",".join(["t"] + [f"{p}_{j}" for j in joint_names for p in ("q", "qd", "qdd")]) + "\n"
+
+
+def write_motion_rows(
+    f: TextIO, t: FloatArray, q: FloatArray, qd: FloatArray, qdd: FloatArray
+) -> None:
+    """Rows of a motion (q, qd, qdd each (n_joints, rows)) in the trajectory.csv format."""
+    columns = [t]
+    for k in range(len(q)):
+        columns += [q[k], qd[k], qdd[k]]
+    np.savetxt(f, np.column_stack(columns), fmt="%.17g", delimiter=",")
+
+
+def motion_csv(
+    t: FloatArray, q: FloatArray, qd: FloatArray, qdd: FloatArray, joint_names: tuple[str, ...]
+) -> str:
+    """Rows of a motion (q, qd, qdd each (n_joints, rows)) in the trajectory.csv format."""
+    buf = io.StringIO()
+    buf.write(motion_header(joint_names))
+    write_motion_rows(buf, t, q, qd, qdd)
+    return buf.getvalue()
+
+
+def coefficients_document(coeffs: FourierCoefficients, limits: JointLimits) -> dict[str, Any]:
+    """The coefficients file as a mapping (SI units throughout)."""
+    joints: dict[str, Any] = {}
+    for k, name in enumerate(limits.joint_names):
+        if limits.fixed[k]:
+            joints[name] = {"fixed": float(coeffs.q0[k])}
+        else:
+            joints[name] = {
+                "a": [float(v) for v in coeffs.a[k]],
+                "b": [float(v) for v in coeffs.b[k]],
+                "q0": float(coeffs.q0[k]),
+                "qd0": float(coeffs.qd0[k]),
+                "qdd0": float(coeffs.qdd0[k]),
+            }
+    return {
+        "schema": COEFFICIENTS_SCHEMA,
+        "units": {
+            "period": "s",
+            "omega": "rad/s",
+            "a": "rad/s (m/s for prismatic joints)",
+            "b": "rad/s (m/s for prismatic joints)",
+            "q0": "rad (m)",
+            "qd0": "rad/s (m/s)",
+            "qdd0": "rad/s^2 (m/s^2)",
+            "fixed": "rad (m)",
+        },
+        "period": float(coeffs.period),
+        "omega": float(coeffs.omega),
+        "harmonics": coeffs.harmonics,
+        "joints": joints,
+    }
+
+
+def coefficients_yaml(coeffs: FourierCoefficients, limits: JointLimits) -> str:
+    # PyYAML writes floats with repr(), which round-trips exactly.
+    return yaml.safe_dump(
+        coefficients_document(coeffs, limits), sort_keys=False, default_flow_style=None
+    )
+
+
+def margins_table(margins: Margins, limits: JointLimits) -> list[dict[str, Any]]:
+    """One row per moving joint and quantity, in the limits file's units."""
+    rows = []
+    scale = limits.display_scale()[limits.moving]
+    for i, name in enumerate(margins.joint_names):
+        k = limits.joint_names.index(name)
+        units = limits.unit_names(k)
+        s = scale[i]
+        entries = (
+            (
+                "position",
+                units[0],
+                None,
+                margins.pos_um[i],
+                margins.pos_lm[i],
+                margins.q_min[i],
+                margins.q_max[i],
+            ),
+            (
+                "velocity",
+                units[1],
+                margins.vel_start[i],
+                margins.vel_um[i],
+                margins.vel_lm[i],
+                -margins.qd_max[i],
+                margins.qd_max[i],
+            ),
+            (
+                "acceleration",
+                units[2],
+                margins.acc_start[i],
+                margins.acc_um[i],
+                margins.acc_lm[i],
+                -margins.qdd_max[i],
+                margins.qdd_max[i],
+            ),
+        )
+        for quantity, unit, start, um, lm, lo, hi in entries:
+            rows.append(
+                {
+                    "joint": name,
+                    "quantity": quantity,
+                    "unit": unit,
+                    "at_t0": "" if start is None else float(start * s),
+                    "lower_bound": float(lo * s),
+                    "upper_bound": float(hi * s),
+                    "UM": float(um * s),
+                    "LM": float(lm * s),
+                }
+            )
+    return rows
+
+
+def margins_csv(margins: Margins, limits: JointLimits) -> str:
+    rows = margins_table(margins, limits)
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: (f"{v:.10g}" if isinstance(v, float) else v) for k, v in row.items()})
+    return buf.getvalue()
+
+
+def report_json(report: dict[str, Any]) -> str:
+    return json.dumps(report, indent=2, allow_nan=False, default=_json_default) + "\n"
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, Path):
+        return str(value)
+    raise TypeError(f"cannot serialise {type(value).__name__}")
+
+
+def finite_or_none(value: float) -> float | None:
+    """JSON has no inf or NaN."""
+    return float(value) if np.isfinite(value) else None
+
+
+def read_coefficients(path: Path, joint_names: tuple[str, ...]) -> FourierCoefficients:
+    """Read a coefficients.yaml for a robot with these joints (in this order).
+
+    Joints given as ``{fixed: value}`` get a = b = 0 and q0 = value.
+
+    Raises:
+        ConfigError: malformed file, wrong schema, missing or unknown joints, bad shapes.
+    """
+    data = read_yaml(path)
+    if not isinstance(data, dict) or data.get("schema") != COEFFICIENTS_SCHEMA:
+        raise ConfigError(path, f"not a coefficients file (expected schema: {COEFFICIENTS_SCHEMA})")
+    try:
+        period = float(data["period"])
+        raw_harmonics = data["harmonics"]
+        harmonics = int(raw_harmonics)
+        joints = data["joints"]
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ConfigError(path, f"missing or invalid key {exc}") from exc
+    if isinstance(raw_harmonics, bool) or harmonics != raw_harmonics:  # 4.7 is not 4
+        raise ConfigError(path, f"harmonics: expected a whole number, got {raw_harmonics!r:.40}")
+    try:  # before any allocation: harmonics sizes the arrays
+        check_period(period)
+        check_harmonics_cap(harmonics)
+    except SettingsError as exc:
+        raise ConfigError(path, str(exc)) from exc
+    if harmonics < 1:
+        raise ConfigError(path, f"the number of harmonics must be at least 1, got {harmonics}")
+    if not isinstance(joints, dict):
+        raise ConfigError(path, "joints: expected a mapping")
+    unknown = sorted(set(map(str, joints)) - set(joint_names))
+    missing = [j for j in joint_names if j not in joints]
+    if unknown or missing:
+        detail = (
+            f"unknown joint(s) {', '.join(unknown)}"
+            if unknown
+            else (f"no entry for joint(s) {', '.join(missing)}")
+        )
+        raise ConfigError(path, f"{detail}; the robot's joints are {', '.join(joint_names)}")
+    n = len(joint_names)
+    a, b = np.zeros((n, harmonics)), np.zeros((n, harmonics))
+    q0, qd0, qdd0 = np.zeros(n), np.zeros(n), np.zeros(n)
+    for k, name in enumerate(joint_names):
+        entry = joints[name]
+        try:
+            if "fixed" in entry:
+                q0[k] = float(entry["fixed"])
+                continue
+            for key, row in (("a", a[k]), ("b", b[k])):
+                values = np.asarray(entry[key], dtype=float)
+                if values.shape != (harmonics,):  # a single value would fill the whole row
+                    raise ValueError(f"{key} has shape {values.shape}")
+                row[:] = values
+            q0[k], qd0[k], qdd0[k] = float(entry["q0"]), float(entry["qd0"]), float(entry["qdd0"])
+            if not all(np.all(np.isfinite(v)) for v in (a[k], b[k], q0[k], qd0[k], qdd0[k])):
+                raise ValueError("every value must be a finite number")
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ConfigError(
+                path,
+                f"joints.{name}: expected a, b ({harmonics} values each), q0, qd0, qdd0 "
+                f"or fixed ({type(exc).__name__}: {exc})",
+            ) from exc
+    return FourierCoefficients(a, b, q0, qd0, qdd0, period)

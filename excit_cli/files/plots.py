@@ -1,0 +1,118 @@
+"""Figures written next to the trajectory (matplotlib, imported only here)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from excit_cli.files.limits import JointLimits
+from excit_cli.trajectory.fourier import FourierCoefficients
+
+FloatArray = NDArray[np.float64]
+
+
+def _pyplot() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(plt: Any, fig: Any, path: Path) -> None:
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def plot_trajectory(coeffs: FourierCoefficients, limits: JointLimits, path: Path) -> None:
+    """q, qd, qdd of every moving joint over one period, bounds dashed, in file units."""
+    plt = _pyplot()
+    moving = limits.moving
+    t = np.linspace(0.0, coeffs.period, 1201)
+    q, qd, qdd = coeffs.evaluate(t)
+    scale = limits.display_scale()
+    fig, axes = plt.subplots(
+        3, len(moving), figsize=(3.0 * len(moving), 7.0), squeeze=False, sharex=True
+    )
+    rows = (
+        (q, limits.q_min, limits.q_max, 0),
+        (qd, -limits.qd_max, limits.qd_max, 1),
+        (qdd, -limits.qdd_max, limits.qdd_max, 2),
+    )
+    for col, k in enumerate(moving):
+        units = limits.unit_names(k)
+        for row, (values, lo, hi, u) in enumerate(rows):
+            ax = axes[row, col]
+            ax.plot(t, values[k] * scale[k], lw=1.2)
+            for bound in (lo[k], hi[k]):
+                ax.axhline(bound * scale[k], color="tab:red", ls="--", lw=0.8)
+            ax.set_ylabel(f"{('q', 'qd', 'qdd')[row]} [{units[u]}]")
+            if row == 0:
+                ax.set_title(limits.joint_names[k], fontsize=9)
+            if row == 2:
+                ax.set_xlabel("t [s]")
+            ax.grid(alpha=0.3)
+    _save(plt, fig, path)
+
+
+def plot_convergence(history: FloatArray, criterion: str, path: Path) -> None:
+    """Best criterion value after initialisation (iteration 0) and each iteration."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(5.0, 3.2))
+    ax.plot(np.arange(len(history)), history, marker="o")
+    ax.set_xlabel("iteration")
+    ax.set_ylabel(f"best {criterion} [-]")
+    ax.grid(alpha=0.3)
+    _save(plt, fig, path)
+
+
+def plot_torques(
+    measured: FloatArray,
+    predicted: FloatArray,
+    joint_names: tuple[str, ...],
+    dt: float,
+    path: Path,
+) -> None:
+    """Measured vs predicted torque per joint (the validation of eq. 39)."""
+    plt = _pyplot()
+    n = len(joint_names)
+    t = dt * np.arange(measured.shape[0])
+    fig, axes = plt.subplots(n, 1, figsize=(8.0, 1.6 * n + 0.6), sharex=True, squeeze=False)
+    for k, name in enumerate(joint_names):
+        ax = axes[k, 0]
+        ax.plot(t, measured[:, k], lw=0.6, label="measured")
+        if np.all(np.isfinite(predicted[:, k])):
+            ax.plot(t, predicted[:, k], lw=0.9, label="predicted")
+        ax.set_ylabel(f"{name}\n[N m]", fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(loc="upper right", fontsize=8)
+    axes[-1, 0].set_xlabel("t [s]")
+    _save(plt, fig, path)
+
+
+def plot_conds(
+    methods: list[str],
+    conds: list[FloatArray],
+    feasible: list[NDArray[np.bool_]],
+    title: str,
+    path: Path,
+) -> None:
+    """Box plot of cond(H_b) of the feasible results of each method (benchmark)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7.0, 3.6))
+    data = [c[ok] for c, ok in zip(conds, feasible, strict=True)]
+    labels = [
+        f"{m}\n({int(ok.sum())}/{len(c)})"
+        for m, c, ok in zip(methods, conds, feasible, strict=True)
+    ]
+    ax.boxplot([d if d.size else [np.nan] for d in data], tick_labels=labels)
+    ax.set_yscale("log")
+    ax.set_ylabel("cond(H_b) of feasible results [-]")
+    ax.set_title(f"excit benchmark: {title}")
+    ax.grid(alpha=0.3)
+    _save(plt, fig, path)

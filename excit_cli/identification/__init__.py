@@ -1,0 +1,1 @@
+"""Identification from robot logs: reading, preprocessing, estimators and the LMI."""

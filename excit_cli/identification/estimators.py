@@ -1,0 +1,474 @@
+"""Identification: logged joint data -> dynamic parameters (docs/design.md, "Identification").
+
+Body model: torques are linear in the base parameters, tau = W_b(q, qd, qdd) x_b (the same
+H_b as excitation, rows of the moving joints). Estimators:
+
+- ``ols``: ordinary least squares on the base parameters;
+- ``wls``: rows weighted by 1 / sigma_j, each joint's noise level (from the period-to-period
+  spread of a periodic log, else from the OLS residual);
+- ``lmi`` (default): weighted least squares over the *standard* parameters x (x_b = K x),
+  every link's pseudo-inertia positive definite, friction and rotor inertia >= 0, and a light
+  prior towards the URDF so directions the data cannot see stay plausible.
+
+Payload model: the payload's 10 parameters from the torques left after subtracting the known
+body model (or the same trajectory logged without the payload).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from excit_cli.dynamics.base_params import BaseParameters, select_base_parameters
+from excit_cli.dynamics.drives import DriveValues
+from excit_cli.dynamics.payload import PayloadFrame, PayloadPlan
+from excit_cli.dynamics.regressor import (
+    DriveModel,
+    ObservationPlan,
+    body_regressor,
+    standard_parameters,
+)
+from excit_cli.dynamics.robot import Robot
+from excit_cli.errors import SettingsError, UnknownChoiceError
+from excit_cli.excitation.criteria import condition_number
+from excit_cli.files.limits import JointLimits
+from excit_cli.identification.lmi import (
+    base_admits_consistent_parameters,
+    consistent_least_squares,
+    pseudo_inertia,
+)
+from excit_cli.identification.preprocess import ProcessedData
+
+FloatArray = NDArray[np.float64]
+ESTIMATORS = ("lmi", "ols", "wls")
+# Without a coefficients file, a joint whose processed range is below this [rad or m] is taken
+# as held still (a servo holding a joint jitters by ~1e-5 rad; an excitation moves by ~1).
+STILL = 1e-3
+PRIOR_WEIGHT = 1e-6
+
+
+@dataclass(frozen=True)
+class Regression:
+    """A stacked linear regression y = A x + e.
+
+    Attributes:
+        a: (rows, n_x) design matrix.
+        y: (rows,) observations [N m or N].
+        row_joint: (rows,) joint of each row.
+        weights: (rows,) 1 / sigma of each row (ones for OLS).
+    """
+
+    a: FloatArray
+    y: FloatArray
+    row_joint: NDArray[np.intp]
+    weights: FloatArray
+
+
+@dataclass(frozen=True)
+class Fit:
+    """Estimated parameters with their uncertainty.
+
+    Attributes:
+        names: (n,) parameter names.
+        values: (n,) estimates.
+        covariance: (n, n) covariance of the estimates (from the weighted residual).
+        residual_rms: (n_joints,) RMS torque residual per joint [N m or N] (NaN: no rows).
+        estimator: 'ols', 'wls' or 'lmi'.
+        solver_status: the SDP solver's status ('-' for ols/wls).
+        solve_time_s: time of the SDP solve [s] (0 for ols/wls).
+        standard: (n_std,) physically consistent standard parameters (lmi only).
+        cond: cond of the (unweighted) regressor the fit used, i.e. the data's H_b.
+    """
+
+    names: tuple[str, ...]
+    values: FloatArray
+    covariance: FloatArray
+    residual_rms: FloatArray
+    estimator: str
+    solver_status: str
+    solve_time_s: float
+    standard: FloatArray | None
+    cond: float
+
+    @property
+    def rel_std_percent(self) -> FloatArray:
+        """100 sigma_i / |x_i| [%] (inf where the estimate is 0)."""
+        sigma = np.sqrt(np.maximum(np.diag(self.covariance), 0.0))
+        with np.errstate(divide="ignore"):
+            return np.asarray(100.0 * sigma / np.abs(self.values), dtype=np.float64)
+
+
+def hold_still(data: ProcessedData, held: NDArray[np.bool_]) -> ProcessedData:
+    """The data with held joints exactly still: q at its mean, qd = qdd = 0.
+
+    Position noise on a held joint would otherwise feed noise velocities into the regressor
+    and flip the sign of its Coulomb friction.
+    """
+    q, qd, qdd = data.q.copy(), data.qd.copy(), data.qdd.copy()
+    q[:, held] = q[:, held].mean(axis=0)
+    qd[:, held] = 0.0
+    qdd[:, held] = 0.0
+    return dataclasses.replace(data, q=q, qd=qd, qdd=qdd)
+
+
+def held_joints(data: list[ProcessedData], held: NDArray[np.bool_] | None) -> NDArray[np.bool_]:
+    """Joints held still: as the coefficients say, else those that barely move in the data."""
+    if held is not None:
+        return np.asarray(held, dtype=bool)
+    q = np.vstack([d.q for d in data])
+    return np.asarray((q.max(axis=0) - q.min(axis=0)) < STILL)
+
+
+def data_limits(
+    robot: Robot, data: list[ProcessedData], held: NDArray[np.bool_] | None = None
+) -> JointLimits:
+    """Bounds seen in the data; held joints are fixed at their mean."""
+    q = np.vstack([d.q for d in data])
+    qd = np.vstack([d.qd for d in data])
+    qdd = np.vstack([d.qdd for d in data])
+    lo, hi = q.min(axis=0), q.max(axis=0)
+    fixed = held_joints(data, held)
+    if fixed.all():
+        raise SettingsError("no joint moves in the log(s): nothing can be identified")
+    value = np.where(fixed, q.mean(axis=0), np.nan)
+    return JointLimits(
+        joint_names=robot.joint_names,
+        fixed=fixed,
+        fixed_value=value,
+        q_min=np.where(fixed, value, lo),
+        q_max=np.where(fixed, value, hi),
+        qd_max=np.where(fixed, 0.0, np.abs(qd).max(axis=0)),
+        qdd_max=np.where(fixed, 0.0, np.abs(qdd).max(axis=0)),
+        units="rad",
+        prismatic=robot.is_prismatic(),
+    )
+
+
+def _weights(data: list[ProcessedData], rows: NDArray[np.intp], estimator: str) -> FloatArray:
+    """Per-joint 1 / sigma of the processed torques (before the OLS fallback)."""
+    if estimator == "ols":
+        return np.ones(len(rows))
+    var = np.array([d.noise_var[rows] / max(d.periods, 1) for d in data]).mean(axis=0)
+    if not np.all(np.isfinite(var)) or not np.all(var > 0):
+        return np.full(len(rows), np.nan)  # decided from the OLS residual
+    return np.asarray(1.0 / np.sqrt(var), dtype=np.float64)
+
+
+def _stack(
+    plan_rows: NDArray[np.intp],
+    designs: list[FloatArray],
+    targets: list[FloatArray],
+    weights: FloatArray,
+) -> Regression:
+    a = np.vstack(designs)
+    y = np.concatenate(targets)
+    row_joint = np.tile(plan_rows, len(y) // len(plan_rows))
+    w = np.tile(weights, len(y) // len(plan_rows))
+    return Regression(a, y, row_joint, w)
+
+
+def _lstsq(a: FloatArray, y: FloatArray) -> FloatArray:
+    return np.asarray(np.linalg.lstsq(a, y, rcond=None)[0], dtype=np.float64)
+
+
+def _residual_rms(reg: Regression, x: FloatArray, n_joints: int) -> FloatArray:
+    r = reg.y - reg.a @ x
+    out = np.full(n_joints, np.nan)
+    for j in np.unique(reg.row_joint):
+        out[j] = float(np.sqrt(np.mean(r[reg.row_joint == j] ** 2)))
+    return out
+
+
+def _covariance(a_w: FloatArray, r_w: FloatArray) -> FloatArray:
+    dof = max(a_w.shape[0] - a_w.shape[1], 1)
+    sigma2 = float(r_w @ r_w) / dof
+    return np.asarray(sigma2 * np.linalg.pinv(a_w.T @ a_w), dtype=np.float64)
+
+
+def _resolve_weights(reg: Regression, x_ols: FloatArray, n_joints: int) -> Regression:
+    if np.all(np.isfinite(reg.weights)):
+        return reg
+    rms = _residual_rms(reg, x_ols, n_joints)
+    sigma = rms[reg.row_joint]
+    good = np.isfinite(sigma) & (sigma > 0)
+    w = np.where(good, 1.0 / np.where(good, sigma, 1.0), 1.0)
+    return dataclasses.replace(reg, weights=w)
+
+
+@dataclass(frozen=True)
+class BodyIdentification:
+    """A body-model identification.
+
+    Attributes:
+        fit: base-parameter estimate (names with Khalil's 'R' for regrouped parameters).
+        base: the base-parameter set used.
+        limits: the task seen in the data (joints that never moved are fixed).
+        drives: drive columns of the model.
+        consistent: every link's pseudo-inertia is positive definite (lmi), or the OLS/WLS
+            base parameters admit a physically consistent standard set.
+        link_min_eig: (n,) smallest eigenvalue of each link's pseudo-inertia [kg m^2] (lmi).
+    """
+
+    fit: Fit
+    base: BaseParameters
+    limits: JointLimits
+    drives: DriveModel
+    consistent: bool
+    link_min_eig: FloatArray | None
+
+    def predict(self, robot: Robot, data: ProcessedData) -> FloatArray:
+        """Predicted torques (M, n) on processed data (NaN for joints that never moved)."""
+        rows = self.limits.moving
+        plan = ObservationPlan.build(robot, rows, self.base.columns, self.drives)
+        data = hold_still(data, self.limits.fixed)
+        pred = np.full(data.tau.shape, np.nan)
+        pred[:, rows] = (plan(data.q, data.qd, data.qdd) @ self.fit.values).reshape(-1, len(rows))
+        return pred
+
+
+def identify_body(
+    robot: Robot,
+    data: list[ProcessedData],
+    estimator: str = "lmi",
+    prior_drives: DriveValues | None = None,
+    drives: DriveModel | None = None,
+    held: NDArray[np.bool_] | None = None,
+) -> BodyIdentification:
+    """Identify base parameters (and, with lmi, consistent standard parameters).
+
+    Args:
+        held: joints the trajectory holds still (from its coefficients); default: detected.
+    """
+    if estimator not in ESTIMATORS:
+        raise UnknownChoiceError("estimator", estimator, ESTIMATORS)
+    drives = drives or DriveModel()
+    limits = data_limits(robot, data, held)
+    data = [hold_still(d, limits.fixed) for d in data]
+    rows = limits.moving
+    base = select_base_parameters(robot, limits, drives)
+    plan = ObservationPlan.build(robot, rows, base.columns, drives)
+    weights = _weights(data, rows, estimator)
+    reg = _stack(
+        rows,
+        [plan(d.q, d.qd, d.qdd) for d in data],
+        [d.tau[:, rows].ravel() for d in data],
+        weights,
+    )
+    x_ols = _lstsq(reg.a, reg.y)
+    reg = _resolve_weights(reg, x_ols, robot.n_joints) if estimator != "ols" else reg
+    a_w, y_w = reg.a * reg.weights[:, None], reg.y * reg.weights
+    n = robot.n_joints
+    per_joint = drives.per_joint()
+    bodies = [per_joint * j for j in range(n)]
+    drive_idx = [
+        per_joint * j + 10 + k
+        for j in range(n)
+        for k in range(len(drives.drive_names()))
+        if drives.drive_names()[k] != "fo"
+    ]
+    standard = None
+    status, solve_time = "-", 0.0
+    link_min_eig = None
+    if estimator == "lmi":
+        prior = standard_parameters(
+            robot, drives, (prior_drives or DriveValues.zeros(n)).as_standard()
+        )
+        # QR-compress the rows first: ||A K x - y|| = ||R K x - Q^T y|| + const.
+        q, r = np.linalg.qr(a_w)
+        fit = consistent_least_squares(
+            r @ base.regroup, q.T @ y_w, bodies, drive_idx, prior, PRIOR_WEIGHT
+        )
+        standard = fit.x
+        values = base.regroup @ standard
+        status, solve_time = fit.status, fit.solve_time_s
+        link_min_eig = np.array(
+            [np.linalg.eigvalsh(pseudo_inertia(standard[b : b + 10]))[0] for b in bodies]
+        )
+        consistent = bool(np.all(link_min_eig > 0))
+    else:
+        values = x_ols if estimator == "ols" else _lstsq(a_w, y_w)
+        consistent = base_admits_consistent_parameters(base.regroup, values, bodies, drive_idx)
+    r_w = y_w - a_w @ values
+    result = Fit(
+        base.names,
+        values,
+        _covariance(a_w, r_w),
+        _residual_rms(reg, values, n),
+        estimator,
+        status,
+        solve_time,
+        standard,
+        condition_number(reg.a),
+    )
+    return BodyIdentification(result, base, limits, drives, consistent, link_min_eig)
+
+
+@dataclass(frozen=True)
+class PayloadIdentification:
+    """A payload identification in the payload frame.
+
+    Attributes:
+        fit: the 10 parameters [M, MX, MY, MZ, XX, XY, YY, XZ, YZ, ZZ] (inertia about the
+            frame origin) with covariance.
+        frame: where the payload sits.
+        rows: joints whose torques were used.
+        method: 'model' (body model subtracted) or 'difference' (unloaded log subtracted).
+        held: (n,) joints held still during the run.
+    """
+
+    fit: Fit
+    frame: PayloadFrame
+    rows: NDArray[np.intp]
+    method: str
+    held: NDArray[np.bool_]
+
+    @property
+    def mass(self) -> float:
+        return float(self.fit.values[0])
+
+    @property
+    def com(self) -> FloatArray:
+        """Centre of mass in the payload frame [m]."""
+        return np.asarray(self.fit.values[1:4] / self.fit.values[0], dtype=np.float64)
+
+    @property
+    def inertia_com(self) -> FloatArray:
+        """(3, 3) inertia about the centre of mass [kg m^2]."""
+        return _inertia_about_com(self.fit.values)
+
+    def summary_std(self) -> dict[str, FloatArray]:
+        """Standard deviations of mass, com and the 6 inertia-about-com entries (linearised)."""
+        x = self.fit.values
+        jac = np.zeros((10, 10))
+        step = 1e-7 * np.maximum(np.abs(x), 1e-6)
+        for k in range(10):
+            dx = np.zeros(10)
+            dx[k] = step[k]
+            jac[:, k] = (_summary(x + dx) - _summary(x - dx)) / (2 * step[k])
+        cov = jac @ self.fit.covariance @ jac.T
+        std = np.sqrt(np.maximum(np.diag(cov), 0.0))
+        return {"mass": std[0:1], "com": std[1:4], "inertia": std[4:10]}
+
+    def predict(self, robot: Robot, data: ProcessedData) -> FloatArray:
+        """Payload torques (M, n) on processed data, every joint (held ones carry it too)."""
+        every = np.arange(robot.n_joints)
+        plan = PayloadPlan(robot, every, self.frame)
+        data = hold_still(data, self.held)
+        return np.asarray(
+            (plan(data.q, data.qd, data.qdd) @ self.fit.values).reshape(-1, robot.n_joints),
+            dtype=np.float64,
+        )
+
+
+def _inertia_about_com(x: FloatArray) -> FloatArray:
+    m, h = x[0], x[1:4]
+    xx, xy, yy, xz, yz, zz = x[4:10]
+    origin = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+    c = h / m
+    return np.asarray(origin - m * (np.dot(c, c) * np.eye(3) - np.outer(c, c)), dtype=np.float64)
+
+
+def _summary(x: FloatArray) -> FloatArray:
+    ic = _inertia_about_com(x)
+    return np.concatenate(
+        [[x[0]], x[1:4] / x[0], [ic[0, 0], ic[0, 1], ic[0, 2], ic[1, 1], ic[1, 2], ic[2, 2]]]
+    )
+
+
+def body_torques(
+    robot: Robot, data: ProcessedData, standard: FloatArray, drives: DriveModel
+) -> FloatArray:
+    """Torques (M, n) of a body model given by its standard parameters."""
+    y = body_regressor(robot, data.q, data.qd, data.qdd, drives)
+    return np.asarray(y @ standard, dtype=np.float64)
+
+
+def identify_payload(
+    robot: Robot,
+    data: list[ProcessedData],
+    frame: PayloadFrame,
+    body_standard: FloatArray,
+    drives: DriveModel,
+    unloaded: list[ProcessedData] | None = None,
+    estimator: str = "lmi",
+    held: NDArray[np.bool_] | None = None,
+) -> PayloadIdentification:
+    """Identify the payload's 10 parameters.
+
+    Args:
+        data: processed logs with the payload.
+        body_standard: standard parameters of the known body model (URDF + drives, or a body
+            identification) subtracted from the torques (ignored with ``unloaded``).
+        unloaded: the same trajectories logged without the payload, one per entry of
+            ``data``; the payload is then fitted to the torque difference.
+        held: joints the trajectory holds still (from its coefficients); default: detected.
+    """
+    if estimator not in ESTIMATORS:
+        raise UnknownChoiceError("estimator", estimator, ESTIMATORS)
+    limits = data_limits(robot, data, held)
+    data = [hold_still(d, limits.fixed) for d in data]
+    rows = limits.moving
+    plan = PayloadPlan(robot, rows, frame)
+    if unloaded is not None:
+        if len(unloaded) != len(data):
+            raise SettingsError("give one --unloaded-log per loaded log, in the same order")
+        targets = []
+        for loaded, empty in zip(data, unloaded, strict=True):
+            if loaded.tau.shape != empty.tau.shape:
+                raise SettingsError(
+                    "the unloaded log must be the same trajectory at the same rate "
+                    f"({empty.tau.shape[0]} samples per period, expected {loaded.tau.shape[0]})"
+                )
+            targets.append((loaded.tau - empty.tau)[:, rows].ravel())
+        method = "difference"
+    else:
+        targets = [
+            (d.tau - body_torques(robot, d, body_standard, drives))[:, rows].ravel() for d in data
+        ]
+        method = "model"
+    weights = _weights(data, rows, estimator)
+    reg = _stack(rows, [plan(d.q, d.qd, d.qdd) for d in data], targets, weights)
+    x_ols = _lstsq(reg.a, reg.y)
+    reg = _resolve_weights(reg, x_ols, robot.n_joints) if estimator != "ols" else reg
+    a_w, y_w = reg.a * reg.weights[:, None], reg.y * reg.weights
+    status, solve_time = "-", 0.0
+    if estimator == "lmi":
+        fit = consistent_least_squares(a_w, y_w, [0], [])
+        values, status, solve_time = fit.x, fit.status, fit.solve_time_s
+    elif estimator == "wls":
+        values = _lstsq(a_w, y_w)
+    else:
+        values = x_ols
+    r_w = y_w - a_w @ values
+    from excit_cli.dynamics.payload import PAYLOAD_NAMES
+
+    result = Fit(
+        PAYLOAD_NAMES,
+        values,
+        _covariance(a_w, r_w),
+        _residual_rms(reg, values, robot.n_joints),
+        estimator,
+        status,
+        solve_time,
+        values if estimator == "lmi" else None,
+        condition_number(reg.a),
+    )
+    return PayloadIdentification(result, frame, rows, method, limits.fixed)
+
+
+def relative_error(measured: FloatArray, predicted: FloatArray) -> tuple[float, FloatArray]:
+    """eps_r = ||tau_m - tau_p|| / ||tau_m|| (eq. 39), overall and per joint (NaN: no data).
+
+    Args:
+        measured, predicted: (K, n); joints with NaN predictions are left out.
+    """
+    used = np.all(np.isfinite(predicted), axis=0)
+    diff = measured - predicted
+    per_joint = np.full(measured.shape[1], np.nan)
+    norms = np.linalg.norm(measured[:, used], axis=0)
+    per_joint[used] = np.linalg.norm(diff[:, used], axis=0) / np.where(norms > 0, norms, np.nan)
+    overall = float(np.linalg.norm(diff[:, used]) / np.linalg.norm(measured[:, used]))
+    return overall, per_joint

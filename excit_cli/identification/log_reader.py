@@ -1,0 +1,372 @@
+"""Robot logs: joint positions and torques read from a CSV file, checked, on a uniform grid.
+
+File format (one row per controller sample)::
+
+    t,q_joint1,q_joint2,tau_joint1,tau_joint2[,qd_joint1,...][,qdd_joint1,...][,anything else]
+    0.000,0.10,1.20,3.1,-0.4
+    ...
+
+Columns are found by name in the header, so their order does not matter and extra columns are
+ignored. ``qd_<joint>`` and ``qdd_<joint>`` are used only when present for every joint.
+``columns`` maps these canonical names to other header names, or, when every value is a
+0-based integer index, reads a file without a header line. Fields are separated by commas (or
+semicolons, tabs or blanks, detected from the first line); blank lines and lines starting with
+``#`` are skipped. Error messages give 1-based line numbers of the file.
+
+Order of operations: parse and check every used cell (in blocks, see
+:mod:`excit_cli.identification.log_file`), check that time increases, cut the
+``start``/``end`` window, refuse
+gaps in the stamps and magnitudes beyond the sanity bounds, put the samples on a uniform grid
+(resampling when the stamps jitter, within a budget of samples), then convert units and apply
+the drive gains. Everything after this module is SI. The column mapping is
+:mod:`excit_cli.identification.log_columns`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.interpolate import CubicSpline
+
+from excit_cli.errors import LogError, ShapeError
+from excit_cli.identification.log_columns import DERIVATIVES as _DERIVATIVES
+from excit_cli.identification.log_columns import parse_columns, resolve_columns
+from excit_cli.identification.log_file import MIN_ROWS, Layout, read_numbers
+
+__all__ = ["JointLog", "parse_columns", "read_log"]
+
+FloatArray = NDArray[np.float64]
+
+# A sample spacing varying by more than this fraction of the median spacing is controller
+# jitter: index-based processing (period averaging, central differences) would then mix up
+# phases, so the signals are resampled onto a uniform grid.
+RESAMPLE_JITTER = 0.01
+# Stamps within this fraction of a step of the ideal grid differ only by the round-off of
+# writing them out; they are replaced by the exact grid so that dt is exact downstream.
+SNAP_JITTER = 1e-6
+# A step longer than this many median steps is a gap (the log is not one recording), not
+# jitter or a few dropped samples that interpolation can bridge.
+GAP_STEPS = 10.0
+# A resampled grid holds at most this many samples per row read (memory stays bounded by the
+# file's size: only the spacing of irregular stamps, not one stamp, decides the grid's size).
+RESAMPLE_BUDGET = 2
+# Sanity bounds on the magnitudes read, SI units: far beyond any robot joint, but small enough
+# that squares and products in the regressor and the solver stay finite and meaningful.
+MAX_TORQUE = 1e6  # [N m or N]
+MAX_POSITION = 1e6  # [rad or m]
+UNITS = ("rad", "deg")
+
+
+@dataclass(frozen=True)
+class JointLog:
+    """A robot log on a uniform time grid, SI units.
+
+    Attributes:
+        path: the file it was read from (only used in messages).
+        joint_names: (n,) the joints, in the order of the columns of q and tau.
+        t: (N,) sample times [s], uniform (exactly, or to within 1% of dt when the stamps
+            jittered slightly and were kept as logged).
+        q: (N, n) positions [rad or m].
+        tau: (N, n) joint torques or forces [N m or N].
+        qd: (N, n) logged velocities [rad/s or m/s], or None when the file has none.
+        qdd: (N, n) logged accelerations [rad/s^2 or m/s^2], or None when the file has none.
+        resampled: True when the time stamps were irregular and every signal was resampled.
+    """
+
+    path: Path
+    joint_names: tuple[str, ...]
+    t: FloatArray
+    q: FloatArray
+    tau: FloatArray
+    qd: FloatArray | None = None
+    qdd: FloatArray | None = None
+    resampled: bool = False
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "path", Path(self.path))
+        object.__setattr__(self, "joint_names", tuple(str(n) for n in self.joint_names))
+        t = np.asarray(self.t, dtype=float)
+        if t.ndim != 1 or t.shape[0] < 2:
+            raise ShapeError("JointLog.t", "(N,) with N >= 2", t.shape)
+        object.__setattr__(self, "t", t)
+        expected = (t.shape[0], len(self.joint_names))
+        for name in ("q", "tau", *_DERIVATIVES):
+            value = getattr(self, name)
+            if value is None and name in _DERIVATIVES:
+                continue
+            value = np.asarray(value, dtype=float)
+            if value.shape != expected:
+                raise ShapeError(f"JointLog.{name}", "(N, n_joints)", value.shape)
+            object.__setattr__(self, name, value)
+
+    @property
+    def dt(self) -> float:
+        """Sample period [s]: the mean spacing, which equals the grid step on a uniform grid."""
+        return float((self.t[-1] - self.t[0]) / (self.t.shape[0] - 1))
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.joint_names)
+
+
+def read_log(
+    path: str | Path,
+    joint_names: Sequence[str],
+    *,
+    prismatic: Sequence[bool] | None = None,
+    units: str = "rad",
+    columns: Mapping[str, str] | None = None,
+    torque_scale: Sequence[float] | None = None,
+    start: float | None = None,
+    end: float | None = None,
+) -> JointLog:
+    """Read, check and convert a robot log.
+
+    Args:
+        path: the CSV file.
+        joint_names: the joints to read, in the order wanted for q and tau.
+        prismatic: (n,) True for prismatic joints (never converted from degrees); default none.
+        units: "rad" or "deg", the unit of revolute positions (and qd/qdd) in the file.
+        columns: canonical name ("t", "q_<joint>", "tau_<joint>", "qd_<joint>", "qdd_<joint>")
+            -> header name; or, when every value is an integer string, -> 0-based column index
+            of a file without a header line.
+        torque_scale: (n,) positive drive gains k, tau = k * logged value (e.g. from currents).
+        start, end: keep only samples with start <= t <= end [s] (to within 1e-6 of a step),
+            before any resampling, so a resampled grid starts at the first stamp kept.
+
+    Raises:
+        LogError: for anything that makes the file or these settings unusable.
+    """
+    path = Path(path)
+    names = tuple(joint_names)
+    revolute, scale = _check_settings(path, names, prismatic, units, torque_scale, start, end)
+    n = len(names)
+    found: list[tuple[str, ...]] = []
+    labels: list[str] = []
+
+    def layout_of(header: list[str], first_line: int) -> Layout:
+        index, shown, optional, has_header = resolve_columns(
+            path, header, first_line, names, columns
+        )
+        found.append(optional)
+        labels.extend(shown)
+        groups = [index[:1]] + [
+            index[1 + k * n : 1 + (k + 1) * n] for k in range(2 + len(optional))
+        ]
+        return Layout(tuple(tuple(g) for g in groups), tuple(shown), has_header)
+
+    numbers = read_numbers(path, layout_of)
+    optional = found[0]
+    t, linenos = numbers.arrays[0][:, 0], numbers.linenos
+    _check_time(path, t, linenos)
+
+    # Inclusive up to round-off: --end 0.009 keeps a stamp computed as 9 * 0.001. The stamps
+    # increase, so the window is a slice (views, no copy).
+    slack = SNAP_JITTER * float(np.median(np.diff(t)))
+    first = 0 if start is None else int(np.searchsorted(t, start - slack, side="left"))
+    last = t.shape[0] if end is None else int(np.searchsorted(t, end + slack, side="right"))
+    kept = max(last - first, 0)
+    if kept < MIN_ROWS:
+        lo = t[0] if start is None else start
+        hi = t[-1] if end is None else end
+        raise LogError(
+            path,
+            f"the window {lo:g} s to {hi:g} s keeps {kept} of the {t.shape[0]} rows "
+            f"(the log spans {t[0]:g} s to {t[-1]:g} s); at least {MIN_ROWS} are needed: "
+            "widen --start/--end",
+        )
+    window = slice(first, last)
+    t, linenos = t[window], linenos[window]
+    blocks = {"q": numbers.arrays[1][window], "tau": numbers.arrays[2][window]}
+    for k, name in enumerate(optional):
+        blocks[name] = numbers.arrays[3 + k][window]
+    _check_gaps(path, t, linenos)
+    to_si = np.where(revolute, math.pi / 180, 1.0) if units == "deg" else np.ones(n)
+    q_labels, tau_labels = labels[1 : 1 + n], labels[1 + n : 1 + 2 * n]
+    _check_magnitude(path, blocks["q"], to_si, q_labels, linenos, "positions")
+    scaled = torque_scale is not None
+    _check_magnitude(path, blocks["tau"], scale, tau_labels, linenos, "torques", scaled)
+    t, blocks, resampled = _uniform(path, t, blocks)
+
+    if units == "deg":
+        for name in ("q", *optional):
+            blocks[name][:, revolute] = np.deg2rad(blocks[name][:, revolute])
+    blocks["tau"] = blocks["tau"] * scale
+    return JointLog(
+        path,
+        names,
+        t,
+        blocks["q"],
+        blocks["tau"],
+        blocks.get("qd"),
+        blocks.get("qdd"),
+        resampled,
+    )
+
+
+def _check_settings(
+    path: Path,
+    names: tuple[str, ...],
+    prismatic: Sequence[bool] | None,
+    units: str,
+    torque_scale: Sequence[float] | None,
+    start: float | None,
+    end: float | None,
+) -> tuple[NDArray[np.bool_], FloatArray]:
+    """The revolute mask and the drive gains, after checking every setting of read_log."""
+    n = len(names)
+    if n == 0:
+        raise LogError(path, "no joints to read; give at least one joint name")
+    if len(set(names)) != n:
+        twice = sorted({name for name in names if names.count(name) > 1})
+        raise LogError(path, f"joint name(s) given twice: {', '.join(twice)}")
+    if units not in UNITS:
+        raise LogError(path, f"unknown units '{units}'; use --units rad or --units deg")
+    if prismatic is None:
+        revolute = np.ones(n, dtype=bool)
+    else:
+        if len(prismatic) != n:
+            raise LogError(
+                path, f"prismatic flags for {len(prismatic)} joint(s) but {n} joint(s) are read"
+            )
+        revolute = ~np.asarray(prismatic, dtype=bool)
+    if torque_scale is None:
+        scale = np.ones(n)
+    else:
+        scale = np.asarray(torque_scale, dtype=float).ravel()
+        if scale.shape[0] != n:
+            raise LogError(
+                path,
+                f"--torque-scale has {scale.shape[0]} value(s) but {n} joint(s) are read "
+                f"({', '.join(names)}); give one drive gain per joint",
+            )
+        if not np.all(np.isfinite(scale) & (scale > 0)):
+            bad = ", ".join(f"{v:g}" for v in scale[~(np.isfinite(scale) & (scale > 0))])
+            raise LogError(
+                path,
+                f"--torque-scale must be positive and finite, got {bad}; flip signs in "
+                "the log or the robot model instead",
+            )
+    for name, value in (("start", start), ("end", end)):
+        if value is not None and not math.isfinite(value):
+            raise LogError(path, f"--{name} must be a finite time in seconds, got {value}")
+    return revolute, scale
+
+
+def _check_time(path: Path, t: FloatArray, linenos: NDArray[np.int64]) -> None:
+    steps = np.diff(t)
+    bad = np.flatnonzero(steps <= 0)
+    if bad.size == 0:
+        return
+    k = int(bad[0])
+    before, after = linenos[k], linenos[k + 1]
+    if steps[k] == 0:
+        raise LogError(
+            path,
+            f"time stamp {t[k + 1]:g} s at line {after} repeats line {before}; time stamps must "
+            "be strictly increasing: remove the duplicated row",
+        )
+    raise LogError(
+        path,
+        f"time goes back at line {after} ({t[k + 1]:g} s after {t[k]:g} s at line {before}); "
+        "time stamps must be strictly increasing: sort the rows or cut with --start/--end",
+    )
+
+
+def _check_gaps(path: Path, t: FloatArray, linenos: NDArray[np.int64]) -> None:
+    """Refuse a jump in the stamps, before resampling could bridge it with made-up samples."""
+    steps = np.diff(t)
+    h = float(np.median(steps))
+    gaps = np.flatnonzero(steps > GAP_STEPS * h)
+    if gaps.size:
+        k = int(gaps[0])
+        raise LogError(
+            path,
+            f"the time stamps jump by {steps[k]:g} s after t = {t[k]:g} s at line "
+            f"{linenos[k]} ({steps[k] / h:.3g} times the median step {h:g} s)"
+            + (f", and {gaps.size - 1} more time(s) later" if gaps.size > 1 else "")
+            + "; a log must be one continuous recording: cut it with --start/--end",
+        )
+
+
+# kind -> (bound, revolute unit, prismatic unit, the option that scales it)
+_BOUNDS = {
+    "positions": (MAX_POSITION, "rad", "m", "--units"),
+    "torques": (MAX_TORQUE, "N m", "N", "--torque-scale"),
+}
+
+
+def _check_magnitude(
+    path: Path,
+    values: FloatArray,
+    to_si: FloatArray,
+    labels: list[str],
+    linenos: NDArray[np.int64],
+    kind: str,
+    scaled: bool = False,
+) -> None:
+    """Refuse a column whose SI value (``values * to_si``) exceeds its sanity bound anywhere.
+
+    Args:
+        kind: "positions" or "torques".
+        scaled: whether to_si holds gains from --torque-scale (said in the message).
+    """
+    bound, unit, other, option = _BOUNDS[kind]
+    peak = np.max(np.abs(values), axis=0) * to_si
+    over = np.flatnonzero(peak > bound)
+    if over.size == 0:
+        return
+    c = int(over[0])
+    r = int(np.flatnonzero(np.abs(values[:, c]) * to_si[c] > bound)[0])
+    raise LogError(
+        path,
+        f"column {labels[c]} reaches {values[r, c] * to_si[c]:g} {unit}"
+        + (" (times --torque-scale)" if scaled else "")
+        + f" at line {linenos[r]}; {kind} must stay within {bound:g} {unit} (or {other}): "
+        f"check the column's unit and {option}",
+    )
+
+
+def _uniform(
+    path: Path, t: FloatArray, blocks: dict[str, FloatArray]
+) -> tuple[FloatArray, dict[str, FloatArray], bool]:
+    """The signals on a uniform grid with the median spacing, and whether they were resampled.
+
+    Positions and logged derivatives are smooth, so a cubic spline keeps them to O(dt^4);
+    torques carry sensor noise that a spline would ring on, so they are interpolated linearly.
+    """
+    steps = np.diff(t)
+    h = float(np.median(steps))
+    if np.max(np.abs(steps - h)) > RESAMPLE_JITTER * h:
+        # 1e-9 steps of slack so that a last stamp at the grid up to round-off is kept.
+        count = math.floor((t[-1] - t[0]) / h + 1e-9) + 1
+        if count < MIN_ROWS:
+            raise LogError(
+                path, f"only {count} samples remain after resampling; at least {MIN_ROWS} needed"
+            )
+        budget = RESAMPLE_BUDGET * t.shape[0]
+        if count > budget:
+            raise LogError(
+                path,
+                f"resampling the irregular time stamps onto a uniform grid of the median step "
+                f"{h:g} s would make {count} samples from {t.shape[0]} rows (the budget is "
+                f"{RESAMPLE_BUDGET} x the rows, {budget}); check the logger's clock, or cut "
+                "a regular stretch with --start/--end",
+            )
+        grid = t[0] + h * np.arange(count)
+        out = {}
+        for name, values in blocks.items():
+            if name == "tau":
+                out[name] = np.column_stack([np.interp(grid, t, col) for col in values.T])
+            else:
+                out[name] = CubicSpline(t, values, axis=0)(grid)
+        return grid, out, True
+    ideal = t[0] + h * np.arange(t.shape[0])
+    if np.max(np.abs(t - ideal)) < SNAP_JITTER * h:
+        t = ideal
+    return t, blocks, False  # the arrays are read_log's own: no copy

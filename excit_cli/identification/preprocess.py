@@ -1,0 +1,271 @@
+"""From a robot log to q, qd, qdd and tau ready for identification.
+
+Periodic logs (the paper's Fig. 1): the robot ran the excitation trajectory for several periods.
+The settling period(s) are dropped, the remaining whole periods are averaged sample by sample
+(the torque noise variance drops by the number of periods), and the positions are
+differentiated exactly in the frequency domain: the trajectory holds harmonics 0..L only, so
+every other DFT bin is noise and is zeroed (a rectangular window), and each kept bin k is
+multiplied by (i k w) per derivative. Nothing is lost at the period boundaries because the
+averaged period is periodic by construction.
+
+Non-periodic logs: a zero-phase Butterworth low-pass on positions and torques, central
+differences of the filtered positions, then decimation.
+
+Logged qd and qdd, if any, are not used here: both paths differentiate the positions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import signal
+
+from excit_cli.errors import LogError, SettingsError, ShapeError
+from excit_cli.identification.log_reader import JointLog
+
+FloatArray = NDArray[np.float64]
+IndexArray = NDArray[np.intp]
+
+# The trajectory period must hold a whole number of samples to this relative accuracy: a
+# fractional remainder would slide the phase of later periods against the first one.
+_WHOLE_SAMPLES = 1e-6
+
+
+@dataclass(frozen=True)
+class ProcessedData:
+    """Signals ready for identification, SI units.
+
+    Attributes:
+        t: (M,) sample times [s], uniform.
+        q: (M, n) positions [rad or m].
+        qd: (M, n) velocities [rad/s or m/s].
+        qdd: (M, n) accelerations [rad/s^2 or m/s^2].
+        tau: (M, n) joint torques or forces [N m or N].
+        method: "periodic" or "non-periodic".
+        periods: whole periods averaged (0 for non-periodic).
+        noise_var: (n,) variance of one raw torque sample per joint [(N m)^2 or N^2]. Periodic:
+            the period-to-period variance (ddof=1) at each phase, averaged over the period.
+            Non-periodic: the variance (ddof=1) of tau minus its low-passed version.
+        raw_tau: (K, n) the raw torque samples used (after dropping settling periods) [N m or N].
+        raw_index: (K,) for each raw sample, the index into t of its phase (periodic) or of the
+            nearest processed sample (non-periodic).
+    """
+
+    t: FloatArray
+    q: FloatArray
+    qd: FloatArray
+    qdd: FloatArray
+    tau: FloatArray
+    method: Literal["periodic", "non-periodic"]
+    periods: int
+    noise_var: FloatArray
+    raw_tau: FloatArray
+    raw_index: IndexArray
+
+    def __post_init__(self) -> None:
+        t = np.asarray(self.t, dtype=float)
+        if t.ndim != 1:
+            raise ShapeError("ProcessedData.t", "(M,)", t.shape)
+        object.__setattr__(self, "t", t)
+        q = np.asarray(self.q, dtype=float)
+        if q.ndim != 2 or q.shape[0] != t.shape[0]:
+            raise ShapeError("ProcessedData.q", "(M, n)", q.shape)
+        object.__setattr__(self, "q", q)
+        for name in ("qd", "qdd", "tau"):
+            value = np.asarray(getattr(self, name), dtype=float)
+            if value.shape != q.shape:
+                raise ShapeError(f"ProcessedData.{name}", "(M, n)", value.shape)
+            object.__setattr__(self, name, value)
+        n = q.shape[1]
+        noise_var = np.asarray(self.noise_var, dtype=float)
+        if noise_var.shape != (n,):
+            raise ShapeError("ProcessedData.noise_var", "(n,)", noise_var.shape)
+        object.__setattr__(self, "noise_var", noise_var)
+        raw_tau = np.asarray(self.raw_tau, dtype=float)
+        if raw_tau.ndim != 2 or raw_tau.shape[1] != n:
+            raise ShapeError("ProcessedData.raw_tau", "(K, n)", raw_tau.shape)
+        object.__setattr__(self, "raw_tau", raw_tau)
+        raw_index = np.asarray(self.raw_index, dtype=np.intp)
+        if raw_index.shape != raw_tau.shape[:1]:
+            raise ShapeError("ProcessedData.raw_index", "(K,)", raw_index.shape)
+        object.__setattr__(self, "raw_index", raw_index)
+        if self.method not in ("periodic", "non-periodic"):
+            raise SettingsError(f"unknown processing method '{self.method}'")
+
+    @property
+    def dt(self) -> float:
+        """Sample period of the processed signals [s]."""
+        return float((self.t[-1] - self.t[0]) / max(self.t.shape[0] - 1, 1))
+
+
+def process_periodic(
+    log: JointLog,
+    period: float,
+    harmonics: int,
+    settle_periods: int = 1,
+    tau_harmonics: int | None = None,
+) -> ProcessedData:
+    """Average the whole periods of a periodic log and differentiate in the frequency domain.
+
+    Args:
+        log: a log of the trajectory run for several periods.
+        period: the trajectory period T [s].
+        harmonics: L, the highest harmonic of the trajectory; position bins above it are zeroed.
+        settle_periods: whole periods dropped from the start (transients, friction settling).
+        tau_harmonics: if given, torque bins above it are zeroed too; by default the torques
+            are only averaged (they hold harmonics above L through the nonlinear dynamics).
+
+    Returns:
+        One period of P = T / dt samples, starting at the first sample used (log time).
+
+    Raises:
+        SettingsError: for a non-positive period, harmonics < 1 or settle_periods < 0.
+        LogError: if the log does not fit: T not a whole number of samples, fewer than two whole
+            periods after settling, or harmonics not below P / 2.
+    """
+    if not (np.isfinite(period) and period > 0):
+        raise SettingsError(f"the trajectory period must be a positive time [s], got {period}")
+    if harmonics < 1:
+        raise SettingsError(f"the number of harmonics must be at least 1, got {harmonics}")
+    if settle_periods < 0:
+        raise SettingsError(f"settle_periods must be 0 or more, got {settle_periods}")
+    if tau_harmonics is not None and tau_harmonics < 0:
+        raise SettingsError(f"tau_harmonics must be 0 or more, got {tau_harmonics}")
+    dt = log.dt
+    ratio = period / dt
+    P = round(ratio)
+    if P < 1 or abs(ratio - P) > _WHOLE_SAMPLES * ratio:
+        raise LogError(
+            log.path,
+            f"the log's sample period {dt:.9g} s does not divide the trajectory period "
+            f"{period:g} s ({ratio:.9g} samples); check the period, or resample the log",
+        )
+    for name, value in (("harmonics", harmonics), ("tau_harmonics", tau_harmonics)):
+        if value is not None and 2 * value >= P:
+            raise LogError(
+                log.path,
+                f"{name} {value} is not below half the {P} samples per period; the log's "
+                f"sample period {dt:.9g} s is too coarse for it",
+            )
+    N = log.t.shape[0]
+    first = settle_periods * P
+    whole = max(N - first, 0) // P
+    if whole < 2:
+        raise LogError(
+            log.path,
+            f"fewer than two whole periods of {period:g} s remain after dropping "
+            f"{settle_periods} settling period(s) (the log holds {N / P:.3g} periods); record "
+            "a longer log or drop fewer settling periods",
+        )
+    used = slice(first, first + whole * P)
+    n = log.n_joints
+    q_periods = log.q[used].reshape(whole, P, n)
+    tau_periods = log.tau[used].reshape(whole, P, n)
+
+    omega = 2.0 * np.pi / period
+    spectrum = np.fft.rfft(q_periods.mean(axis=0), axis=0)
+    spectrum[harmonics + 1 :] = 0.0
+    iw = (1j * omega * np.arange(spectrum.shape[0]))[:, None]
+    q = np.fft.irfft(spectrum, n=P, axis=0)
+    qd = np.fft.irfft(spectrum * iw, n=P, axis=0)
+    qdd = np.fft.irfft(spectrum * iw**2, n=P, axis=0)
+
+    tau = tau_periods.mean(axis=0)
+    if tau_harmonics is not None:
+        tau_spectrum = np.fft.rfft(tau, axis=0)
+        tau_spectrum[tau_harmonics + 1 :] = 0.0
+        tau = np.fft.irfft(tau_spectrum, n=P, axis=0)
+
+    return ProcessedData(
+        t=log.t[first] + dt * np.arange(P),
+        q=q,
+        qd=qd,
+        qdd=qdd,
+        tau=tau,
+        method="periodic",
+        periods=whole,
+        noise_var=tau_periods.var(axis=0, ddof=1).mean(axis=0),
+        raw_tau=log.tau[used].copy(),
+        raw_index=np.tile(np.arange(P), whole),
+    )
+
+
+def process_nonperiodic(
+    log: JointLog, cutoff: float, decimation: int = 1, order: int = 4
+) -> ProcessedData:
+    """Low-pass (zero phase), differentiate by central differences, decimate.
+
+    The Butterworth filter is applied forward and backward (scipy ``sosfiltfilt``, the
+    second-order-sections form of ``filtfilt``, which stays accurate for cutoffs far below the
+    Nyquist frequency), so the effective order is 2 * ``order`` and there is no phase lag.
+    qd and qdd are second-order central differences (``np.gradient``) of the filtered q.
+    The ends are padded by odd reflection over about 3 / cutoff seconds, which keeps q and qd
+    continuous but mirrors the curvature: qdd is biased within roughly 3 / cutoff seconds of
+    either end of the log, so trim that margin before identification when it matters.
+
+    Args:
+        log: any log.
+        cutoff: low-pass cutoff frequency [Hz]; must be below the Nyquist frequency of the
+            decimated signal, 1 / (2 dt decimation).
+        decimation: keep every ``decimation``-th sample after filtering and differentiating.
+        order: Butterworth order of each pass.
+
+    Raises:
+        SettingsError: for a non-positive cutoff, decimation or order.
+        LogError: if the cutoff is not below the Nyquist frequency or the log is too short for
+            the filter's edge padding.
+    """
+    if not (np.isfinite(cutoff) and cutoff > 0):
+        raise SettingsError(f"the cutoff frequency must be positive [Hz], got {cutoff}")
+    if decimation < 1:
+        raise SettingsError(f"the decimation must be 1 or more, got {decimation}")
+    if order < 1:
+        raise SettingsError(f"the filter order must be 1 or more, got {order}")
+    dt = log.dt
+    fs = 1.0 / dt
+    nyquist = fs / (2 * decimation)
+    if cutoff >= nyquist:
+        rate = f"{fs:g} Hz sampling" + (f" decimated by {decimation}" if decimation > 1 else "")
+        raise LogError(
+            log.path,
+            f"the cutoff {cutoff:g} Hz is not below the Nyquist frequency {nyquist:g} Hz of the "
+            f"log's {rate}; lower the cutoff" + (" or the decimation" if decimation > 1 else ""),
+        )
+    sos = signal.butter(order, cutoff, fs=fs, output="sos")
+    # scipy's own default padlen for sosfiltfilt; the signal must be longer than it.
+    padlen = 3 * (2 * len(sos) + 1 - min((sos[:, 2] == 0).sum(), (sos[:, 5] == 0).sum()))
+    samples = log.t.shape[0]
+    if samples <= padlen:
+        raise LogError(
+            log.path,
+            f"the log has {samples} samples but the order-{order} zero-phase filter needs more "
+            f"than {padlen}; record a longer log or lower the filter order",
+        )
+    # scipy's short default padding leaves start-up transients of the order of the signal's
+    # slope near both ends; about three time constants (3 / cutoff) of odd extension let them
+    # die out inside the padding. Short logs get as much as they have.
+    pad = min(max(padlen, round(3.0 * fs / cutoff)), samples - 1)
+    q_f = signal.sosfiltfilt(sos, log.q, axis=0, padlen=pad)
+    tau_f = signal.sosfiltfilt(sos, log.tau, axis=0, padlen=pad)
+    qd = np.gradient(q_f, log.t, axis=0, edge_order=2)
+    qdd = np.gradient(qd, log.t, axis=0, edge_order=2)
+
+    kept = slice(None, None, decimation)
+    M = (samples + decimation - 1) // decimation
+    # Nearest kept sample, halfway ties to the later one, in integers (no float rounding).
+    nearest = np.minimum((np.arange(samples) + decimation // 2) // decimation, M - 1)
+    return ProcessedData(
+        t=log.t[kept].copy(),
+        q=q_f[kept],
+        qd=qd[kept],
+        qdd=qdd[kept],
+        tau=tau_f[kept],
+        method="non-periodic",
+        periods=0,
+        noise_var=(log.tau - tau_f).var(axis=0, ddof=1),
+        raw_tau=log.tau.copy(),
+        raw_index=nearest,
+    )

@@ -1,0 +1,142 @@
+"""On-site moves around an excitation trajectory: approach, retreat and a slow dry run.
+
+The approach goes from the robot's current pose to the trajectory's start pose q(0) and the
+retreat back, both rest-to-rest on the quintic s(u) = 10u^3 - 15u^4 + 6u^5 (zero velocity and
+acceleration at both ends). All joints share one duration, the shortest for which every joint
+stays within its velocity and acceleration bounds: for a displacement D over T the peaks are
+|qd| = 15 |D| / (8 T) and |qdd| = 10 |D| / (sqrt(3) T^2). The path is monotone, so it stays
+between its two end poses, both inside the position interval.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from excit_cli.errors import SettingsError
+from excit_cli.files.limits import JointLimits
+from excit_cli.options import parse_numbers
+from excit_cli.trajectory.fourier import FourierCoefficients, whole_count
+
+FloatArray = NDArray[np.float64]
+
+_VEL_PEAK = 15.0 / 8.0
+_ACC_PEAK = 10.0 / math.sqrt(3.0)
+
+
+@dataclass(frozen=True)
+class RestToRest:
+    """A synchronised quintic move of every joint.
+
+    Attributes:
+        start, end: (n_joints,) poses [rad or m].
+        duration: T [s] (0 when start equals end).
+    """
+
+    start: FloatArray
+    end: FloatArray
+    duration: float
+
+    def evaluate(self, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """q, qd, qdd at times t in [0, T], each (n_joints, len(t))."""
+        t = np.asarray(t, dtype=float)
+        delta = (self.end - self.start)[:, None]
+        if self.duration == 0.0:
+            zeros = np.zeros((len(self.start), len(t)))
+            return self.start[:, None] + zeros, zeros, zeros.copy()
+        u = np.clip(t / self.duration, 0.0, 1.0)
+        s = u**3 * (10 - 15 * u + 6 * u**2)
+        ds = 30 * u**2 * (1 - u) ** 2 / self.duration
+        dds = 60 * u * (1 - u) * (1 - 2 * u) / self.duration**2
+        return self.start[:, None] + delta * s, delta * ds, delta * dds
+
+    def samples(self, step: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """Rows at t = j step up to T (the last row is the end pose at rest)."""
+        count = math.ceil(self.duration / step - 1e-9) if self.duration > 0 else 0
+        t = np.minimum(step * np.arange(count + 1), self.duration)
+        return (t, *self.evaluate(t))
+
+
+def rest_to_rest(
+    start: FloatArray,
+    end: FloatArray,
+    limits: JointLimits,
+    step: float | None = None,
+    margin: float = 0.0,
+) -> RestToRest:
+    """The shortest synchronised quintic move from ``start`` to ``end`` within the limits.
+
+    Fixed joints must already be at their held value (their limits give no motion bounds).
+    With ``step`` (a controller period [s]) the duration is rounded up to whole steps, which
+    only slows the move down. ``margin`` keeps the move within that fraction of the velocity
+    and acceleration bounds, as the trajectory's safety margin does.
+
+    Raises:
+        SettingsError: a pose outside the position interval, or a fixed joint not at its value.
+    """
+    start, end = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
+    scale = limits.display_scale()
+    for pose, what in ((start, "--from-pose"), (end, "the trajectory's start pose")):
+        for k, name in enumerate(limits.joint_names):
+            unit = limits.unit_names(k)[0]
+            shown = pose[k] * scale[k]
+            if limits.fixed[k]:
+                if abs(pose[k] - limits.fixed_value[k]) > 1e-9 * max(1.0, abs(pose[k])):
+                    raise SettingsError(
+                        f"{what}: {name} is at {shown:g} {unit} but the limits hold it fixed at "
+                        f"{limits.fixed_value[k] * scale[k]:g} {unit}; move it there first"
+                    )
+            elif not limits.q_min[k] <= pose[k] <= limits.q_max[k]:
+                raise SettingsError(
+                    f"{what}: {name} = {shown:g} {unit} is outside its position interval "
+                    f"[{limits.q_min[k] * scale[k]:g}, {limits.q_max[k] * scale[k]:g}] {unit}"
+                )
+    moving = limits.moving
+    distance = np.abs(end - start)[moving]
+    keep = 1.0 - margin
+    needed = np.concatenate(
+        [
+            _VEL_PEAK * distance / (keep * limits.qd_max[moving]),
+            np.sqrt(_ACC_PEAK * distance / (keep * limits.qdd_max[moving])),
+        ]
+    )
+    duration = float(needed.max(initial=0.0))
+    if step is not None and duration > 0:
+        duration = math.ceil(duration / step - 1e-9) * step
+    return RestToRest(start, end, duration)
+
+
+def parse_pose(text: str, limits: JointLimits) -> FloatArray:
+    """``q1,q2,...`` in the limits file's units (m for prismatic joints) to SI.
+
+    Raises:
+        SettingsError: not one finite number per joint (the message names the joint).
+    """
+    values = parse_numbers(text, "--from-pose", len(limits.joint_names), limits.joint_names)
+    return np.asarray(np.array(values) / limits.display_scale(), dtype=np.float64)
+
+
+def slowed(coeffs: FourierCoefficients, factor: float, output_period: float) -> FourierCoefficients:
+    """The same path run ``factor`` times slower: q_s(t) = q(t / factor).
+
+    With w' = w / factor the positions keep their shape when a, b, qd0 scale by 1 / factor
+    and qdd0 by 1 / factor^2; velocities drop by the factor, accelerations by its square.
+
+    Raises:
+        SettingsError: factor below 1, or a slowed period the output period does not divide.
+    """
+    if not (math.isfinite(factor) and factor >= 1.0):
+        raise SettingsError(f"--dry-run-scale must be at least 1 (slower), got {factor}")
+    period = coeffs.period * factor
+    whole_count(period, output_period, "output period")
+    return FourierCoefficients(
+        coeffs.a / factor,
+        coeffs.b / factor,
+        coeffs.q0,
+        coeffs.qd0 / factor,
+        coeffs.qdd0 / factor**2,
+        period,
+    )
