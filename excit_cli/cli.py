@@ -196,7 +196,7 @@ def optimize(
             dry_run_scale=dry_run_scale,
             processes=processes,
         )
-        total = population * (1 + 2 * iterations)
+        total = request.tlbo.evaluations
         with _progress(total, criterion) as advance:
             outcome = run_optimize(request, robot_model, joint_limits, advance, started)
     for warning in outcome.report["peak_torque_warnings"]:

@@ -24,7 +24,7 @@ from excit_cli.errors import SettingsError, UnknownChoiceError
 from excit_cli.excitation.blas import one_blas_thread
 from excit_cli.excitation.criteria import condition_number, get_criterion, gram_condition
 from excit_cli.excitation.parallel import Pool, available_cores
-from excit_cli.excitation.tlbo import TLBOSettings, tlbo
+from excit_cli.excitation.tlbo import TLBOResult, TLBOSettings, tlbo
 from excit_cli.files.limits import JointLimits
 from excit_cli.trajectory.constraints import Margins, MovingBounds, apply_algorithm1, margins
 from excit_cli.trajectory.fourier import (
@@ -320,22 +320,10 @@ def solve(
             same for any number (tlbo batches only candidates that do not depend on each
             other); a budget is polled after each batch.
     """
-    if time_budget is not None and not time_budget > 0:
-        raise SettingsError(
-            f"the time budget must be a positive number of seconds, got {time_budget}"
-        )
     rng = np.random.default_rng(seed)
     start = time.perf_counter()
-    should_stop: Callable[[], bool] | None = None
-    if time_budget is not None:
-        deadline = start + time_budget
-        should_stop = lambda: time.perf_counter() >= deadline  # noqa: E731
-
-    if processes is None:
-        evaluations = tlbo_settings.population * (2 * tlbo_settings.iterations + 1)
-        processes = min(2, available_cores()) if evaluations >= PARALLEL_MIN_EVALUATIONS else 1
-    if processes < 1:
-        raise SettingsError(f"the number of processes must be at least 1, got {processes}")
+    should_stop = _deadline(start, time_budget)
+    processes = _process_count(processes, tlbo_settings)
     with one_blas_thread(), Pool(problem.evaluate_many, processes) as pool:
         run = tlbo(
             problem.objective,
@@ -350,6 +338,35 @@ def solve(
             batch=pool if pool.processes > 1 or time_budget is None else None,
         )
     wall = time.perf_counter() - start
+    return _result(problem, run, seed, wall, pool.processes)
+
+
+def _deadline(start: float, time_budget: float | None) -> Callable[[], bool] | None:
+    """The stop of a run ``time_budget`` seconds [s] after ``start``; None without a budget."""
+    if time_budget is not None and not time_budget > 0:
+        raise SettingsError(
+            f"the time budget must be a positive number of seconds, got {time_budget}"
+        )
+    if time_budget is None:
+        return None
+    deadline = start + time_budget
+    return lambda: time.perf_counter() >= deadline
+
+
+def _process_count(processes: int | None, tlbo_settings: TLBOSettings) -> int:
+    """The processes of a run: two for a long run where two cores are free, unless given."""
+    if processes is None:
+        long_run = tlbo_settings.evaluations >= PARALLEL_MIN_EVALUATIONS
+        processes = min(2, available_cores()) if long_run else 1
+    if processes < 1:
+        raise SettingsError(f"the number of processes must be at least 1, got {processes}")
+    return processes
+
+
+def _result(
+    problem: ExcitationProblem, run: TLBOResult, seed: int, wall: float, processes: int
+) -> ExcitationResult:
+    """The excitation result of a TLBO run: decoded coefficients, cond and margins."""
     coeffs = problem.decode(run.x)
     plain = problem.settings.criterion == "cond" and not problem.settings.normalize_columns
     cond = run.f if plain else condition_number(problem.observation_matrix(coeffs))
@@ -364,5 +381,5 @@ def solve(
         seed=seed,
         margins=margins(coeffs, problem.limits),
         stopped_early=run.stopped_early,
-        processes=pool.processes,
+        processes=processes,
     )

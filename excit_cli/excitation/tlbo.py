@@ -42,6 +42,11 @@ class TLBOSettings:
         if not (np.isfinite(self.init_range) and self.init_range > 0):
             raise SettingsError(f"the init range must be positive, got {self.init_range}")
 
+    @property
+    def evaluations(self) -> int:
+        """Evaluations of a full run: N_pop (1 + 2 N_iter), one class and two phases each."""
+        return self.population * (1 + 2 * self.iterations)
+
 
 @dataclass(frozen=True)
 class TLBOResult:
@@ -95,96 +100,154 @@ def tlbo(
             phase; runs of learners whose partner is not an earlier member of the run), so the
             result is the same with or without it.
     """
-    n_pop = settings.population
-    count = 0
-    best = float("inf")
-
-    def evaluate(raws: list[FloatArray]) -> list[tuple[FloatArray, float]]:
-        nonlocal count, best
-        if batch is None or len(raws) == 1:
-            results = []
-            for raw in raws:
-                x = correct(raw)
-                results.append((x, objective(x)))
-        else:
-            results = batch(raws)
-        for _, value in results:
-            count += 1
-            best = min(best, value)
-            if on_evaluation is not None:
-                on_evaluation(count, best)
-        return results
-
-    def stop() -> bool:
-        return should_stop is not None and should_stop()
-
     # Without a batch evaluator every group is one member: the stop is polled after each.
-    size = n_pop if batch is not None else 1
-    members = [list(range(d, min(d + size, n_pop))) for d in range(0, n_pop, size)]
-
-    # Step 1: initialisation, every member corrected before evaluation.
-    init = rng.uniform(-settings.init_range, settings.init_range, size=(n_pop, n_vars))
-    pop = np.empty_like(init)
-    fit = np.full(n_pop, np.inf)
-    done = 0
-    for group in members:
-        for d, (x, value) in zip(group, evaluate([init[d] for d in group]), strict=True):
-            pop[d], fit[d] = x, value
-        done = group[-1] + 1
-        if stop():  # the budget can end even the first class: best so far
-            i_best = int(np.argmin(fit[:done]))
-            return TLBOResult(
-                pop[i_best].copy(), float(fit[i_best]), np.array([fit[i_best]]), count, True
-            )
+    size = settings.population if batch is not None else 1
+    run = _Evaluator(_one_evaluator(objective, correct, batch), should_stop, on_evaluation)
+    pop, fit, done = _initialise(run, n_vars, settings, rng, size)
+    if done is not None:  # the budget can end even the first class: best so far
+        i_best = int(np.argmin(fit[:done]))
+        return TLBOResult(
+            pop[i_best].copy(), float(fit[i_best]), np.array([fit[i_best]]), run.count, True
+        )
     history = [float(fit.min())]
     stopped = False
-
     for _ in range(settings.iterations):
-        # Step 2: teacher phase (eq. 33-36): one step for the class, members independent.
-        ties = np.flatnonzero(fit == fit.min())
-        teacher = pop[ties[0] if len(ties) == 1 else rng.choice(ties)].copy()
-        mean = pop.mean(axis=0)
-        r = rng.uniform(size=n_vars)
-        t_f = int(rng.integers(1, 3))
-        step = r * (teacher - t_f * mean)
-        for group in members:
-            results = evaluate([pop[d] + step for d in group])
-            for d, (candidate, value) in zip(group, results, strict=True):
-                if value < fit[d]:
-                    pop[d], fit[d] = candidate, value
-            if stop():
-                stopped = True
-                break
-        if stopped:
-            history.append(float(fit.min()))
-            break
-        # Step 3: learner phase (eq. 37). The draws are made in the order of the members, as
-        # one by one; a learner waits for its partner's update only if the partner comes first.
-        partners, weights = [], []
-        for d in range(n_pop):
-            s = int(rng.integers(n_pop - 1))
-            partners.append(s + (s >= d))
-            weights.append(rng.uniform(size=n_vars))
-        for group in _learner_groups(partners, size):
-            raws = []
-            for d in group:
-                s, r_d = partners[d], weights[d]
-                if fit[d] > fit[s]:
-                    raws.append(pop[d] + r_d * (pop[s] - pop[d]))
-                else:
-                    raws.append(pop[d] + r_d * (pop[d] - pop[s]))
-            for d, (candidate, value) in zip(group, evaluate(raws), strict=True):
-                if value < fit[d]:
-                    pop[d], fit[d] = candidate, value
-            if stop():
-                stopped = True
-                break
+        stopped = _teacher_phase(run, pop, fit, rng, size) or _learner_phase(
+            run, pop, fit, rng, size
+        )
         history.append(float(fit.min()))
         if stopped:
             break
     # Step 4: the best member is the answer.
     i_best = int(np.argmin(fit))
-    return TLBOResult(pop[i_best].copy(), float(fit[i_best]), np.array(history), count, stopped)
+    return TLBOResult(pop[i_best].copy(), float(fit[i_best]), np.array(history), run.count, stopped)
+
+
+def _one_evaluator(
+    objective: Callable[[FloatArray], float],
+    correct: Callable[[FloatArray], FloatArray],
+    batch: BatchEvaluator | None,
+) -> BatchEvaluator:
+    """The batch evaluator of a run: ``batch`` for several candidates, else one at a time."""
+
+    def evaluate(raws: list[FloatArray]) -> list[tuple[FloatArray, float]]:
+        if batch is None or len(raws) == 1:
+            return [(x, objective(x)) for x in map(correct, raws)]
+        return batch(raws)
+
+    return evaluate
+
+
+@dataclass
+class _Evaluator:
+    """Counts the evaluations of a run, reports them and polls the stop.
+
+    Attributes:
+        evaluate: the run's one batch evaluator.
+        should_stop: polled after each batch; None never stops.
+        on_evaluation: called with (evaluations so far, best value so far).
+        count: evaluations made.
+        best: best value seen.
+    """
+
+    evaluate: BatchEvaluator
+    should_stop: Callable[[], bool] | None
+    on_evaluation: Callable[[int, float], None] | None
+    count: int = 0
+    best: float = float("inf")
+
+    def __call__(self, raws: list[FloatArray]) -> list[tuple[FloatArray, float]]:
+        results = self.evaluate(raws)
+        for _, value in results:
+            self.count += 1
+            self.best = min(self.best, value)
+            if self.on_evaluation is not None:
+                self.on_evaluation(self.count, self.best)
+        return results
+
+    def stop(self) -> bool:
+        return self.should_stop is not None and self.should_stop()
+
+
+def _groups(n_pop: int, size: int) -> list[list[int]]:
+    """Consecutive members, ``size`` at a time."""
+    return [list(range(d, min(d + size, n_pop))) for d in range(0, n_pop, size)]
+
+
+def _initialise(
+    run: _Evaluator, n_vars: int, settings: TLBOSettings, rng: np.random.Generator, size: int
+) -> tuple[FloatArray, FloatArray, int | None]:
+    """Step 1: a random class, every member corrected before evaluation.
+
+    Returns:
+        (population (n_pop, n_vars), objective values (n_pop,), members evaluated when the
+        run was stopped, None when it was not).
+    """
+    n_pop = settings.population
+    init = rng.uniform(-settings.init_range, settings.init_range, size=(n_pop, n_vars))
+    pop = np.empty_like(init)
+    fit = np.full(n_pop, np.inf)
+    for group in _groups(n_pop, size):
+        for d, (x, value) in zip(group, run([init[d] for d in group]), strict=True):
+            pop[d], fit[d] = x, value
+        if run.stop():
+            return pop, fit, group[-1] + 1
+    return pop, fit, None
+
+
+def _accept(
+    pop: FloatArray, fit: FloatArray, group: list[int], results: list[tuple[FloatArray, float]]
+) -> None:
+    """Greedy acceptance (eq. 36): a member takes its candidate only if it is better."""
+    for d, (candidate, value) in zip(group, results, strict=True):
+        if value < fit[d]:
+            pop[d], fit[d] = candidate, value
+
+
+def _teacher_phase(
+    run: _Evaluator, pop: FloatArray, fit: FloatArray, rng: np.random.Generator, size: int
+) -> bool:
+    """Step 2 (eq. 33-36): one step for the class, members independent; True if stopped."""
+    n_pop, n_vars = pop.shape
+    ties = np.flatnonzero(fit == fit.min())
+    teacher = pop[ties[0] if len(ties) == 1 else rng.choice(ties)].copy()
+    mean = pop.mean(axis=0)
+    r = rng.uniform(size=n_vars)
+    t_f = int(rng.integers(1, 3))
+    step = r * (teacher - t_f * mean)
+    for group in _groups(n_pop, size):
+        _accept(pop, fit, group, run([pop[d] + step for d in group]))
+        if run.stop():
+            return True
+    return False
+
+
+def _learner_phase(
+    run: _Evaluator, pop: FloatArray, fit: FloatArray, rng: np.random.Generator, size: int
+) -> bool:
+    """Step 3 (eq. 37): each learner moves toward a better partner; True if stopped.
+
+    The draws are made in the order of the members, as one by one; a learner waits for its
+    partner's update only if the partner comes first.
+    """
+    n_pop, n_vars = pop.shape
+    partners, weights = [], []
+    for d in range(n_pop):
+        s = int(rng.integers(n_pop - 1))
+        partners.append(s + (s >= d))
+        weights.append(rng.uniform(size=n_vars))
+    for group in _learner_groups(partners, size):
+        raws = []
+        for d in group:
+            s, r_d = partners[d], weights[d]
+            if fit[d] > fit[s]:
+                raws.append(pop[d] + r_d * (pop[s] - pop[d]))
+            else:
+                raws.append(pop[d] + r_d * (pop[d] - pop[s]))
+        _accept(pop, fit, group, run(raws))
+        if run.stop():
+            return True
+    return False
 
 
 def _learner_groups(partners: list[int], size: int) -> list[list[int]]:

@@ -32,6 +32,13 @@ from numpy.typing import NDArray
 
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import ConfigError, SettingsError
+from excit_cli.files.limit_values import (
+    MAX_POSITION,
+    bound,
+    number,
+    position_interval,
+    reject_unknown,
+)
 from excit_cli.files.yamlio import quote, read_yaml
 from excit_cli.options import parse_number
 
@@ -41,9 +48,6 @@ _TOP_KEYS = ("schema", "units", "joints")
 _MOVING_KEYS = ("position", "velocity", "acceleration")
 _UNITS = ("deg", "rad")
 SCHEMA = "excit.limits/1"
-MAX_POSITION = 1e6  # [rad or m]
-MIN_WIDTH = 1e-6  # narrowest position interval [rad or m]
-BOUND_RANGE = (1e-6, 1e6)  # velocity [rad/s or m/s] and acceleration [rad/s^2 or m/s^2] bounds
 
 
 @dataclass(frozen=True)
@@ -144,15 +148,65 @@ def parse_limits(
     where: Any = path if path is not None else "limits"
     if not isinstance(data, dict):
         raise ConfigError(where, "expected a mapping with keys 'units' and 'joints'")
-    if hold and isinstance(data.get("joints"), dict):
-        listed = [j for j in hold if j in data["joints"]]
-        if listed:
-            raise SettingsError(
-                f"--hold: {quote(listed[0])} has an entry in {where}; --hold is only for joints "
-                "the limits file leaves out (edit its entry to {fixed: value} to hold it)"
+    units, joints = _document(where, _with_hold(where, data, hold))
+    _check_joint_names(where, joints, robot)
+    n = robot.n_joints
+    prismatic = robot.is_prismatic()
+    to_si = np.where(prismatic, 1.0, math.pi / 180.0 if units == "deg" else 1.0)
+    fixed = np.zeros(n, dtype=bool)
+    fixed_value = np.full(n, np.nan)
+    q_min, q_max = np.zeros(n), np.zeros(n)
+    qd_max, qdd_max = np.zeros(n), np.zeros(n)
+    notes: list[str] = []
+    for k, name in enumerate(robot.joint_names):
+        entry = joints[name]
+        if not isinstance(entry, dict):
+            raise ConfigError(
+                where,
+                f"joints.{name}: expected a mapping such as {{fixed: 0}} or "
+                "{position: [lo, hi], velocity: v, acceleration: a}",
             )
-        data = {**data, "joints": {**data["joints"], **{j: {"fixed": v} for j, v in hold.items()}}}
-    _reject_unknown(where, data, _TOP_KEYS, "top-level key")
+        unit = "m" if prismatic[k] else units
+        if "fixed" in entry:
+            fixed[k] = True
+            fixed_value[k] = q_min[k] = q_max[k] = _held(where, entry, robot, k, to_si[k], unit)
+            continue
+        bounds = _moving(where, entry, robot, k, to_si[k], unit, notes)
+        q_min[k], q_max[k], qd_max[k], qdd_max[k] = bounds
+    if fixed.all():
+        raise ConfigError(where, "every joint is held fixed; at least one joint must move")
+    _check_mimics(where, robot, fixed_value, fixed, to_si, units)
+    return JointLimits(
+        joint_names=robot.joint_names,
+        fixed=fixed,
+        fixed_value=fixed_value,
+        q_min=q_min,
+        q_max=q_max,
+        qd_max=qd_max,
+        qdd_max=qdd_max,
+        units=units,
+        prismatic=prismatic,
+        path=path,
+        warnings=tuple(notes),
+    )
+
+
+def _with_hold(where: Any, data: dict[Any, Any], hold: dict[str, float] | None) -> Any:
+    """The document with ``--hold`` joints added as ``{fixed: value}`` entries."""
+    if not hold or not isinstance(data.get("joints"), dict):
+        return data
+    listed = [j for j in hold if j in data["joints"]]
+    if listed:
+        raise SettingsError(
+            f"--hold: {quote(listed[0])} has an entry in {where}; --hold is only for joints "
+            "the limits file leaves out (edit its entry to {fixed: value} to hold it)"
+        )
+    return {**data, "joints": {**data["joints"], **{j: {"fixed": v} for j, v in hold.items()}}}
+
+
+def _document(where: Any, data: dict[Any, Any]) -> tuple[str, dict[Any, Any]]:
+    """The units and the joints mapping of a document whose top level is checked."""
+    reject_unknown(where, data, _TOP_KEYS, "top-level key")
     schema = data.get("schema", SCHEMA)
     if schema != SCHEMA:
         raise ConfigError(where, f"schema: {quote(schema)} is not supported; valid: {SCHEMA}")
@@ -162,7 +216,11 @@ def parse_limits(
     joints = data.get("joints")
     if not isinstance(joints, dict) or not joints:
         raise ConfigError(where, "joints: expected a mapping from joint name to its bounds")
+    return units, joints
 
+
+def _check_joint_names(where: Any, joints: dict[Any, Any], robot: Robot) -> None:
+    """Every joint of the file is in the URDF, and every URDF joint is in the file."""
     unknown = [str(j) for j in joints if j not in robot.joint_names]
     if unknown:
         close = difflib.get_close_matches(unknown[0], robot.joint_names, n=1)
@@ -180,86 +238,94 @@ def parse_limits(
             "acceleration entry or hold it still with {fixed: value} (or --hold joint=value)",
         )
 
-    n = robot.n_joints
-    prismatic = robot.is_prismatic()
-    to_si = np.where(prismatic, 1.0, math.pi / 180.0 if units == "deg" else 1.0)
-    fixed = np.zeros(n, dtype=bool)
-    fixed_value = np.full(n, np.nan)
-    q_min, q_max = np.zeros(n), np.zeros(n)
-    qd_max, qdd_max = np.zeros(n), np.zeros(n)
-    notes: list[str] = []
-    for k, name in enumerate(robot.joint_names):
-        entry = joints[name]
-        key = f"joints.{name}"
-        if not isinstance(entry, dict):
-            raise ConfigError(
-                where,
-                f"{key}: expected a mapping such as {{fixed: 0}} or "
-                "{position: [lo, hi], velocity: v, acceleration: a}",
-            )
-        unit = "m" if prismatic[k] else units
-        if "fixed" in entry:
-            if len(entry) != 1:
-                others = ", ".join(str(x) for x in entry if x != "fixed")[:60]
-                raise ConfigError(where, f"{key}: a fixed joint takes no other keys (got {others})")
-            most = MAX_POSITION / to_si[k]
-            shown = _number(where, f"{key}.fixed", entry["fixed"], unit, (-most, most))
-            value = shown * to_si[k]
-            if robot.is_locked()[k] and abs(value - robot.lower[k]) > 1e-12:
-                raise ConfigError(
-                    where, f"{key}.fixed: {shown} {unit}; " + _locked(robot, k, to_si[k], unit)
-                )
-            if not robot.lower[k] - 1e-12 <= value <= robot.upper[k] + 1e-12:
-                raise ConfigError(
-                    where,
-                    f"{key}.fixed: {shown:g} {unit} is outside the URDF limits "
-                    f"[{robot.lower[k] / to_si[k]:.6g}, {robot.upper[k] / to_si[k]:.6g}] {unit}",
-                )
-            fixed[k] = True
-            fixed_value[k] = q_min[k] = q_max[k] = value
-            continue
-        if robot.is_locked()[k]:
-            raise ConfigError(where, f"{key}: " + _locked(robot, k, to_si[k], unit))
-        if name in robot.mimic:
-            raise ConfigError(
-                where,
-                f"{key}: '{name}' is a URDF mimic joint of '{robot.mimic[name][0]}'; moving mimic "
-                "joints is not supported, hold it with {fixed: value}",
-            )
-        _reject_unknown(where, entry, _MOVING_KEYS, f"key of {key}")
-        for required in _MOVING_KEYS:
-            if required not in entry:
-                raise ConfigError(where, f"{key}: missing '{required}'")
-        lo, hi = _position(where, f"{key}.position", entry["position"], unit, to_si[k])
-        if lo < robot.lower[k] or hi > robot.upper[k]:
-            new_lo, new_hi = max(lo, robot.lower[k]), min(hi, robot.upper[k])
-            if not new_lo < new_hi:
-                raise ConfigError(
-                    where,
-                    f"{key}.position: the interval does not overlap the URDF limits "
-                    f"[{robot.lower[k] / to_si[k]:.6g}, {robot.upper[k] / to_si[k]:.6g}] {unit}",
-                )
-            notes.append(
-                f"{key}.position is wider than the URDF limits; using the intersection "
-                f"[{new_lo / to_si[k]:.6g}, {new_hi / to_si[k]:.6g}] {unit} (the URDF wins)"
-            )
-            lo, hi = new_lo, new_hi
-        vel, note = _bound(where, f"{key}.velocity", entry["velocity"], unit + "/s", to_si[k])
-        notes.extend(note)
-        vel *= to_si[k]
-        if vel > robot.velocity_limit[k]:
-            notes.append(
-                f"{key}.velocity {vel / to_si[k]:.6g} {unit}/s exceeds the URDF velocity limit; "
-                f"using {robot.velocity_limit[k] / to_si[k]:.6g} {unit}/s (the URDF wins)"
-            )
-            vel = robot.velocity_limit[k]
-        acc, note = _bound(
-            where, f"{key}.acceleration", entry["acceleration"], unit + "/s^2", to_si[k]
+
+def _held(
+    where: Any, entry: dict[Any, Any], robot: Robot, k: int, to_si: float, unit: str
+) -> float:
+    """The position [rad or m] of a ``{fixed: value}`` joint, inside its URDF limits."""
+    key = f"joints.{robot.joint_names[k]}"
+    if len(entry) != 1:
+        others = ", ".join(str(x) for x in entry if x != "fixed")[:60]
+        raise ConfigError(where, f"{key}: a fixed joint takes no other keys (got {others})")
+    most = MAX_POSITION / to_si
+    shown = number(where, f"{key}.fixed", entry["fixed"], unit, (-most, most))
+    value = shown * to_si
+    if robot.is_locked()[k] and abs(value - robot.lower[k]) > 1e-12:
+        raise ConfigError(where, f"{key}.fixed: {shown} {unit}; " + _locked(robot, k, to_si, unit))
+    if not robot.lower[k] - 1e-12 <= value <= robot.upper[k] + 1e-12:
+        raise ConfigError(
+            where,
+            f"{key}.fixed: {shown:g} {unit} is outside the URDF limits "
+            f"[{robot.lower[k] / to_si:.6g}, {robot.upper[k] / to_si:.6g}] {unit}",
         )
-        notes.extend(note)
-        q_min[k], q_max[k], qd_max[k], qdd_max[k] = lo, hi, vel, acc * to_si[k]
-    if fixed.all():
-        raise ConfigError(where, "every joint is held fixed; at least one joint must move")
+    return value
+
+
+def _moving(
+    where: Any,
+    entry: dict[Any, Any],
+    robot: Robot,
+    k: int,
+    to_si: float,
+    unit: str,
+    notes: list[str],
+) -> tuple[float, float, float, float]:
+    """(q_min, q_max, qd_max, qdd_max) of a moving joint, SI, the URDF's bounds winning.
+
+    Bounds narrowed to the URDF's are said in ``notes``.
+    """
+    name = robot.joint_names[k]
+    key = f"joints.{name}"
+    if robot.is_locked()[k]:
+        raise ConfigError(where, f"{key}: " + _locked(robot, k, to_si, unit))
+    if name in robot.mimic:
+        raise ConfigError(
+            where,
+            f"{key}: '{name}' is a URDF mimic joint of '{robot.mimic[name][0]}'; moving mimic "
+            "joints is not supported, hold it with {fixed: value}",
+        )
+    reject_unknown(where, entry, _MOVING_KEYS, f"key of {key}")
+    for required in _MOVING_KEYS:
+        if required not in entry:
+            raise ConfigError(where, f"{key}: missing '{required}'")
+    lo, hi = position_interval(where, f"{key}.position", entry["position"], unit, to_si)
+    if lo < robot.lower[k] or hi > robot.upper[k]:
+        new_lo, new_hi = max(lo, robot.lower[k]), min(hi, robot.upper[k])
+        if not new_lo < new_hi:
+            raise ConfigError(
+                where,
+                f"{key}.position: the interval does not overlap the URDF limits "
+                f"[{robot.lower[k] / to_si:.6g}, {robot.upper[k] / to_si:.6g}] {unit}",
+            )
+        notes.append(
+            f"{key}.position is wider than the URDF limits; using the intersection "
+            f"[{new_lo / to_si:.6g}, {new_hi / to_si:.6g}] {unit} (the URDF wins)"
+        )
+        lo, hi = new_lo, new_hi
+    vel, note = bound(where, f"{key}.velocity", entry["velocity"], unit + "/s", to_si)
+    notes.extend(note)
+    vel *= to_si
+    if vel > robot.velocity_limit[k]:
+        notes.append(
+            f"{key}.velocity {vel / to_si:.6g} {unit}/s exceeds the URDF velocity limit; "
+            f"using {robot.velocity_limit[k] / to_si:.6g} {unit}/s (the URDF wins)"
+        )
+        vel = robot.velocity_limit[k]
+    acc, note = bound(where, f"{key}.acceleration", entry["acceleration"], unit + "/s^2", to_si)
+    notes.extend(note)
+    return lo, hi, vel, acc * to_si
+
+
+def _check_mimics(
+    where: Any,
+    robot: Robot,
+    fixed_value: FloatArray,
+    fixed: NDArray[np.bool_],
+    to_si: FloatArray,
+    units: str,
+) -> None:
+    """A URDF mimic joint is held at its master's held value times its multiplier plus offset."""
+    prismatic = robot.is_prismatic()
     for name, (master, multiplier, offset) in robot.mimic.items():
         k, m = robot.index(name), robot.index(master)
         if not fixed[m]:
@@ -276,19 +342,6 @@ def parse_limits(
                 f"joints.{name}.fixed: the URDF makes it mimic {master} ({multiplier:g} x "
                 f"{master} + {offset:g}), so it must be held at {expected / to_si[k]:.6g} {unit}",
             )
-    return JointLimits(
-        joint_names=robot.joint_names,
-        fixed=fixed,
-        fixed_value=fixed_value,
-        q_min=q_min,
-        q_max=q_max,
-        qd_max=qd_max,
-        qdd_max=qdd_max,
-        units=units,
-        prismatic=prismatic,
-        path=path,
-        warnings=tuple(notes),
-    )
 
 
 def _locked(robot: Robot, k: int, to_si: float, unit: str) -> str:
@@ -302,75 +355,3 @@ def _locked(robot: Robot, k: int, to_si: float, unit: str) -> str:
         f"the URDF locks '{name}' at {value} {unit} (lower = upper); hold it there with "
         f"{{fixed: {value}}}"
     )
-
-
-def _reject_unknown(where: Any, mapping: dict[Any, Any], valid: tuple[str, ...], what: str) -> None:
-    for key in mapping:
-        if key not in valid:
-            close = difflib.get_close_matches(str(key), valid, n=1)
-            hint = f"did you mean '{close[0]}'?" if close else f"valid: {', '.join(valid)}"
-            raise ConfigError(where, f"unknown {what} {quote(key)} ({hint})")
-
-
-def _raw(where: Any, key: str, value: Any) -> int | float:
-    """A finite YAML number as read (an int may be far beyond float range)."""
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ConfigError(where, f"{key}: expected a number, got {quote(value)}")
-    if isinstance(value, float) and not math.isfinite(value):
-        raise ConfigError(where, f"{key}: expected a finite number, got {quote(value)}")
-    return value
-
-
-def _number(where: Any, key: str, value: Any, unit: str, accepted: tuple[float, float]) -> float:
-    """A finite number within ``accepted`` (file units), compared before any conversion."""
-    raw = _raw(where, key, value)
-    low, high = float(accepted[0]), float(accepted[1])  # numpy scalars overflow on big ints
-    if not low <= raw <= high:  # exact for ints of any size, so no overflow here
-        raise ConfigError(
-            where,
-            f"{key}: {quote(raw)} {unit} is outside the accepted range [{low:.6g}, {high:.6g}] "
-            f"{unit}",
-        )
-    return float(raw)
-
-
-def _interval(where: Any, key: str, value: Any, unit: str, most: float) -> tuple[float, float]:
-    if not isinstance(value, list | tuple) or len(value) != 2:
-        raise ConfigError(where, f"{key}: expected an interval [min, max], got {quote(value)}")
-    lo, hi = (_number(where, key, v, unit, (-most, most)) for v in value)
-    if not lo < hi:
-        raise ConfigError(where, f"{key}: min {lo:g} must be below max {hi:g}")
-    return lo, hi
-
-
-def _position(where: Any, key: str, value: Any, unit: str, to_si: float) -> tuple[float, float]:
-    """A position interval [min, max] in file units to SI."""
-    lo, hi = _interval(where, key, value, unit, MAX_POSITION / to_si)
-    if (hi - lo) * to_si < MIN_WIDTH:
-        raise ConfigError(
-            where,
-            f"{key}: [{lo:.10g}, {hi:.10g}] {unit} is narrower than the accepted "
-            f"{MIN_WIDTH / to_si:.6g} {unit}; hold the joint with {{fixed: value}} instead",
-        )
-    return lo * to_si, hi * to_si
-
-
-def _bound(where: Any, key: str, value: Any, unit: str, to_si: float) -> tuple[float, list[str]]:
-    """A symmetric bound given as a scalar or an interval [-v, v] (in file units)."""
-    notes: list[str] = []
-    accepted = (BOUND_RANGE[0] / to_si, BOUND_RANGE[1] / to_si)
-    if isinstance(value, list | tuple):
-        lo, hi = _interval(where, key, value, unit, accepted[1])
-        if not lo < 0 < hi:
-            raise ConfigError(where, f"{key}: the interval [{lo:g}, {hi:g}] must contain 0")
-        bound = _number(where, key, min(-lo, hi), unit, accepted)
-        if -lo != hi:
-            notes.append(
-                f"{key}: [{lo:g}, {hi:g}] is not symmetric; narrowed to "
-                f"[{-bound:g}, {bound:g}] {unit}"
-            )
-        return bound, notes
-    raw = _raw(where, key, value)
-    if not raw > 0:
-        raise ConfigError(where, f"{key}: the bound must be positive, got {quote(raw)}")
-    return _number(where, key, raw, unit, accepted), notes
