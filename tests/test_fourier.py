@@ -11,7 +11,8 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from excit_cli.errors import SettingsError, ShapeError
-from excit_cli.trajectory.fourier import FourierCoefficients, TrigPoly, whole_count
+from excit_cli.trajectory.fourier import FourierCoefficients, TrigPoly
+from excit_cli.trajectory.sampling import whole_count
 from tests.conftest import random_coefficients
 
 

@@ -40,8 +40,8 @@ from excit_cli.files.outputs import (
 from excit_cli.files.resources import DEFAULT_ROBOT, data_dir, find_robot
 from excit_cli.options import check_seed
 from excit_cli.trajectory.constraints import margins
-from excit_cli.trajectory.fourier import whole_count
 from excit_cli.trajectory.moves import parse_pose, rest_to_rest, slowed
+from excit_cli.trajectory.sampling import whole_count
 
 OUTPUT_FILES = (
     "trajectory.csv",

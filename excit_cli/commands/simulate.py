@@ -23,7 +23,8 @@ from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import OutputError, SettingsError
 from excit_cli.files.budgets import check_log_rows
 from excit_cli.options import check_seed
-from excit_cli.trajectory.fourier import FourierCoefficients, whole_count
+from excit_cli.trajectory.fourier import FourierCoefficients
+from excit_cli.trajectory.sampling import whole_count
 
 FloatArray = NDArray[np.float64]
 

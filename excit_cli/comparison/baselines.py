@@ -177,28 +177,86 @@ def run_baseline(
     Stops at the first iteration boundary after ``max_evaluations`` objective calls or
     ``time_budget`` seconds (whichever is given; both may be).
     """
-    from scipy.optimize import NonlinearConstraint, minimize
+    from scipy.optimize import minimize
 
     formulation, solver = METHODS[method]
-    hybrid = formulation == "problem2"
-    decode: Callable[[FloatArray], FourierCoefficients | HybridTrajectory]
-    if hybrid:
-        decode = lambda x: _decode_hybrid(problem, x)  # noqa: E731
-        n_vars = 2 * problem.settings.harmonics * problem.n_moving
-    else:
-        decode = lambda x: _decode_fourier(problem, x)  # noqa: E731
-        n_vars = (2 * problem.settings.harmonics + 1) * problem.n_moving
+    decode, n_vars = _decoder(problem, formulation)
     criterion = hadamard if formulation == "problem3" else condition_number
-    count = 0
-    start = time.perf_counter()
+    objective = _CountedObjective(problem, decode, criterion, max_evaluations, time_budget)
 
-    def objective(x: FloatArray) -> float:
-        nonlocal count
-        count += 1
-        traj = decode(x)
-        value = criterion(problem.plan(*(s.T for s in _states(traj, problem.times))))
+    def callback(*args: object, **kwargs: object) -> None:
+        # scipy stops at this iteration boundary and returns its current iterate.
+        if objective.spent():
+            raise StopIteration
+
+    rng = np.random.default_rng(seed)
+    x0 = rng.uniform(-init_range, init_range, n_vars)
+    constraints = _constraints(problem, decode, solver, formulation == "problem2")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = minimize(
+            objective,
+            x0,
+            method=solver,
+            constraints=constraints,
+            callback=callback,
+            options={"maxiter": 100000},
+        )
+    wall = time.perf_counter() - objective.start
+    x = np.asarray(result.x, dtype=float)
+    trajectory = decode(x)
+    cond = condition_number(problem.plan(*(s.T for s in _states(trajectory, problem.times))))
+    return BaselineRun(method, x, objective.count, wall, trajectory, cond)
+
+
+Decoder = Callable[[FloatArray], FourierCoefficients | HybridTrajectory]
+
+
+def _decoder(problem: ExcitationProblem, formulation: str) -> tuple[Decoder, int]:
+    """The decoder of a formulation's variables and their number."""
+    if formulation == "problem2":
+        n_vars = 2 * problem.settings.harmonics * problem.n_moving
+        return lambda x: _decode_hybrid(problem, x), n_vars
+    n_vars = (2 * problem.settings.harmonics + 1) * problem.n_moving
+    return lambda x: _decode_fourier(problem, x), n_vars
+
+
+class _CountedObjective:
+    """A baseline's objective, counting its calls (finite differences included) from ``start``."""
+
+    def __init__(
+        self,
+        problem: ExcitationProblem,
+        decode: Decoder,
+        criterion: Callable[[FloatArray], float],
+        max_evaluations: int | None,
+        time_budget: float | None,
+    ) -> None:
+        self.problem, self.decode, self.criterion = problem, decode, criterion
+        self.max_evaluations, self.time_budget = max_evaluations, time_budget
+        self.count = 0
+        self.start = time.perf_counter()
+
+    def __call__(self, x: FloatArray) -> float:
+        self.count += 1
+        traj = self.decode(x)
+        value = self.criterion(self.problem.plan(*(s.T for s in _states(traj, self.problem.times))))
         # Solvers cannot use inf; a large finite value keeps them going.
         return value if np.isfinite(value) else 1e12
+
+    def spent(self) -> bool:
+        """True once the evaluation or time budget is used up."""
+        over_count = self.max_evaluations is not None and self.count >= self.max_evaluations
+        elapsed = time.perf_counter() - self.start
+        over_time = self.time_budget is not None and elapsed >= self.time_budget
+        return over_count or over_time
+
+
+def _constraints(
+    problem: ExcitationProblem, decode: Decoder, solver: str, hybrid: bool
+) -> list[object]:
+    """Sample-grid bounds (>= 0) and, for Problems 1 and 3, qd(0) = qdd(0) = 0, for ``solver``."""
+    from scipy.optimize import NonlinearConstraint
 
     def bounds(x: FloatArray) -> FloatArray:
         return _bound_constraints(problem, _states(decode(x), problem.times))
@@ -210,20 +268,9 @@ def run_baseline(
         idx = problem.limits.moving
         return np.concatenate([qd[idx, 0], qdd[idx, 0]])
 
-    def spent() -> bool:
-        over_count = max_evaluations is not None and count >= max_evaluations
-        over_time = time_budget is not None and time.perf_counter() - start >= time_budget
-        return over_count or over_time
-
-    def callback(*args: object, **kwargs: object) -> None:
-        # scipy stops at this iteration boundary and returns its current iterate.
-        if spent():
-            raise StopIteration
-
-    rng = np.random.default_rng(seed)
-    x0 = rng.uniform(-init_range, init_range, n_vars)
+    constraints: list[object]
     if solver == "SLSQP":
-        constraints: list[object] = [{"type": "ineq", "fun": bounds}]
+        constraints = [{"type": "ineq", "fun": bounds}]
         if not hybrid:
             constraints.append({"type": "eq", "fun": initial})
     else:
@@ -231,18 +278,4 @@ def run_baseline(
         constraints = [NonlinearConstraint(bounds, 0.0, big)]
         if not hybrid:
             constraints.append(NonlinearConstraint(initial, 0.0, 0.0))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        result = minimize(
-            objective,
-            x0,
-            method=solver,
-            constraints=constraints,
-            callback=callback,
-            options={"maxiter": 100000},
-        )
-    wall = time.perf_counter() - start
-    x = np.asarray(result.x, dtype=float)
-    trajectory = decode(x)
-    cond = condition_number(problem.plan(*(s.T for s in _states(trajectory, problem.times))))
-    return BaselineRun(method, x, count, wall, trajectory, cond)
+    return constraints

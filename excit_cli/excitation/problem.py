@@ -32,8 +32,8 @@ from excit_cli.trajectory.fourier import (
     SampleBasis,
     check_harmonics_cap,
     check_period,
-    whole_count,
 )
+from excit_cli.trajectory.sampling import whole_count
 
 FloatArray = NDArray[np.float64]
 

@@ -27,8 +27,8 @@ from excit_cli.trajectory.fourier import (
     FourierCoefficients,
     check_harmonics_cap,
     check_period,
-    whole_count,
 )
+from excit_cli.trajectory.sampling import whole_count
 
 FloatArray = NDArray[np.float64]
 

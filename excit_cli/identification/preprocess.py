@@ -25,13 +25,10 @@ from scipy import signal
 
 from excit_cli.errors import LogError, SettingsError, ShapeError
 from excit_cli.identification.log_reader import JointLog
+from excit_cli.trajectory.sampling import LOGGED_STEP_TOLERANCE, steps_per_period
 
 FloatArray = NDArray[np.float64]
 IndexArray = NDArray[np.intp]
-
-# The trajectory period must hold a whole number of samples to this relative accuracy: a
-# fractional remainder would slide the phase of later periods against the first one.
-_WHOLE_SAMPLES = 1e-6
 
 
 @dataclass(frozen=True)
@@ -126,61 +123,21 @@ def process_periodic(
         LogError: if the log does not fit: T not a whole number of samples, fewer than two whole
             periods after settling, or harmonics not below P / 2.
     """
-    if not (np.isfinite(period) and period > 0):
-        raise SettingsError(f"the trajectory period must be a positive time [s], got {period}")
-    if harmonics < 1:
-        raise SettingsError(f"the number of harmonics must be at least 1, got {harmonics}")
-    if settle_periods < 0:
-        raise SettingsError(f"settle_periods must be 0 or more, got {settle_periods}")
-    if tau_harmonics is not None and tau_harmonics < 0:
-        raise SettingsError(f"tau_harmonics must be 0 or more, got {tau_harmonics}")
-    dt = log.dt
-    ratio = period / dt
-    P = round(ratio)
-    if P < 1 or abs(ratio - P) > _WHOLE_SAMPLES * ratio:
-        raise LogError(
-            log.path,
-            f"the log's sample period {dt:.9g} s does not divide the trajectory period "
-            f"{period:g} s ({ratio:.9g} samples); check the period, or resample the log",
-        )
-    for name, value in (("harmonics", harmonics), ("tau_harmonics", tau_harmonics)):
-        if value is not None and 2 * value >= P:
-            raise LogError(
-                log.path,
-                f"{name} {value} is not below half the {P} samples per period; the log's "
-                f"sample period {dt:.9g} s is too coarse for it",
-            )
-    N = log.t.shape[0]
-    first = settle_periods * P
-    whole = max(N - first, 0) // P
-    if whole < 2:
-        raise LogError(
-            log.path,
-            f"fewer than two whole periods of {period:g} s remain after dropping "
-            f"{settle_periods} settling period(s) (the log holds {N / P:.3g} periods); record "
-            "a longer log or drop fewer settling periods",
-        )
+    _check_periodic_settings(period, harmonics, settle_periods, tau_harmonics)
+    P = _samples_per_period(log, period, harmonics, tau_harmonics)
+    first, whole = _whole_periods(log, period, P, settle_periods)
     used = slice(first, first + whole * P)
     n = log.n_joints
     q_periods = log.q[used].reshape(whole, P, n)
     tau_periods = log.tau[used].reshape(whole, P, n)
-
-    omega = 2.0 * np.pi / period
-    spectrum = np.fft.rfft(q_periods.mean(axis=0), axis=0)
-    spectrum[harmonics + 1 :] = 0.0
-    iw = (1j * omega * np.arange(spectrum.shape[0]))[:, None]
-    q = np.fft.irfft(spectrum, n=P, axis=0)
-    qd = np.fft.irfft(spectrum * iw, n=P, axis=0)
-    qdd = np.fft.irfft(spectrum * iw**2, n=P, axis=0)
-
+    q, qd, qdd = _spectral_derivatives(q_periods.mean(axis=0), period, harmonics)
     tau = tau_periods.mean(axis=0)
     if tau_harmonics is not None:
         tau_spectrum = np.fft.rfft(tau, axis=0)
         tau_spectrum[tau_harmonics + 1 :] = 0.0
         tau = np.fft.irfft(tau_spectrum, n=P, axis=0)
-
     return ProcessedData(
-        t=log.t[first] + dt * np.arange(P),
+        t=log.t[first] + log.dt * np.arange(P),
         q=q,
         qd=qd,
         qdd=qdd,
@@ -191,6 +148,72 @@ def process_periodic(
         raw_tau=log.tau[used].copy(),
         raw_index=np.tile(np.arange(P), whole),
     )
+
+
+def _check_periodic_settings(
+    period: float, harmonics: int, settle_periods: int, tau_harmonics: int | None
+) -> None:
+    """Refuse settings of :func:`process_periodic` that no log could fit."""
+    if not (np.isfinite(period) and period > 0):
+        raise SettingsError(f"the trajectory period must be a positive time [s], got {period}")
+    if harmonics < 1:
+        raise SettingsError(f"the number of harmonics must be at least 1, got {harmonics}")
+    if settle_periods < 0:
+        raise SettingsError(f"settle_periods must be 0 or more, got {settle_periods}")
+    if tau_harmonics is not None and tau_harmonics < 0:
+        raise SettingsError(f"tau_harmonics must be 0 or more, got {tau_harmonics}")
+
+
+def _samples_per_period(
+    log: JointLog, period: float, harmonics: int, tau_harmonics: int | None
+) -> int:
+    """P, the whole number of log samples in one period, fine enough for the harmonics."""
+    dt = log.dt
+    P = steps_per_period(period, dt, LOGGED_STEP_TOLERANCE)
+    if P is None:
+        raise LogError(
+            log.path,
+            f"the log's sample period {dt:.9g} s does not divide the trajectory period "
+            f"{period:g} s ({period / dt:.9g} samples); check the period, or resample the log",
+        )
+    for name, value in (("harmonics", harmonics), ("tau_harmonics", tau_harmonics)):
+        if value is not None and 2 * value >= P:
+            raise LogError(
+                log.path,
+                f"{name} {value} is not below half the {P} samples per period; the log's "
+                f"sample period {dt:.9g} s is too coarse for it",
+            )
+    return P
+
+
+def _whole_periods(log: JointLog, period: float, P: int, settle_periods: int) -> tuple[int, int]:
+    """(first sample used, whole periods used) after the settling periods; at least two."""
+    N = log.t.shape[0]
+    first = settle_periods * P
+    whole = max(N - first, 0) // P
+    if whole < 2:
+        raise LogError(
+            log.path,
+            f"fewer than two whole periods of {period:g} s remain after dropping "
+            f"{settle_periods} settling period(s) (the log holds {N / P:.3g} periods); record "
+            "a longer log or drop fewer settling periods",
+        )
+    return first, whole
+
+
+def _spectral_derivatives(
+    q_mean: FloatArray, period: float, harmonics: int
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """q, qd, qdd (P, n) of one averaged period, harmonics 0..L kept, (i k w) per derivative."""
+    P = q_mean.shape[0]
+    omega = 2.0 * np.pi / period
+    spectrum = np.fft.rfft(q_mean, axis=0)
+    spectrum[harmonics + 1 :] = 0.0
+    iw = (1j * omega * np.arange(spectrum.shape[0]))[:, None]
+    q = np.fft.irfft(spectrum, n=P, axis=0)
+    qd = np.fft.irfft(spectrum * iw, n=P, axis=0)
+    qdd = np.fft.irfft(spectrum * iw**2, n=P, axis=0)
+    return q, qd, qdd
 
 
 def process_nonperiodic(
@@ -218,6 +241,34 @@ def process_nonperiodic(
         LogError: if the cutoff is not below the Nyquist frequency or the log is too short for
             the filter's edge padding.
     """
+    sos, pad = _zero_phase_filter(log, cutoff, decimation, order)
+    q_f = signal.sosfiltfilt(sos, log.q, axis=0, padlen=pad)
+    tau_f = signal.sosfiltfilt(sos, log.tau, axis=0, padlen=pad)
+    qd = np.gradient(q_f, log.t, axis=0, edge_order=2)
+    qdd = np.gradient(qd, log.t, axis=0, edge_order=2)
+    samples = log.t.shape[0]
+    kept = slice(None, None, decimation)
+    M = (samples + decimation - 1) // decimation
+    # Nearest kept sample, halfway ties to the later one, in integers (no float rounding).
+    nearest = np.minimum((np.arange(samples) + decimation // 2) // decimation, M - 1)
+    return ProcessedData(
+        t=log.t[kept].copy(),
+        q=q_f[kept],
+        qd=qd[kept],
+        qdd=qdd[kept],
+        tau=tau_f[kept],
+        method="non-periodic",
+        periods=0,
+        noise_var=(log.tau - tau_f).var(axis=0, ddof=1),
+        raw_tau=log.tau.copy(),
+        raw_index=nearest,
+    )
+
+
+def _zero_phase_filter(
+    log: JointLog, cutoff: float, decimation: int, order: int
+) -> tuple[FloatArray, int]:
+    """(Butterworth second-order sections, edge padding in samples) of a log that fits them."""
     if not (np.isfinite(cutoff) and cutoff > 0):
         raise SettingsError(f"the cutoff frequency must be positive [Hz], got {cutoff}")
     if decimation < 1:
@@ -248,24 +299,4 @@ def process_nonperiodic(
     # slope near both ends; about three time constants (3 / cutoff) of odd extension let them
     # die out inside the padding. Short logs get as much as they have.
     pad = min(max(padlen, round(3.0 * fs / cutoff)), samples - 1)
-    q_f = signal.sosfiltfilt(sos, log.q, axis=0, padlen=pad)
-    tau_f = signal.sosfiltfilt(sos, log.tau, axis=0, padlen=pad)
-    qd = np.gradient(q_f, log.t, axis=0, edge_order=2)
-    qdd = np.gradient(qd, log.t, axis=0, edge_order=2)
-
-    kept = slice(None, None, decimation)
-    M = (samples + decimation - 1) // decimation
-    # Nearest kept sample, halfway ties to the later one, in integers (no float rounding).
-    nearest = np.minimum((np.arange(samples) + decimation // 2) // decimation, M - 1)
-    return ProcessedData(
-        t=log.t[kept].copy(),
-        q=q_f[kept],
-        qd=qd[kept],
-        qdd=qdd[kept],
-        tau=tau_f[kept],
-        method="non-periodic",
-        periods=0,
-        noise_var=(log.tau - tau_f).var(axis=0, ddof=1),
-        raw_tau=log.tau.copy(),
-        raw_index=nearest,
-    )
+    return sos, pad

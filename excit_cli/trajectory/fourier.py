@@ -374,26 +374,3 @@ class FourierCoefficients:
         basis = basis or SampleBasis.at(np.asarray(t, dtype=float), self.omega, self.harmonics)
         q, qd, qdd = self.signals(2)
         return q.on(basis), qd.on(basis), qdd.on(basis)
-
-
-def whole_count(period: float, step: float, what: str = "sample period") -> int:
-    """Number of steps of ``step`` in ``period``, which must be a whole number.
-
-    A naive ``period % step == 0`` rejects 6 / 0.008 (750 up to round-off), so the ratio is
-    compared with its nearest integer to within 1e-9 relative.
-
-    Raises:
-        SettingsError: if the ratio is not a whole number or the inputs are not positive.
-    """
-    if not (np.isfinite(period) and period > 0):
-        raise SettingsError(f"the period must be a positive number of seconds, got {period}")
-    if not (np.isfinite(step) and step > 0):
-        raise SettingsError(f"the {what} must be a positive number of seconds, got {step}")
-    ratio = period / step
-    count = round(ratio)
-    if count < 1 or abs(ratio - count) > 1e-9 * ratio:
-        raise SettingsError(
-            f"the {what} {step:g} s does not divide the period {period:g} s "
-            f"({ratio:.6g} steps); choose a {what} that fits a whole number of times"
-        )
-    return int(count)

@@ -19,7 +19,8 @@ from numpy.typing import NDArray
 from excit_cli.errors import SettingsError
 from excit_cli.files.limits import JointLimits
 from excit_cli.options import parse_numbers
-from excit_cli.trajectory.fourier import FourierCoefficients, whole_count
+from excit_cli.trajectory.fourier import FourierCoefficients
+from excit_cli.trajectory.sampling import whole_count
 
 FloatArray = NDArray[np.float64]
 
