@@ -70,6 +70,15 @@ def resolve_columns(
     required = ["t", *_canonical(names, "q"), *_canonical(names, "tau")]
     optional = {d: _canonical(names, d) for d in DERIVATIVES}
     valid = set(required).union(*optional.values())
+    if _maps_indices(path, mapping, valid, names):
+        return _resolve_indices(path, header, first_line, mapping, required, optional)
+    return _resolve_names(path, header, mapping, required, optional)
+
+
+def _maps_indices(
+    path: Path, mapping: dict[str, str], valid: set[str], names: tuple[str, ...]
+) -> bool:
+    """Whether a --columns mapping (of valid names only) maps to 0-based column indices."""
     for key in mapping:
         if key not in valid:
             close = difflib.get_close_matches(key, sorted(valid), n=1)
@@ -86,9 +95,17 @@ def resolve_columns(
             "--columns mixes header names and 0-based column indices; use names for a file "
             "with a header line, indices for a file without one",
         )
-    if mapping and all(is_index):
-        return _resolve_indices(path, header, first_line, mapping, required, optional)
+    return bool(mapping) and all(is_index)
 
+
+def _resolve_names(
+    path: Path,
+    header: list[str],
+    mapping: dict[str, str],
+    required: list[str],
+    optional: dict[str, list[str]],
+) -> tuple[list[int], list[str], tuple[str, ...], bool]:
+    """Column indices in a header line, from a mapping of canonical names to header names."""
     position: dict[str, int] = {}
     for i, field in enumerate(header):
         position.setdefault(field, i)

@@ -36,7 +36,7 @@ from scipy.interpolate import CubicSpline
 from excit_cli.errors import LogError, ShapeError
 from excit_cli.identification.log_columns import DERIVATIVES as _DERIVATIVES
 from excit_cli.identification.log_columns import parse_columns, resolve_columns
-from excit_cli.identification.log_file import MIN_ROWS, Layout, read_numbers
+from excit_cli.identification.log_file import MIN_ROWS, Layout, Numbers, read_numbers
 
 __all__ = ["JointLog", "parse_columns", "read_log"]
 
@@ -146,41 +146,10 @@ def read_log(
     names = tuple(joint_names)
     revolute, scale = _check_settings(path, names, prismatic, units, torque_scale, start, end)
     n = len(names)
-    found: list[tuple[str, ...]] = []
-    labels: list[str] = []
-
-    def layout_of(header: list[str], first_line: int) -> Layout:
-        index, shown, optional, has_header = resolve_columns(
-            path, header, first_line, names, columns
-        )
-        found.append(optional)
-        labels.extend(shown)
-        groups = [index[:1]] + [
-            index[1 + k * n : 1 + (k + 1) * n] for k in range(2 + len(optional))
-        ]
-        return Layout(tuple(tuple(g) for g in groups), tuple(shown), has_header)
-
-    numbers = read_numbers(path, layout_of)
-    optional = found[0]
+    numbers, optional, labels = _read_columns(path, names, columns)
     t, linenos = numbers.arrays[0][:, 0], numbers.linenos
     _check_time(path, t, linenos)
-
-    # Inclusive up to round-off: --end 0.009 keeps a stamp computed as 9 * 0.001. The stamps
-    # increase, so the window is a slice (views, no copy).
-    slack = SNAP_JITTER * float(np.median(np.diff(t)))
-    first = 0 if start is None else int(np.searchsorted(t, start - slack, side="left"))
-    last = t.shape[0] if end is None else int(np.searchsorted(t, end + slack, side="right"))
-    kept = max(last - first, 0)
-    if kept < MIN_ROWS:
-        lo = t[0] if start is None else start
-        hi = t[-1] if end is None else end
-        raise LogError(
-            path,
-            f"the window {lo:g} s to {hi:g} s keeps {kept} of the {t.shape[0]} rows "
-            f"(the log spans {t[0]:g} s to {t[-1]:g} s); at least {MIN_ROWS} are needed: "
-            "widen --start/--end",
-        )
-    window = slice(first, last)
+    window = _window(path, t, start, end)
     t, linenos = t[window], linenos[window]
     blocks = {"q": numbers.arrays[1][window], "tau": numbers.arrays[2][window]}
     for k, name in enumerate(optional):
@@ -207,6 +176,53 @@ def read_log(
         blocks.get("qdd"),
         resampled,
     )
+
+
+def _read_columns(
+    path: Path, names: tuple[str, ...], columns: Mapping[str, str] | None
+) -> tuple[Numbers, tuple[str, ...], list[str]]:
+    """The log's numbers in groups t, q, tau, then the optional ones found (qd, qdd).
+
+    Returns:
+        (the numbers, the optional groups found, the column labels as shown in messages).
+    """
+    n = len(names)
+    found: list[tuple[str, ...]] = []
+    labels: list[str] = []
+
+    def layout_of(header: list[str], first_line: int) -> Layout:
+        index, shown, optional, has_header = resolve_columns(
+            path, header, first_line, names, columns
+        )
+        found.append(optional)
+        labels.extend(shown)
+        groups = [index[:1]] + [
+            index[1 + k * n : 1 + (k + 1) * n] for k in range(2 + len(optional))
+        ]
+        return Layout(tuple(tuple(g) for g in groups), tuple(shown), has_header)
+
+    numbers = read_numbers(path, layout_of)
+    return numbers, found[0], labels
+
+
+def _window(path: Path, t: FloatArray, start: float | None, end: float | None) -> slice:
+    """The rows with start <= t <= end, at least MIN_ROWS of them."""
+    # Inclusive up to round-off: --end 0.009 keeps a stamp computed as 9 * 0.001. The stamps
+    # increase, so the window is a slice (views, no copy).
+    slack = SNAP_JITTER * float(np.median(np.diff(t)))
+    first = 0 if start is None else int(np.searchsorted(t, start - slack, side="left"))
+    last = t.shape[0] if end is None else int(np.searchsorted(t, end + slack, side="right"))
+    kept = max(last - first, 0)
+    if kept < MIN_ROWS:
+        lo = t[0] if start is None else start
+        hi = t[-1] if end is None else end
+        raise LogError(
+            path,
+            f"the window {lo:g} s to {hi:g} s keeps {kept} of the {t.shape[0]} rows "
+            f"(the log spans {t[0]:g} s to {t[-1]:g} s); at least {MIN_ROWS} are needed: "
+            "widen --start/--end",
+        )
+    return slice(first, last)
 
 
 def _check_settings(
