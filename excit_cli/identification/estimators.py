@@ -33,8 +33,13 @@ from excit_cli.dynamics.regressor import (
 )
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import SettingsError, UnknownChoiceError
-from excit_cli.excitation.criteria import condition_number
 from excit_cli.files.limits import JointLimits
+from excit_cli.identification.least_squares import (
+    Fit,
+    lstsq,
+    make_fit,
+    weighted_regression,
+)
 from excit_cli.identification.lmi import (
     base_admits_consistent_parameters,
     consistent_least_squares,
@@ -48,57 +53,6 @@ ESTIMATORS = ("lmi", "ols", "wls")
 # as held still (a servo holding a joint jitters by ~1e-5 rad; an excitation moves by ~1).
 STILL = 1e-3
 PRIOR_WEIGHT = 1e-6
-
-
-@dataclass(frozen=True)
-class Regression:
-    """A stacked linear regression y = A x + e.
-
-    Attributes:
-        a: (rows, n_x) design matrix.
-        y: (rows,) observations [N m or N].
-        row_joint: (rows,) joint of each row.
-        weights: (rows,) 1 / sigma of each row (ones for OLS).
-    """
-
-    a: FloatArray
-    y: FloatArray
-    row_joint: NDArray[np.intp]
-    weights: FloatArray
-
-
-@dataclass(frozen=True)
-class Fit:
-    """Estimated parameters with their uncertainty.
-
-    Attributes:
-        names: (n,) parameter names.
-        values: (n,) estimates.
-        covariance: (n, n) covariance of the estimates (from the weighted residual).
-        residual_rms: (n_joints,) RMS torque residual per joint [N m or N] (NaN: no rows).
-        estimator: 'ols', 'wls' or 'lmi'.
-        solver_status: the SDP solver's status ('-' for ols/wls).
-        solve_time_s: time of the SDP solve [s] (0 for ols/wls).
-        standard: (n_std,) physically consistent standard parameters (lmi only).
-        cond: cond of the (unweighted) regressor the fit used, i.e. the data's H_b.
-    """
-
-    names: tuple[str, ...]
-    values: FloatArray
-    covariance: FloatArray
-    residual_rms: FloatArray
-    estimator: str
-    solver_status: str
-    solve_time_s: float
-    standard: FloatArray | None
-    cond: float
-
-    @property
-    def rel_std_percent(self) -> FloatArray:
-        """100 sigma_i / |x_i| [%] (inf where the estimate is 0)."""
-        sigma = np.sqrt(np.maximum(np.diag(self.covariance), 0.0))
-        with np.errstate(divide="ignore"):
-            return np.asarray(100.0 * sigma / np.abs(self.values), dtype=np.float64)
 
 
 def hold_still(data: ProcessedData, held: NDArray[np.bool_]) -> ProcessedData:
@@ -145,57 +99,6 @@ def data_limits(
         units="rad",
         prismatic=robot.is_prismatic(),
     )
-
-
-def _weights(data: list[ProcessedData], rows: NDArray[np.intp], estimator: str) -> FloatArray:
-    """Per-joint 1 / sigma of the processed torques (before the OLS fallback)."""
-    if estimator == "ols":
-        return np.ones(len(rows))
-    var = np.array([d.noise_var[rows] / max(d.periods, 1) for d in data]).mean(axis=0)
-    if not np.all(np.isfinite(var)) or not np.all(var > 0):
-        return np.full(len(rows), np.nan)  # decided from the OLS residual
-    return np.asarray(1.0 / np.sqrt(var), dtype=np.float64)
-
-
-def _stack(
-    plan_rows: NDArray[np.intp],
-    designs: list[FloatArray],
-    targets: list[FloatArray],
-    weights: FloatArray,
-) -> Regression:
-    a = np.vstack(designs)
-    y = np.concatenate(targets)
-    row_joint = np.tile(plan_rows, len(y) // len(plan_rows))
-    w = np.tile(weights, len(y) // len(plan_rows))
-    return Regression(a, y, row_joint, w)
-
-
-def _lstsq(a: FloatArray, y: FloatArray) -> FloatArray:
-    return np.asarray(np.linalg.lstsq(a, y, rcond=None)[0], dtype=np.float64)
-
-
-def _residual_rms(reg: Regression, x: FloatArray, n_joints: int) -> FloatArray:
-    r = reg.y - reg.a @ x
-    out = np.full(n_joints, np.nan)
-    for j in np.unique(reg.row_joint):
-        out[j] = float(np.sqrt(np.mean(r[reg.row_joint == j] ** 2)))
-    return out
-
-
-def _covariance(a_w: FloatArray, r_w: FloatArray) -> FloatArray:
-    dof = max(a_w.shape[0] - a_w.shape[1], 1)
-    sigma2 = float(r_w @ r_w) / dof
-    return np.asarray(sigma2 * np.linalg.pinv(a_w.T @ a_w), dtype=np.float64)
-
-
-def _resolve_weights(reg: Regression, x_ols: FloatArray, n_joints: int) -> Regression:
-    if np.all(np.isfinite(reg.weights)):
-        return reg
-    rms = _residual_rms(reg, x_ols, n_joints)
-    sigma = rms[reg.row_joint]
-    good = np.isfinite(sigma) & (sigma > 0)
-    w = np.where(good, 1.0 / np.where(good, sigma, 1.0), 1.0)
-    return dataclasses.replace(reg, weights=w)
 
 
 @dataclass(frozen=True)
@@ -250,17 +153,42 @@ def identify_body(
     rows = limits.moving
     base = select_base_parameters(robot, limits, drives)
     plan = ObservationPlan.build(robot, rows, base.columns, drives)
-    weights = _weights(data, rows, estimator)
-    reg = _stack(
-        rows,
-        [plan(d.q, d.qd, d.qdd) for d in data],
-        [d.tau[:, rows].ravel() for d in data],
-        weights,
-    )
-    x_ols = _lstsq(reg.a, reg.y)
-    reg = _resolve_weights(reg, x_ols, robot.n_joints) if estimator != "ols" else reg
-    a_w, y_w = reg.a * reg.weights[:, None], reg.y * reg.weights
+    designs = [plan(d.q, d.qd, d.qdd) for d in data]
+    targets = [d.tau[:, rows].ravel() for d in data]
+    reg, x_ols = weighted_regression(data, rows, designs, targets, estimator, robot.n_joints)
     n = robot.n_joints
+    bodies, drive_idx = _parameter_blocks(drives, n)
+    if estimator == "lmi":
+        prior = standard_parameters(
+            robot, drives, (prior_drives or DriveValues.zeros(n)).as_standard()
+        )
+        a_w, y_w = reg.weighted()
+        # QR-compress the rows first: ||A K x - y|| = ||R K x - Q^T y|| + const.
+        q, r = np.linalg.qr(a_w)
+        sdp = consistent_least_squares(
+            r @ base.regroup, q.T @ y_w, bodies, drive_idx, prior, PRIOR_WEIGHT
+        )
+        standard = sdp.x
+        values = base.regroup @ standard
+        link_min_eig = np.array(
+            [np.linalg.eigvalsh(pseudo_inertia(standard[b : b + 10]))[0] for b in bodies]
+        )
+        fit = make_fit(
+            base.names, values, reg, n, estimator, (sdp.status, sdp.solve_time_s), standard
+        )
+        consistent = bool(np.all(link_min_eig > 0))
+        return BodyIdentification(fit, base, limits, drives, consistent, link_min_eig)
+    values = x_ols if estimator == "ols" else lstsq(*reg.weighted())
+    consistent = base_admits_consistent_parameters(base.regroup, values, bodies, drive_idx)
+    fit = make_fit(base.names, values, reg, n, estimator)
+    return BodyIdentification(fit, base, limits, drives, consistent, None)
+
+
+def _parameter_blocks(drives: DriveModel, n: int) -> tuple[list[int], list[int]]:
+    """Where each link's 10 inertial parameters start, and the drive columns kept >= 0.
+
+    Every drive column but the Coulomb offset ("fo", which may have either sign) is bounded.
+    """
     per_joint = drives.per_joint()
     bodies = [per_joint * j for j in range(n)]
     drive_idx = [
@@ -269,41 +197,7 @@ def identify_body(
         for k in range(len(drives.drive_names()))
         if drives.drive_names()[k] != "fo"
     ]
-    standard = None
-    status, solve_time = "-", 0.0
-    link_min_eig = None
-    if estimator == "lmi":
-        prior = standard_parameters(
-            robot, drives, (prior_drives or DriveValues.zeros(n)).as_standard()
-        )
-        # QR-compress the rows first: ||A K x - y|| = ||R K x - Q^T y|| + const.
-        q, r = np.linalg.qr(a_w)
-        fit = consistent_least_squares(
-            r @ base.regroup, q.T @ y_w, bodies, drive_idx, prior, PRIOR_WEIGHT
-        )
-        standard = fit.x
-        values = base.regroup @ standard
-        status, solve_time = fit.status, fit.solve_time_s
-        link_min_eig = np.array(
-            [np.linalg.eigvalsh(pseudo_inertia(standard[b : b + 10]))[0] for b in bodies]
-        )
-        consistent = bool(np.all(link_min_eig > 0))
-    else:
-        values = x_ols if estimator == "ols" else _lstsq(a_w, y_w)
-        consistent = base_admits_consistent_parameters(base.regroup, values, bodies, drive_idx)
-    r_w = y_w - a_w @ values
-    result = Fit(
-        base.names,
-        values,
-        _covariance(a_w, r_w),
-        _residual_rms(reg, values, n),
-        estimator,
-        status,
-        solve_time,
-        standard,
-        condition_number(reg.a),
-    )
-    return BodyIdentification(result, base, limits, drives, consistent, link_min_eig)
+    return bodies, drive_idx
 
 
 @dataclass(frozen=True)
@@ -412,51 +306,48 @@ def identify_payload(
     data = [hold_still(d, limits.fixed) for d in data]
     rows = limits.moving
     plan = PayloadPlan(robot, rows, frame)
-    if unloaded is not None:
-        if len(unloaded) != len(data):
-            raise SettingsError("give one --unloaded-log per loaded log, in the same order")
-        targets = []
-        for loaded, empty in zip(data, unloaded, strict=True):
-            if loaded.tau.shape != empty.tau.shape:
-                raise SettingsError(
-                    "the unloaded log must be the same trajectory at the same rate "
-                    f"({empty.tau.shape[0]} samples per period, expected {loaded.tau.shape[0]})"
-                )
-            targets.append((loaded.tau - empty.tau)[:, rows].ravel())
-        method = "difference"
+    targets, method = _payload_targets(robot, data, rows, body_standard, drives, unloaded)
+    designs = [plan(d.q, d.qd, d.qdd) for d in data]
+    reg, x_ols = weighted_regression(data, rows, designs, targets, estimator, robot.n_joints)
+    solve, standard = ("-", 0.0), None
+    if estimator == "lmi":
+        sdp = consistent_least_squares(*reg.weighted(), [0], [])
+        values, solve, standard = sdp.x, (sdp.status, sdp.solve_time_s), sdp.x
+    elif estimator == "wls":
+        values = lstsq(*reg.weighted())
     else:
+        values = x_ols
+    from excit_cli.dynamics.payload import PAYLOAD_NAMES
+
+    fit = make_fit(PAYLOAD_NAMES, values, reg, robot.n_joints, estimator, solve, standard)
+    return PayloadIdentification(fit, frame, rows, method, limits.fixed)
+
+
+def _payload_targets(
+    robot: Robot,
+    data: list[ProcessedData],
+    rows: NDArray[np.intp],
+    body_standard: FloatArray,
+    drives: DriveModel,
+    unloaded: list[ProcessedData] | None,
+) -> tuple[list[FloatArray], str]:
+    """The payload's torques per log (moving joints), and the method: 'difference' or 'model'."""
+    if unloaded is None:
         targets = [
             (d.tau - body_torques(robot, d, body_standard, drives))[:, rows].ravel() for d in data
         ]
-        method = "model"
-    weights = _weights(data, rows, estimator)
-    reg = _stack(rows, [plan(d.q, d.qd, d.qdd) for d in data], targets, weights)
-    x_ols = _lstsq(reg.a, reg.y)
-    reg = _resolve_weights(reg, x_ols, robot.n_joints) if estimator != "ols" else reg
-    a_w, y_w = reg.a * reg.weights[:, None], reg.y * reg.weights
-    status, solve_time = "-", 0.0
-    if estimator == "lmi":
-        fit = consistent_least_squares(a_w, y_w, [0], [])
-        values, status, solve_time = fit.x, fit.status, fit.solve_time_s
-    elif estimator == "wls":
-        values = _lstsq(a_w, y_w)
-    else:
-        values = x_ols
-    r_w = y_w - a_w @ values
-    from excit_cli.dynamics.payload import PAYLOAD_NAMES
-
-    result = Fit(
-        PAYLOAD_NAMES,
-        values,
-        _covariance(a_w, r_w),
-        _residual_rms(reg, values, robot.n_joints),
-        estimator,
-        status,
-        solve_time,
-        values if estimator == "lmi" else None,
-        condition_number(reg.a),
-    )
-    return PayloadIdentification(result, frame, rows, method, limits.fixed)
+        return targets, "model"
+    if len(unloaded) != len(data):
+        raise SettingsError("give one --unloaded-log per loaded log, in the same order")
+    targets = []
+    for loaded, empty in zip(data, unloaded, strict=True):
+        if loaded.tau.shape != empty.tau.shape:
+            raise SettingsError(
+                "the unloaded log must be the same trajectory at the same rate "
+                f"({empty.tau.shape[0]} samples per period, expected {loaded.tau.shape[0]})"
+            )
+        targets.append((loaded.tau - empty.tau)[:, rows].ravel())
+    return targets, "difference"
 
 
 def relative_error(measured: FloatArray, predicted: FloatArray) -> tuple[float, FloatArray]:

@@ -1,0 +1,174 @@
+"""The stacked weighted least-squares regression of an identification, and its Fit.
+
+Rows of every log and moving joint are stacked; each joint's rows are weighted by 1 / sigma_j,
+its torque noise level (the processed data's period-to-period spread, else the OLS residual).
+The covariance of an estimate is the weighted residual's variance times (A_w^T A_w)^+.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from excit_cli.excitation.criteria import condition_number
+from excit_cli.identification.preprocess import ProcessedData
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Regression:
+    """A stacked linear regression y = A x + e.
+
+    Attributes:
+        a: (rows, n_x) design matrix.
+        y: (rows,) observations [N m or N].
+        row_joint: (rows,) joint of each row.
+        weights: (rows,) 1 / sigma of each row (ones for OLS).
+    """
+
+    a: FloatArray
+    y: FloatArray
+    row_joint: NDArray[np.intp]
+    weights: FloatArray
+
+    def weighted(self) -> tuple[FloatArray, FloatArray]:
+        """(A_w, y_w): the rows scaled by their weights."""
+        return self.a * self.weights[:, None], self.y * self.weights
+
+
+@dataclass(frozen=True)
+class Fit:
+    """Estimated parameters with their uncertainty.
+
+    Attributes:
+        names: (n,) parameter names.
+        values: (n,) estimates.
+        covariance: (n, n) covariance of the estimates (from the weighted residual).
+        residual_rms: (n_joints,) RMS torque residual per joint [N m or N] (NaN: no rows).
+        estimator: 'ols', 'wls' or 'lmi'.
+        solver_status: the SDP solver's status ('-' for ols/wls).
+        solve_time_s: time of the SDP solve [s] (0 for ols/wls).
+        standard: (n_std,) physically consistent standard parameters (lmi only).
+        cond: cond of the (unweighted) regressor the fit used, i.e. the data's H_b.
+    """
+
+    names: tuple[str, ...]
+    values: FloatArray
+    covariance: FloatArray
+    residual_rms: FloatArray
+    estimator: str
+    solver_status: str
+    solve_time_s: float
+    standard: FloatArray | None
+    cond: float
+
+    @property
+    def rel_std_percent(self) -> FloatArray:
+        """100 sigma_i / |x_i| [%] (inf where the estimate is 0)."""
+        sigma = np.sqrt(np.maximum(np.diag(self.covariance), 0.0))
+        with np.errstate(divide="ignore"):
+            return np.asarray(100.0 * sigma / np.abs(self.values), dtype=np.float64)
+
+
+def _weights(data: list[ProcessedData], rows: NDArray[np.intp], estimator: str) -> FloatArray:
+    """Per-joint 1 / sigma of the processed torques (before the OLS fallback)."""
+    if estimator == "ols":
+        return np.ones(len(rows))
+    var = np.array([d.noise_var[rows] / max(d.periods, 1) for d in data]).mean(axis=0)
+    if not np.all(np.isfinite(var)) or not np.all(var > 0):
+        return np.full(len(rows), np.nan)  # decided from the OLS residual
+    return np.asarray(1.0 / np.sqrt(var), dtype=np.float64)
+
+
+def _stack(
+    plan_rows: NDArray[np.intp],
+    designs: list[FloatArray],
+    targets: list[FloatArray],
+    weights: FloatArray,
+) -> Regression:
+    a = np.vstack(designs)
+    y = np.concatenate(targets)
+    row_joint = np.tile(plan_rows, len(y) // len(plan_rows))
+    w = np.tile(weights, len(y) // len(plan_rows))
+    return Regression(a, y, row_joint, w)
+
+
+def lstsq(a: FloatArray, y: FloatArray) -> FloatArray:
+    return np.asarray(np.linalg.lstsq(a, y, rcond=None)[0], dtype=np.float64)
+
+
+def _residual_rms(reg: Regression, x: FloatArray, n_joints: int) -> FloatArray:
+    r = reg.y - reg.a @ x
+    out = np.full(n_joints, np.nan)
+    for j in np.unique(reg.row_joint):
+        out[j] = float(np.sqrt(np.mean(r[reg.row_joint == j] ** 2)))
+    return out
+
+
+def _covariance(a_w: FloatArray, r_w: FloatArray) -> FloatArray:
+    dof = max(a_w.shape[0] - a_w.shape[1], 1)
+    sigma2 = float(r_w @ r_w) / dof
+    return np.asarray(sigma2 * np.linalg.pinv(a_w.T @ a_w), dtype=np.float64)
+
+
+def _resolve_weights(reg: Regression, x_ols: FloatArray, n_joints: int) -> Regression:
+    if np.all(np.isfinite(reg.weights)):
+        return reg
+    rms = _residual_rms(reg, x_ols, n_joints)
+    sigma = rms[reg.row_joint]
+    good = np.isfinite(sigma) & (sigma > 0)
+    w = np.where(good, 1.0 / np.where(good, sigma, 1.0), 1.0)
+    return dataclasses.replace(reg, weights=w)
+
+
+def weighted_regression(
+    data: list[ProcessedData],
+    rows: NDArray[np.intp],
+    designs: list[FloatArray],
+    targets: list[FloatArray],
+    estimator: str,
+    n_joints: int,
+) -> tuple[Regression, FloatArray]:
+    """The stacked regression of the moving joints ``rows``, weighted, and its OLS estimate.
+
+    Args:
+        designs, targets: per log, the (M * len(rows), n_x) regressor and the torques it fits.
+        estimator: 'ols' (unit weights) or a weighted one ('wls', 'lmi').
+    """
+    reg = _stack(rows, designs, targets, _weights(data, rows, estimator))
+    x_ols = lstsq(reg.a, reg.y)
+    reg = _resolve_weights(reg, x_ols, n_joints) if estimator != "ols" else reg
+    return reg, x_ols
+
+
+def make_fit(
+    names: tuple[str, ...],
+    values: FloatArray,
+    reg: Regression,
+    n_joints: int,
+    estimator: str,
+    solve: tuple[str, float] = ("-", 0.0),
+    standard: FloatArray | None = None,
+) -> Fit:
+    """The Fit of ``values`` on a regression: covariance, residual per joint, cond.
+
+    Args:
+        solve: the SDP solver's (status, solve time [s]); ("-", 0) for ols/wls.
+    """
+    a_w, y_w = reg.weighted()
+    r_w = y_w - a_w @ values
+    return Fit(
+        names,
+        values,
+        _covariance(a_w, r_w),
+        _residual_rms(reg, values, n_joints),
+        estimator,
+        solve[0],
+        solve[1],
+        standard,
+        condition_number(reg.a),
+    )
