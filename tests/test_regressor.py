@@ -101,7 +101,7 @@ def test_observation_plan_fills_the_base_columns_of_the_full_regressor(co605):
     import dataclasses
 
     from excit_cli.dynamics.base_params import select_base_parameters
-    from excit_cli.dynamics.regressor import ObservationPlan
+    from excit_cli.dynamics.observation import ObservationPlan
 
     robot, limits = co605
     fixed = limits.fixed.copy()
@@ -129,7 +129,7 @@ def test_a_plan_with_held_joints_folded_in_equals_the_plain_plan(any_robot):
     import dataclasses
 
     from excit_cli.dynamics.base_params import select_base_parameters
-    from excit_cli.dynamics.regressor import ObservationPlan
+    from excit_cli.dynamics.observation import ObservationPlan
 
     robot, limits = any_robot
     fixed = limits.fixed.copy()
@@ -156,8 +156,8 @@ def test_long_logs_are_filled_in_chunks_that_join_to_the_whole(co605):
     """H_b over 9000 samples (three chunks) equals H_b filled in one go, to the bit."""
     from excit_cli.dynamics import newton_euler as batched
     from excit_cli.dynamics.base_params import select_base_parameters
+    from excit_cli.dynamics.observation import ObservationPlan
     from excit_cli.dynamics.payload import PayloadPlan, payload_frame
-    from excit_cli.dynamics.regressor import ObservationPlan
 
     robot, limits = co605
     drives = DriveModel()

@@ -17,8 +17,9 @@ from numpy.typing import NDArray
 
 from excit_cli.dynamics.base_params import BaseParameters, select_base_parameters
 from excit_cli.dynamics.newton_euler import Workspace
+from excit_cli.dynamics.observation import ObservationPlan
 from excit_cli.dynamics.payload import PAYLOAD_NAMES, PayloadPlan, payload_frame
-from excit_cli.dynamics.regressor import DriveModel, ObservationPlan
+from excit_cli.dynamics.regressor import DriveModel
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import SettingsError, UnknownChoiceError
 from excit_cli.excitation.blas import one_blas_thread

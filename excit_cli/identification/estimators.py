@@ -24,10 +24,10 @@ from numpy.typing import NDArray
 
 from excit_cli.dynamics.base_params import BaseParameters, select_base_parameters
 from excit_cli.dynamics.drives import DriveValues
+from excit_cli.dynamics.observation import ObservationPlan
 from excit_cli.dynamics.payload import PayloadFrame, PayloadPlan
 from excit_cli.dynamics.regressor import (
     DriveModel,
-    ObservationPlan,
     body_regressor,
     standard_parameters,
 )
