@@ -37,6 +37,27 @@ def _skew(u: FloatArray) -> FloatArray:
     return np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
 
 
+def _z_joint_motion(
+    buf: FloatArray, slots: int, c: FloatArray, s: FloatArray, qd: FloatArray, qdd: FloatArray
+) -> None:
+    """Revolute about z, in place in buf (slots + 1, 6, N): slots rotated by -q, own motion."""
+    v, a = buf[0], buf[1]  # (6, N) each
+    # Rotation by -q about z of the (x, y) pairs of both halves of every slot.
+    halves = buf[:slots].reshape(slots, 2, 3, -1)
+    x, y = halves[:, :, 0], halves[:, :, 1]
+    new_x = c * x
+    new_x += s * y
+    y *= c
+    y -= s * x
+    x[...] = new_x
+    # S = [0; e_z]: w_z += qd; a += qdd e_z + [v x e_z; w x e_z] qd, x x e_z = (x_y, -x_x, 0).
+    v[5] += qd
+    a[5] += qdd
+    v2, a2 = v.reshape(2, 3, -1), a.reshape(2, 3, -1)
+    a2[:, 0] += v2[:, 1] * qd
+    a2[:, 1] -= v2[:, 0] * qd
+
+
 def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
     """Cross product of component-major (3, ...) arrays (np.cross is slow on these)."""
     out = np.empty(np.broadcast_shapes(a.shape, b.shape))
@@ -227,47 +248,35 @@ class BatchedRegressor:
             buf = scratch(work, f"motion{k}", (slots + 1, 6, n_samples))
             placed = buf[:slots]
             buf[slots] = self.own_twist[k][:, None]
-            v, a = buf[0], buf[1]  # (6, N) each
-            if self.revolute[k] and self.z_axis[k]:
-                # Rotation by -q about z of the (x, y) pairs of both halves of every slot.
-                np.matmul(self.placement[k], source, out=placed)
-                halves = placed.reshape(slots, 2, 3, n_samples)
-                x, y = halves[:, :, 0], halves[:, :, 1]
-                c, s = cos[k], sin[k]
-                new_x = c * x
-                new_x += s * y
-                y *= c
-                y -= s * x
-                x[...] = new_x
-                # S = [0; e_z]: w_z += qd; a += qdd e_z + [v x e_z; w x e_z] qd with
-                # x x e_z = (x_y, -x_x, 0).
-                v[5] += qd[k]
-                a[5] += qdd[k]
-                v2, a2 = v.reshape(2, 3, n_samples), a.reshape(2, 3, n_samples)
-                a2[:, 0] += v2[:, 1] * qd[k]
-                a2[:, 1] -= v2[:, 0] * qd[k]
-                buffers.append(buf)
-                continue
             np.matmul(self.placement[k], source, out=placed)
-            self._general_joint_motion(k, placed.transpose(1, 0, 2), q[k])
-            uu = self.axis[k][:, None]
-            if self.revolute[k]:
-                v[3:] += uu * qd[k]
-                a[3:] += uu * qdd[k]
-                # v x S qd with S = [0; u]: [v_lin x u; w x u] qd.
-                a[:3] += _cross(v[:3], uu) * qd[k]
-                a[3:] += _cross(v[3:], uu) * qd[k]
+            if self.revolute[k] and self.z_axis[k]:
+                _z_joint_motion(buf, slots, cos[k], sin[k], qd[k], qdd[k])
             else:
-                v[:3] += uu * qd[k]
-                a[:3] += uu * qdd[k]
-                # v x S qd with S = [u; 0]: [w x u; 0] qd.
-                a[:3] += _cross(v[3:], uu) * qd[k]
+                self._general_joint_motion(k, placed.transpose(1, 0, 2), q[k])
+                self._axis_joint_motion(k, buf[0], buf[1], qd[k], qdd[k])
             buffers.append(buf)
         vel = scratch(work, "vel", (n, 6, n_samples))
         acc = scratch(work, "acc", (n, 6, n_samples))
         for k, buf in enumerate(buffers):
             vel[k], acc[k] = buf[0], buf[1]
         return BodyMotion(vel, acc, tuple(b[2:] for b in buffers), self.ancestors())
+
+    def _axis_joint_motion(
+        self, k: int, v: FloatArray, a: FloatArray, qd: FloatArray, qdd: FloatArray
+    ) -> None:
+        """Add joint k's own motion about or along its axis u to v and a (6, N), in place."""
+        uu = self.axis[k][:, None]
+        if self.revolute[k]:
+            v[3:] += uu * qd
+            a[3:] += uu * qdd
+            # v x S qd with S = [0; u]: [v_lin x u; w x u] qd.
+            a[:3] += _cross(v[:3], uu) * qd
+            a[3:] += _cross(v[3:], uu) * qd
+        else:
+            v[:3] += uu * qd
+            a[:3] += uu * qdd
+            # v x S qd with S = [u; 0]: [w x u; 0] qd.
+            a[:3] += _cross(v[3:], uu) * qd
 
     def __call__(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
         """Inertial regressor at N states.
