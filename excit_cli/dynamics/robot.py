@@ -16,7 +16,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -122,55 +122,64 @@ def load_robot(path: str | Path) -> Robot:
     notes = check_urdf(path, urdf.robot)
     model = _build_pinocchio(path)
 
-    names: list[str] = []
-    kinds: list[JointKind] = []
-    lower, upper, vel, eff = [], [], [], []
-    mimic: dict[str, tuple[str, float, float]] = {}
-    for jid in range(1, model.njoints):
-        name = model.names[jid]
-        joint = urdf.joint_map.get(name)
-        if joint is None or joint.type not in _SUPPORTED:
-            jtype = joint.type if joint is not None else model.joints[jid].shortname()
-            raise UrdfError(
-                path,
-                f"joint '{name}' is of type '{jtype}'; excit supports revolute, continuous "
-                "and prismatic joints on a fixed base",
-            )
-        if model.joints[jid].nv != 1:
-            raise UrdfError(path, f"joint '{name}' has {model.joints[jid].nv} degrees of freedom")
-        names.append(name)
-        kinds.append(joint.type)
-        limit = joint.limit
-        lo = getattr(limit, "lower", None)
-        hi = getattr(limit, "upper", None)
-        if joint.type == "continuous" or lo is None or hi is None:
-            lo, hi = -np.inf, np.inf  # check_urdf made sure that lo <= hi otherwise
-        lower.append(float(lo))
-        upper.append(float(hi))
-        v = getattr(limit, "velocity", None)
-        vel.append(float(v) if v else np.inf)
-        e = getattr(limit, "effort", None)
-        eff.append(float(e) if e else np.inf)
-        if joint.mimic is not None:
-            m = joint.mimic
-            mimic[name] = (
-                str(m.joint),
-                float(m.multiplier if m.multiplier is not None else 1.0),
-                float(m.offset if m.offset is not None else 0.0),
-            )
+    joints = [_joint(path, model, urdf, jid) for jid in range(1, model.njoints)]
     return Robot(
         path=path,
         name=str(urdf.robot.name),
         model=model,
-        joint_names=tuple(names),
-        kinds=tuple(kinds),
-        lower=np.array(lower),
-        upper=np.array(upper),
-        velocity_limit=np.array(vel),
-        effort_limit=np.array(eff),
-        mimic=mimic,
+        joint_names=tuple(j.name for j in joints),
+        kinds=tuple(j.kind for j in joints),
+        lower=np.array([j.lower for j in joints]),
+        upper=np.array([j.upper for j in joints]),
+        velocity_limit=np.array([j.velocity for j in joints]),
+        effort_limit=np.array([j.effort for j in joints]),
+        mimic={j.name: j.mimic for j in joints if j.mimic is not None},
         warnings=notes,
     )
+
+
+class _Joint(NamedTuple):
+    """One URDF joint as the Robot holds it: limits [rad or m, per s; N m or N], mimic."""
+
+    name: str
+    kind: JointKind
+    lower: float
+    upper: float
+    velocity: float
+    effort: float
+    mimic: tuple[str, float, float] | None
+
+
+def _joint(path: Path, model: Any, urdf: Any, jid: int) -> _Joint:
+    """Pinocchio joint ``jid`` with its URDF type, limits (inf where none) and mimic."""
+    name = model.names[jid]
+    joint = urdf.joint_map.get(name)
+    if joint is None or joint.type not in _SUPPORTED:
+        jtype = joint.type if joint is not None else model.joints[jid].shortname()
+        raise UrdfError(
+            path,
+            f"joint '{name}' is of type '{jtype}'; excit supports revolute, continuous "
+            "and prismatic joints on a fixed base",
+        )
+    if model.joints[jid].nv != 1:
+        raise UrdfError(path, f"joint '{name}' has {model.joints[jid].nv} degrees of freedom")
+    limit = joint.limit
+    lo = getattr(limit, "lower", None)
+    hi = getattr(limit, "upper", None)
+    if joint.type == "continuous" or lo is None or hi is None:
+        lo, hi = -np.inf, np.inf  # check_urdf made sure that lo <= hi otherwise
+    v = getattr(limit, "velocity", None)
+    e = getattr(limit, "effort", None)
+    mimic = None
+    if joint.mimic is not None:
+        m = joint.mimic
+        mimic = (
+            str(m.joint),
+            float(m.multiplier if m.multiplier is not None else 1.0),
+            float(m.offset if m.offset is not None else 0.0),
+        )
+    vel, eff = float(v) if v else np.inf, float(e) if e else np.inf
+    return _Joint(name, joint.type, float(lo), float(hi), vel, eff, mimic)
 
 
 def _parse_structure(path: Path) -> Any:
