@@ -231,7 +231,37 @@ def read_coefficients(path: Path, joint_names: tuple[str, ...]) -> FourierCoeffi
     Raises:
         ConfigError: malformed file, wrong schema, missing or unknown joints, bad shapes.
     """
-    data = read_yaml(path)
+    period, harmonics, joints = _coefficients_header(path, read_yaml(path), joint_names)
+    n = len(joint_names)
+    a, b = np.zeros((n, harmonics)), np.zeros((n, harmonics))
+    q0, qd0, qdd0 = np.zeros(n), np.zeros(n), np.zeros(n)
+    for k, name in enumerate(joint_names):
+        entry = joints[name]
+        try:
+            if "fixed" in entry:
+                q0[k] = float(entry["fixed"])
+                continue
+            for key, row in (("a", a[k]), ("b", b[k])):
+                values = np.asarray(entry[key], dtype=float)
+                if values.shape != (harmonics,):  # a single value would fill the whole row
+                    raise ValueError(f"{key} has shape {values.shape}")
+                row[:] = values
+            q0[k], qd0[k], qdd0[k] = float(entry["q0"]), float(entry["qd0"]), float(entry["qdd0"])
+            if not all(np.all(np.isfinite(v)) for v in (a[k], b[k], q0[k], qd0[k], qdd0[k])):
+                raise ValueError("every value must be a finite number")
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ConfigError(
+                path,
+                f"joints.{name}: expected a, b ({harmonics} values each), q0, qd0, qdd0 "
+                f"or fixed ({type(exc).__name__}: {exc})",
+            ) from exc
+    return FourierCoefficients(a, b, q0, qd0, qdd0, period)
+
+
+def _coefficients_header(
+    path: Path, data: Any, joint_names: tuple[str, ...]
+) -> tuple[float, int, dict[Any, Any]]:
+    """The period [s], the harmonics and the joints mapping (one entry per robot joint)."""
     if not isinstance(data, dict) or data.get("schema") != COEFFICIENTS_SCHEMA:
         raise ConfigError(path, f"not a coefficients file (expected schema: {COEFFICIENTS_SCHEMA})")
     try:
@@ -261,27 +291,4 @@ def read_coefficients(path: Path, joint_names: tuple[str, ...]) -> FourierCoeffi
             else (f"no entry for joint(s) {', '.join(missing)}")
         )
         raise ConfigError(path, f"{detail}; the robot's joints are {', '.join(joint_names)}")
-    n = len(joint_names)
-    a, b = np.zeros((n, harmonics)), np.zeros((n, harmonics))
-    q0, qd0, qdd0 = np.zeros(n), np.zeros(n), np.zeros(n)
-    for k, name in enumerate(joint_names):
-        entry = joints[name]
-        try:
-            if "fixed" in entry:
-                q0[k] = float(entry["fixed"])
-                continue
-            for key, row in (("a", a[k]), ("b", b[k])):
-                values = np.asarray(entry[key], dtype=float)
-                if values.shape != (harmonics,):  # a single value would fill the whole row
-                    raise ValueError(f"{key} has shape {values.shape}")
-                row[:] = values
-            q0[k], qd0[k], qdd0[k] = float(entry["q0"]), float(entry["qd0"]), float(entry["qdd0"])
-            if not all(np.all(np.isfinite(v)) for v in (a[k], b[k], q0[k], qd0[k], qdd0[k])):
-                raise ValueError("every value must be a finite number")
-        except (KeyError, TypeError, ValueError) as exc:
-            raise ConfigError(
-                path,
-                f"joints.{name}: expected a, b ({harmonics} values each), q0, qd0, qdd0 "
-                f"or fixed ({type(exc).__name__}: {exc})",
-            ) from exc
-    return FourierCoefficients(a, b, q0, qd0, qdd0, period)
+    return period, harmonics, joints

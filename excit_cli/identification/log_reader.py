@@ -151,9 +151,8 @@ def read_log(
     _check_time(path, t, linenos)
     window = _window(path, t, start, end)
     t, linenos = t[window], linenos[window]
-    blocks = {"q": numbers.arrays[1][window], "tau": numbers.arrays[2][window]}
-    for k, name in enumerate(optional):
-        blocks[name] = numbers.arrays[3 + k][window]
+    groups = zip(("q", "tau", *optional), numbers.arrays[1:], strict=True)  # after t
+    blocks = {name: values[window] for name, values in groups}
     _check_gaps(path, t, linenos)
     to_si = np.where(revolute, math.pi / 180, 1.0) if units == "deg" else np.ones(n)
     q_labels, tau_labels = labels[1 : 1 + n], labels[1 + n : 1 + 2 * n]
@@ -162,10 +161,7 @@ def read_log(
     _check_magnitude(path, blocks["tau"], scale, tau_labels, linenos, "torques", scaled)
     t, blocks, resampled = _uniform(path, t, blocks)
 
-    if units == "deg":
-        for name in ("q", *optional):
-            blocks[name][:, revolute] = np.deg2rad(blocks[name][:, revolute])
-    blocks["tau"] = blocks["tau"] * scale
+    _to_si(blocks, revolute if units == "deg" else None, scale)
     return JointLog(
         path,
         names,
@@ -176,6 +172,16 @@ def read_log(
         blocks.get("qdd"),
         resampled,
     )
+
+
+def _to_si(
+    blocks: dict[str, FloatArray], degrees: NDArray[np.bool_] | None, scale: FloatArray
+) -> None:
+    """Revolute positions (and logged qd, qdd) from degrees where ``degrees``, torques scaled."""
+    if degrees is not None:
+        for name in blocks.keys() - {"tau"}:
+            blocks[name][:, degrees] = np.deg2rad(blocks[name][:, degrees])
+    blocks["tau"] = blocks["tau"] * scale
 
 
 def _read_columns(
