@@ -112,9 +112,9 @@ def tlbo(
     history = [float(fit.min())]
     stopped = False
     for _ in range(settings.iterations):
-        stopped = _teacher_phase(run, pop, fit, rng, size) or _learner_phase(
-            run, pop, fit, rng, size
-        )
+        stopped = _teacher_phase(run, pop, fit, rng, size)
+        if not stopped:  # a stop in the teacher phase ends the iteration there
+            stopped = _learner_phase(run, pop, fit, rng, size)
         history.append(float(fit.min()))
         if stopped:
             break
