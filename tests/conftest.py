@@ -24,6 +24,12 @@ ASSETS = Path(__file__).parent / "assets"
 settings.register_profile("dev", derandomize=True, deadline=None, print_blob=True, max_examples=200)
 settings.register_profile("ci", settings.get_profile("dev"), max_examples=10_000)
 settings.load_profile(os.environ.get("EXCIT_HYPOTHESIS_PROFILE", "dev"))
+LONG_RUNS = os.environ.get("EXCIT_HYPOTHESIS_PROFILE") == "ci"
+
+
+def examples(quick: int) -> int:
+    """An expensive property test's example count: ``quick`` in make test, 10x that in CI."""
+    return 10 * quick if LONG_RUNS else quick
 
 
 def random_coefficients(

@@ -22,6 +22,7 @@ from excit_cli.files.limits import JointLimits
 from excit_cli.files.outputs import coefficients_yaml, read_coefficients, trajectory_csv
 from excit_cli.trajectory.constraints import BOUND_TOL, START_TOL, MovingBounds, apply_algorithm1
 from excit_cli.trajectory.fourier import MAX_HARMONICS, FourierCoefficients, TrigPoly
+from tests.conftest import examples
 
 FloatArray = NDArray[np.float64]
 PERIOD = 6.0
@@ -134,7 +135,7 @@ def _assert_feasible(coeffs: FourierCoefficients, bounds: MovingBounds) -> None:
     assert np.all(np.abs(qdd(0.0)) <= START_TOL * bounds.qdd_max)
 
 
-@settings(max_examples=40)
+@settings(max_examples=examples(40))
 @given(
     harmonics=st.one_of(st.integers(2, 16), st.integers(17, MAX_HARMONICS), st.just(MAX_HARMONICS)),
     joints=st.integers(1, 2),
@@ -167,7 +168,7 @@ def _verdicts(result) -> set[str]:
     return {v.split(" bound exceeded")[0].split(" is ")[0] for v in result.violations()}
 
 
-@settings(max_examples=10)
+@settings(max_examples=examples(10))
 @given(
     harmonics=st.one_of(st.integers(2, 16), st.integers(17, MAX_HARMONICS)),
     seed=st.integers(0, 2**32 - 1),
