@@ -330,6 +330,7 @@ def simulate(
     from excit_cli.commands.optimize import resolve_robot
     from excit_cli.commands.simulate import Payload, SimulationSettings, run_simulate
     from excit_cli.dynamics.drives import DriveValues, load_drives
+    from excit_cli.dynamics.inertia import matrix_from_urdf
     from excit_cli.files.outputs import read_coefficients
 
     with _reported():
@@ -352,11 +353,10 @@ def simulate(
                 payload_inertia or "0,0,0,0,0,0", 6, "--payload-inertia", "ixx,ixy,ixz,iyy,iyz,izz"
             )
             assert com is not None and inertia is not None
-            ixx, ixy, ixz, iyy, iyz, izz = inertia
             payload = Payload(
                 payload_mass,
                 np.array(com),
-                np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]),
+                matrix_from_urdf(inertia),
                 payload_frame,
             )
         settings = SimulationSettings(rate, periods, position_noise, torque_noise, seed)

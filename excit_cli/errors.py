@@ -63,7 +63,13 @@ class SettingsError(ExcitError):
 
 
 class ShapeError(ExcitError):
-    """An array handed to a result type has the wrong shape."""
+    """An array handed to a result type has the wrong shape (exit code 1: a programming error).
+
+    Every shape that comes from a file or an option is checked, with a message in the user's
+    terms, before any result type is built; reaching this error is a bug in excit.
+    """
+
+    exit_code = EXIT_INTERNAL
 
     def __init__(self, what: str, expected: str, got: Sequence[int]) -> None:
         super().__init__(f"{what}: expected shape {expected}, got {tuple(got)}")
@@ -73,6 +79,24 @@ class ShapeError(ExcitError):
 
 class OutputError(ExcitError):
     """An output directory or file cannot be written."""
+
+
+class MissingPackageError(ExcitError):
+    """A resource (a robot's URDF) comes from a Python package that is not installed."""
+
+    def __init__(self, package: str, message: str) -> None:
+        super().__init__(message)
+        self.package = package
+
+
+class SolverError(ExcitError):
+    """A numerical solver found no solution or failed on the numbers it was given."""
+
+
+class WorkerError(ExcitError):
+    """A worker process failed or vanished during an evaluation (exit code 1: internal)."""
+
+    exit_code = EXIT_INTERNAL
 
 
 class LogError(ExcitError):

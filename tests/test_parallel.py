@@ -9,8 +9,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from excit_cli.errors import EXIT_INTERNAL, SettingsError
-from excit_cli.excitation.parallel import Pool, WorkerError, available_cores, can_fork
+from excit_cli.errors import EXIT_INTERNAL, SettingsError, WorkerError
+from excit_cli.excitation.parallel import Pool, available_cores, can_fork
 from excit_cli.excitation.problem import ExcitationSettings, build_problem, solve
 from excit_cli.excitation.tlbo import TLBOSettings, _learner_groups, tlbo
 

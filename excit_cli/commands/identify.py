@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 from excit_cli import __version__
 from excit_cli.commands.optimize import resolve_robot
 from excit_cli.dynamics.drives import DriveValues, load_drives
+from excit_cli.dynamics.inertia import URDF_NAMES, urdf_from_matrix
 from excit_cli.dynamics.payload import payload_frame
 from excit_cli.dynamics.regressor import DriveModel, standard_names, standard_parameters
 from excit_cli.dynamics.robot import Robot
@@ -359,14 +360,7 @@ def _report(
 
 
 def _inertia_dict(m: FloatArray) -> dict[str, float]:
-    return {
-        "ixx": float(m[0, 0]),
-        "ixy": float(m[0, 1]),
-        "ixz": float(m[0, 2]),
-        "iyy": float(m[1, 1]),
-        "iyz": float(m[1, 2]),
-        "izz": float(m[2, 2]),
-    }
+    return dict(zip(URDF_NAMES, map(float, urdf_from_matrix(m)), strict=True))
 
 
 def _links(robot: Robot, standard: FloatArray, drives: DriveModel) -> dict[str, Any]:
@@ -443,7 +437,7 @@ def parameters_yaml(
                     "value": _inertia_dict(payload.inertia_com),
                     "std": dict(
                         zip(
-                            ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"),
+                            URDF_NAMES,
                             map(float, std["inertia"]),
                             strict=True,
                         )

@@ -16,6 +16,7 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
+from excit_cli.dynamics.inertia import matrix_from_pinocchio, pinocchio_from_matrix
 from excit_cli.dynamics.newton_euler import (
     BatchedRegressor,
     Workspace,
@@ -35,16 +36,6 @@ def _skew(u: FloatArray) -> FloatArray:
     return np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
 
 
-def _sym_to_vec(m: FloatArray) -> FloatArray:
-    """3 x 3 symmetric -> [xx, xy, yy, xz, yz, zz] (pinocchio's order)."""
-    return np.array([m[0, 0], m[0, 1], m[1, 1], m[0, 2], m[1, 2], m[2, 2]])
-
-
-def _vec_to_sym(v: FloatArray) -> FloatArray:
-    xx, xy, yy, xz, yz, zz = v
-    return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
-
-
 def change_frame(rotation: FloatArray, translation: FloatArray) -> FloatArray:
     """T with pi_j = T pi_f for a body whose frame f sits at (R, p) in frame j.
 
@@ -60,11 +51,11 @@ def change_frame(rotation: FloatArray, translation: FloatArray) -> FloatArray:
     for k in range(10):
         e = np.zeros(10)
         e[k] = 1.0
-        m, h, inertia = e[0], e[1:4], _vec_to_sym(e[4:])
+        m, h, inertia = e[0], e[1:4], matrix_from_pinocchio(e[4:])
         rh = r @ h
         rhx = _skew(rh)
         i_j = r @ inertia @ r.T - m * px @ px - px @ rhx - rhx @ px
-        out[:, k] = np.concatenate([[m], rh + m * p, _sym_to_vec(i_j)])
+        out[:, k] = np.concatenate([[m], rh + m * p, pinocchio_from_matrix(i_j)])
     return out
 
 

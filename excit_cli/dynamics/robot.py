@@ -8,12 +8,7 @@ from __future__ import annotations
 
 import hashlib
 import logging
-import os
-import sys
-import tempfile
 import warnings
-from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -23,6 +18,7 @@ from numpy.typing import NDArray
 
 from excit_cli.dynamics.urdf_check import check_urdf
 from excit_cli.errors import UrdfError
+from excit_cli.fdcapture import stderr_captured
 
 FloatArray = NDArray[np.float64]
 JointKind = Literal["revolute", "continuous", "prismatic"]
@@ -204,14 +200,14 @@ def _build_pinocchio(path: Path) -> Any:
     import pinocchio as pin
 
     error: Exception | None = None
-    with _stderr_captured() as urdfdom_says:
+    with stderr_captured() as urdfdom:
         try:
             model = pin.buildModelFromUrdf(str(path))
         except Exception as exc:  # pinocchio raises ValueError/RuntimeError with C++ messages
             error = exc
     # urdfdom reports what it drops (an inertial it cannot read, say) on stderr and carries
     # on; a model missing part of the file is refused like one that failed.
-    said = [line.strip()[len("Error:") :].strip() for line in urdfdom_says if "Error:" in line]
+    said = [line.strip()[len("Error:") :].strip() for line in urdfdom.lines() if "Error:" in line]
     if error is not None or said:
         because = f" (urdfdom: {said[0]})" if said else ""
         if error is not None:
@@ -219,31 +215,3 @@ def _build_pinocchio(path: Path) -> Any:
         raise UrdfError(path, f"pinocchio cannot read the whole URDF{because}")
     model.gravity = pin.Motion(np.array([0.0, 0.0, -9.81, 0.0, 0.0, 0.0]))
     return model
-
-
-@contextmanager
-def _stderr_captured() -> Iterator[list[str]]:
-    """Collect what C++ code writes to file descriptor 2 (urdfdom's errors) into a list.
-
-    The descriptor itself is redirected, so the text never reaches the terminal; it is
-    restored even if the body raises.
-    """
-    lines: list[str] = []
-    if sys.stderr is not None:  # None when Python started with stderr closed
-        sys.stderr.flush()
-    try:
-        saved = os.dup(2)
-    except OSError:  # stderr closed (2>&-): nothing can leak, so nothing to capture
-        yield lines
-        return
-    try:
-        with tempfile.TemporaryFile() as sink:
-            os.dup2(sink.fileno(), 2)
-            try:
-                yield lines
-            finally:
-                os.dup2(saved, 2)
-                sink.seek(0)
-                lines.extend(sink.read().decode(errors="replace").splitlines())
-    finally:
-        os.close(saved)

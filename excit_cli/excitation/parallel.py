@@ -21,17 +21,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from excit_cli.errors import EXIT_INTERNAL, ExcitError
+from excit_cli.errors import WorkerError
 
 FloatArray = NDArray[np.float64]
 # A batch of candidates in, (corrected vector, value) of each out, in order.
 Work = Callable[[list[FloatArray]], list[tuple[FloatArray, float]]]
-
-
-class WorkerError(ExcitError):
-    """A worker process failed or vanished during an evaluation (exit code 1: internal)."""
-
-    exit_code = EXIT_INTERNAL
 
 
 def available_cores() -> int:

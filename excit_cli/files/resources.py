@@ -11,7 +11,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from excit_cli.errors import ConfigError, ExcitError, UnknownChoiceError
+from excit_cli.errors import ConfigError, MissingPackageError, UnknownChoiceError
 from excit_cli.files.yamlio import read_yaml
 
 DEFAULT_ROBOT = "co605"
@@ -83,14 +83,15 @@ def find_robot(name: str) -> RobotEntry:
 
     Raises:
         UnknownChoiceError: no such robot (the message lists the shipped ones).
-        ExcitError: the robot's package is not installed.
+        MissingPackageError: the robot's package is not installed.
     """
     entry = _entry(name)
     if entry is None:
         raise UnknownChoiceError("robot", name, robot_names())
     if entry.urdf is None or not entry.urdf.is_file():
-        raise ExcitError(
+        raise MissingPackageError(
+            entry.source,
             f"robot '{name}' comes from the package '{entry.source}', which is not installed; "
-            f"pip install {entry.source}, or pass --urdf"
+            f"pip install {entry.source}, or pass --urdf",
         )
     return entry

@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 
 from excit_cli.dynamics.base_params import BaseParameters, select_base_parameters
 from excit_cli.dynamics.drives import DriveValues
+from excit_cli.dynamics.inertia import matrix_from_pinocchio, urdf_from_matrix
 from excit_cli.dynamics.payload import PayloadFrame, PayloadPlan
 from excit_cli.dynamics.regressor import (
     DriveModel,
@@ -365,17 +366,14 @@ class PayloadIdentification:
 
 def _inertia_about_com(x: FloatArray) -> FloatArray:
     m, h = x[0], x[1:4]
-    xx, xy, yy, xz, yz, zz = x[4:10]
-    origin = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+    origin = matrix_from_pinocchio(x[4:10])
     c = h / m
     return np.asarray(origin - m * (np.dot(c, c) * np.eye(3) - np.outer(c, c)), dtype=np.float64)
 
 
 def _summary(x: FloatArray) -> FloatArray:
     ic = _inertia_about_com(x)
-    return np.concatenate(
-        [[x[0]], x[1:4] / x[0], [ic[0, 0], ic[0, 1], ic[0, 2], ic[1, 1], ic[1, 2], ic[2, 2]]]
-    )
+    return np.concatenate([[x[0]], x[1:4] / x[0], urdf_from_matrix(ic)])
 
 
 def body_torques(

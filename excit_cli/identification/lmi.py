@@ -13,20 +13,17 @@ as many rows as there are unknowns.
 
 from __future__ import annotations
 
-import os
-import sys
-import tempfile
 import time
 import warnings
-from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from excit_cli.errors import ExcitError
+from excit_cli.dynamics.inertia import matrix_from_pinocchio, pinocchio_rows
+from excit_cli.errors import SolverError
+from excit_cli.fdcapture import stderr_kept_on_success
 
 FloatArray = NDArray[np.float64]
 
@@ -36,8 +33,7 @@ PSEUDO_INERTIA_EPS = 1e-6  # [kg m^2] margin of J >= eps I
 def pseudo_inertia(pi: FloatArray) -> FloatArray:
     """J(pi), (4, 4), for numeric parameters."""
     m, h = pi[0], pi[1:4]
-    xx, xy, yy, xz, yz, zz = pi[4:10]
-    inertia = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+    inertia = matrix_from_pinocchio(pi[4:10])
     sigma = 0.5 * np.trace(inertia) * np.eye(3) - inertia
     out = np.zeros((4, 4))
     out[:3, :3], out[:3, 3], out[3, :3], out[3, 3] = sigma, h, h, m
@@ -47,13 +43,14 @@ def pseudo_inertia(pi: FloatArray) -> FloatArray:
 def _pseudo_inertia_expr(pi: Any) -> Any:
     import cvxpy as cp
 
-    m, hx, hy, hz, xx, xy, yy, xz, yz, zz = (pi[k] for k in range(10))
-    half = 0.5 * (xx + yy + zz)
+    m, hx, hy, hz = (pi[k] for k in range(4))
+    i = pinocchio_rows([pi[k] for k in range(4, 10)])
+    half = 0.5 * (i[0][0] + i[1][1] + i[2][2])
     return cp.bmat(
         [
-            [half - xx, -xy, -xz, hx],
-            [-xy, half - yy, -yz, hy],
-            [-xz, -yz, half - zz, hz],
+            [half - i[0][0], -i[0][1], -i[0][2], hx],
+            [-i[1][0], half - i[1][1], -i[1][2], hy],
+            [-i[2][0], -i[2][1], half - i[2][2], hz],
             [hx, hy, hz, m],
         ]
     )
@@ -96,7 +93,7 @@ def consistent_least_squares(
         prior_weight: w, relative to the mean squared column norm of ``a``.
 
     Raises:
-        ExcitError: the solver fails (the message says its status).
+        SolverError: the solver fails (the message says its status).
     """
     import cvxpy as cp
 
@@ -116,7 +113,7 @@ def consistent_least_squares(
     _solve(problem)
     elapsed = time.perf_counter() - start
     if x.value is None or problem.status not in ("optimal", "optimal_inaccurate"):
-        raise ExcitError(
+        raise SolverError(
             f"the LMI least squares has no solution (solver status: {problem.status}); "
             "check the log or try --estimator ols"
         )
@@ -150,30 +147,8 @@ def base_admits_consistent_parameters(
 _SHOWN_REASON = 160
 
 
-@contextmanager
-def _stderr_kept_on_success() -> Iterator[None]:
-    """Hold back what the solve writes to file descriptor 2 until it succeeds.
-
-    A Rust panic prints its message and a backtrace straight to the process's stderr, past
-    Python's sys.stderr; our one-line message replaces that text when the solve fails.
-    """
-    sys.stderr.flush()
-    saved = os.dup(2)
-    with tempfile.TemporaryFile() as sink:
-        os.dup2(sink.fileno(), 2)
-        try:
-            yield
-        finally:
-            os.dup2(saved, 2)
-            os.close(saved)
-        sink.seek(0)
-        held = sink.read()
-    if held:  # reached only on success: nothing is hidden then
-        sys.stderr.write(held.decode("utf-8", "replace"))
-
-
 def _solve(problem: Any) -> None:
-    """Solve with Clarabel; any failure of the backend is re-raised as one ExcitError line.
+    """Solve with Clarabel; any failure of the backend is re-raised as one SolverError line.
 
     Besides cvxpy's SolverError, the Rust solver can panic on extreme numbers; pyo3 raises
     that as a PanicException, which derives from BaseException, so everything but the
@@ -182,7 +157,7 @@ def _solve(problem: Any) -> None:
     import cvxpy as cp
 
     try:
-        with warnings.catch_warnings(), _stderr_kept_on_success():
+        with warnings.catch_warnings(), stderr_kept_on_success():
             warnings.simplefilter("ignore")  # an inaccurate solve is reported by its status
             problem.solve(solver=cp.CLARABEL)
     except (KeyboardInterrupt, SystemExit, GeneratorExit, MemoryError):
@@ -190,7 +165,7 @@ def _solve(problem: Any) -> None:
     except BaseException as exc:  # a Rust panic: see the docstring
         lines = str(exc).strip().splitlines() or [type(exc).__name__]
         reason = lines[0][:_SHOWN_REASON]
-        raise ExcitError(
+        raise SolverError(
             f"the LMI solver (Clarabel) failed ({type(exc).__name__}: {reason}); check the "
             "log's magnitudes or try --estimator ols"
         ) from exc

@@ -331,7 +331,10 @@ class FourierCoefficients:
             object.__setattr__(self, name, value)
         object.__setattr__(self, "a", a)
         if not self.period > 0:
-            raise ShapeError("FourierCoefficients.period", "a positive scalar", ())
+            # A value, not a shape: a user's bad period is refused by check_period first.
+            raise SettingsError(
+                "FourierCoefficients.period: expected shape a positive scalar, got ()"
+            )
 
     @property
     def omega(self) -> float:
