@@ -524,25 +524,15 @@ def check(
     json_out: JsonOpt = False,
 ) -> None:
     """Check a trajectory's margins against a limits file (exit 3 on any violation)."""
-    from excit_cli.commands.check import TOLERANCES, check_file
+    from excit_cli.commands.check import check_document, check_file
     from excit_cli.commands.optimize import resolve_inputs
-    from excit_cli.files.outputs import margins_table
 
     with _reported():
         _, joint_limits = resolve_inputs(robot, urdf, limits, hold=hold)
         result = check_file(trajectory, joint_limits)
     violations = result.violations()
     if json_out:
-        doc = {
-            "schema": "excit.check/1",
-            "file": str(trajectory),
-            "limits": str(limits),
-            "continuous_time": result.continuous,
-            "ok": result.ok,
-            "tolerances": TOLERANCES,
-            "violations": violations,
-            "margins": margins_table(result.margins, joint_limits),
-        }
+        doc = check_document(result, trajectory, limits, joint_limits)
         sys.stdout.write(json.dumps(doc, indent=2) + "\n")
     else:
         how = "continuous time" if result.continuous else "at the file's samples only"

@@ -10,13 +10,14 @@ from __future__ import annotations
 import csv
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli.errors import LogError
 from excit_cli.files.limits import JointLimits
-from excit_cli.files.outputs import read_coefficients
+from excit_cli.files.outputs import margins_table, read_coefficients
 from excit_cli.trajectory.constraints import BOUND_TOL, START_TOL, Margins, margins
 
 FloatArray = NDArray[np.float64]
@@ -110,20 +111,12 @@ def _check_csv(path: Path, limits: JointLimits) -> CheckResult:
             np.any(qd[:, k] != 0)
         ):
             held.append(f"{names[k]}: held by the limits but moves in the trajectory")
-    result = Margins(
-        joint_names=tuple(names[k] for k in idx),
-        pos_um=limits.q_max[idx] - q[:, idx].max(axis=0),
-        pos_lm=q[:, idx].min(axis=0) - limits.q_min[idx],
-        vel_um=limits.qd_max[idx] - qd[:, idx].max(axis=0),
-        vel_lm=qd[:, idx].min(axis=0) + limits.qd_max[idx],
-        acc_um=limits.qdd_max[idx] - qdd[:, idx].max(axis=0),
-        acc_lm=qdd[:, idx].min(axis=0) + limits.qdd_max[idx],
-        vel_start=qd[0, idx],
-        acc_start=qdd[0, idx],
-        q_max=limits.q_max[idx],
-        q_min=limits.q_min[idx],
-        qd_max=limits.qd_max[idx],
-        qdd_max=limits.qdd_max[idx],
+    result = Margins.from_extrema(
+        limits,
+        [s[:, idx].max(axis=0) for s in (q, qd, qdd)],
+        [s[:, idx].min(axis=0) for s in (q, qd, qdd)],
+        qd[0, idx],
+        qdd[0, idx],
     )
     return CheckResult(result, False, tuple(held))
 
@@ -133,3 +126,21 @@ TOLERANCES = {
     "velocity_acceleration": f"{BOUND_TOL:g} of the bound",
     "start": f"{START_TOL:g} of the bound",
 }
+
+CHECK_SCHEMA = "excit.check/1"
+
+
+def check_document(
+    result: CheckResult, trajectory: Path, limits_path: Path, limits: JointLimits
+) -> dict[str, Any]:
+    """The ``excit check --json`` document (schema excit.check/1) of a checked file."""
+    return {
+        "schema": CHECK_SCHEMA,
+        "file": str(trajectory),
+        "limits": str(limits_path),
+        "continuous_time": result.continuous,
+        "ok": result.ok,
+        "tolerances": TOLERANCES,
+        "violations": result.violations(),
+        "margins": margins_table(result.margins, limits),
+    }

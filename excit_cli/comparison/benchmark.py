@@ -108,22 +108,7 @@ def continuous_margins(
         highs.append(hi)
         lows.append(lo)
     start = derivs(np.array([0.0]), 2)
-    qd_max, qdd_max = limits.qd_max[idx], limits.qdd_max[idx]
-    return Margins(
-        joint_names=tuple(limits.joint_names[k] for k in idx),
-        pos_um=limits.q_max[idx] - highs[0],
-        pos_lm=lows[0] - limits.q_min[idx],
-        vel_um=qd_max - highs[1],
-        vel_lm=lows[1] + qd_max,
-        acc_um=qdd_max - highs[2],
-        acc_lm=lows[2] + qdd_max,
-        vel_start=start[1][idx, 0],
-        acc_start=start[2][idx, 0],
-        q_max=limits.q_max[idx],
-        q_min=limits.q_min[idx],
-        qd_max=qd_max,
-        qdd_max=qdd_max,
-    )
+    return Margins.from_extrema(limits, highs, lows, start[1][idx, 0], start[2][idx, 0])
 
 
 def _derivatives(

@@ -9,6 +9,7 @@ at every t. A safety margin (a fraction of each bound) shrinks the bounds it aim
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -200,6 +201,46 @@ class Margins:
     def feasible(self) -> bool:
         return not self.violations()
 
+    @classmethod
+    def from_extrema(
+        cls,
+        limits: JointLimits,
+        highs: Sequence[FloatArray],
+        lows: Sequence[FloatArray],
+        vel_start: FloatArray,
+        acc_start: FloatArray,
+    ) -> Margins:
+        """The margins of the moving joints from the extrema of their trajectory.
+
+        The one place a margin is computed, whichever way the extrema were found (exactly, on
+        a dense grid, or at a file's samples).
+
+        Args:
+            limits: the bounds; only its moving joints are checked.
+            highs: max of q, qd and qdd, each (n_moving,) [SI].
+            lows: min of q, qd and qdd, each (n_moving,) [SI].
+            vel_start: (n_moving,) qd(0) [rad/s or m/s].
+            acc_start: (n_moving,) qdd(0) [rad/s^2 or m/s^2].
+        """
+        idx = limits.moving
+        (q_hi, v_hi, acc_hi), (q_lo, v_lo, acc_lo) = highs, lows
+        qd_max, qdd_max = limits.qd_max[idx], limits.qdd_max[idx]
+        return cls(
+            joint_names=tuple(limits.joint_names[k] for k in idx),
+            pos_um=limits.q_max[idx] - q_hi,
+            pos_lm=q_lo - limits.q_min[idx],
+            vel_um=qd_max - v_hi,
+            vel_lm=v_lo + qd_max,
+            acc_um=qdd_max - acc_hi,
+            acc_lm=acc_lo + qdd_max,
+            vel_start=vel_start,
+            acc_start=acc_start,
+            q_max=limits.q_max[idx],
+            q_min=limits.q_min[idx],
+            qd_max=qd_max,
+            qdd_max=qdd_max,
+        )
+
 
 def margins(coeffs: FourierCoefficients, limits: JointLimits) -> Margins:
     """Continuous-time margins of a trajectory against the limits (no safety margin)."""
@@ -214,20 +255,6 @@ def margins(coeffs: FourierCoefficients, limits: JointLimits) -> Margins:
     )
     _, qd, qdd = sub.signals(2)
     q_hi, q_lo, v_hi, v_lo, acc_hi, acc_lo = _extrema(sub)
-    names = tuple(limits.joint_names[k] for k in idx)
-    qd_max, qdd_max = limits.qd_max[idx], limits.qdd_max[idx]
-    return Margins(
-        joint_names=names,
-        pos_um=limits.q_max[idx] - q_hi,
-        pos_lm=q_lo - limits.q_min[idx],
-        vel_um=qd_max - v_hi,
-        vel_lm=v_lo + qd_max,
-        acc_um=qdd_max - acc_hi,
-        acc_lm=acc_lo + qdd_max,
-        vel_start=qd(0.0),
-        acc_start=qdd(0.0),
-        q_max=limits.q_max[idx],
-        q_min=limits.q_min[idx],
-        qd_max=qd_max,
-        qdd_max=qdd_max,
+    return Margins.from_extrema(
+        limits, (q_hi, v_hi, acc_hi), (q_lo, v_lo, acc_lo), qd(0.0), qdd(0.0)
     )
