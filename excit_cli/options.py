@@ -35,6 +35,28 @@ def parse_number(text: str, option: str, label: str) -> float:
     return value
 
 
+def empty_item(option: str, label: str) -> SettingsError:
+    """The one refusal of an empty item in a comma-separated option."""
+    return SettingsError(f"{option}: {label} is empty (a doubled or trailing comma?)")
+
+
+def _label(k: int, names: Sequence[str] | None) -> str:
+    return names[k] if names is not None and k < len(names) else f"item {k + 1}"
+
+
+def split_items(text: str, option: str, names: Sequence[str] | None = None) -> list[str]:
+    """``a,b,...`` to its items, stripped; ``names`` say what each item is, for the messages.
+
+    Raises:
+        SettingsError: an empty item (the first one, by its name or position).
+    """
+    items = [item.strip() for item in text.split(",")]
+    for k, item in enumerate(items):
+        if not item:
+            raise empty_item(option, _label(k, names))
+    return items
+
+
 def parse_numbers(
     text: str, option: str, count: int | None = None, names: Sequence[str] | None = None
 ) -> list[float]:
@@ -47,18 +69,11 @@ def parse_numbers(
     Raises:
         SettingsError: a wrong count, an empty item, or an item that is not a finite number.
     """
-    items = text.split(",")
-    labels = [
-        names[k] if names is not None and k < len(names) else f"item {k + 1}"
-        for k in range(len(items))
-    ]
-    for item, label in zip(items, labels, strict=True):
-        if not item.strip():
-            raise SettingsError(f"{option}: {label} is empty (a doubled or trailing comma?)")
+    items = split_items(text, option, names)
     if count is not None and len(items) != count:
         listed = f" ({', '.join(names)})" if names else ""
         raise SettingsError(f"{option}: expected {count} numbers{listed}, got {len(items)}")
-    return [parse_number(item, option, label) for item, label in zip(items, labels, strict=True)]
+    return [parse_number(item, option, _label(k, names)) for k, item in enumerate(items)]
 
 
 def check_seed(seed: int, option: str = "--seed") -> int:

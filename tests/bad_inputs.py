@@ -143,6 +143,12 @@ OPTIMIZE = [
         "error: --hold: expected joint=value pairs separated by commas, got 'joint6'",
     ),
     (
+        "hold-doubled-comma",
+        {},
+        ["optimize", "--hold", "joint6=0,,joint5=1"],
+        "error: --hold: item 2 is empty (a doubled or trailing comma?)",
+    ),
+    (
         "limits-missing-file",
         {},
         ["optimize", "--limits", "{tmp}/nope.yaml"],

@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+from typing import get_args
+
 import numpy as np
 import pytest
 
+from excit_cli.choices import Criterion
 from excit_cli.errors import UnknownChoiceError
 from excit_cli.excitation.criteria import (
+    CRITERIA,
     condition_number,
     condition_number_qr,
     get_criterion,
@@ -83,3 +87,8 @@ def test_the_objective_equals_numpys_cond_of_the_pinocchio_observation_matrix(co
             cols = [10 * (c // width) + c % width for c in problem.base.columns if c % width < 10]
             h[:, inertial] = y[:, :, cols].reshape(-1, len(cols))
         assert problem.objective(x) == pytest.approx(np.linalg.cond(h), rel=1e-8)
+
+
+def test_the_criterion_type_names_exactly_the_criteria_there_are():
+    """choices.Criterion and the CRITERIA table list the same names, in the same order."""
+    assert get_args(Criterion) == tuple(CRITERIA)

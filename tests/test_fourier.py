@@ -10,7 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from excit_cli.errors import SettingsError, ShapeError
+from excit_cli.errors import EXIT_INTERNAL, SettingsError, ShapeError
 from excit_cli.trajectory.fourier import FourierCoefficients, TrigPoly, whole_count
 from tests.conftest import random_coefficients
 
@@ -89,6 +89,7 @@ def test_whole_count_rejects_a_sample_period_that_does_not_divide_the_period():
 
 def test_coefficients_reject_mismatched_shapes_and_say_what_they_got():
     """The error names the field, the expected shape and the shape received."""
+    assert ShapeError.exit_code == EXIT_INTERNAL  # a wrong shape here is a bug in excit
     with pytest.raises(
         ShapeError,
         match=r"FourierCoefficients.b: expected shape \(n_joints, L\), "

@@ -18,6 +18,7 @@ import yaml
 from numpy.typing import NDArray
 
 from excit_cli import __version__
+from excit_cli.choices import ESTIMATORS, MODELS
 from excit_cli.commands.optimize import resolve_robot
 from excit_cli.dynamics.drives import DriveValues, load_drives
 from excit_cli.dynamics.inertia import URDF_NAMES, urdf_from_matrix
@@ -33,7 +34,6 @@ from excit_cli.files.outputs import (
 )
 from excit_cli.files.yamlio import read_yaml
 from excit_cli.identification.estimators import (
-    ESTIMATORS,
     STILL,
     BodyIdentification,
     PayloadIdentification,
@@ -52,7 +52,6 @@ from excit_cli.trajectory.fourier import check_harmonics_cap, check_period
 FloatArray = NDArray[np.float64]
 PARAMETERS_SCHEMA = "excit.parameters/1"
 IDENTIFY_REPORT_SCHEMA = "excit.identify-report/1"
-MODELS = ("body", "payload")
 IDENTIFY_FILES = ("parameters.yaml", "report.json", "torques.png", "identified.urdf")
 
 

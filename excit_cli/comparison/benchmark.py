@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli import __version__
+from excit_cli.choices import Model
 from excit_cli.comparison.baselines import METHODS, HybridTrajectory, run_baseline
 from excit_cli.errors import SettingsError, UnknownChoiceError
 from excit_cli.excitation.problem import ExcitationProblem, ExcitationSettings, build_problem, solve
@@ -29,6 +30,7 @@ from excit_cli.excitation.tlbo import TLBOSettings
 from excit_cli.files.limits import JointLimits
 from excit_cli.files.outputs import atomic_outputs, finite_or_none, margins_csv
 from excit_cli.files.plots import plot_conds
+from excit_cli.options import empty_item
 from excit_cli.trajectory.constraints import Margins
 from excit_cli.trajectory.fourier import FourierCoefficients
 
@@ -48,7 +50,7 @@ class Scenario:
         sample_period: dt of H_b [s].
     """
 
-    model: str
+    model: Model
     population: int
     iterations: int
     evaluations: int | None
@@ -200,7 +202,7 @@ def _check_methods(methods: tuple[str, ...]) -> None:
         )
     for k, method in enumerate(methods):
         if not method:
-            raise SettingsError(f"--methods: item {k + 1} is empty (a doubled or trailing comma?)")
+            raise empty_item("--methods", f"item {k + 1}")
         if method not in ALL_METHODS:
             raise UnknownChoiceError("method", method, ALL_METHODS)
         if method in methods[:k]:

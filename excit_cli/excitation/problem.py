@@ -15,6 +15,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from excit_cli.choices import MODELS
 from excit_cli.dynamics.base_params import BaseParameters, select_base_parameters
 from excit_cli.dynamics.newton_euler import Workspace
 from excit_cli.dynamics.payload import PAYLOAD_NAMES, PayloadPlan, payload_frame
@@ -38,7 +39,6 @@ from excit_cli.trajectory.fourier import (
 FloatArray = NDArray[np.float64]
 
 
-MODELS = ("body", "payload")
 # Below this many evaluations a run is over before a second process pays for its start.
 PARALLEL_MIN_EVALUATIONS = 100
 

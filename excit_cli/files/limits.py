@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import ConfigError, SettingsError
 from excit_cli.files.yamlio import quote, read_yaml
-from excit_cli.options import parse_number
+from excit_cli.options import parse_number, split_items
 
 FloatArray = NDArray[np.float64]
 
@@ -122,10 +122,11 @@ def parse_hold(text: str) -> dict[str, float]:
     """``joint=value,joint=value`` (the ``--hold`` option) to a mapping.
 
     Raises:
-        SettingsError: malformed text, a value that is not a finite number, a joint twice.
+        SettingsError: an empty item, malformed text, a value that is not a finite number, a
+            joint twice.
     """
     out: dict[str, float] = {}
-    for part in (p.strip() for p in text.split(",") if p.strip()):
+    for part in split_items(text, "--hold"):
         name, sep, value = part.partition("=")
         if not sep or not name.strip():
             raise SettingsError(

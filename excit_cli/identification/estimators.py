@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from excit_cli.choices import ESTIMATORS
 from excit_cli.dynamics.base_params import BaseParameters, select_base_parameters
 from excit_cli.dynamics.drives import DriveValues
 from excit_cli.dynamics.inertia import matrix_from_pinocchio, urdf_from_matrix
@@ -44,7 +45,6 @@ from excit_cli.identification.lmi import (
 from excit_cli.identification.preprocess import ProcessedData
 
 FloatArray = NDArray[np.float64]
-ESTIMATORS = ("lmi", "ols", "wls")
 # Without a coefficients file, a joint whose processed range is below this [rad or m] is taken
 # as held still (a servo holding a joint jitters by ~1e-5 rad; an excitation moves by ~1).
 STILL = 1e-3

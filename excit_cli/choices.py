@@ -1,0 +1,21 @@
+"""The named choices of the command line, each defined once: a ``Literal`` type and its values.
+
+The type is for signatures (mypy checks the literals written in code); the tuple is for
+validating what the user typed (an :class:`~excit_cli.errors.UnknownChoiceError` lists it).
+"""
+
+from __future__ import annotations
+
+from typing import Literal, get_args
+
+# Which parameters the excitation and the identification are about: the robot's bodies
+# (base parameters) or a payload on its flange (10 inertial parameters).
+Model = Literal["body", "payload"]
+MODELS: tuple[Model, ...] = get_args(Model)
+
+# The excitation criterion of H_b (excitation/criteria.py, CRITERIA maps each to its function).
+Criterion = Literal["cond", "logdet", "hadamard"]
+
+# The least-squares estimator of the identification.
+Estimator = Literal["lmi", "ols", "wls"]
+ESTIMATORS: tuple[Estimator, ...] = get_args(Estimator)
