@@ -1,9 +1,9 @@
 """Numbers given on the command line: one policy for every option that takes them.
 
 Comma-separated lists (``--from-pose``, ``--payload-com``, ``--payload-inertia``,
-``--torque-scale``, the values of ``--hold``) refuse empty items (a doubled or trailing comma
-is a typo, not a missing value) and values that are not finite numbers; every message names
-the option and the item. Seeds are checked here too.
+``--torque-scale``, ``--hold`` and its values, ``--methods``) refuse empty items (a doubled
+or trailing comma is a typo, not a missing value) and values that are not finite numbers;
+every message names the option and the item. Seeds are checked here too.
 """
 
 from __future__ import annotations
