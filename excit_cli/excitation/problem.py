@@ -15,6 +15,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from excit_cli.choices import MODELS
 from excit_cli.dynamics.base_params import BaseParameters, select_base_parameters
 from excit_cli.dynamics.newton_euler import Workspace
 from excit_cli.dynamics.observation import ObservationPlan
@@ -39,7 +40,6 @@ from excit_cli.trajectory.sampling import whole_count
 FloatArray = NDArray[np.float64]
 
 
-MODELS = ("body", "payload")
 # Below this many evaluations a run is over before a second process pays for its start.
 PARALLEL_MIN_EVALUATIONS = 100
 
