@@ -9,11 +9,11 @@ import pytest
 from typer.testing import CliRunner
 
 from excit_cli.cli import app
-from excit_cli.commands.optimize import resolve_inputs
-from excit_cli.commands.simulate import SimulationSettings, run_simulate
+from excit_cli.commands.simulate import SimulationSettings, simulate_log
 from excit_cli.excitation.problem import ExcitationSettings, build_problem, solve
 from excit_cli.excitation.tlbo import TLBOSettings
 from excit_cli.files.outputs import coefficients_yaml
+from excit_cli.inputs import resolve_inputs
 from tests.bad_inputs import CHECK, IDENTIFY, OPTIMIZE
 from tests.bad_inputs_extrema import EXTREMA_CASES
 from tests.bad_inputs_logs import LOGS_CASES
@@ -46,7 +46,7 @@ def good(tmp_path_factory) -> dict[str, str]:
         build_problem(robot, limits, ExcitationSettings()), TLBOSettings(2, 1), seed=0
     ).coefficients
     log = folder / "log.csv"
-    run_simulate(robot, coeffs, DriveValues.zeros(6), SimulationSettings(rate=250, periods=3), log)
+    simulate_log(robot, coeffs, DriveValues.zeros(6), SimulationSettings(rate=250, periods=3), log)
     return {"c.yaml": coefficients_yaml(coeffs, limits), "log.csv": log.read_text()}
 
 

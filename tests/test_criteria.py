@@ -61,10 +61,10 @@ def test_unknown_criterion_lists_the_valid_ones():
 @pytest.mark.parametrize("model", ["body", "payload"])
 def test_the_objective_equals_numpys_cond_of_the_pinocchio_observation_matrix(co605, model):
     """Batched regressor + leading-block Gram + eigenvalue cond = numpy cond to 1e-8."""
-    from excit_cli.commands.optimize import resolve_inputs
     from excit_cli.dynamics.payload import PayloadPlan
     from excit_cli.dynamics.regressor import inertial_regressor
     from excit_cli.excitation.problem import ExcitationSettings, build_problem
+    from excit_cli.inputs import resolve_inputs
 
     robot, limits = resolve_inputs("co605", None, None, model)
     problem = build_problem(robot, limits, ExcitationSettings(model=model))

@@ -11,8 +11,7 @@ import pytest
 from typer.testing import CliRunner
 
 from excit_cli.cli import app
-from excit_cli.commands.optimize import resolve_inputs
-from excit_cli.commands.simulate import Payload, SimulationSettings, run_simulate
+from excit_cli.commands.simulate import Payload, SimulationSettings, simulate_log
 from excit_cli.dynamics.drives import load_drives
 from excit_cli.dynamics.payload import payload_frame
 from excit_cli.dynamics.regressor import DriveModel, standard_parameters
@@ -22,6 +21,7 @@ from excit_cli.files.outputs import coefficients_yaml
 from excit_cli.identification.estimators import identify_body, identify_payload, relative_error
 from excit_cli.identification.log_reader import read_log
 from excit_cli.identification.preprocess import process_periodic
+from excit_cli.inputs import resolve_inputs
 from tests.conftest import ROOT
 
 runner = CliRunner()
@@ -52,7 +52,7 @@ def _log(
     robot, limits, coeffs = _trajectory(model, seed)
     drives = load_drives(DRIVES, robot.joint_names)
     path = tmp_path / f"{name}.csv"
-    sim = run_simulate(robot, coeffs, drives, settings, path, payload)
+    sim = simulate_log(robot, coeffs, drives, settings, path, payload)
     (tmp_path / f"{name}.coefficients.yaml").write_text(coefficients_yaml(coeffs, limits))
     return robot, path, sim, coeffs
 

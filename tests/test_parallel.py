@@ -234,7 +234,7 @@ def test_ctrl_c_during_a_two_process_run_prints_no_worker_traceback(tmp_path):
 @pytest.mark.parametrize("model", ["body", "payload"])
 def test_algorithm1_on_a_batch_gives_each_candidate_the_bits_it_gets_alone(model):
     """correct_many = correct, to the bit, whatever the batch: the basis of 1 = 2 processes."""
-    from excit_cli.commands.optimize import resolve_inputs
+    from excit_cli.inputs import resolve_inputs
 
     robot, limits = resolve_inputs("co605", None, None, model)
     problem = build_problem(robot, limits, ExcitationSettings(model=model))

@@ -239,7 +239,7 @@ def test_column_normalised_score_keeps_the_plain_cond_in_the_report(tmp_path):
     from excit_cli.excitation.tlbo import TLBOSettings
 
     robot, _ = robot_and_limits("co605")
-    from excit_cli.commands.optimize import resolve_inputs
+    from excit_cli.inputs import resolve_inputs
 
     robot, limits = resolve_inputs("co605", None, None, "payload")
     problem = build_problem(
@@ -278,7 +278,7 @@ def test_a_rerun_leaves_no_stale_moves_of_an_older_trajectory(tmp_path):
 
 def test_approach_and_retreat_respect_the_safety_margin(tmp_path):
     """With --margin 0.2 the moves stay within 80 % of the velocity and acceleration bounds."""
-    from excit_cli.commands.optimize import resolve_inputs
+    from excit_cli.inputs import resolve_inputs
 
     _, limits = resolve_inputs("co605", None, None, "payload")
     result = runner.invoke(

@@ -1,36 +1,29 @@
-"""``excit identify`` as a library call, and its output files.
+"""``excit identify`` as a library call: logs in, identified parameters and their files out.
 
-Files: ``parameters.yaml`` (schema excit.parameters/1), ``report.json``, ``torques.png``
-(with ``--validate``) and, for a body identification by LMI, ``identified.urdf``.
+Files: ``parameters.yaml`` (schema excit.parameters/1, written by
+:mod:`excit_cli.files.parameters`), ``report.json``, ``torques.png`` (with ``--validate``) and,
+for a body identification by LMI, ``identified.urdf``.
 """
 
 from __future__ import annotations
 
-import hashlib
 import time
-import xml.etree.ElementTree as ET
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
-import yaml
 from numpy.typing import NDArray
 
-from excit_cli import __version__
-from excit_cli.commands.optimize import resolve_robot
-from excit_cli.dynamics.drives import DriveValues, load_drives
+from excit_cli.dynamics.drives import DriveValues
 from excit_cli.dynamics.payload import payload_frame
-from excit_cli.dynamics.regressor import DriveModel, standard_names, standard_parameters
+from excit_cli.dynamics.regressor import DriveModel, standard_parameters
 from excit_cli.dynamics.robot import Robot
-from excit_cli.errors import ConfigError, LogError, SettingsError, UnknownChoiceError
-from excit_cli.files.outputs import (
-    atomic_outputs,
-    finite_or_none,
-    read_coefficients,
-    report_json,
-)
-from excit_cli.files.yamlio import read_yaml
+from excit_cli.errors import LogError, SettingsError, UnknownChoiceError
+from excit_cli.files.identify_report import identify_report, input_files, per_joint
+from excit_cli.files.outputs import atomic_outputs, read_coefficients, report_json
+from excit_cli.files.parameters import identified_urdf, parameters_yaml, read_body_parameters
 from excit_cli.identification.estimators import (
     ESTIMATORS,
     STILL,
@@ -42,22 +35,24 @@ from excit_cli.identification.estimators import (
     identify_payload,
     relative_error,
 )
-from excit_cli.identification.lmi import pseudo_inertia
 from excit_cli.identification.log_reader import JointLog, parse_columns, read_log
 from excit_cli.identification.preprocess import ProcessedData, process_nonperiodic, process_periodic
+from excit_cli.inputs import resolve_drives, resolve_robot
 from excit_cli.options import parse_numbers
 from excit_cli.trajectory.fourier import check_harmonics_cap, check_period
 
 FloatArray = NDArray[np.float64]
-PARAMETERS_SCHEMA = "excit.parameters/1"
-IDENTIFY_REPORT_SCHEMA = "excit.identify-report/1"
 MODELS = ("body", "payload")
 IDENTIFY_FILES = ("parameters.yaml", "report.json", "torques.png", "identified.urdf")
 
 
 @dataclass(frozen=True)
 class IdentifyRequest:
-    """Everything ``excit identify`` is asked to do (see the CLI for each option)."""
+    """Everything ``excit identify`` is asked to do (see the CLI for each option).
+
+    ``columns`` and ``torque_scale`` are the option texts; they are parsed once the robot is
+    known, so their errors come after those of the robot and the coefficients.
+    """
 
     logs: tuple[Path, ...]
     robot: str | None = None
@@ -82,7 +77,6 @@ class IdentifyRequest:
     torque_scale: str | None = None
     start: float | None = None
     end: float | None = None
-    extra: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -95,22 +89,74 @@ class IdentifyOutcome:
     files: tuple[Path, ...]
 
 
-def _scale(text: str | None, n: int) -> list[float] | None:
-    # the count is checked against the joints actually read (logs.py)
-    return None if text is None else parse_numbers(text, "--torque-scale")
+@dataclass(frozen=True)
+class _Inputs:
+    """A request's inputs, loaded and checked.
+
+    Attributes:
+        robot: the robot.
+        drive_values: prior drive values (the robot's drives file, else zeros).
+        drives_path: the drives file used, or None.
+        drives: the drive columns of the regressor.
+        period: the trajectory period [s] (None for a non-periodic log).
+        harmonics: the trajectory's highest harmonic L.
+        held: (n,) joints the coefficients hold still, or None without coefficients.
+        columns: the parsed ``--columns`` mapping, or None.
+        torque_scale: the parsed ``--torque-scale`` gains, or None.
+    """
+
+    robot: Robot
+    drive_values: DriveValues
+    drives_path: Path | None
+    drives: DriveModel
+    period: float | None
+    harmonics: int
+    held: NDArray[np.bool_] | None
+    columns: Any
+    torque_scale: list[float] | None
 
 
-def _sha(path: Path) -> str:
-    digest = hashlib.sha256()
-    with path.open("rb") as f:  # in blocks: a log may be larger than the memory it may use
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
+class _Estimate(NamedTuple):
+    """An identification and the torques it predicts for processed data [N m or N]."""
+
+    body: BodyIdentification | None
+    payload: PayloadIdentification | None
+    fit: Any
+    predict: Callable[[ProcessedData], FloatArray]
 
 
 def run_identify(request: IdentifyRequest) -> IdentifyOutcome:
     """Read, preprocess, identify, validate and write every output (all or nothing)."""
     started = time.perf_counter()
+    _check_request(request)
+    inputs = _load_inputs(request)
+    data = [_process(p, request, inputs) for p in request.logs]
+    unloaded = [_process(p, request, inputs) for p in request.unloaded_logs] or None
+    validation = None if request.validate is None else _process(request.validate, request, inputs)
+    if request.model == "body":
+        estimate = _estimate_body(request, inputs, data)
+    else:
+        estimate = _estimate_payload(request, inputs, data, unloaded)
+    eps, eps_joint = (float("nan"), np.full(inputs.robot.n_joints, np.nan))
+    if unloaded is None:
+        eps, eps_joint = _pooled(data, estimate.predict)
+    sources = input_files(
+        inputs.robot,
+        request.logs,
+        request.unloaded_logs,
+        request.coefficients,
+        inputs.drives_path,
+        request.body_parameters,
+    )
+    report = identify_report(inputs.robot, sources, request.model, data, estimate, eps, eps_joint)
+    files = _write_outputs(request, inputs, estimate, validation, report, started)
+    return IdentifyOutcome(
+        estimate.body, estimate.payload, report, tuple(request.out / f for f in files)
+    )
+
+
+def _check_request(request: IdentifyRequest) -> None:
+    """Refuse a request whose options contradict each other, before any file is read."""
     if request.model not in MODELS:
         raise UnknownChoiceError("model", request.model, MODELS)
     if request.estimator not in ESTIMATORS:
@@ -125,98 +171,115 @@ def run_identify(request: IdentifyRequest) -> IdentifyOutcome:
     if request.period is not None:
         check_period(request.period)
         check_harmonics_cap(request.harmonics)
+
+
+def _load_inputs(request: IdentifyRequest) -> _Inputs:
+    """The robot, the trajectory's period (from the coefficients if given), drives, options."""
     robot, shipped_drives = resolve_robot(request.robot, request.urdf)
-    names = robot.joint_names
     period, harmonics = request.period, request.harmonics
     held = None
     if request.coefficients is not None:
-        coeffs = read_coefficients(request.coefficients, names)
+        coeffs = read_coefficients(request.coefficients, robot.joint_names)
         period, harmonics = coeffs.period, coeffs.harmonics
         held = np.all(coeffs.a == 0, axis=1) & np.all(coeffs.b == 0, axis=1)
-    drives_path = request.drives or shipped_drives
-    drive_values = (
-        load_drives(drives_path, names)
-        if drives_path is not None
-        else DriveValues.zeros(robot.n_joints)
-    )
+    drive_values, drives_path = resolve_drives(robot, request.drives, shipped_drives)
     columns = parse_columns(request.columns) if request.columns else None
-    scale = _scale(request.torque_scale, robot.n_joints)
-    prismatic = list(robot.is_prismatic())
+    # the count is checked against the joints actually read (log_reader)
+    scale = (
+        None
+        if request.torque_scale is None
+        else parse_numbers(request.torque_scale, "--torque-scale")
+    )
+    return _Inputs(
+        robot, drive_values, drives_path, DriveModel(), period, harmonics, held, columns, scale
+    )
 
-    def process(path: Path) -> ProcessedData:
-        log = read_log(
-            path,
-            names,
-            prismatic=prismatic,
-            units=request.units,
-            columns=columns,
-            torque_scale=scale,
-            start=request.start,
-            end=request.end,
-        )
-        _check_torques_vary(log)
-        if request.non_periodic:
-            data = process_nonperiodic(log, request.cutoff, request.decimation)
-        else:
-            assert period is not None
-            data = process_periodic(log, period, harmonics, request.settle_periods)
-            _check_repeats(log, data, period, request.settle_periods)
-        if held is not None:
-            _check_moves(path, names, data, held)
-        return data
 
-    data = [process(p) for p in request.logs]
-    unloaded = [process(p) for p in request.unloaded_logs] or None
-    validation = process(request.validate) if request.validate is not None else None
-    drives = DriveModel()
-    body = payload = None
-    if request.model == "body":
-        body = identify_body(robot, data, request.estimator, drive_values, drives, held)
-        fit = body.fit
-
-        def predict(d: ProcessedData) -> FloatArray:
-            assert body is not None
-            return body.predict(robot, d)
+def _process(path: Path, request: IdentifyRequest, inputs: _Inputs) -> ProcessedData:
+    """Read one log, check it, and preprocess it (periodic or not) for identification."""
+    robot = inputs.robot
+    log = read_log(
+        path,
+        robot.joint_names,
+        prismatic=list(robot.is_prismatic()),
+        units=request.units,
+        columns=inputs.columns,
+        torque_scale=inputs.torque_scale,
+        start=request.start,
+        end=request.end,
+    )
+    _check_torques_vary(log)
+    if request.non_periodic:
+        data = process_nonperiodic(log, request.cutoff, request.decimation)
     else:
-        frame = payload_frame(robot, request.payload_frame)
-        known = (
-            read_body_parameters(request.body_parameters, robot, drives)
-            if request.body_parameters is not None
-            else standard_parameters(robot, drives, drive_values.as_standard())
-        )
-        payload = identify_payload(
-            robot, data, frame, known, drives, unloaded, request.estimator, held
-        )
-        fit = payload.fit
+        assert inputs.period is not None
+        data = process_periodic(log, inputs.period, inputs.harmonics, request.settle_periods)
+        _check_repeats(log, data, inputs.period, request.settle_periods)
+    if inputs.held is not None:
+        _check_moves(path, robot.joint_names, data, inputs.held)
+    return data
 
-        def predict(d: ProcessedData) -> FloatArray:
-            assert payload is not None
-            still = hold_still(d, payload.held)
-            return body_torques(robot, still, known, drives) + payload.predict(robot, still)
 
-    def errors(d: ProcessedData) -> tuple[float, FloatArray]:
-        return relative_error(d.raw_tau, predict(d)[d.raw_index])
+def _estimate_body(
+    request: IdentifyRequest, inputs: _Inputs, data: list[ProcessedData]
+) -> _Estimate:
+    robot = inputs.robot
+    body = identify_body(
+        robot, data, request.estimator, inputs.drive_values, inputs.drives, inputs.held
+    )
 
-    eps, eps_joint = (float("nan"), np.full(robot.n_joints, np.nan))
-    if unloaded is None:
-        eps, eps_joint = errors(data[0]) if len(data) == 1 else _pooled(data, predict)
-    report = _report(request, robot, data, fit, body, payload, eps, eps_joint, drives_path)
+    def predict(d: ProcessedData) -> FloatArray:
+        return body.predict(robot, d)
+
+    return _Estimate(body, None, body.fit, predict)
+
+
+def _estimate_payload(
+    request: IdentifyRequest,
+    inputs: _Inputs,
+    data: list[ProcessedData],
+    unloaded: list[ProcessedData] | None,
+) -> _Estimate:
+    robot, drives = inputs.robot, inputs.drives
+    frame = payload_frame(robot, request.payload_frame)
+    known = (
+        read_body_parameters(request.body_parameters, robot, drives)
+        if request.body_parameters is not None
+        else standard_parameters(robot, drives, inputs.drive_values.as_standard())
+    )
+    payload = identify_payload(
+        robot, data, frame, known, drives, unloaded, request.estimator, inputs.held
+    )
+
+    def predict(d: ProcessedData) -> FloatArray:
+        still = hold_still(d, payload.held)
+        return body_torques(robot, still, known, drives) + payload.predict(robot, still)
+
+    return _Estimate(None, payload, payload.fit, predict)
+
+
+def _write_outputs(
+    request: IdentifyRequest,
+    inputs: _Inputs,
+    estimate: _Estimate,
+    validation: ProcessedData | None,
+    report: dict[str, Any],
+    started: float,
+) -> list[str]:
+    """Write every output at once; ``report`` gains the validation's entry.
+
+    Returns:
+        The names of the files written.
+    """
+    robot, drives, body = inputs.robot, inputs.drives, estimate.body
     files = ["parameters.yaml", "report.json"]
-    out = request.out  # made only now (by atomic_outputs): a bad input leaves no folder
-    with atomic_outputs(out, IDENTIFY_FILES) as stage:
-        (stage / "parameters.yaml").write_text(parameters_yaml(robot, body, payload, drives))
+    # made only now (by atomic_outputs): a bad input leaves no folder
+    with atomic_outputs(request.out, IDENTIFY_FILES) as stage:
+        (stage / "parameters.yaml").write_text(
+            parameters_yaml(robot, body, estimate.payload, drives)
+        )
         if validation is not None:
-            v_eps, v_joint = errors(validation)
-            report["validation"] = {
-                "log": str(request.validate),
-                "eps_r": v_eps,
-                "eps_r_per_joint": _per_joint(names, v_joint),
-            }
-            from excit_cli.files.plots import plot_torques
-
-            measured = validation.raw_tau
-            predicted = predict(validation)[validation.raw_index]
-            plot_torques(measured, predicted, names, validation.dt, stage / "torques.png")
+            report["validation"] = _validate(request, robot, estimate, validation, stage)
             files.append("torques.png")
         if body is not None and body.fit.standard is not None:
             (stage / "identified.urdf").write_text(
@@ -225,7 +288,29 @@ def run_identify(request: IdentifyRequest) -> IdentifyOutcome:
             files.append("identified.urdf")
         report["total_time_s"] = time.perf_counter() - started
         (stage / "report.json").write_text(report_json(report))
-    return IdentifyOutcome(body, payload, report, tuple(out / f for f in files))
+    return files
+
+
+def _validate(
+    request: IdentifyRequest,
+    robot: Robot,
+    estimate: _Estimate,
+    validation: ProcessedData,
+    stage: Path,
+) -> dict[str, Any]:
+    """eps_r on the validation log, and torques.png of its measured and predicted torques."""
+    from excit_cli.files.plots import plot_torques
+
+    names = robot.joint_names
+    measured = validation.raw_tau
+    predicted = estimate.predict(validation)[validation.raw_index]
+    v_eps, v_joint = relative_error(measured, predicted)
+    plot_torques(measured, predicted, names, validation.dt, stage / "torques.png")
+    return {
+        "log": str(request.validate),
+        "eps_r": v_eps,
+        "eps_r_per_joint": per_joint(names, v_joint),
+    }
 
 
 # Positions of a periodic log repeat from period to period up to noise; a spread above this
@@ -233,10 +318,10 @@ def run_identify(request: IdentifyRequest) -> IdentifyOutcome:
 REPEAT_TOLERANCE = 0.02
 
 
-def _check_repeats(log: Any, data: ProcessedData, period: float, settle: int) -> None:
-    per = round(period / log.dt)
+def _check_repeats(log: JointLog, data: ProcessedData, period: float, settle: int) -> None:
+    # The split is the preprocessing's own: data holds one period and the periods averaged.
+    per, whole = data.t.shape[0], data.periods
     start = settle * per
-    whole = (len(log.t) - start) // per
     q = log.q[start : start + whole * per].reshape(whole, per, -1)
     spread = np.sqrt(np.mean((q - q.mean(axis=0)) ** 2, axis=(0, 1)))
     span = data.q.max(axis=0) - data.q.min(axis=0)
@@ -279,264 +364,10 @@ def _check_moves(
         )
 
 
-def _pooled(data: list[ProcessedData], predict: Any) -> tuple[float, FloatArray]:
+def _pooled(
+    data: list[ProcessedData], predict: Callable[[ProcessedData], FloatArray]
+) -> tuple[float, FloatArray]:
+    """eps_r over every log (one log: its own)."""
     measured = np.vstack([d.raw_tau for d in data])
     predicted = np.vstack([predict(d)[d.raw_index] for d in data])
     return relative_error(measured, predicted)
-
-
-def _per_joint(names: tuple[str, ...], values: FloatArray) -> dict[str, float | None]:
-    return {n: finite_or_none(v) for n, v in zip(names, values, strict=True)}
-
-
-def _report(
-    request: IdentifyRequest,
-    robot: Robot,
-    data: list[ProcessedData],
-    fit: Any,
-    body: BodyIdentification | None,
-    payload: PayloadIdentification | None,
-    eps: float,
-    eps_joint: FloatArray,
-    drives_path: Path | None,
-) -> dict[str, Any]:
-    names = robot.joint_names
-    report: dict[str, Any] = {
-        "schema": IDENTIFY_REPORT_SCHEMA,
-        "excit_version": __version__,
-        "units": "SI (kg, m, s, N m); eps_r is a fraction",
-        "inputs": {
-            "urdf": {
-                "path": str(robot.path),
-                "sha256": robot.sha256(),
-                "warnings": list(robot.warnings),
-            },
-            "logs": [{"path": str(p), "sha256": _sha(p)} for p in request.logs],
-            "unloaded_logs": [{"path": str(p), "sha256": _sha(p)} for p in request.unloaded_logs],
-            "coefficients": str(request.coefficients) if request.coefficients else None,
-            "drives": str(drives_path) if drives_path else None,
-            "body_parameters": str(request.body_parameters) if request.body_parameters else None,
-        },
-        "model": request.model,
-        "estimator": fit.estimator,
-        "solver": {
-            "name": "clarabel" if fit.estimator == "lmi" else "lstsq",
-            "status": fit.solver_status,
-            "solve_time_s": fit.solve_time_s,
-        },
-        "preprocessing": {
-            "method": data[0].method,
-            "periods_averaged": [d.periods for d in data],
-            "noise_var_per_joint": [_per_joint(names, d.noise_var) for d in data],
-        },
-        "cond": finite_or_none(fit.cond),
-        "n_parameters": len(fit.values),
-        "residual_rms_per_joint": _per_joint(names, fit.residual_rms),
-        "eps_r": finite_or_none(eps),
-        "eps_r_per_joint": _per_joint(names, eps_joint),
-        "total_time_s": None,
-    }
-    if body is not None:
-        report["physically_consistent"] = body.consistent
-        if body.link_min_eig is not None:
-            report["pseudo_inertia_min_eig"] = _per_joint(names, body.link_min_eig)
-        report["held_fixed"] = [n for k, n in enumerate(names) if body.limits.fixed[k]]
-    if payload is not None:
-        std = payload.summary_std()
-        report["payload"] = {
-            "frame": payload.frame.name,
-            "method": payload.method,
-            "mass": payload.mass,
-            "mass_std": float(std["mass"][0]),
-            "com": payload.com.tolist(),
-            "com_std": std["com"].tolist(),
-            "inertia_com": _inertia_dict(payload.inertia_com),
-            "physically_consistent": bool(
-                np.linalg.eigvalsh(pseudo_inertia(payload.fit.values))[0] > 0
-            ),
-        }
-    return report
-
-
-def _inertia_dict(m: FloatArray) -> dict[str, float]:
-    return {
-        "ixx": float(m[0, 0]),
-        "ixy": float(m[0, 1]),
-        "ixz": float(m[0, 2]),
-        "iyy": float(m[1, 1]),
-        "iyz": float(m[1, 2]),
-        "izz": float(m[2, 2]),
-    }
-
-
-def _links(robot: Robot, standard: FloatArray, drives: DriveModel) -> dict[str, Any]:
-    """Per joint body: mass [kg], com [m], inertia about the com [kg m^2], drives."""
-    from excit_cli.identification.estimators import _inertia_about_com
-
-    width = drives.per_joint()
-    out = {}
-    for j, name in enumerate(robot.joint_names):
-        pi = standard[width * j : width * j + 10]
-        entry: dict[str, Any] = {"mass": float(pi[0])}
-        if pi[0] > 0:
-            entry["com"] = (pi[1:4] / pi[0]).tolist()
-            entry["inertia"] = _inertia_dict(_inertia_about_com(pi))
-        for k, drive in enumerate(drives.drive_names()):
-            entry[{"Ia": "armature", "fv": "viscous", "fc": "coulomb", "fo": "offset"}[drive]] = (
-                float(standard[width * j + 10 + k])
-            )
-        out[name] = entry
-    return out
-
-
-def parameters_yaml(
-    robot: Robot,
-    body: BodyIdentification | None,
-    payload: PayloadIdentification | None,
-    drives: DriveModel,
-) -> str:
-    """The identified parameters (schema excit.parameters/1)."""
-    doc: dict[str, Any] = {"schema": PARAMETERS_SCHEMA}
-    if body is not None:
-        fit = body.fit
-        doc.update(
-            {
-                "model": "body",
-                "estimator": fit.estimator,
-                "units": {
-                    "base": "SI per parameter: M kg, MX.. kg m, XX.. kg m^2, Ia kg m^2 (kg), "
-                    "fv N m s/rad (N s/m), fc N m (N)",
-                    "rel_std_percent": "%",
-                    "links": "mass kg, com m (joint frame), inertia kg m^2 about the com",
-                },
-                "base": {
-                    n: {"value": float(v), "rel_std_percent": finite_or_none(s)}
-                    for n, v, s in zip(fit.names, fit.values, fit.rel_std_percent, strict=True)
-                },
-            }
-        )
-        if fit.standard is not None:
-            doc["standard_order"] = list(standard_names(robot.n_joints, drives))
-            doc["standard"] = [float(v) for v in fit.standard]
-            doc["links"] = _links(robot, fit.standard, drives)
-    if payload is not None:
-        std = payload.summary_std()
-        fit = payload.fit
-        doc.update(
-            {
-                "model": "payload",
-                "estimator": fit.estimator,
-                "frame": payload.frame.name,
-                "units": {
-                    "mass": "kg",
-                    "com": "m (payload frame)",
-                    "inertia": "kg m^2 about the com, payload-frame axes",
-                    "parameters": "M kg, MX..MZ kg m, XX..ZZ kg m^2 about the frame origin",
-                    "rel_std_percent": "%",
-                },
-                "mass": {
-                    "value": payload.mass,
-                    "rel_std_percent": finite_or_none(100 * std["mass"][0] / abs(payload.mass)),
-                },
-                "com": {"value": payload.com.tolist(), "std": std["com"].tolist()},
-                "inertia": {
-                    "value": _inertia_dict(payload.inertia_com),
-                    "std": dict(
-                        zip(
-                            ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"),
-                            map(float, std["inertia"]),
-                            strict=True,
-                        )
-                    ),
-                },
-                "parameters": [float(v) for v in fit.values],
-            }
-        )
-    return yaml.safe_dump(doc, sort_keys=False, default_flow_style=None)
-
-
-def read_body_parameters(path: Path, robot: Robot, drives: DriveModel) -> FloatArray:
-    """The standard parameters of a previous body identification (parameters.yaml).
-
-    Raises:
-        ConfigError: not a body parameters file with standard parameters for this robot.
-    """
-    data = read_yaml(path)
-    expected = list(standard_names(robot.n_joints, drives))
-    if (
-        not isinstance(data, dict)
-        or data.get("schema") != PARAMETERS_SCHEMA
-        or data.get("model") != "body"
-        or "standard" not in data
-    ):
-        raise ConfigError(
-            path,
-            "not a body parameters file with standard parameters "
-            "(identify the body with --estimator lmi first)",
-        )
-    if data.get("standard_order") != expected:
-        raise ConfigError(
-            path,
-            f"its parameters are for another robot or drive model "
-            f"({len(data.get('standard_order') or [])} parameters, expected "
-            f"{len(expected)})",
-        )
-    return np.asarray(data["standard"], dtype=np.float64)
-
-
-def identified_urdf(robot: Robot, standard: FloatArray, drives: DriveModel) -> str:
-    """The robot's URDF with every joint body's inertial and dynamics replaced.
-
-    Pinocchio merges links attached by fixed joints into their parent joint's body, so the
-    identified inertia goes on the joint's child link and the merged links lose theirs.
-    """
-    from excit_cli.identification.estimators import _inertia_about_com
-
-    tree = ET.parse(robot.path)
-    root = tree.getroot()
-    joints = {j.get("name"): j for j in root.findall("joint")}
-    links = {lk.get("name"): lk for lk in root.findall("link")}
-    fixed_children: dict[str, list[str]] = {}
-    for j in joints.values():
-        if j.get("type") == "fixed":
-            parent, child = j.find("parent"), j.find("child")
-            if parent is not None and child is not None:
-                fixed_children.setdefault(str(parent.get("link")), []).append(
-                    str(child.get("link"))
-                )
-    width = drives.per_joint()
-    for k, name in enumerate(robot.joint_names):
-        joint = joints[name]
-        child_el = joint.find("child")
-        assert child_el is not None
-        link = links[str(child_el.get("link"))]
-        pi = standard[width * k : width * k + 10]
-        for old in link.findall("inertial"):
-            link.remove(old)
-        stack = list(fixed_children.get(str(link.get("name")), []))
-        while stack:  # merged links: their mass is inside the identified body now
-            merged = links[stack.pop()]
-            for old in merged.findall("inertial"):
-                merged.remove(old)
-            stack += fixed_children.get(str(merged.get("name")), [])
-        inertial = ET.SubElement(link, "inertial")
-        com = pi[1:4] / pi[0]
-        ET.SubElement(inertial, "origin", xyz=" ".join(f"{v:.12g}" for v in com), rpy="0 0 0")
-        ET.SubElement(inertial, "mass", value=f"{pi[0]:.12g}")
-        ic = _inertia_dict(_inertia_about_com(pi))
-        ET.SubElement(inertial, "inertia", attrib={key: f"{v:.12g}" for key, v in ic.items()})
-        names = drives.drive_names()
-        if "fv" in names:
-            dyn = joint.find("dynamics")
-            if dyn is None:
-                dyn = ET.SubElement(joint, "dynamics")
-            dyn.set("damping", f"{standard[width * k + 10 + names.index('fv')]:.12g}")
-            dyn.set("friction", f"{standard[width * k + 10 + names.index('fc')]:.12g}")
-    ET.indent(tree)
-    return (
-        '<?xml version="1.0"?>\n<!-- identified by excit '
-        + __version__
-        + ": inertial and dynamics replaced -->\n"
-        + ET.tostring(root, encoding="unicode")
-        + "\n"
-    )

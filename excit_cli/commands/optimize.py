@@ -13,9 +13,9 @@ from numpy.typing import NDArray
 
 from excit_cli import __version__
 from excit_cli.dynamics.payload import PayloadPlan
-from excit_cli.dynamics.robot import Robot, load_robot
+from excit_cli.dynamics.robot import Robot
 from excit_cli.dynamics.torques import inverse_dynamics
-from excit_cli.errors import ExcitError, SettingsError
+from excit_cli.errors import SettingsError
 from excit_cli.excitation.problem import (
     ExcitationProblem,
     ExcitationResult,
@@ -25,7 +25,7 @@ from excit_cli.excitation.problem import (
 )
 from excit_cli.excitation.tlbo import TLBOSettings
 from excit_cli.files.budgets import MAX_OUTPUT_ROWS, check_optimize_sizes, check_rows, steps
-from excit_cli.files.limits import JointLimits, load_limits, parse_hold
+from excit_cli.files.limits import JointLimits
 from excit_cli.files.outputs import (
     REPORT_SCHEMA,
     atomic_outputs,
@@ -37,10 +37,10 @@ from excit_cli.files.outputs import (
     report_json,
     write_trajectory_csv,
 )
-from excit_cli.files.resources import DEFAULT_ROBOT, data_dir, find_robot
+from excit_cli.inputs import resolve_inputs
 from excit_cli.options import check_seed
 from excit_cli.trajectory.constraints import margins
-from excit_cli.trajectory.fourier import whole_count
+from excit_cli.trajectory.fourier import FourierCoefficients, whole_count
 from excit_cli.trajectory.moves import parse_pose, rest_to_rest, slowed
 
 OUTPUT_FILES = (
@@ -61,7 +61,8 @@ class OptimizeRequest:
     Attributes:
         robot: a shipped robot's name (ignored when ``urdf`` is given).
         urdf: a URDF path; needs ``limits``.
-        limits: a limits YAML; defaults to the robot's body config.
+        limits: a limits YAML; defaults to the robot's config for ``settings.model``.
+        hold: ``joint=value,...`` for joints the limits leave out (limits file units).
         out: output directory.
         seed: seed of the run's random choices, 0..2^32 - 1.
         settings, tlbo: trajectory/objective and optimiser settings.
@@ -80,6 +81,7 @@ class OptimizeRequest:
     robot: str | None = None
     urdf: Path | None = None
     limits: Path | None = None
+    hold: str | None = None
     out: Path = Path("excit-out")
     seed: int = 0
     settings: ExcitationSettings = field(default_factory=ExcitationSettings)
@@ -115,62 +117,47 @@ class OptimizeOutcome:
     gate_failed: bool
 
 
-def resolve_robot(robot_name: str | None, urdf: Path | None) -> tuple[Robot, Path | None]:
-    """The robot of ``--robot`` / ``--urdf``, and its shipped drives file if it has one."""
-    if urdf is not None:
-        return load_robot(urdf), None
-    entry = find_robot(robot_name or DEFAULT_ROBOT)
-    assert entry.urdf is not None  # find_robot guarantees it
-    drives = data_dir("robots") / f"{entry.name}.drives.yaml"
-    return load_robot(entry.urdf), drives if drives.is_file() else None
+@dataclass(frozen=True)
+class _Inputs:
+    """A request's inputs, loaded and checked.
 
-
-def resolve_inputs(
-    robot_name: str | None,
-    urdf: Path | None,
-    limits: Path | None,
-    model: str = "body",
-    hold: str | None = None,
-) -> tuple[Robot, JointLimits]:
-    """Load the robot and its limits from ``--robot`` / ``--urdf`` / ``--limits``.
-
-    Without ``--limits`` a shipped robot uses ``configs/NAME_body.yaml`` (or
-    ``NAME_payload.yaml`` for the payload model).
-
-    Raises:
-        ExcitError: ``--urdf`` without ``--limits``, or a robot without such a config.
+    Attributes:
+        robot, limits: the robot and its joint limits.
+        output_period: row spacing of the CSV outputs [s].
     """
-    if urdf is not None:
-        if limits is None:
-            raise SettingsError(
-                "--urdf needs --limits: a URDF has no acceleration limits, so excit cannot "
-                "choose safe bounds for you (see configs/ for examples)"
-            )
-        robot = load_robot(urdf)
-    else:
-        entry = find_robot(robot_name or DEFAULT_ROBOT)
-        assert entry.urdf is not None  # find_robot guarantees it
-        robot = load_robot(entry.urdf)
-        if limits is None:
-            config = entry.body_config
-            if model == "payload":
-                config = data_dir("configs") / f"{entry.name}_payload.yaml"
-                config = config if config.is_file() else None
-            if config is None:
-                raise ExcitError(f"robot '{entry.name}' ships no {model} config; pass --limits")
-            limits = config
-    return robot, load_limits(limits, robot, parse_hold(hold) if hold else None)
+
+    robot: Robot
+    limits: JointLimits
+    output_period: float
 
 
 def run_optimize(
     request: OptimizeRequest,
-    robot: Robot,
-    limits: JointLimits,
+    on_warning: Callable[[str], None] | None = None,
     on_evaluation: Callable[[int, float], None] | None = None,
     started: float | None = None,
 ) -> OptimizeOutcome:
-    """Optimise, check, and write every output file (all or nothing)."""
+    """Optimise, check, and write every output file (all or nothing).
+
+    Args:
+        on_warning: told each warning of the robot and limits files, before the search.
+        on_evaluation: told (evaluations made, best value) as the search goes.
+        started: ``time.perf_counter()`` at the start of the run (default: now), for
+            report.json's ``total_time_s``.
+    """
     started = time.perf_counter() if started is None else started
+    robot, limits = resolve_inputs(
+        request.robot, request.urdf, request.limits, request.settings.model, request.hold
+    )
+    for note in (*robot.warnings, *limits.warnings):
+        if on_warning is not None:
+            on_warning(note)
+    inputs = _Inputs(robot, limits, _checked_output_period(request, limits))
+    return _optimize_into(request, inputs, on_evaluation, started)
+
+
+def _checked_output_period(request: OptimizeRequest, limits: JointLimits) -> float:
+    """The output period [s], once the run's settings and output sizes passed their checks."""
     settings = request.settings
     if request.cycles < 1:
         raise SettingsError(f"--cycles must be at least 1, got {request.cycles}")
@@ -198,43 +185,39 @@ def run_optimize(
         output_period,
         (len(limits.moving), len(limits.joint_names)),
     )
-    return _optimize_into(request, robot, limits, output_period, on_evaluation, started)
+    return output_period
 
 
 def _optimize_into(
     request: OptimizeRequest,
-    robot: Robot,
-    limits: JointLimits,
-    output_period: float,
+    inputs: _Inputs,
     on_evaluation: Callable[[int, float], None] | None,
     started: float,
 ) -> OptimizeOutcome:
-    settings = request.settings
-    problem = build_problem(robot, limits, settings)
+    limits = inputs.limits
+    problem = build_problem(inputs.robot, limits, request.settings)
     from_pose = parse_pose(request.from_pose, limits) if request.from_pose else None
     if from_pose is not None:  # a pose outside the limits fails here, before the search
         rest_to_rest(from_pose, from_pose, limits)
     if request.dry_run_scale is not None:
-        slowed(problem.decode(np.zeros(problem.n_vars)), request.dry_run_scale, output_period)
+        slowed(
+            problem.decode(np.zeros(problem.n_vars)), request.dry_run_scale, inputs.output_period
+        )
     # The inputs passed: only now is the folder made, and held until the files are in.
     with claim_output_dir(request.out) as out:
-        return _search_and_write(
-            request, robot, limits, problem, from_pose, out, output_period, on_evaluation, started
-        )
+        result = _search(request, problem, on_evaluation)
+        report = build_report(request, inputs, problem, result)
+        files = _write_outputs(request, inputs, result, from_pose, report, out, started)
+    gate_failed = request.max_cond is not None and not result.cond <= request.max_cond
+    return OptimizeOutcome(result, problem, report, tuple(out / f for f in files), gate_failed)
 
 
-def _search_and_write(
+def _search(
     request: OptimizeRequest,
-    robot: Robot,
-    limits: JointLimits,
     problem: ExcitationProblem,
-    from_pose: NDArray[np.float64] | None,
-    out: Path,
-    output_period: float,
     on_evaluation: Callable[[int, float], None] | None,
-    started: float,
-) -> OptimizeOutcome:
-    settings = request.settings
+) -> ExcitationResult:
+    """Run TLBO; a result that violates a bound is a bug (Algorithm 1), so nothing is written."""
     result = solve(
         problem,
         request.tlbo,
@@ -243,16 +226,31 @@ def _search_and_write(
         on_evaluation,
         processes=request.processes,
     )
-    if not result.feasible:  # Algorithm 1 guarantees feasibility: this is a bug, write nothing
+    if not result.feasible:
         raise RuntimeError(
             "internal error: the optimised trajectory violates a bound: "
             + "; ".join(result.margins.violations())
         )
-    gate_failed = request.max_cond is not None and not result.cond <= request.max_cond
+    return result
 
+
+def _write_outputs(
+    request: OptimizeRequest,
+    inputs: _Inputs,
+    result: ExcitationResult,
+    from_pose: NDArray[np.float64] | None,
+    report: dict[str, Any],
+    out: Path,
+    started: float,
+) -> list[str]:
+    """Write every output into ``out`` at once; ``report`` gains the optional files' entries.
+
+    Returns:
+        The names of the files written.
+    """
     from excit_cli.files.plots import plot_convergence, plot_trajectory
 
-    report = build_report(request, robot, limits, problem, result, output_period)
+    robot, limits, output_period = inputs.robot, inputs.limits, inputs.output_period
     coeffs = result.coefficients
     files = list(OUTPUT_FILES)
     with atomic_outputs(out, OUTPUT_FILES + OPTIONAL_FILES) as stage:
@@ -261,79 +259,70 @@ def _search_and_write(
         (stage / "coefficients.yaml").write_text(coefficients_yaml(coeffs, limits))
         (stage / "margins.csv").write_text(margins_csv(result.margins, limits))
         if from_pose is not None:
-            start_pose = coeffs.position()(0.0)
-            margin = settings.margin
-            approach = rest_to_rest(from_pose, start_pose, limits, output_period, margin)
-            retreat = rest_to_rest(start_pose, from_pose, limits, output_period, margin)
-            check_rows(
-                f"--from-pose: the {approach.duration:g} s move at --output-period "
-                f"{output_period:g} s",
-                steps(approach.duration, output_period),
-                "approach.csv",
-                MAX_OUTPUT_ROWS,
-            )
-            for name, move in (("approach.csv", approach), ("retreat.csv", retreat)):
-                (stage / name).write_text(
-                    motion_csv(*move.samples(output_period), robot.joint_names)
-                )
-                files.append(name)
-            report["approach"] = {"duration_s": approach.duration, "from_pose": list(from_pose)}
+            report["approach"] = _write_moves(stage, inputs, coeffs, from_pose, request)
+            files += ["approach.csv", "retreat.csv"]
         if request.dry_run_scale is not None:
-            slow = slowed(coeffs, request.dry_run_scale, output_period)
-            slow_margins = margins(slow, limits)
-            with (stage / "dry_run.csv").open("w") as f:
-                write_trajectory_csv(f, slow, robot.joint_names, output_period, 1)
-            (stage / "dry_run_margins.csv").write_text(margins_csv(slow_margins, limits))
+            report["dry_run"] = _write_dry_run(stage, inputs, coeffs, request.dry_run_scale)
             files += ["dry_run.csv", "dry_run_margins.csv"]
-            report["dry_run"] = {
-                "scale": request.dry_run_scale,
-                "period_s": slow.period,
-                "feasible": slow_margins.feasible,
-            }
         plot_trajectory(coeffs, limits, stage / "trajectory.png")
         plot_convergence(result.history, result.criterion, stage / "convergence.png")
         report["total_time_s"] = time.perf_counter() - started
         (stage / "report.json").write_text(report_json(report))
-    return OptimizeOutcome(result, problem, report, tuple(out / f for f in files), gate_failed)
+    return files
+
+
+def _write_moves(
+    stage: Path,
+    inputs: _Inputs,
+    coeffs: FourierCoefficients,
+    from_pose: NDArray[np.float64],
+    request: OptimizeRequest,
+) -> dict[str, Any]:
+    """approach.csv and retreat.csv: rest-to-rest moves between ``from_pose`` and the start."""
+    limits, output_period = inputs.limits, inputs.output_period
+    start_pose = coeffs.position()(0.0)
+    margin = request.settings.margin
+    approach = rest_to_rest(from_pose, start_pose, limits, output_period, margin)
+    retreat = rest_to_rest(start_pose, from_pose, limits, output_period, margin)
+    check_rows(
+        f"--from-pose: the {approach.duration:g} s move at --output-period {output_period:g} s",
+        steps(approach.duration, output_period),
+        "approach.csv",
+        MAX_OUTPUT_ROWS,
+    )
+    for name, move in (("approach.csv", approach), ("retreat.csv", retreat)):
+        (stage / name).write_text(
+            motion_csv(*move.samples(output_period), inputs.robot.joint_names)
+        )
+    return {"duration_s": approach.duration, "from_pose": list(from_pose)}
+
+
+def _write_dry_run(
+    stage: Path, inputs: _Inputs, coeffs: FourierCoefficients, scale: float
+) -> dict[str, Any]:
+    """dry_run.csv and its margins: the trajectory slowed down by ``scale``."""
+    limits, output_period = inputs.limits, inputs.output_period
+    slow = slowed(coeffs, scale, output_period)
+    slow_margins = margins(slow, limits)
+    with (stage / "dry_run.csv").open("w") as f:
+        write_trajectory_csv(f, slow, inputs.robot.joint_names, output_period, 1)
+    (stage / "dry_run_margins.csv").write_text(margins_csv(slow_margins, limits))
+    return {"scale": scale, "period_s": slow.period, "feasible": slow_margins.feasible}
 
 
 def build_report(
     request: OptimizeRequest,
-    robot: Robot,
-    limits: JointLimits,
+    inputs: _Inputs,
     problem: ExcitationProblem,
     result: ExcitationResult,
-    output_period: float,
 ) -> dict[str, Any]:
     """The run report (keys documented in the README)."""
+    robot, limits = inputs.robot, inputs.limits
     coeffs = result.coefficients
-    jerk = coeffs.signals(3)[3]
-    jerk_hi, jerk_lo = jerk.extrema()
-    q, qd, qdd = coeffs.evaluate(problem.times)
-    tau = inverse_dynamics(robot, q.T, qd.T, qdd.T)
-    peak = np.abs(tau).max(axis=0)
+    jerk_hi, jerk_lo = coeffs.signals(3)[3].extrema()
     names = robot.joint_names
-    peak_torque: dict[str, dict[str, Any]] = {
-        name: {
-            "peak": float(peak[k]),
-            "limit": finite_or_none(robot.effort_limit[k]),
-            "ratio": finite_or_none(peak[k] / robot.effort_limit[k]),
-            "unit": "N" if robot.kinds[k] == "prismatic" else "N m",
-        }
-        for k, name in enumerate(names)
-    }
+    peak_torque = _peak_torque(robot, coeffs, problem.times)
     over = [n for n, v in peak_torque.items() if v["ratio"] is not None and v["ratio"] > 1.0]
-    settings = asdict(request.settings)
-    settings.update(asdict(request.tlbo))
-    settings.update(
-        {
-            "output_period": output_period,
-            "cycles": request.cycles,
-            "max_cond": request.max_cond,
-            "time_budget": request.time_budget,
-            "n_samples": request.settings.n_samples,
-        }
-    )
     return {
         "schema": REPORT_SCHEMA,
         "excit_version": __version__,
@@ -343,7 +332,7 @@ def build_report(
             "limits": {"path": str(limits.path), "sha256": limits.sha256()},
         },
         "seed": result.seed,
-        "settings": settings,
+        "settings": _report_settings(request, inputs.output_period),
         "cond": finite_or_none(result.cond),
         "criterion": {"name": result.criterion, "value": finite_or_none(result.value)},
         "model": request.settings.model,
@@ -369,3 +358,37 @@ def build_report(
         "limits_warnings": list(limits.warnings),
         "history": [finite_or_none(v) for v in result.history],
     }
+
+
+def _peak_torque(
+    robot: Robot, coeffs: FourierCoefficients, times: NDArray[np.float64]
+) -> dict[str, dict[str, Any]]:
+    """Per joint: the nominal peak |torque| at the sample times [N m or N] and its URDF limit."""
+    q, qd, qdd = coeffs.evaluate(times)
+    tau = inverse_dynamics(robot, q.T, qd.T, qdd.T)
+    peak = np.abs(tau).max(axis=0)
+    return {
+        name: {
+            "peak": float(peak[k]),
+            "limit": finite_or_none(robot.effort_limit[k]),
+            "ratio": finite_or_none(peak[k] / robot.effort_limit[k]),
+            "unit": "N" if robot.kinds[k] == "prismatic" else "N m",
+        }
+        for k, name in enumerate(robot.joint_names)
+    }
+
+
+def _report_settings(request: OptimizeRequest, output_period: float) -> dict[str, Any]:
+    """The settings of the run, as report.json lists them."""
+    settings = asdict(request.settings)
+    settings.update(asdict(request.tlbo))
+    settings.update(
+        {
+            "output_period": output_period,
+            "cycles": request.cycles,
+            "max_cond": request.max_cond,
+            "time_budget": request.time_budget,
+            "n_samples": request.settings.n_samples,
+        }
+    )
+    return settings

@@ -11,7 +11,8 @@ import contextlib
 import glob
 import io
 import os
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TextIO
 
@@ -22,7 +23,9 @@ from excit_cli.dynamics.drives import DriveValues
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import OutputError, SettingsError
 from excit_cli.files.budgets import check_log_rows
-from excit_cli.options import check_seed
+from excit_cli.files.outputs import read_coefficients
+from excit_cli.inputs import resolve_drives, resolve_robot
+from excit_cli.options import check_seed, parse_numbers
 from excit_cli.trajectory.fourier import FourierCoefficients, whole_count
 
 FloatArray = NDArray[np.float64]
@@ -200,7 +203,7 @@ def write_log_csv(
     np.savetxt(f, np.hstack(columns), fmt="%.17g", delimiter=",")
 
 
-def run_simulate(
+def simulate_log(
     robot: Robot,
     coeffs: FourierCoefficients,
     drives: DriveValues,
@@ -233,6 +236,89 @@ def run_simulate(
     except OSError as exc:
         raise OutputError(f"{path}: cannot write the log ({exc.strerror})") from exc
     return log
+
+
+@dataclass(frozen=True)
+class SimulateRequest:
+    """Everything ``excit simulate`` is asked to do.
+
+    Attributes:
+        coefficients: coefficients.yaml of the trajectory.
+        out: the log CSV to write.
+        robot, urdf: a shipped robot's name, or a URDF path (which wins).
+        drives: a drives YAML; defaults to the robot's shipped one, else no drives.
+        settings: how the controller logs (rate, periods, noise, seed).
+        payload_mass: payload mass [kg], or None for no payload.
+        payload_com: ``x,y,z`` [m] in the payload frame as given (default the origin).
+        payload_inertia: ``ixx,ixy,ixz,iyy,iyz,izz`` about the com [kg m^2] as given
+            (default zero).
+        payload_frame: frame carrying the payload (None: the last joint's).
+        derivatives: also log the true qd and qdd.
+    """
+
+    coefficients: Path
+    out: Path
+    robot: str | None = None
+    urdf: Path | None = None
+    drives: Path | None = None
+    settings: SimulationSettings = field(default_factory=SimulationSettings)
+    payload_mass: float | None = None
+    payload_com: str | None = None
+    payload_inertia: str | None = None
+    payload_frame: str | None = None
+    derivatives: bool = False
+
+
+@dataclass(frozen=True)
+class SimulateOutcome:
+    """What a run wrote.
+
+    Attributes:
+        log: the simulated log and the truth behind it.
+        path: the log CSV written.
+        noise_floor: ||tau - tau_true|| / ||tau||, the torque noise relative to the torques.
+    """
+
+    log: SimulatedLog
+    path: Path
+    noise_floor: float
+
+
+INERTIA_NAMES = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+
+
+def run_simulate(
+    request: SimulateRequest, on_warning: Callable[[str], None] | None = None
+) -> SimulateOutcome:
+    """Simulate the trajectory on the robot and write the log (atomically).
+
+    Args:
+        on_warning: told each warning of the robot's URDF, before anything else is read.
+    """
+    robot, shipped = resolve_robot(request.robot, request.urdf)
+    for note in robot.warnings:
+        if on_warning is not None:
+            on_warning(note)
+    drives, _ = resolve_drives(robot, request.drives, shipped)
+    coeffs = read_coefficients(request.coefficients, robot.joint_names)
+    payload = _payload(request)
+    log = simulate_log(
+        robot, coeffs, drives, request.settings, request.out, payload, request.derivatives
+    )
+    floor = float(np.linalg.norm(log.tau - log.tau_true) / np.linalg.norm(log.tau))
+    return SimulateOutcome(log, request.out, floor)
+
+
+def _payload(request: SimulateRequest) -> Payload | None:
+    """The payload of ``--payload-mass/-com/-inertia/-frame``, or None without a mass."""
+    if request.payload_mass is None:
+        return None
+    com = parse_numbers(request.payload_com or "0,0,0", "--payload-com", 3, ("x", "y", "z"))
+    ixx, ixy, ixz, iyy, iyz, izz = parse_numbers(
+        request.payload_inertia or "0,0,0,0,0,0", "--payload-inertia", 6, INERTIA_NAMES
+    )
+    inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    return Payload(request.payload_mass, np.array(com), inertia, request.payload_frame)
 
 
 def _remove_stale(path: Path) -> None:

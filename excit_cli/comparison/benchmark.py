@@ -186,7 +186,7 @@ class BenchmarkResult:
 
 
 def _problem(scenario: Scenario) -> ExcitationProblem:
-    from excit_cli.commands.optimize import resolve_inputs
+    from excit_cli.inputs import resolve_inputs
 
     robot, limits = resolve_inputs("co605", None, None, scenario.model)
     return build_problem(

@@ -47,7 +47,7 @@ def _median_time(func: Callable[[], Any], repeats: int) -> float:
 
 
 def _problem(settings: ExcitationSettings) -> ExcitationProblem:
-    from excit_cli.commands.optimize import resolve_inputs
+    from excit_cli.inputs import resolve_inputs
 
     robot, limits = resolve_inputs("co605", None, None, settings.model)
     return build_problem(robot, limits, settings)

@@ -1,0 +1,140 @@
+"""``report.json`` of ``excit identify`` (schema excit.identify-report/1, keys in the README)."""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from excit_cli import __version__
+from excit_cli.dynamics.robot import Robot
+from excit_cli.files.outputs import finite_or_none
+from excit_cli.files.parameters import inertia_dict
+from excit_cli.identification.estimators import BodyIdentification, PayloadIdentification
+from excit_cli.identification.lmi import pseudo_inertia
+from excit_cli.identification.preprocess import ProcessedData
+
+FloatArray = NDArray[np.float64]
+IDENTIFY_REPORT_SCHEMA = "excit.identify-report/1"
+
+
+class Identification(Protocol):
+    """The estimate a report describes: a body or a payload identification."""
+
+    @property
+    def body(self) -> BodyIdentification | None: ...
+
+    @property
+    def payload(self) -> PayloadIdentification | None: ...
+
+    @property
+    def fit(self) -> Any: ...
+
+
+def _sha(path: Path) -> str:
+    digest = hashlib.sha256()
+    with path.open("rb") as f:  # in blocks: a log may be larger than the memory it may use
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def per_joint(names: tuple[str, ...], values: FloatArray) -> dict[str, float | None]:
+    """Per-joint values keyed by joint name, NaN and infinities as None (JSON null)."""
+    return {n: finite_or_none(v) for n, v in zip(names, values, strict=True)}
+
+
+def input_files(
+    robot: Robot,
+    logs: Sequence[Path],
+    unloaded_logs: Sequence[Path],
+    coefficients: Path | None,
+    drives: Path | None,
+    body_parameters: Path | None,
+) -> dict[str, Any]:
+    """The report's ``inputs``: paths, and sha256 of the URDF and of every log."""
+    return {
+        "urdf": {
+            "path": str(robot.path),
+            "sha256": robot.sha256(),
+            "warnings": list(robot.warnings),
+        },
+        "logs": [{"path": str(p), "sha256": _sha(p)} for p in logs],
+        "unloaded_logs": [{"path": str(p), "sha256": _sha(p)} for p in unloaded_logs],
+        "coefficients": str(coefficients) if coefficients else None,
+        "drives": str(drives) if drives else None,
+        "body_parameters": str(body_parameters) if body_parameters else None,
+    }
+
+
+def identify_report(
+    robot: Robot,
+    inputs: dict[str, Any],
+    model: str,
+    data: list[ProcessedData],
+    estimate: Identification,
+    eps: float,
+    eps_joint: FloatArray,
+) -> dict[str, Any]:
+    """The run report; ``total_time_s`` is None until the caller fills it in.
+
+    Args:
+        inputs: the :func:`input_files` section.
+        data: the processed identification logs.
+        estimate: the identification, with its fit (values, cond, residuals, solver).
+        eps, eps_joint: eps_r on the identification data, overall and (n,) per joint.
+    """
+    names, fit = robot.joint_names, estimate.fit
+    report: dict[str, Any] = {
+        "schema": IDENTIFY_REPORT_SCHEMA,
+        "excit_version": __version__,
+        "units": "SI (kg, m, s, N m); eps_r is a fraction",
+        "inputs": inputs,
+        "model": model,
+        "estimator": fit.estimator,
+        "solver": {
+            "name": "clarabel" if fit.estimator == "lmi" else "lstsq",
+            "status": fit.solver_status,
+            "solve_time_s": fit.solve_time_s,
+        },
+        "preprocessing": {
+            "method": data[0].method,
+            "periods_averaged": [d.periods for d in data],
+            "noise_var_per_joint": [per_joint(names, d.noise_var) for d in data],
+        },
+        "cond": finite_or_none(fit.cond),
+        "n_parameters": len(fit.values),
+        "residual_rms_per_joint": per_joint(names, fit.residual_rms),
+        "eps_r": finite_or_none(eps),
+        "eps_r_per_joint": per_joint(names, eps_joint),
+        "total_time_s": None,
+    }
+    body, payload = estimate.body, estimate.payload
+    if body is not None:
+        report["physically_consistent"] = body.consistent
+        if body.link_min_eig is not None:
+            report["pseudo_inertia_min_eig"] = per_joint(names, body.link_min_eig)
+        report["held_fixed"] = [n for k, n in enumerate(names) if body.limits.fixed[k]]
+    if payload is not None:
+        report["payload"] = _payload_report(payload)
+    return report
+
+
+def _payload_report(payload: PayloadIdentification) -> dict[str, Any]:
+    std = payload.summary_std()
+    return {
+        "frame": payload.frame.name,
+        "method": payload.method,
+        "mass": payload.mass,
+        "mass_std": float(std["mass"][0]),
+        "com": payload.com.tolist(),
+        "com_std": std["com"].tolist(),
+        "inertia_com": inertia_dict(payload.inertia_com),
+        "physically_consistent": bool(
+            np.linalg.eigvalsh(pseudo_inertia(payload.fit.values))[0] > 0
+        ),
+    }

@@ -1,0 +1,197 @@
+"""What the command line shows: rich tables of each command's outcome, and TLBO's progress.
+
+Each function builds a renderable from library results; :mod:`excit_cli.cli` prints it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+from rich.console import Console
+from rich.markup import escape
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+
+@contextmanager
+def tlbo_progress(
+    console: Console, total: int, criterion: str
+) -> Iterator[Callable[[int, float], None]]:
+    """A progress bar on ``console``, shown from the first evaluation; yields its update."""
+    progress = Progress(
+        TextColumn("[bold]TLBO"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("best {task.fields[best]}"),
+        TimeElapsedColumn(),
+        console=console,
+        transient=True,
+    )
+    task = progress.add_task("tlbo", total=total, best="-")
+    started = False
+
+    def advance(count: int, best: float) -> None:
+        nonlocal started
+        if not started:  # shown from the first evaluation: input errors stay one line
+            progress.start()
+            started = True
+        progress.update(task, completed=count, best=f"{criterion} {best:.4g}")
+
+    try:
+        yield advance
+    finally:
+        if started:
+            progress.stop()
+
+
+def margins_table(margins: Any, limits: Any, title: str) -> Table:
+    """Table IV style: per joint, the margins of position, velocity and acceleration."""
+    from excit_cli.files.outputs import margins_table as rows_of
+
+    rows = rows_of(margins, limits)
+    table = Table(title=title)
+    joints = list(margins.joint_names)
+    table.add_column("item")
+    for name in joints:
+        table.add_column(name, justify="right")
+    for quantity in ("position", "velocity", "acceleration"):
+        sub = [r for r in rows if r["quantity"] == quantity]
+        unit = sub[0]["unit"] if len({r["unit"] for r in sub}) == 1 else "mixed"
+        label = {"position": "Pos.", "velocity": "Vel.", "acceleration": "Acc."}[quantity]
+        head = escape(f"{label} [{unit}]")
+        if quantity != "position":
+            table.add_row(f"{head} at t=0", *(f"{r['at_t0']:.2f}" for r in sub))
+        table.add_row(f"{head} UM", *(f"{r['UM']:.2f}" for r in sub))
+        table.add_row(f"{head} LM", *(f"{r['LM']:.2f}" for r in sub))
+    return table
+
+
+def optimize_tables(outcome: Any) -> tuple[Table, Table]:
+    """The margins of an optimised trajectory, and a summary of the run."""
+    result, problem = outcome.result, outcome.problem
+    margins = margins_table(
+        result.margins,
+        problem.limits,
+        "Margins (Table IV): UM = upper bound - max, LM = min - lower bound",
+    )
+    report = outcome.report
+    summary = Table(show_header=False, box=None)
+    summary.add_row("cond(H_b)", f"{result.cond:.4f}")
+    summary.add_row(f"criterion ({result.criterion})", f"{result.value:.6g}")
+    summary.add_row("base parameters", str(problem.base.n_base))
+    summary.add_row(
+        "model",
+        report["model"]
+        + (f" (frame {report['payload_frame']})" if report["payload_frame"] else ""),
+    )
+    stopped = " (time budget reached)" if result.stopped_early else ""
+    summary.add_row("evaluations", f"{result.evaluations}{stopped}")
+    summary.add_row(escape("optimisation time [s]"), f"{result.wall_time_s:.3f}")
+    summary.add_row(escape("total time [s]"), f"{report['total_time_s']:.3f}")
+    summary.add_row("feasible (continuous time)", "yes" if result.feasible else "NO")
+    summary.add_row("seed", str(result.seed))
+    summary.add_row("written to", str(outcome.files[0].parent))
+    return margins, summary
+
+
+def payload_table(pay: Any) -> Table:
+    """An identified payload: mass, com, inertia about the com, with their standard deviations."""
+    from excit_cli.files.parameters import inertia_dict
+
+    std = pay.summary_std()
+    table = Table(title=f"Payload in frame {pay.frame.name} ({pay.method})")
+    for col in ("parameter", "value", "std", "%sigma"):
+        table.add_column(col, justify="right")
+    table.add_row(
+        "mass [kg]",
+        f"{pay.mass:.4f}",
+        f"{std['mass'][0]:.2g}",
+        f"{100 * std['mass'][0] / abs(pay.mass):.2f}",
+    )
+    for axis, c, s in zip("xyz", pay.com, std["com"], strict=True):
+        table.add_row(
+            escape(f"com {axis} [mm]"),
+            f"{1e3 * c:.2f}",
+            f"{1e3 * s:.2g}",
+            f"{100 * s / abs(c):.2f}" if c else "-",
+        )
+    inertia = inertia_dict(pay.inertia_com)
+    for (name, value), s in zip(inertia.items(), std["inertia"], strict=True):
+        table.add_row(
+            escape(f"{name} [kg m^2]"),
+            f"{value:.5f}",
+            f"{s:.2g}",
+            f"{100 * s / abs(value):.1f}" if value else "-",
+        )
+    return table
+
+
+def base_table(fit: Any) -> Table:
+    """Identified base parameters and their relative standard deviations."""
+    table = Table(title=f"Base parameters ({fit.estimator}), SI")
+    for col in ("parameter", "value", "%sigma"):
+        table.add_column(col, justify="right")
+    for name, value, rel in zip(fit.names, fit.values, fit.rel_std_percent, strict=True):
+        table.add_row(name, f"{value:.5g}", f"{rel:.2f}")
+    return table
+
+
+def identification_summary(report: dict[str, Any], written_to: Path) -> Table:
+    """Estimator, cond, eps_r and consistency of an identification (its report.json)."""
+    summary = Table(show_header=False, box=None)
+    summary.add_row(
+        "estimator",
+        f"{report['estimator']} ({report['solver']['status']}, "
+        f"{report['solver']['solve_time_s']:.3f} s)",
+    )
+    summary.add_row("cond of the data's H_b", f"{report['cond']:.4g}")
+    if report.get("eps_r") is not None:
+        summary.add_row("eps_r (identification data)", f"{100 * report['eps_r']:.2f} %")
+    if "validation" in report:
+        summary.add_row("eps_r (validation)", f"{100 * report['validation']['eps_r']:.2f} %")
+    if "physically_consistent" in report:
+        summary.add_row("physically consistent", "yes" if report["physically_consistent"] else "NO")
+    summary.add_row("written to", str(written_to))
+    return summary
+
+
+def benchmark_table(result: Any, rows: Sequence[tuple[str, Sequence[str]]]) -> Table:
+    """The comparison of the methods (Tables III, XI, XIV): one column a method."""
+    table = Table(title=f"excit benchmark: {result.scenario} (co605, {result.settings.model})")
+    table.add_column("item")
+    for m in result.methods:
+        table.add_column(m.method, justify="right")
+    for name, cells in rows:
+        table.add_row(escape(name), *cells)
+    return table
+
+
+def robots_json(entries: Sequence[Any]) -> list[dict[str, Any]]:
+    """The robots ``--robot`` can name, as ``excit robots --json`` prints them."""
+    return [
+        {
+            "name": e.name,
+            "source": e.source,
+            "urdf": str(e.urdf) if e.urdf else None,
+            "body_config": str(e.body_config) if e.body_config else None,
+        }
+        for e in entries
+    ]
+
+
+def robots_table(entries: Sequence[Any]) -> Table:
+    """The robots ``--robot`` can name, where their URDF and body config are."""
+    table = Table(title="Robots")
+    for col in ("name", "source", "URDF", "body config"):
+        table.add_column(col)
+    for e in entries:
+        table.add_row(
+            e.name,
+            e.source,
+            str(e.urdf) if e.urdf else "[red]package not installed[/]",
+            str(e.body_config) if e.body_config else "-",
+        )
+    return table
