@@ -21,8 +21,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from tests.conftest import ROOT
-from tests.test_bad_inputs import CASES
+from tests.test_bad_inputs import CASES, good_inputs, prepare_case
 
 
 class Measured(NamedTuple):
@@ -36,26 +35,6 @@ class Measured(NamedTuple):
     stray: tuple[str, ...]
     seconds: float
     peak_mb: float
-
-
-def good_inputs(folder: Path) -> dict[str, str]:
-    """The battery's valid coefficients file and 250 Hz log, made once."""
-    subprocess.run(
-        [sys.executable, "-m", "excit_cli", "optimize", "--population", "2", "--iterations", "1",
-         "--out", str(folder / "run")],
-        check=True, capture_output=True,
-    )  # fmt: skip
-    log = folder / "log.csv"
-    subprocess.run(
-        [sys.executable, "-m", "excit_cli", "simulate", "--coefficients",
-         str(folder / "run" / "coefficients.yaml"), "--out", str(log), "--rate", "250",
-         "--periods", "3"],
-        check=True, capture_output=True,
-    )  # fmt: skip
-    return {
-        "c.yaml": (folder / "run" / "coefficients.yaml").read_text(),
-        "log.csv": log.read_text(),
-    }
 
 
 def _snapshot(folder: Path) -> set[str]:
@@ -78,44 +57,23 @@ def run_case(case: tuple[Any, ...], good: dict[str, str], limit_s: float) -> Mea
     """Run one battery case in a fresh scratch folder as its own process."""
     name, files, argv, message = case
     with tempfile.TemporaryDirectory() as scratch_dir:
-        scratch = Path(scratch_dir) / "in"
-        scratch.mkdir()
-        for file, text in good.items():
-            (scratch / file).write_text(text)
-        for file, content in files.items():
-            text = content(good.get(file, "")) if callable(content) else content
-            (scratch / file).write_text(text.replace("{root}", str(ROOT)))
-        out = Path(scratch_dir) / "out"
-        out.mkdir()
-        (out / "previous-run.txt").write_text("keep me")
-        before = _snapshot(Path(scratch_dir))
-
-        def fill(text: str) -> str:
-            return (
-                text.replace("{tmp}", str(scratch))
-                .replace("{root}", str(ROOT))
-                .replace("{out}", str(out))
-            )
-
-        args = [fill(a) for a in argv]
-        if args[0] in ("optimize", "identify") and "--out" not in args:
-            args += ["--out", str(out)]
+        folder = Path(scratch_dir)
+        ready = prepare_case(folder, good, files, argv, message)
+        before = _snapshot(folder)
         started = time.perf_counter()
         with tempfile.TemporaryFile() as err:
             proc = subprocess.Popen(
-                [sys.executable, "-m", "excit_cli", *args],
+                [sys.executable, "-m", "excit_cli", *ready.args],
                 stdout=subprocess.DEVNULL, stderr=err, cwd=scratch_dir,
             )  # fmt: skip
             usage = _reap(proc, started + limit_s)
             seconds = time.perf_counter() - started
-            code = int(proc.returncode)
             err.seek(0)
             stderr = err.read().decode(errors="replace")
-        peak = usage.ru_maxrss / 1024
-        stray = tuple(sorted(_snapshot(Path(scratch_dir)) - before))
+        stray = tuple(sorted(_snapshot(folder) - before))
         return Measured(
-            name, code, len(stderr.strip().splitlines()), "Traceback" in stderr,
-            stderr.strip() == fill(message), stray, seconds, peak,
+            name, int(proc.returncode), len(stderr.strip().splitlines()), "Traceback" in stderr,
+            stderr.strip() == ready.message, stray, seconds, usage.ru_maxrss / 1024,
         )  # fmt: skip
 
 

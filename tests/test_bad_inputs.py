@@ -4,6 +4,7 @@ traceback, and an output directory left exactly as it was."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any, NamedTuple
 
 import pytest
 from typer.testing import CliRunner
@@ -35,12 +36,18 @@ CASES = (
 )
 
 
-@pytest.fixture(scope="module")
-def good(tmp_path_factory) -> dict[str, str]:
-    """A valid coefficients file and a 3-period log of it at 250 Hz."""
+class Case(NamedTuple):
+    """A battery case made ready to run: its argv and message with every placeholder filled."""
+
+    args: list[str]
+    message: str
+    out: Path
+
+
+def good_inputs(folder: Path) -> dict[str, str]:
+    """A valid coefficients file and a 3-period log of it at 250 Hz (file name -> text)."""
     from excit_cli.dynamics.drives import DriveValues
 
-    folder = tmp_path_factory.mktemp("good")
     robot, limits = resolve_inputs("co605", None, None)
     coeffs = solve(
         build_problem(robot, limits, ExcitationSettings()), TLBOSettings(2, 1), seed=0
@@ -48,6 +55,42 @@ def good(tmp_path_factory) -> dict[str, str]:
     log = folder / "log.csv"
     simulate_log(robot, coeffs, DriveValues.zeros(6), SimulationSettings(rate=250, periods=3), log)
     return {"c.yaml": coefficients_yaml(coeffs, limits), "log.csv": log.read_text()}
+
+
+def prepare_case(
+    folder: Path, good: dict[str, str], files: dict[str, Any], argv: list[str], message: str
+) -> Case:
+    """Write a case's input files into ``folder/in`` and an earlier run's file into ``folder/out``.
+
+    Placeholders: {tmp} the inputs folder, {root} the repository, {out} the output folder.
+    """
+    scratch = folder / "in"
+    scratch.mkdir()
+    for name, text in good.items():
+        (scratch / name).write_text(text)
+    for name, content in files.items():
+        text = content(good.get(name, "")) if callable(content) else content
+        (scratch / name).write_text(text.replace("{root}", str(ROOT)))
+    out = folder / "out"
+    out.mkdir()
+    (out / "previous-run.txt").write_text("keep me")
+
+    def fill(text: str) -> str:
+        return (
+            text.replace("{tmp}", str(scratch))
+            .replace("{root}", str(ROOT))
+            .replace("{out}", str(out))
+        )
+
+    args = [fill(a) for a in argv]
+    if args[0] in ("optimize", "identify") and "--out" not in args:
+        args += ["--out", str(out)]
+    return Case(args, fill(message), out)
+
+
+@pytest.fixture(scope="module")
+def good(tmp_path_factory) -> dict[str, str]:
+    return good_inputs(tmp_path_factory.mktemp("good"))
 
 
 def _snapshot(folder: Path) -> dict[str, bytes]:
@@ -68,30 +111,10 @@ def test_bad_input_gives_one_line_exit_2_and_leaves_the_output_as_it_was(
     tmp_path, good, case, files, argv, message
 ):
     """The exact message, on one line, exit code 2, no traceback, nothing written."""
-    scratch = tmp_path / "in"
-    scratch.mkdir()
-    for name, text in good.items():
-        (scratch / name).write_text(text)
-    for name, content in files.items():
-        text = content(good.get(name, "")) if callable(content) else content
-        (scratch / name).write_text(text.replace("{root}", str(ROOT)))
-    out = tmp_path / "out"
-    out.mkdir()
-    (out / "previous-run.txt").write_text("keep me")
-    before = _snapshot(out)
-
-    def fill(text: str) -> str:
-        return (
-            text.replace("{tmp}", str(scratch))
-            .replace("{root}", str(ROOT))
-            .replace("{out}", str(out))
-        )
-
-    args = [fill(a) for a in argv]
-    if args[0] in ("optimize", "identify") and "--out" not in args:
-        args += ["--out", str(out)]
-    result = runner.invoke(app, args, catch_exceptions=False)
+    ready = prepare_case(tmp_path, good, files, argv, message)
+    before = _snapshot(ready.out)
+    result = runner.invoke(app, ready.args, catch_exceptions=False)
     assert result.exit_code == 2, (result.stdout, result.stderr)
-    assert result.stderr.strip() == fill(message)
+    assert result.stderr.strip() == ready.message
     assert "\n" not in result.stderr.strip() and "Traceback" not in result.stderr
-    assert _snapshot(out) == before
+    assert _snapshot(ready.out) == before

@@ -13,14 +13,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from excit_cli.arrays import FloatArray
 from excit_cli.errors import LogError
 from excit_cli.files.limits import JointLimits
 from excit_cli.files.outputs import margins_table, read_coefficients
 from excit_cli.trajectory.constraints import BOUND_TOL, START_TOL, Margins, margins
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

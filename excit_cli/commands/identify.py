@@ -16,6 +16,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from excit_cli.arrays import FloatArray
 from excit_cli.choices import ESTIMATORS, MODELS
 from excit_cli.dynamics.drives import DriveValues
 from excit_cli.dynamics.payload import payload_frame
@@ -41,7 +42,6 @@ from excit_cli.inputs import resolve_drives, resolve_robot
 from excit_cli.options import parse_numbers
 from excit_cli.trajectory.fourier import check_harmonics_cap, check_period
 
-FloatArray = NDArray[np.float64]
 IDENTIFY_FILES = ("parameters.yaml", "report.json", "torques.png", "identified.urdf")
 
 

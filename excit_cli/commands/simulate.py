@@ -17,8 +17,8 @@ from pathlib import Path
 from typing import TextIO
 
 import numpy as np
-from numpy.typing import NDArray
 
+from excit_cli.arrays import FloatArray
 from excit_cli.dynamics.drives import DriveValues
 from excit_cli.dynamics.inertia import URDF_NAMES, matrix_from_urdf
 from excit_cli.dynamics.robot import Robot
@@ -29,8 +29,6 @@ from excit_cli.inputs import resolve_drives, resolve_robot
 from excit_cli.options import check_seed, parse_numbers
 from excit_cli.trajectory.fourier import FourierCoefficients
 from excit_cli.trajectory.sampling import whole_count
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

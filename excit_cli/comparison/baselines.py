@@ -26,11 +26,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from excit_cli.arrays import FloatArray
 from excit_cli.excitation.criteria import condition_number, hadamard
 from excit_cli.excitation.problem import ExcitationProblem
 from excit_cli.trajectory.fourier import FourierCoefficients
-
-FloatArray = NDArray[np.float64]
 
 METHODS = {
     "A1": ("problem1", "SLSQP"),

@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli import __version__
+from excit_cli.arrays import FloatArray
 from excit_cli.choices import Model
 from excit_cli.comparison.baselines import METHODS, HybridTrajectory, run_baseline
 from excit_cli.errors import SettingsError, UnknownChoiceError
@@ -34,7 +35,6 @@ from excit_cli.options import empty_item
 from excit_cli.trajectory.constraints import Margins
 from excit_cli.trajectory.fourier import FourierCoefficients
 
-FloatArray = NDArray[np.float64]
 ALL_METHODS = ("ours", *METHODS)
 
 

@@ -16,13 +16,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from numpy.typing import NDArray
 
+from excit_cli.arrays import FloatArray
 from excit_cli.dynamics.regressor import coulomb_sign
 from excit_cli.errors import ConfigError
 from excit_cli.files.yamlio import read_yaml
 
-FloatArray = NDArray[np.float64]
 SCHEMA = "excit.drives/1"
 _KEYS = ("armature", "viscous", "coulomb")
 

@@ -43,3 +43,16 @@ def matrix_from_urdf(v: Sequence[float] | NDArray[np.float64]) -> NDArray[np.flo
 def urdf_from_matrix(m: NDArray[np.float64]) -> NDArray[np.float64]:
     """(3, 3) symmetric to (6,) in URDF's order [ixx, ixy, ixz, iyy, iyz, izz]."""
     return np.array([m[0, 0], m[0, 1], m[0, 2], m[1, 1], m[1, 2], m[2, 2]])
+
+
+def inertia_about_com(pi: NDArray[np.float64]) -> NDArray[np.float64]:
+    """A body's (3, 3) inertia about its centre of mass [kg m^2] (parallel-axis theorem).
+
+    Args:
+        pi: (10,) standard parameters [m, mx, my, mz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (pinocchio's
+            order, inertia about the frame origin), with m > 0.
+    """
+    m, h = pi[0], pi[1:4]
+    c = h / m
+    origin = matrix_from_pinocchio(pi[4:10])
+    return np.asarray(origin - m * (np.dot(c, c) * np.eye(3) - np.outer(c, c)), dtype=np.float64)

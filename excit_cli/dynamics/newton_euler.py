@@ -27,9 +27,8 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from excit_cli.arrays import FloatArray
 from excit_cli.dynamics.robot import Robot
-
-FloatArray = NDArray[np.float64]
 
 
 def _skew(u: FloatArray) -> FloatArray:

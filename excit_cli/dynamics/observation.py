@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from excit_cli.arrays import FloatArray
 from excit_cli.dynamics.newton_euler import (
     BatchedRegressor,
     Workspace,
@@ -24,8 +25,6 @@ from excit_cli.dynamics.newton_euler import (
 )
 from excit_cli.dynamics.regressor import DriveModel, coulomb_sign
 from excit_cli.dynamics.robot import Robot
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

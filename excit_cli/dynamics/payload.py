@@ -16,6 +16,7 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
+from excit_cli.arrays import FloatArray
 from excit_cli.dynamics.inertia import matrix_from_pinocchio, pinocchio_from_matrix
 from excit_cli.dynamics.newton_euler import (
     BatchedRegressor,
@@ -28,8 +29,6 @@ from excit_cli.dynamics.newton_euler import (
 from excit_cli.dynamics.regressor import INERTIAL
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import UnknownChoiceError
-
-FloatArray = NDArray[np.float64]
 
 
 def _skew(u: FloatArray) -> FloatArray:

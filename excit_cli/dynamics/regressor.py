@@ -18,12 +18,10 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from excit_cli.arrays import FloatArray
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import ShapeError
-
-FloatArray = NDArray[np.float64]
 
 INERTIAL = ("M", "MX", "MY", "MZ", "XX", "XY", "YY", "XZ", "YZ", "ZZ")
 # |qd| below this counts as standing still for the Coulomb column: at t = T_f the velocity is

@@ -16,11 +16,11 @@ from typing import Any, Literal, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from excit_cli.arrays import FloatArray
 from excit_cli.dynamics.urdf_check import check_urdf
 from excit_cli.errors import UrdfError
 from excit_cli.fdcapture import stderr_captured
 
-FloatArray = NDArray[np.float64]
 JointKind = Literal["revolute", "continuous", "prismatic"]
 
 _SUPPORTED = {"revolute", "continuous", "prismatic"}

@@ -3,11 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
+from excit_cli.arrays import FloatArray
 from excit_cli.dynamics.robot import Robot
-
-FloatArray = NDArray[np.float64]
 
 
 def inverse_dynamics(robot: Robot, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:

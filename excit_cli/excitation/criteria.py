@@ -13,11 +13,9 @@ from collections.abc import Callable
 
 import numpy as np
 import scipy.linalg
-from numpy.typing import NDArray
 
+from excit_cli.arrays import FloatArray
 from excit_cli.errors import UnknownChoiceError
-
-FloatArray = NDArray[np.float64]
 
 
 def r_factor(h: FloatArray) -> FloatArray:

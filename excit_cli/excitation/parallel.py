@@ -19,11 +19,10 @@ from types import TracebackType
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from excit_cli.arrays import FloatArray
 from excit_cli.errors import WorkerError
 
-FloatArray = NDArray[np.float64]
 # A batch of candidates in, (corrected vector, value) of each out, in order.
 Work = Callable[[list[FloatArray]], list[tuple[FloatArray, float]]]
 

@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
-from numpy.typing import NDArray
 
+from excit_cli.arrays import FloatArray
 from excit_cli.choices import MODELS
 from excit_cli.dynamics.base_params import BaseParameters, select_base_parameters
 from excit_cli.dynamics.newton_euler import Workspace
@@ -36,9 +36,6 @@ from excit_cli.trajectory.fourier import (
     check_period,
 )
 from excit_cli.trajectory.sampling import whole_count
-
-FloatArray = NDArray[np.float64]
-
 
 # Below this many evaluations a run is over before a second process pays for its start.
 PARALLEL_MIN_EVALUATIONS = 100

@@ -13,11 +13,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 
+from excit_cli.arrays import FloatArray
 from excit_cli.errors import SettingsError
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

@@ -8,9 +8,9 @@ from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
-from numpy.typing import NDArray
 
 from excit_cli import __version__
+from excit_cli.arrays import FloatArray
 from excit_cli.dynamics.robot import Robot
 from excit_cli.files.outputs import finite_or_none
 from excit_cli.files.parameters import inertia_dict
@@ -18,7 +18,6 @@ from excit_cli.identification.estimators import BodyIdentification, PayloadIdent
 from excit_cli.identification.lmi import pseudo_inertia
 from excit_cli.identification.preprocess import ProcessedData
 
-FloatArray = NDArray[np.float64]
 IDENTIFY_REPORT_SCHEMA = "excit.identify-report/1"
 
 

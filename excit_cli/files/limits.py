@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from excit_cli.arrays import FloatArray
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import ConfigError, SettingsError
 from excit_cli.files.limit_values import (
@@ -41,8 +42,6 @@ from excit_cli.files.limit_values import (
 )
 from excit_cli.files.yamlio import quote, read_yaml
 from excit_cli.options import parse_number, split_items
-
-FloatArray = NDArray[np.float64]
 
 _TOP_KEYS = ("schema", "units", "joints")
 _MOVING_KEYS = ("position", "velocity", "acceleration")

@@ -15,8 +15,8 @@ from typing import Any, TextIO
 
 import numpy as np
 import yaml
-from numpy.typing import NDArray
 
+from excit_cli.arrays import FloatArray
 from excit_cli.errors import ConfigError, SettingsError
 from excit_cli.files.limits import JointLimits
 from excit_cli.files.outfolder import atomic_outputs as atomic_outputs
@@ -29,8 +29,6 @@ from excit_cli.trajectory.fourier import (
     check_period,
 )
 from excit_cli.trajectory.sampling import whole_count
-
-FloatArray = NDArray[np.float64]
 
 COEFFICIENTS_SCHEMA = "excit.coefficients/1"
 REPORT_SCHEMA = "excit.report/1"

@@ -11,22 +11,17 @@ from typing import Any
 
 import numpy as np
 import yaml
-from numpy.typing import NDArray
 
 from excit_cli import __version__
-from excit_cli.dynamics.inertia import URDF_NAMES, urdf_from_matrix
+from excit_cli.arrays import FloatArray
+from excit_cli.dynamics.inertia import URDF_NAMES, inertia_about_com, urdf_from_matrix
 from excit_cli.dynamics.regressor import DriveModel, standard_names
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import ConfigError
 from excit_cli.files.outputs import finite_or_none
 from excit_cli.files.yamlio import read_yaml
-from excit_cli.identification.estimators import (
-    BodyIdentification,
-    PayloadIdentification,
-    _inertia_about_com,
-)
+from excit_cli.identification.estimators import BodyIdentification, PayloadIdentification
 
-FloatArray = NDArray[np.float64]
 PARAMETERS_SCHEMA = "excit.parameters/1"
 DRIVE_KEYS = {"Ia": "armature", "fv": "viscous", "fc": "coulomb", "fo": "offset"}
 
@@ -109,7 +104,7 @@ def _links(robot: Robot, standard: FloatArray, drives: DriveModel) -> dict[str, 
         entry: dict[str, Any] = {"mass": float(pi[0])}
         if pi[0] > 0:
             entry["com"] = (pi[1:4] / pi[0]).tolist()
-            entry["inertia"] = inertia_dict(_inertia_about_com(pi))
+            entry["inertia"] = inertia_dict(inertia_about_com(pi))
         for k, drive in enumerate(drives.drive_names()):
             entry[DRIVE_KEYS[drive]] = float(standard[width * j + 10 + k])
         out[name] = entry
@@ -170,7 +165,7 @@ def identified_urdf(robot: Robot, standard: FloatArray, drives: DriveModel) -> s
         com = pi[1:4] / pi[0]
         ET.SubElement(inertial, "origin", xyz=" ".join(f"{v:.12g}" for v in com), rpy="0 0 0")
         ET.SubElement(inertial, "mass", value=f"{pi[0]:.12g}")
-        ic = inertia_dict(_inertia_about_com(pi))
+        ic = inertia_dict(inertia_about_com(pi))
         ET.SubElement(inertial, "inertia", attrib={key: f"{v:.12g}" for key, v in ic.items()})
         names = drives.drive_names()
         if "fv" in names:

@@ -8,10 +8,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from excit_cli.arrays import FloatArray
 from excit_cli.files.limits import JointLimits
 from excit_cli.trajectory.fourier import FourierCoefficients
-
-FloatArray = NDArray[np.float64]
 
 
 def _pyplot() -> Any:

@@ -22,10 +22,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from excit_cli.arrays import FloatArray
 from excit_cli.choices import ESTIMATORS
 from excit_cli.dynamics.base_params import BaseParameters, select_base_parameters
 from excit_cli.dynamics.drives import DriveValues
-from excit_cli.dynamics.inertia import matrix_from_pinocchio, urdf_from_matrix
+from excit_cli.dynamics.inertia import inertia_about_com, urdf_from_matrix
 from excit_cli.dynamics.observation import ObservationPlan
 from excit_cli.dynamics.payload import PayloadFrame, PayloadPlan
 from excit_cli.dynamics.regressor import (
@@ -49,7 +50,6 @@ from excit_cli.identification.lmi import (
 )
 from excit_cli.identification.preprocess import ProcessedData
 
-FloatArray = NDArray[np.float64]
 # Without a coefficients file, a joint whose processed range is below this [rad or m] is taken
 # as held still (a servo holding a joint jitters by ~1e-5 rad; an excitation moves by ~1).
 STILL = 1e-3
@@ -232,7 +232,7 @@ class PayloadIdentification:
     @property
     def inertia_com(self) -> FloatArray:
         """(3, 3) inertia about the centre of mass [kg m^2]."""
-        return _inertia_about_com(self.fit.values)
+        return inertia_about_com(self.fit.values)
 
     def summary_std(self) -> dict[str, FloatArray]:
         """Standard deviations of mass, com and the 6 inertia-about-com entries (linearised)."""
@@ -258,15 +258,8 @@ class PayloadIdentification:
         )
 
 
-def _inertia_about_com(x: FloatArray) -> FloatArray:
-    m, h = x[0], x[1:4]
-    origin = matrix_from_pinocchio(x[4:10])
-    c = h / m
-    return np.asarray(origin - m * (np.dot(c, c) * np.eye(3) - np.outer(c, c)), dtype=np.float64)
-
-
 def _summary(x: FloatArray) -> FloatArray:
-    ic = _inertia_about_com(x)
+    ic = inertia_about_com(x)
     return np.concatenate([[x[0]], x[1:4] / x[0], urdf_from_matrix(ic)])
 
 

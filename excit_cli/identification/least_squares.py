@@ -13,10 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from excit_cli.arrays import FloatArray
 from excit_cli.excitation.criteria import condition_number
 from excit_cli.identification.preprocess import ProcessedData
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

@@ -19,13 +19,11 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from excit_cli.arrays import FloatArray
 from excit_cli.dynamics.inertia import matrix_from_pinocchio, pinocchio_rows
 from excit_cli.errors import SolverError
 from excit_cli.fdcapture import stderr_kept_on_success
-
-FloatArray = NDArray[np.float64]
 
 PSEUDO_INERTIA_EPS = 1e-6  # [kg m^2] margin of J >= eps I
 

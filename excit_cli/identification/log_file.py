@@ -25,9 +25,9 @@ from typing import Any, BinaryIO, NoReturn
 import numpy as np
 from numpy.typing import NDArray
 
+from excit_cli.arrays import FloatArray
 from excit_cli.errors import LogError
 
-FloatArray = NDArray[np.float64]
 # Text parsed at a time [bytes]: large enough that the per-block cost vanishes, small enough
 # to be negligible next to the floats of any log worth identifying.
 BLOCK_BYTES = 1 << 18

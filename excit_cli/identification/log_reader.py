@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.interpolate import CubicSpline
 
+from excit_cli.arrays import FloatArray
 from excit_cli.errors import LogError, ShapeError
 from excit_cli.identification.log_columns import DERIVATIVES as _DERIVATIVES
 from excit_cli.identification.log_columns import parse_columns, resolve_columns
@@ -40,7 +41,6 @@ from excit_cli.identification.log_file import MIN_ROWS, Layout, Numbers, read_nu
 
 __all__ = ["JointLog", "parse_columns", "read_log"]
 
-FloatArray = NDArray[np.float64]
 
 # A sample spacing varying by more than this fraction of the median spacing is controller
 # jitter: index-based processing (period averaging, central differences) would then mix up

@@ -20,15 +20,12 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from numpy.typing import NDArray
 from scipy import signal
 
+from excit_cli.arrays import FloatArray, IndexArray
 from excit_cli.errors import LogError, SettingsError, ShapeError
 from excit_cli.identification.log_reader import JointLog
 from excit_cli.trajectory.sampling import LOGGED_STEP_TOLERANCE, steps_per_period
-
-FloatArray = NDArray[np.float64]
-IndexArray = NDArray[np.intp]
 
 
 @dataclass(frozen=True)

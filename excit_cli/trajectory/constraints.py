@@ -13,13 +13,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 
+from excit_cli.arrays import FloatArray
 from excit_cli.errors import SettingsError, ShapeError
 from excit_cli.files.limits import JointLimits
 from excit_cli.trajectory.fourier import FourierCoefficients, TrigPoly
-
-FloatArray = NDArray[np.float64]
 
 # Feasibility tolerances (docs/design.md, "Algorithm 1, with its gaps closed"): position to
 # 1e-9 of the range, velocity and acceleration to 1e-9 of the bound, initial conditions to

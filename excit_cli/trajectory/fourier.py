@@ -18,12 +18,10 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from numpy.typing import NDArray
 
+from excit_cli.arrays import FloatArray
 from excit_cli.errors import SettingsError, ShapeError
 from excit_cli.trajectory.roots import unit_circle_stationary_times
-
-FloatArray = NDArray[np.float64]
 
 # Extra grid points per harmonic checked beside the derivative's roots: a cheap second opinion
 # that also covers signals whose derivative vanishes identically.

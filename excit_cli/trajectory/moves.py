@@ -14,15 +14,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 
+from excit_cli.arrays import FloatArray
 from excit_cli.errors import SettingsError
 from excit_cli.files.limits import JointLimits
 from excit_cli.options import parse_numbers
 from excit_cli.trajectory.fourier import FourierCoefficients
 from excit_cli.trajectory.sampling import whole_count
-
-FloatArray = NDArray[np.float64]
 
 _VEL_PEAK = 15.0 / 8.0
 _ACC_PEAK = 10.0 / math.sqrt(3.0)

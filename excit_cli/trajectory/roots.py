@@ -10,11 +10,9 @@ monomial basis of degree 2L loses about L digits: measured in docs/design.md).
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
+from excit_cli.arrays import FloatArray
 from excit_cli.excitation.blas import one_blas_thread
-
-FloatArray = NDArray[np.float64]
 
 # Harmonics of f' below this fraction of its largest are left out of the companion matrix: a
 # leading coefficient of (near) zero would put roots at infinity and overflow the companion
