@@ -6,6 +6,8 @@ STAMP := $(VENV)/.installed-stamp
 DEMO_OUT ?= demo-out
 # Property-test budget: dev (quick loop) or ci (10,000 examples; what .ci/run asks for).
 HYPOTHESIS_PROFILE ?= dev
+# Test processes (pytest-xdist): one per core keeps `make test` a quick loop on 2 cores.
+TEST_WORKERS ?= auto
 
 .PHONY: demo test lint bench clean
 
@@ -19,7 +21,7 @@ demo: $(STAMP)
 	$(BIN)/excit optimize --out $(DEMO_OUT)
 
 test: $(STAMP)
-	EXCIT_HYPOTHESIS_PROFILE=$(HYPOTHESIS_PROFILE) $(BIN)/python -m pytest
+	EXCIT_HYPOTHESIS_PROFILE=$(HYPOTHESIS_PROFILE) $(BIN)/python -m pytest -n $(TEST_WORKERS)
 
 lint: $(STAMP)
 	$(BIN)/ruff check excit_cli tests
