@@ -34,10 +34,15 @@ def pinocchio_from_matrix(m: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.array([m[0, 0], m[0, 1], m[1, 1], m[0, 2], m[1, 2], m[2, 2]])
 
 
+def urdf_rows(v: Sequence[T]) -> list[list[T]]:
+    """[ixx, ixy, ixz, iyy, iyz, izz] to the three rows of the matrix (any entries, names too)."""
+    ixx, ixy, ixz, iyy, iyz, izz = v
+    return [[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]
+
+
 def matrix_from_urdf(v: Sequence[float] | NDArray[np.float64]) -> NDArray[np.float64]:
     """(6,) in URDF's order [ixx, ixy, ixz, iyy, iyz, izz] to the (3, 3) matrix."""
-    ixx, ixy, ixz, iyy, iyz, izz = v
-    return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    return np.array(urdf_rows(list(v)))
 
 
 def urdf_from_matrix(m: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -30,10 +30,12 @@ from typing import Any
 
 import numpy as np
 
+from excit_cli.dynamics.inertia import URDF_NAMES, urdf_rows
 from excit_cli.errors import UrdfError
 
 _MOVABLE = ("revolute", "continuous", "prismatic")
-_INERTIA_NAMES = (("ixx", "ixy", "ixz"), ("ixy", "iyy", "iyz"), ("ixz", "iyz", "izz"))
+# The URDF attribute of each entry of the 3 x 3 inertia, for messages.
+_INERTIA_NAMES = urdf_rows(URDF_NAMES)
 # Relative tolerance of the inertia checks (of the link's trace), plus an absolute floor for
 # links whose inertia is numerically zero (icub has entries of -5e-20 kg m^2).
 _REL_TOL = 1e-6
