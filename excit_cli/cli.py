@@ -36,6 +36,7 @@ app = typer.Typer(
     name="excit",
     help="Optimal, feasible-by-construction excitation trajectories for robot identification.",
     add_completion=False,
+    rich_markup_mode=None,
     no_args_is_help=False,
     pretty_exceptions_enable=False,
     context_settings={"help_option_names": ["-h", "--help"]},
@@ -148,6 +149,7 @@ def optimize(
         _print_json(outcome.report)
     else:
         out_console.print(*views.optimize_tables(outcome))
+        out_console.print(views.written_to(outcome.files[0].parent), soft_wrap=True)
     if outcome.gate_failed:
         err_console.print(
             f"[bold red]quality gate:[/] cond(H_b) = {outcome.result.cond:.4g} is above "
@@ -162,7 +164,7 @@ def simulate(
     coefficients: opt.SimulateCoefficients,
     out: opt.LogOut,
     robot: opt.Robot = None,
-    urdf: opt.Urdf = None,
+    urdf: opt.UrdfAlone = None,
     drives: opt.Drives = None,
     rate: opt.Rate = 1000.0,
     periods: opt.Periods = 5,
@@ -197,7 +199,7 @@ def simulate(
 def identify(
     logs: opt.Logs,
     robot: opt.Robot = None,
-    urdf: opt.Urdf = None,
+    urdf: opt.UrdfAlone = None,
     model: opt.Model = "body",
     coefficients: opt.IdentifyCoefficients = None,
     period: opt.IdentifyPeriod = None,
@@ -235,7 +237,8 @@ def identify(
         out_console.print(views.payload_table(outcome.payload))
     elif outcome.body is not None:
         out_console.print(views.base_table(outcome.body.fit))
-    out_console.print(views.identification_summary(outcome.report, outcome.files[0].parent))
+    out_console.print(views.identification_summary(outcome.report))
+    out_console.print(views.written_to(outcome.files[0].parent), soft_wrap=True)
 
 
 @app.command()
@@ -320,7 +323,7 @@ def robots(json_out: opt.Json = False) -> None:
     if json_out:
         _print_json(views.robots_json(entries))
     else:
-        out_console.print(views.robots_table(entries))
+        out_console.print(views.robots_listing(entries), soft_wrap=True)
 
 
 def main() -> None:

@@ -24,6 +24,9 @@ Robot = Annotated[
 Urdf = Annotated[
     Path | None, typer.Option("--urdf", help="Any URDF file (needs --limits).", dir_okay=False)
 ]
+UrdfAlone = Annotated[
+    Path | None, typer.Option("--urdf", help="Any URDF file (instead of --robot).", dir_okay=False)
+]
 Limits = Annotated[
     Path | None,
     typer.Option("--limits", help="Joint-limits YAML (Table I / XIII style).", dir_okay=False),

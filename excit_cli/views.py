@@ -10,10 +10,13 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from rich.console import Console
+from rich.console import Console, Group
 from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
+from rich.text import Text
+
+from excit_cli.trajectory.constraints import BOUND_TOL, START_TOL
 
 
 @contextmanager
@@ -48,25 +51,43 @@ def tlbo_progress(
 
 
 def margins_table(margins: Any, limits: Any, title: str) -> Table:
-    """Table IV style: per joint, the margins of position, velocity and acceleration."""
+    """Table IV with joints as rows: per joint and quantity, at t=0, UM and LM (limits units).
+
+    A margin within the check's tolerance (BOUND_TOL of the range or bound) shows as 0.00,
+    the way the check counts it: met.
+    """
     from excit_cli.files.outputs import margins_table as rows_of
 
+    table = Table(title=title, caption="UM = upper bound - max, LM = min - lower bound")
+    for col in ("joint", "", "unit"):
+        table.add_column(col, no_wrap=True)
+    for col in ("at t=0", "UM", "LM"):
+        table.add_column(col, justify="right", no_wrap=True)
     rows = rows_of(margins, limits)
-    table = Table(title=title)
-    joints = list(margins.joint_names)
-    table.add_column("item")
-    for name in joints:
-        table.add_column(name, justify="right")
-    for quantity in ("position", "velocity", "acceleration"):
-        sub = [r for r in rows if r["quantity"] == quantity]
-        unit = sub[0]["unit"] if len({r["unit"] for r in sub}) == 1 else "mixed"
-        label = {"position": "Pos.", "velocity": "Vel.", "acceleration": "Acc."}[quantity]
-        head = escape(f"{label} [{unit}]")
-        if quantity != "position":
-            table.add_row(f"{head} at t=0", *(f"{r['at_t0']:.2f}" for r in sub))
-        table.add_row(f"{head} UM", *(f"{r['UM']:.2f}" for r in sub))
-        table.add_row(f"{head} LM", *(f"{r['LM']:.2f}" for r in sub))
+    for n, row in enumerate(rows):
+        first = row["quantity"] == "position"
+        last = n + 1 == len(rows) or rows[n + 1]["quantity"] == "position"
+        table.add_row(
+            row["joint"] if first else "",
+            _QUANTITY[row["quantity"]],
+            escape(row["unit"]),
+            "-" if row["at_t0"] is None else f"{_shown(row['at_t0'], row, START_TOL):.2f}",
+            f"{_shown(row['UM'], row, BOUND_TOL):.2f}",
+            f"{_shown(row['LM'], row, BOUND_TOL):.2f}",
+            end_section=last,
+        )
     return table
+
+
+_QUANTITY = {"position": "pos.", "velocity": "vel.", "acceleration": "acc."}
+
+
+def _shown(value: float, row: dict[str, Any], tolerance: float) -> float:
+    """``value`` as the table shows it: 0 within ``tolerance`` of the row's range (position)
+    or bound (velocity, acceleration), the tolerances of the check."""
+    lo, hi = row["lower_bound"], row["upper_bound"]
+    scale = hi - lo if row["quantity"] == "position" else hi
+    return 0.0 if abs(value) <= tolerance * scale else value
 
 
 def optimize_tables(outcome: Any) -> tuple[Table, Table]:
@@ -75,7 +96,7 @@ def optimize_tables(outcome: Any) -> tuple[Table, Table]:
     margins = margins_table(
         result.margins,
         problem.limits,
-        "Margins (Table IV): UM = upper bound - max, LM = min - lower bound",
+        "Margins (Table IV)",
     )
     report = outcome.report
     summary = Table(show_header=False, box=None)
@@ -93,7 +114,6 @@ def optimize_tables(outcome: Any) -> tuple[Table, Table]:
     summary.add_row(escape("total time [s]"), f"{report['total_time_s']:.3f}")
     summary.add_row("feasible (continuous time)", "yes" if result.feasible else "NO")
     summary.add_row("seed", str(result.seed))
-    summary.add_row("written to", str(outcome.files[0].parent))
     return margins, summary
 
 
@@ -139,7 +159,7 @@ def base_table(fit: Any) -> Table:
     return table
 
 
-def identification_summary(report: dict[str, Any], written_to: Path) -> Table:
+def identification_summary(report: dict[str, Any]) -> Table:
     """Estimator, cond, eps_r and consistency of an identification (its report.json)."""
     summary = Table(show_header=False, box=None)
     summary.add_row(
@@ -154,8 +174,12 @@ def identification_summary(report: dict[str, Any], written_to: Path) -> Table:
         summary.add_row("eps_r (validation)", f"{100 * report['validation']['eps_r']:.2f} %")
     if "physically_consistent" in report:
         summary.add_row("physically consistent", "yes" if report["physically_consistent"] else "NO")
-    summary.add_row("written to", str(written_to))
     return summary
+
+
+def written_to(folder: Path) -> Text:
+    """The output folder's line, printed with soft wrap so that the path is never cut."""
+    return Text(f"written to {folder}")
 
 
 def benchmark_table(result: Any, rows: Sequence[tuple[str, Sequence[str]]]) -> Table:
@@ -182,16 +206,16 @@ def robots_json(entries: Sequence[Any]) -> list[dict[str, Any]]:
     ]
 
 
-def robots_table(entries: Sequence[Any]) -> Table:
-    """The robots ``--robot`` can name, where their URDF and body config are."""
-    table = Table(title="Robots")
-    for col in ("name", "source", "URDF", "body config"):
-        table.add_column(col)
+def robots_listing(entries: Sequence[Any]) -> Group:
+    """The robots ``--robot`` can name and where their files are, each path whole on its line.
+
+    A table would cut a long path to its column; these lines are printed with soft wrap, so a
+    path longer than the terminal wraps there and copies as one.
+    """
+    lines = [Text("Robots", style="bold")]
     for e in entries:
-        table.add_row(
-            e.name,
-            e.source,
-            str(e.urdf) if e.urdf else "[red]package not installed[/]",
-            str(e.body_config) if e.body_config else "-",
-        )
-    return table
+        lines.append(Text.assemble((e.name, "bold"), f"  ({e.source})"))
+        urdf = Text(str(e.urdf)) if e.urdf else Text("package not installed", style="red")
+        lines.append(Text.assemble("  URDF         ", urdf))
+        lines.append(Text(f"  body config  {e.body_config or '-'}"))
+    return Group(*lines)

@@ -95,8 +95,8 @@ OPTIMIZE = [
         "output-period-not-dividing",
         {},
         ["optimize", "--output-period", "0.007"],
-        "error: the output period 0.007 s does not divide the period 6 s (857.143 steps); choose a "
-        "output period that fits a whole number of times",
+        "error: the output period 0.007 s does not divide the period 6 s (857.143 steps); "
+        "choose an output period that fits a whole number of times",
     ),
     (
         "time-budget-0",

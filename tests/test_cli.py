@@ -49,7 +49,7 @@ def test_default_run_as_a_subprocess_writes_every_file_with_non_negative_margins
     assert report["feasible"] is True and report["evaluations"] == 315
     assert report["n_base"] == 52 and report["seed"] == 0
     assert report["cond"] == report["criterion"]["value"] < 100
-    assert "cond(H_b)" in proc.stdout and "Pos. [deg] UM" in proc.stdout
+    assert "cond(H_b)" in proc.stdout and "│ joint1 │ pos. │ deg     │      - │" in proc.stdout
 
 
 def test_report_json_has_every_documented_key(tmp_path):

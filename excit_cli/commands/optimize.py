@@ -293,7 +293,7 @@ def _write_moves(
     )
     for name, move in (("approach.csv", approach), ("retreat.csv", retreat)):
         (stage / name).write_text(
-            motion_csv(*move.samples(output_period), inputs.robot.joint_names)
+            motion_csv(*move.samples(output_period), inputs.robot.joint_names, output_period)
         )
     return {"duration_s": approach.duration, "from_pose": list(from_pose)}
 

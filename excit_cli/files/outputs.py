@@ -10,6 +10,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+from decimal import Decimal
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -62,7 +63,7 @@ def write_trajectory_csv(
     for first in range(0, total, CHUNK_ROWS):
         j = np.arange(first, min(first + CHUNK_ROWS, total))
         t = np.asarray(output_period * j, dtype=np.float64)
-        write_motion_rows(f, t, *coeffs.evaluate(t))
+        write_motion_rows(f, t, *coeffs.evaluate(t), step=output_period)
 
 
 def trajectory_csv(
@@ -79,23 +80,51 @@ def motion_header(joint_names: tuple[str, ...]) -> str:
     return ",".join(["t"] + [f"{p}_{j}" for j in joint_names for p in ("q", "qd", "qdd")]) + "\n"
 
 
+def time_format(step: float | None, t: FloatArray) -> str:
+    """The printf format of a t column of multiples of ``step`` [s]: its decimals, no more.
+
+    t = j * step carries the round-off of the product (0.001 * 17999 prints as
+    17.998999999999999 at 17 digits); the decimals of ``step`` as written (0.001: 3) plus the
+    integer digits of the largest t give exactly the decimal j * step. Without a step, 17 digits.
+    """
+    if step is None or len(t) == 0:
+        return "%.17g"
+    decimals = max(0, -int(Decimal(repr(float(step))).as_tuple().exponent))
+    whole = len(str(int(abs(float(np.max(np.abs(t)))))))
+    return f"%.{min(17, whole + decimals)}g"
+
+
 def write_motion_rows(
-    f: TextIO, t: FloatArray, q: FloatArray, qd: FloatArray, qdd: FloatArray
+    f: TextIO,
+    t: FloatArray,
+    q: FloatArray,
+    qd: FloatArray,
+    qdd: FloatArray,
+    step: float | None = None,
 ) -> None:
-    """Rows of a motion (q, qd, qdd each (n_joints, rows)) in the trajectory.csv format."""
+    """Rows of a motion (q, qd, qdd each (n_joints, rows)) in the trajectory.csv format.
+
+    With ``step`` [s] (t a multiple of it) t is written to the step's decimals, else 17 digits.
+    """
     columns = [t]
     for k in range(len(q)):
         columns += [q[k], qd[k], qdd[k]]
-    np.savetxt(f, np.column_stack(columns), fmt="%.17g", delimiter=",")
+    fmt = [time_format(step, t)] + ["%.17g"] * (len(columns) - 1)
+    np.savetxt(f, np.column_stack(columns), fmt=fmt, delimiter=",")
 
 
 def motion_csv(
-    t: FloatArray, q: FloatArray, qd: FloatArray, qdd: FloatArray, joint_names: tuple[str, ...]
+    t: FloatArray,
+    q: FloatArray,
+    qd: FloatArray,
+    qdd: FloatArray,
+    joint_names: tuple[str, ...],
+    step: float | None = None,
 ) -> str:
     """Rows of a motion (q, qd, qdd each (n_joints, rows)) in the trajectory.csv format."""
     buf = io.StringIO()
     buf.write(motion_header(joint_names))
-    write_motion_rows(buf, t, q, qd, qdd)
+    write_motion_rows(buf, t, q, qd, qdd, step)
     return buf.getvalue()
 
 
@@ -182,7 +211,7 @@ def margins_table(margins: Margins, limits: JointLimits) -> list[dict[str, Any]]
                     "joint": name,
                     "quantity": quantity,
                     "unit": unit,
-                    "at_t0": "" if start is None else float(start * s),
+                    "at_t0": None if start is None else float(start * s),
                     "lower_bound": float(lo * s),
                     "upper_bound": float(hi * s),
                     "UM": float(um * s),
@@ -198,8 +227,15 @@ def margins_csv(margins: Margins, limits: JointLimits) -> str:
     writer = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
     writer.writeheader()
     for row in rows:
-        writer.writerow({k: (f"{v:.10g}" if isinstance(v, float) else v) for k, v in row.items()})
+        writer.writerow({k: _cell(v) for k, v in row.items()})
     return buf.getvalue()
+
+
+def _cell(value: Any) -> Any:
+    """A margins.csv cell: floats to 10 digits, no value (position at t=0) empty."""
+    if value is None:
+        return ""
+    return f"{value:.10g}" if isinstance(value, float) else value
 
 
 def report_json(report: dict[str, Any]) -> str:

@@ -50,7 +50,8 @@ class RestToRest:
         s = u**3 * (10 - 15 * u + 6 * u**2)
         ds = 30 * u**2 * (1 - u) ** 2 / self.duration
         dds = 60 * u * (1 - u) * (1 - 2 * u) / self.duration**2
-        return self.start[:, None] + delta * s, delta * ds, delta * dds
+        # + 0.0 turns the -0.0 of a negative displacement at rest into 0 (files write "0", not "-0")
+        return self.start[:, None] + delta * s + 0.0, delta * ds + 0.0, delta * dds + 0.0
 
     def samples(self, step: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """Rows at t = j step up to T (the last row is the end pose at rest)."""

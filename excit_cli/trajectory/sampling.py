@@ -43,8 +43,10 @@ def whole_count(period: float, step: float, what: str = "sample period") -> int:
         raise SettingsError(f"the {what} must be a positive number of seconds, got {step}")
     count = steps_per_period(period, step)
     if count is None:
+        article = "an" if what[0] in "aeiou" else "a"
         raise SettingsError(
             f"the {what} {step:g} s does not divide the period {period:g} s "
-            f"({period / step:.6g} steps); choose a {what} that fits a whole number of times"
+            f"({period / step:.6g} steps); choose {article} {what} that fits a whole number of "
+            "times"
         )
     return count

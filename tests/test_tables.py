@@ -1,0 +1,92 @@
+"""Terminal tables at 80 columns: joints as rows, the longest example-robot-data names whole."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from excit_cli.cli import app
+from excit_cli.files.resources import find_robot
+
+runner = CliRunner()
+SMALL = ["--population", "2", "--iterations", "1"]
+SHARE = Path(str(find_robot("ur5").urdf)).parents[2]
+
+# Bounds strictly inside each URDF's limits [deg, deg/s, deg/s^2].
+KINOVA_LIMITS = """schema: excit.limits/1
+units: deg
+joints:
+  j2s6s200_joint_1: {position: [-170, 170], velocity: [-35, 35], acceleration: [-100, 100]}
+  j2s6s200_joint_2: {position: [50, 310], velocity: [-35, 35], acceleration: [-100, 100]}
+  j2s6s200_joint_3: {position: [25, 335], velocity: [-35, 35], acceleration: [-100, 100]}
+  j2s6s200_joint_4: {position: [-170, 170], velocity: [-45, 45], acceleration: [-150, 150]}
+  j2s6s200_joint_5: {position: [35, 325], velocity: [-45, 45], acceleration: [-150, 150]}
+  j2s6s200_joint_6: {position: [-170, 170], velocity: [-45, 45], acceleration: [-150, 150]}
+"""
+UR10_LIMITS = """schema: excit.limits/1
+units: deg
+joints:
+""" + "".join(
+    f"  {j}: {{position: [-170, 170], velocity: [-100, 100], acceleration: [-300, 300]}}\n"
+    for j in (
+        "shoulder_pan_joint",
+        "shoulder_lift_joint",
+        "elbow_joint",
+        "wrist_1_joint",
+        "wrist_2_joint",
+        "wrist_3_joint",
+    )
+)
+ROBOTS = {
+    "kinova": ("kinova_description/robots/kinova.urdf", KINOVA_LIMITS),
+    "ur10": ("ur_description/urdf/ur10_robot.urdf", UR10_LIMITS),
+}
+
+
+def _optimize(tmp_path: Path, name: str) -> tuple[str, list[str], Path]:
+    urdf, limits_text = ROBOTS[name]
+    limits = tmp_path / f"{name}.yaml"
+    limits.write_text(limits_text)
+    args = ["optimize", *SMALL, "--urdf", str(SHARE / urdf), "--limits", str(limits)]
+    result = runner.invoke(app, [*args, "--out", str(tmp_path / "out")], env={"COLUMNS": "80"})
+    assert result.exit_code == 0, result.output
+    names = [line.split()[0] for line in limits_text.splitlines() if line.startswith("  ")]
+    return result.stdout, [n.rstrip(":") for n in names], limits
+
+
+def _fits_with_whole_names(text: str, joints: list[str]) -> None:
+    tables = [line for line in text.splitlines() if not line.startswith("written to ")]
+    assert max(len(line) for line in tables) <= 80
+    assert "…" not in text
+    for joint in joints:
+        assert sum(f"│ {joint} " in line for line in text.splitlines()) == 1, joint
+
+
+@pytest.mark.parametrize("name", sorted(ROBOTS))
+def test_the_margins_table_of_optimize_fits_80_columns_with_whole_joint_names(tmp_path, name):
+    """Kinova's j2s6s200_joint_1 and UR10's shoulder_pan_joint each head one row, uncut."""
+    stdout, joints, _ = _optimize(tmp_path, name)
+    _fits_with_whole_names(stdout, joints)
+    assert f"│ {joints[1]} │ pos. │ deg     │      - │" in stdout
+
+
+def test_the_margins_table_of_check_fits_80_columns_with_whole_joint_names(tmp_path):
+    """`excit check` of the Kinova run prints the same joints-as-rows table, uncut."""
+    _, joints, limits = _optimize(tmp_path, "kinova")
+    urdf = str(SHARE / ROBOTS["kinova"][0])
+    coefficients = str(tmp_path / "out" / "coefficients.yaml")
+    args = ["check", coefficients, "--limits", str(limits), "--urdf", urdf]
+    result = runner.invoke(app, args, env={"COLUMNS": "80"})
+    assert result.exit_code == 0, result.output
+    _fits_with_whole_names(result.stdout, joints)
+    assert result.stdout.rstrip().endswith("OK: every margin is non-negative")
+
+
+def test_excit_robots_prints_each_urdf_path_whole_at_80_columns():
+    """The listing's purpose is the path: every URDF path appears whole, on one line."""
+    result = runner.invoke(app, ["robots"], env={"COLUMNS": "80"})
+    assert result.exit_code == 0, result.output
+    for name in ("co605", "scara4", "ur5", "panda"):
+        assert f"  URDF         {find_robot(name).urdf}\n" in result.stdout
