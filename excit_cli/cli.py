@@ -103,7 +103,7 @@ def _request(cls: type[T], options: dict[str, Any], **given: Any) -> T:
     return cls(**{k: v for k, v in options.items() if k in names}, **given)
 
 
-@app.command()
+@app.command(short_help="Optimise an excitation trajectory (body or payload model).")
 def optimize(
     robot: opt.Robot = None,
     urdf: opt.Urdf = None,
@@ -159,7 +159,7 @@ def optimize(
         raise typer.Exit(EXIT_QUALITY_GATE)
 
 
-@app.command()
+@app.command(short_help="Write a synthetic robot log (RNEA + drives + noise).")
 def simulate(
     coefficients: opt.SimulateCoefficients,
     out: opt.LogOut,
@@ -241,7 +241,7 @@ def identify(
     out_console.print(views.written_to(outcome.files[0].parent), soft_wrap=True)
 
 
-@app.command()
+@app.command(short_help="Check a trajectory's margins against limits (exit 3 if missed).")
 def check(
     trajectory: opt.Trajectory,
     limits: opt.CheckLimits,
@@ -275,7 +275,7 @@ def check(
         raise typer.Exit(EXIT_QUALITY_GATE)
 
 
-@app.command()
+@app.command(short_help="Reproduce the paper's comparison (Tables III, XI, XIV).")
 def benchmark(
     scenario: opt.Scenario = "single-step",
     runs: opt.Runs = 20,

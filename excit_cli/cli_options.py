@@ -106,7 +106,9 @@ PayloadInertia = Annotated[
     str | None, typer.Option(help="Payload inertia about its com ixx,ixy,ixz,iyy,iyz,izz.")
 ]
 Derivatives = Annotated[bool, typer.Option(help="Also log qd and qdd.")]
-Logs = Annotated[list[Path], typer.Argument(help="Log CSV file(s) of the excitation.")]
+Logs = Annotated[
+    list[Path], typer.Argument(help="Log CSV file(s) of the excitation.", metavar="LOG")
+]
 IdentifyCoefficients = Annotated[
     Path | None, typer.Option(help="coefficients.yaml of the run (period, harmonics).")
 ]
@@ -134,7 +136,10 @@ TorqueScale = Annotated[
 Start = Annotated[float | None, typer.Option(help="Use the log from this time [s].")]
 End = Annotated[float | None, typer.Option(help="Use the log up to this time [s].")]
 Trajectory = Annotated[
-    Path, typer.Argument(help="coefficients.yaml (continuous time) or trajectory CSV.")
+    Path,
+    typer.Argument(
+        help="coefficients.yaml (continuous time) or trajectory CSV.", metavar="TRAJECTORY"
+    ),
 ]
 CheckLimits = Annotated[Path, typer.Option("--limits", help="Joint-limits YAML.", dir_okay=False)]
 Scenario = Annotated[

@@ -48,3 +48,14 @@ def test_the_period_help_reads_with_its_unit():
     """`optimize --help` says `Trajectory period T_f [s].`, the text rich markup used to eat."""
     assert "Trajectory period T_f [s]." in _help("optimize")
     assert "Position noise std [rad or m]." in " ".join(_help("simulate").split())
+
+
+def test_the_command_list_shows_every_summary_whole_at_80_columns():
+    """`excit --help` lists each command with its one-line summary, none cut to `...`."""
+    result = runner.invoke(app, ["--help"], env={"COLUMNS": "80"})
+    assert result.exit_code == 0, result.output
+    commands = result.output[result.output.index("Commands:") :]
+    assert "..." not in commands and len(commands.splitlines()) == 1 + len(COMMANDS)
+    assert "  check      Check a trajectory's margins against limits (exit 3 if missed).\n" in (
+        commands
+    )
