@@ -11,8 +11,9 @@ from typer.testing import CliRunner
 
 from excit_cli.cli import app
 from excit_cli.files.limits import JointLimits
-from excit_cli.files.outputs import margins_csv, motion_csv, trajectory_csv
+from excit_cli.files.outputs import coefficients_yaml, margins_csv, motion_csv, trajectory_csv
 from excit_cli.trajectory.constraints import Margins
+from excit_cli.trajectory.fourier import FourierCoefficients
 from excit_cli.trajectory.moves import rest_to_rest
 from excit_cli.views import margins_table
 from tests.conftest import random_coefficients
@@ -71,17 +72,17 @@ def test_a_margin_within_the_tolerance_shows_as_met_in_the_terminal(co605):
     assert "│ joint1 │ pos. │ deg     │      - │   0.00 │" in text and "-0.00" not in text
 
 
-def test_check_json_gives_null_for_the_position_at_t0(tmp_path):
+def test_check_json_gives_null_for_the_position_at_t0(tmp_path, co605):
     """`check --json`: position rows have at_t0 null (no start condition), others a number."""
-    out = tmp_path / "run"
-    small = ["--population", "2", "--iterations", "1", "--out", str(out)]
-    assert runner.invoke(app, ["optimize", *small]).exit_code == 0
-    limits = "configs/co605_body.yaml"
-    result = runner.invoke(app, ["check", str(out / "coefficients.yaml"), "--limits", limits])
+    _, limits = co605
+    n = len(limits.joint_names)
+    middle = 0.5 * (limits.q_min + limits.q_max)
+    still = FourierCoefficients(np.zeros((n, 4)), np.zeros((n, 4)), middle, *np.zeros((2, n)), 6.0)
+    path = tmp_path / "coefficients.yaml"
+    path.write_text(coefficients_yaml(still, limits))
+    args = ["check", str(path), "--limits", str(limits.path), "--json"]
+    result = runner.invoke(app, args)
     assert result.exit_code == 0, result.output
-    result = runner.invoke(
-        app, ["check", str(out / "coefficients.yaml"), "--limits", limits, "--json"]
-    )
     rows = json.loads(result.stdout)["margins"]
     assert {r["at_t0"] is None for r in rows if r["quantity"] == "position"} == {True}
-    assert all(isinstance(r["at_t0"], float) for r in rows if r["quantity"] != "position")
+    assert {r["at_t0"] for r in rows if r["quantity"] != "position"} == {0.0}

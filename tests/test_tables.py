@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -45,15 +46,32 @@ ROBOTS = {
 }
 
 
-def _optimize(tmp_path: Path, name: str) -> tuple[str, list[str], Path]:
+Run = tuple[str, list[str], Path, Path]
+
+
+def _optimize(folder: Path, name: str) -> Run:
+    """optimize at 80 columns: its stdout, the joints, the limits file and the output folder."""
     urdf, limits_text = ROBOTS[name]
-    limits = tmp_path / f"{name}.yaml"
+    limits = folder / f"{name}.yaml"
     limits.write_text(limits_text)
     args = ["optimize", *SMALL, "--urdf", str(SHARE / urdf), "--limits", str(limits)]
-    result = runner.invoke(app, [*args, "--out", str(tmp_path / "out")], env={"COLUMNS": "80"})
+    result = runner.invoke(app, [*args, "--out", str(folder / "out")], env={"COLUMNS": "80"})
     assert result.exit_code == 0, result.output
     names = [line.split()[0] for line in limits_text.splitlines() if line.startswith("  ")]
-    return result.stdout, [n.rstrip(":") for n in names], limits
+    return result.stdout, [n.rstrip(":") for n in names], limits, folder / "out"
+
+
+@pytest.fixture(scope="module")
+def optimized(tmp_path_factory: pytest.TempPathFactory) -> Callable[[str], Run]:
+    """One optimize run per robot for the whole module."""
+    runs: dict[str, Run] = {}
+
+    def run(name: str) -> Run:
+        if name not in runs:
+            runs[name] = _optimize(tmp_path_factory.mktemp(name), name)
+        return runs[name]
+
+    return run
 
 
 def _fits_with_whole_names(text: str, joints: list[str]) -> None:
@@ -65,18 +83,18 @@ def _fits_with_whole_names(text: str, joints: list[str]) -> None:
 
 
 @pytest.mark.parametrize("name", sorted(ROBOTS))
-def test_the_margins_table_of_optimize_fits_80_columns_with_whole_joint_names(tmp_path, name):
+def test_the_margins_table_of_optimize_fits_80_columns_with_whole_joint_names(optimized, name):
     """Kinova's j2s6s200_joint_1 and UR10's shoulder_pan_joint each head one row, uncut."""
-    stdout, joints, _ = _optimize(tmp_path, name)
+    stdout, joints, _, _ = optimized(name)
     _fits_with_whole_names(stdout, joints)
     assert f"│ {joints[1]} │ pos. │ deg     │      - │" in stdout
 
 
-def test_the_margins_table_of_check_fits_80_columns_with_whole_joint_names(tmp_path):
+def test_the_margins_table_of_check_fits_80_columns_with_whole_joint_names(optimized):
     """`excit check` of the Kinova run prints the same joints-as-rows table, uncut."""
-    _, joints, limits = _optimize(tmp_path, "kinova")
+    _, joints, limits, out = optimized("kinova")
     urdf = str(SHARE / ROBOTS["kinova"][0])
-    coefficients = str(tmp_path / "out" / "coefficients.yaml")
+    coefficients = str(out / "coefficients.yaml")
     args = ["check", coefficients, "--limits", str(limits), "--urdf", urdf]
     result = runner.invoke(app, args, env={"COLUMNS": "80"})
     assert result.exit_code == 0, result.output
