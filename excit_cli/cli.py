@@ -278,6 +278,7 @@ def benchmark(
     runs: opt.Runs = 20,
     methods: opt.Methods = "ours,A1,A2,B1,B2,C1,C2",
     quick: opt.Quick = False,
+    paper: opt.Paper = False,
     out: opt.Out = Path("excit-benchmark"),
     json_out: opt.Json = False,
 ) -> None:
@@ -308,7 +309,7 @@ def benchmark(
     if json_out:
         sys.stdout.write((out / "benchmark.json").read_text())
         return
-    out_console.print(views.benchmark_table(result, table_rows(result)))
+    out_console.print(views.benchmark_table(result, table_rows(result, paper), paper))
     out_console.print(f"written to {files[0].parent} ({result.wall_time_s:.1f} s)")
 
 

@@ -141,3 +141,4 @@ Scenario = Annotated[
 Runs = Annotated[int, typer.Option(help="Seeded runs per method.")]
 Methods = Annotated[str, typer.Option(help="Comma-separated: ours,A1,A2,B1,B2,C1,C2.")]
 Quick = Annotated[bool, typer.Option(help="A tiny payload scenario that still runs every method.")]
+Paper = Annotated[bool, typer.Option(help="Show the paper's figures beside ours: 'ours / paper'.")]

@@ -158,9 +158,22 @@ def identification_summary(report: dict[str, Any], written_to: Path) -> Table:
     return summary
 
 
-def benchmark_table(result: Any, rows: Sequence[tuple[str, Sequence[str]]]) -> Table:
-    """The comparison of the methods (Tables III, XI, XIV): one column a method."""
-    table = Table(title=f"excit benchmark: {result.scenario} (co605, {result.settings.model})")
+def benchmark_table(
+    result: Any, rows: Sequence[tuple[str, Sequence[str]]], paper: bool = False
+) -> Table:
+    """The comparison of the methods (Tables III, XI, XIV): one column a method.
+
+    The caption says what the cond rows are over and, with ``paper``, what 'ours / paper' is.
+    """
+    from excit_cli.comparison.paper import paper_note
+
+    caption = "cond: over the runs that pass the sampled judge."
+    if paper:
+        caption += " " + paper_note(result.scenario)
+    table = Table(
+        title=f"excit benchmark: {result.scenario} (co605, {result.settings.model})",
+        caption=caption.strip(),
+    )
     table.add_column("item")
     for m in result.methods:
         table.add_column(m.method, justify="right")

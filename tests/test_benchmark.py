@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -10,7 +11,15 @@ from typer.testing import CliRunner
 
 from excit_cli.cli import app
 from excit_cli.comparison.baselines import HybridTrajectory, run_baseline
-from excit_cli.comparison.benchmark import QUICK, _problem, continuous_margins, run_benchmark
+from excit_cli.comparison.benchmark import (
+    QUICK,
+    _problem,
+    continuous_margins,
+    run_benchmark,
+    table_rows,
+)
+from excit_cli.comparison.judge import SAMPLED_TOL, worst_violation
+from excit_cli.comparison.paper import PAPER
 from excit_cli.excitation.problem import solve
 from excit_cli.excitation.tlbo import TLBOSettings
 from excit_cli.trajectory.constraints import margins
@@ -79,7 +88,7 @@ def test_quick_benchmark_runs_every_method_and_ours_always_succeeds(tmp_path):
         "margins_ours.csv",
         "margins_C2.csv",
     } <= names
-    assert "| succ.rate [%] | 100 |" in (tmp_path / "benchmark.md").read_text()
+    assert "| succ.rate (sampled) [%] | 100 |" in (tmp_path / "benchmark.md").read_text()
 
 
 def test_unknown_scenario_and_method_are_refused():
@@ -102,3 +111,80 @@ def test_run_benchmark_reports_the_real_evaluation_counts():
     ours, b1 = result.methods
     assert ours.evaluations.tolist() == [QUICK.population * (1 + 2 * QUICK.iterations)]
     assert b1.evaluations[0] > QUICK.evaluations
+
+
+@pytest.fixture(scope="module")
+def ours(problem):
+    return solve(problem, TLBOSettings(2, 1), seed=4).coefficients
+
+
+def _scaled(coeffs, factor):
+    """Velocity and acceleration (and the position excursion) times ``factor``."""
+    return dataclasses.replace(
+        coeffs,
+        a=coeffs.a * factor,
+        b=coeffs.b * factor,
+        qd0=coeffs.qd0 * factor,
+        qdd0=coeffs.qdd0 * factor,
+    )
+
+
+def test_a_trajectory_1e_7_beyond_its_velocity_bound_fails_only_the_continuous_judge(problem, ours):
+    """Our result scaled by 1 + 1e-7: joint4 at 4.561 s misses by 1e-7 of its bound."""
+    scaled = _scaled(ours, 1 + 1e-7)
+    anywhere = worst_violation(scaled, problem.limits)
+    at_samples = worst_violation(scaled, problem.limits, problem.times)
+    assert not continuous_margins(scaled, problem.limits).feasible
+    assert (anywhere.joint, anywhere.quantity, anywhere.unit) == (
+        "joint4",
+        "velocity upper",
+        "rad/s",
+    )
+    assert anywhere.relative == pytest.approx(1e-7, rel=1e-6)
+    assert anywhere.time_s == pytest.approx(4.561, abs=ours.period / 6000)
+    assert at_samples.amount <= SAMPLED_TOL
+
+
+def test_the_sampled_worst_violation_is_the_value_at_its_sample(problem, ours):
+    """Scaled by 1.01, the worst sample is joint4's velocity at t = 4.55 s, to round-off."""
+    scaled = _scaled(ours, 1.01)
+    worst = worst_violation(scaled, problem.limits, problem.times)
+    assert (worst.joint, worst.quantity, worst.time_s) == ("joint4", "velocity upper", 4.55)
+    _, qd, _ = scaled.evaluate(np.array([4.55]))
+    joint = problem.limits.joint_names.index("joint4")
+    assert worst.amount == pytest.approx(qd[joint, 0] - problem.limits.qd_max[joint], rel=1e-12)
+    assert worst.amount > SAMPLED_TOL
+
+
+def test_benchmark_json_tells_where_every_failing_run_fails(tmp_path):
+    """Each run has both verdicts; a failing one its worst violation under each judge."""
+    result = runner.invoke(
+        app, ["benchmark", "--quick", "--methods", "ours,A1", "--out", str(tmp_path), "--json"]
+    )
+    assert result.exit_code == 0, result.stderr
+    ours_row, a1_row = json.loads(result.stdout)["methods"]
+    assert [r["worst_violation"] for r in ours_row["runs_detail"]] == [None, None]
+    for run in a1_row["runs_detail"]:
+        assert not run["success_sampled"] and not run["success_continuous"]
+        assert set(run["worst_violation"]) == {"continuous", "sampled"}
+        assert run["worst_violation"]["sampled"]["amount"] > SAMPLED_TOL
+    header = (tmp_path / "benchmark.csv").read_text().splitlines()[0].split(",")
+    assert header[2:4] == ["success_rate", "success_rate_sampled"]
+
+
+def test_every_paper_figure_sits_in_a_row_of_our_table():
+    """PAPER's row names are our table's, so no figure is silently dropped."""
+    result = run_benchmark("quick", 1, ("ours",))
+    ours_rows = {name for name, _ in table_rows(result)}
+    for figures in PAPER.values():
+        assert set(figures.rows) <= ours_rows
+        assert all(len(cells) == 7 for cells in figures.rows.values())
+
+
+def test_paper_cells_read_ours_then_the_paper(problem):
+    """--paper: A1's sampled success on the multistep table reads 'ours / 80' (Table XI)."""
+    result = dataclasses.replace(run_benchmark("quick", 1, ("ours", "A1")), scenario="multistep")
+    rows = dict(table_rows(result, paper=True))
+    assert rows["succ.rate (sampled) [%]"] == ["100 / 100", "0 / 80"]
+    assert rows["succ.rate (continuous) [%]"] == ["100", "0"]
+    assert rows["min.cond"][1] == "- / 107.37"

@@ -1,9 +1,11 @@
 """``excit benchmark``: the paper's comparison (Tables III, XI, XIV) on this machine.
 
-Every method runs ``runs`` times from seeds 0..runs-1; success is judged by one continuous-time
-checker for every method (:func:`continuous_margins`), and the table reports the success rate,
-function evaluations, the maximum optimisation cost and the max / min / mean cond(H_b) among
-the feasible results, in the paper's layout.
+Every method runs ``runs`` times from seeds 0..runs-1; every result is judged twice, by the same
+judges for every method (``excit_cli.comparison.judge``): in continuous time and, as the paper
+does, at the samples of H_b within fmincon's default ConstraintTolerance. The table reports
+both success rates, function evaluations, the maximum optimisation cost and the max / min /
+mean cond(H_b) among the results that pass the sampled judge, in the paper's layout; with the
+paper's figures beside ours on request (``excit_cli.comparison.paper``).
 """
 
 from __future__ import annotations
@@ -24,7 +26,15 @@ from numpy.typing import NDArray
 from excit_cli import __version__
 from excit_cli.arrays import FloatArray
 from excit_cli.choices import Model
-from excit_cli.comparison.baselines import METHODS, HybridTrajectory, run_baseline
+from excit_cli.comparison.baselines import METHODS, run_baseline
+from excit_cli.comparison.judge import (
+    CRITERIA,
+    SAMPLED_TOL,
+    Trajectory,
+    continuous_margins,
+    worst_violation,
+)
+from excit_cli.comparison.paper import PAPER, paper_cell, paper_note
 from excit_cli.errors import SettingsError, UnknownChoiceError
 from excit_cli.excitation.problem import ExcitationProblem, ExcitationSettings, build_problem, solve
 from excit_cli.excitation.tlbo import TLBOSettings
@@ -33,7 +43,6 @@ from excit_cli.files.outputs import atomic_outputs, finite_or_none, margins_csv
 from excit_cli.files.plots import plot_conds
 from excit_cli.options import empty_item
 from excit_cli.trajectory.constraints import Margins
-from excit_cli.trajectory.fourier import FourierCoefficients
 
 ALL_METHODS = ("ours", *METHODS)
 
@@ -69,63 +78,6 @@ SCENARIOS = {
 QUICK = Scenario("payload", 2, 1, 4, sample_period=0.05)
 
 
-def continuous_margins(
-    trajectory: FourierCoefficients | HybridTrajectory, limits: JointLimits, n_grid: int = 6000
-) -> Margins:
-    """Margins of any trajectory at every t of its period: the one checker for all methods.
-
-    A dense grid over (0, T_f] locates every local extremum of q, qd and qdd; each is then
-    polished by Newton steps on the next derivative (clamped to a grid step), so the extrema
-    are exact to round-off for smooth trajectories of either parameterisation.
-    """
-    period = trajectory.period
-    h = period / n_grid
-    t = np.asarray(h * np.arange(1, n_grid + 1), dtype=np.float64)
-    derivs = _derivatives(trajectory)
-    values = derivs(t, 4)
-    idx = limits.moving
-    highs, lows = [], []
-    for level in range(3):
-        signal = values[level][idx]
-        hi, lo = signal.max(axis=1), signal.min(axis=1)
-        for row, joint in enumerate(idx):
-            s = signal[row]
-            peaks = np.flatnonzero((s >= np.roll(s, 1)) & (s >= np.roll(s, -1)))
-            dips = np.flatnonzero((s <= np.roll(s, 1)) & (s <= np.roll(s, -1)))
-            for cand, pick in ((peaks, np.max), (dips, np.min)):
-                if len(cand) == 0 or len(cand) > 64:
-                    continue  # a flat signal: the grid value is exact
-                tc = t[cand].copy()
-                for _ in range(4):
-                    d = derivs(tc, level + 2)
-                    slope, curve = d[level + 1][joint], d[level + 2][joint]
-                    with np.errstate(divide="ignore", invalid="ignore"):
-                        step = np.where(curve != 0, -slope / curve, 0.0)
-                    tc = np.clip(tc + np.clip(np.nan_to_num(step), -h, h), h * 1e-9, period)
-                refined = pick(derivs(tc, level)[level][joint])
-                if pick is np.max:
-                    hi[row] = max(hi[row], refined)
-                else:
-                    lo[row] = min(lo[row], refined)
-        highs.append(hi)
-        lows.append(lo)
-    start = derivs(np.array([0.0]), 2)
-    return Margins.from_extrema(limits, highs, lows, start[1][idx, 0], start[2][idx, 0])
-
-
-def _derivatives(
-    trajectory: FourierCoefficients | HybridTrajectory,
-) -> Callable[[FloatArray, int], list[FloatArray]]:
-    if isinstance(trajectory, HybridTrajectory):
-        return trajectory.derivatives
-    polys = trajectory.signals(4)
-
-    def fourier(t: FloatArray, order: int) -> list[FloatArray]:
-        return [p(t) for p in polys[: order + 1]]
-
-    return fourier
-
-
 @dataclass(frozen=True)
 class MethodRuns:
     """Every run of one method.
@@ -133,32 +85,55 @@ class MethodRuns:
     Attributes:
         method: 'ours', 'A1', ..
         conds: (runs,) cond(H_b) of each result.
-        feasible: (runs,) judged by :func:`continuous_margins`.
+        feasible: (runs,) passes the continuous judge (:func:`continuous_margins`).
+        sampled: (runs,) passes the sampled judge (the paper's, ``judge.SAMPLED_TOL``).
         evaluations: (runs,) objective evaluations.
         times: (runs,) optimisation cost [s].
         first_margins: margins of the first run (for the violation tables).
+        worst: per run, None if it passes both judges, else its worst violation under each
+            ({'continuous': .., 'sampled': ..}, see ``judge.Violation``).
     """
 
     method: str
     conds: FloatArray
     feasible: NDArray[np.bool_]
+    sampled: NDArray[np.bool_]
     evaluations: NDArray[np.intp]
     times: FloatArray
     first_margins: Margins
+    worst: tuple[dict[str, Any] | None, ...]
 
     def row(self) -> dict[str, Any]:
-        ok = self.conds[self.feasible]
+        """The summary; cond statistics over the runs that pass the sampled judge."""
+        ok = self.conds[self.sampled]
         return {
             "method": self.method,
             "runs": len(self.conds),
             "success_rate": float(self.feasible.mean()),
+            "success_rate_sampled": float(self.sampled.mean()),
             "evaluations_mean": float(self.evaluations.mean()),
             "evaluations_max": int(self.evaluations.max()),
             "max_cost_s": float(self.times.max()),
+            "max_cond_all_runs": finite_or_none(self.conds.max()),
             "max_cond": finite_or_none(ok.max()) if ok.size else None,
             "min_cond": finite_or_none(ok.min()) if ok.size else None,
             "mean_cond": finite_or_none(ok.mean()) if ok.size else None,
         }
+
+    def run_records(self) -> list[dict[str, Any]]:
+        """One record per run (seed order): judges, cond, cost and, if it fails, where."""
+        return [
+            {
+                "seed": k,
+                "cond": finite_or_none(self.conds[k]),
+                "success_continuous": bool(self.feasible[k]),
+                "success_sampled": bool(self.sampled[k]),
+                "evaluations": int(self.evaluations[k]),
+                "cost_s": float(self.times[k]),
+                "worst_violation": self.worst[k],
+            }
+            for k in range(len(self.conds))
+        ]
 
 
 @dataclass(frozen=True)
@@ -232,6 +207,8 @@ def run_benchmark(
 ) -> BenchmarkResult:
     """Run a scenario (or 'quick') for the given methods.
 
+    ``on_run(method, seed, continuous success, cond)`` is called after every run.
+
     Raises:
         UnknownChoiceError: an unknown scenario or method.
         SettingsError: runs < 1, no method or a method twice.
@@ -241,33 +218,22 @@ def run_benchmark(
     start = time.perf_counter()
     collected: list[MethodRuns] = []
     for method in methods:
-        conds, feasible, evals, times = [], [], [], []
+        conds, feasible, sampled, evals, times = [], [], [], [], []
+        worst: list[dict[str, Any] | None] = []
         first: Margins | None = None
         for seed in range(runs):
-            if method == "ours":
-                run = solve(
-                    problem,
-                    TLBOSettings(scenario.population, scenario.iterations),
-                    seed,
-                    scenario.time_budget,
-                    processes=1,  # one core, like every baseline
-                )
-                trajectory: FourierCoefficients | HybridTrajectory = run.coefficients
-                cond, n_eval, cost = run.cond, run.evaluations, run.wall_time_s
-            else:
-                base = run_baseline(
-                    problem, method, seed, scenario.evaluations, scenario.time_budget
-                )
-                trajectory, cond, n_eval, cost = (
-                    base.trajectory,
-                    base.cond,
-                    base.evaluations,
-                    base.wall_time_s,
-                )
+            trajectory, cond, n_eval, cost = _one_run(problem, scenario, method, seed)
             margins = continuous_margins(trajectory, problem.limits)
+            at_samples = worst_violation(trajectory, problem.limits, problem.times)
+            passes = at_samples.amount <= SAMPLED_TOL
             first = first or margins
+            worst.append(None)
+            if not (margins.feasible and passes):
+                anywhere = worst_violation(trajectory, problem.limits)
+                worst[-1] = {"continuous": anywhere.as_dict(), "sampled": at_samples.as_dict()}
             conds.append(cond)
             feasible.append(margins.feasible)
+            sampled.append(passes)
             evals.append(n_eval)
             times.append(cost)
             if on_run is not None:
@@ -275,10 +241,34 @@ def run_benchmark(
         assert first is not None
         collected.append(
             MethodRuns(
-                method, np.array(conds), np.array(feasible), np.array(evals), np.array(times), first
+                method,
+                np.array(conds),
+                np.array(feasible),
+                np.array(sampled),
+                np.array(evals),
+                np.array(times),
+                first,
+                tuple(worst),
             )
         )
     return BenchmarkResult(name, scenario, collected, time.perf_counter() - start, problem.limits)
+
+
+def _one_run(
+    problem: ExcitationProblem, scenario: Scenario, method: str, seed: int
+) -> tuple[Trajectory, float, int, float]:
+    """One optimisation: its trajectory, cond(H_b), evaluations and cost [s]."""
+    if method == "ours":
+        run = solve(
+            problem,
+            TLBOSettings(scenario.population, scenario.iterations),
+            seed,
+            scenario.time_budget,
+            processes=1,  # one core, like every baseline
+        )
+        return run.coefficients, run.cond, run.evaluations, run.wall_time_s
+    base = run_baseline(problem, method, seed, scenario.evaluations, scenario.time_budget)
+    return base.trajectory, base.cond, base.evaluations, base.wall_time_s
 
 
 def _fmt(value: float | None, digits: int = 2) -> str:
@@ -287,42 +277,69 @@ def _fmt(value: float | None, digits: int = 2) -> str:
     return f"{value:.{digits}f}" if abs(value) < 1e5 else f"{value:.2e}"
 
 
-def table_rows(result: BenchmarkResult) -> list[tuple[str, list[str]]]:
-    """The paper's layout: one row per item, one column per method."""
+def table_rows(result: BenchmarkResult, paper: bool = False) -> list[tuple[str, list[str]]]:
+    """The paper's layout: one row per item, one column per method.
+
+    With ``paper``, a cell the paper has a figure for reads 'ours / paper' (see
+    :data:`excit_cli.comparison.paper.PAPER`).
+    """
     rows = [m.row() for m in result.methods]
-    return [
-        ("succ.rate [%]", [f"{100 * r['success_rate']:.0f}" for r in rows]),
+    table = [
+        ("succ.rate (continuous) [%]", [f"{100 * r['success_rate']:.0f}" for r in rows]),
+        ("succ.rate (sampled) [%]", [f"{100 * r['success_rate_sampled']:.0f}" for r in rows]),
         (
             "func.eval (mean / max)",
             [f"{r['evaluations_mean']:.0f} / {r['evaluations_max']}" for r in rows],
         ),
         ("opti.cost max [s]", [f"{r['max_cost_s']:.3f}" for r in rows]),
+        ("max.cond (all runs)", [_fmt(r["max_cond_all_runs"]) for r in rows]),
         ("max.cond", [_fmt(r["max_cond"]) for r in rows]),
         ("min.cond", [_fmt(r["min_cond"]) for r in rows]),
         ("mean.cond", [_fmt(r["mean_cond"]) for r in rows]),
     ]
+    if not paper:
+        return table
+    out = []
+    for name, cells in table:
+        theirs = [paper_cell(result.scenario, name, m.method) for m in result.methods]
+        out.append(
+            (name, [c if p is None else f"{c} / {p}" for c, p in zip(cells, theirs, strict=True)])
+        )
+    return out
 
 
 def markdown(result: BenchmarkResult) -> str:
     head = [m.method for m in result.methods]
+    settings = result.settings
     lines = [
         f"# excit benchmark: {result.scenario}",
         "",
-        f"co605, {result.settings.model} model; ours: N_pop {result.settings.population}, "
-        f"N_iter {result.settings.iterations}; baselines: MaxFunctionEvaluations "
-        f"{result.settings.evaluations}, time budget {result.settings.time_budget} s; "
-        f"{len(result.methods[0].conds)} runs per method (seeds 0..); success judged in "
-        "continuous time by one checker for every method. Baseline bound constraints: "
-        "sample-grid extrema per joint (max q, -min q, max |qd|, max |qdd|).",
+        f"co605, {settings.model} model; ours: N_pop {settings.population}, "
+        f"N_iter {settings.iterations}; baselines: MaxFunctionEvaluations "
+        f"{settings.evaluations}, time budget {settings.time_budget} s; "
+        f"{len(result.methods[0].conds)} runs per method (seeds 0..). Success is judged for "
+        "every method by the same two judges: continuous (every bound at every t, to 1e-9 of "
+        "the range or bound; qd(0), qdd(0) to 1e-12 of the bound) and sampled (the paper's: "
+        f"every bound at the samples t_j = j dt of H_b, dt {settings.sample_period} s, and "
+        f"qd(0) = qdd(0) = 0, each to {SAMPLED_TOL:g} in its SI unit, fmincon's default "
+        "ConstraintTolerance). The cond statistics are over the runs that pass the sampled "
+        "judge; 'max.cond (all runs)' over every run. Baseline bound constraints: sample-grid "
+        "extrema per joint (max q, -min q, max |qd|, max |qdd|).",
         f"Machine: {platform.machine()}, Python {platform.python_version()}, excit "
         f"{__version__}; total {result.wall_time_s:.1f} s.",
         "",
-        "| item | " + " | ".join(head) + " |",
-        "|---" * (len(head) + 1) + "|",
     ]
-    for name, cells in table_rows(result):
-        lines.append(f"| {name} | " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+    tables = [("", False)]
+    if result.scenario in PAPER:
+        tables.append((paper_note(result.scenario), True))
+    for note, paper in tables:
+        if note:
+            lines += [note, ""]
+        lines += ["| item | " + " | ".join(head) + " |", "|---" * (len(head) + 1) + "|"]
+        for name, cells in table_rows(result, paper):
+            lines.append(f"| {name} | " + " | ".join(cells) + " |")
+        lines.append("")
+    return "\n".join(lines)
 
 
 def csv_text(result: BenchmarkResult) -> str:
@@ -357,13 +374,15 @@ def write_benchmark(result: BenchmarkResult, out: Path) -> list[Path]:
             "settings": result.settings.__dict__,
             "seeds": list(range(len(result.methods[0].conds))),
             "wall_time_s": result.wall_time_s,
-            "methods": [m.row() for m in result.methods],
+            "criteria": CRITERIA,
+            "methods": [m.row() | {"runs_detail": m.run_records()} for m in result.methods],
+            "paper": PAPER[result.scenario].__dict__ if result.scenario in PAPER else None,
         }
         (stage / "benchmark.json").write_text(json.dumps(doc, indent=2) + "\n")
         plot_conds(
             [m.method for m in result.methods],
             [m.conds for m in result.methods],
-            [m.feasible for m in result.methods],
+            [m.sampled for m in result.methods],
             result.scenario,
             stage / "benchmark.png",
         )

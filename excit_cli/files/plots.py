@@ -101,7 +101,10 @@ def plot_conds(
     title: str,
     path: Path,
 ) -> None:
-    """Box plot of cond(H_b) of the feasible results of each method (benchmark)."""
+    """Box plot of cond(H_b) of the feasible results of each method (benchmark).
+
+    ``feasible``: the runs that pass the judge the box plot counts (the benchmark: sampled).
+    """
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7.0, 3.6))
     data = [c[ok] for c, ok in zip(conds, feasible, strict=True)]
@@ -111,7 +114,7 @@ def plot_conds(
     ]
     ax.boxplot([d if d.size else [np.nan] for d in data], tick_labels=labels)
     ax.set_yscale("log")
-    ax.set_ylabel("cond(H_b) of feasible results [-]")
+    ax.set_ylabel("cond(H_b), runs meeting the sampled bounds [-]")
     ax.set_title(f"excit benchmark: {title}")
     ax.grid(alpha=0.3)
     _save(plt, fig, path)
