@@ -175,16 +175,17 @@ def test_benchmark_json_tells_where_every_failing_run_fails(tmp_path):
 def test_every_paper_figure_sits_in_a_row_of_our_table():
     """PAPER's row names are our table's, so no figure is silently dropped."""
     result = run_benchmark("quick", 1, ("ours",))
-    ours_rows = {name for name, _ in table_rows(result)}
+    ours_rows = {name for name, _ in table_rows(result, paper=True)}
     for figures in PAPER.values():
         assert set(figures.rows) <= ours_rows
         assert all(len(cells) == 7 for cells in figures.rows.values())
 
 
-def test_paper_cells_read_ours_then_the_paper(problem):
-    """--paper: A1's sampled success on the multistep table reads 'ours / 80' (Table XI)."""
+def test_paper_cells_read_ours_then_the_paper():
+    """--paper: A1 on Table XI reads "0 / 80"; rows the paper lacks show ours alone."""
     result = dataclasses.replace(run_benchmark("quick", 1, ("ours", "A1")), scenario="multistep")
     rows = dict(table_rows(result, paper=True))
     assert rows["succ.rate (sampled) [%]"] == ["100 / 100", "0 / 80"]
     assert rows["succ.rate (continuous) [%]"] == ["100", "0"]
     assert rows["min.cond"][1] == "- / 107.37"
+    assert rows["func.eval max"] == [str(m.evaluations.max()) for m in result.methods]

@@ -299,6 +299,8 @@ def table_rows(result: BenchmarkResult, paper: bool = False) -> list[tuple[str, 
     ]
     if not paper:
         return table
+    # The paper prints one evaluation count: beside it, our maximum alone.
+    table[2] = ("func.eval max", [str(r["evaluations_max"]) for r in rows])
     out = []
     for name, cells in table:
         theirs = [paper_cell(result.scenario, name, m.method) for m in result.methods]
