@@ -189,3 +189,14 @@ def test_paper_cells_read_ours_then_the_paper():
     assert rows["succ.rate (continuous) [%]"] == ["100", "0"]
     assert rows["min.cond"][1] == "- / 107.37"
     assert rows["func.eval max"] == [str(m.evaluations.max()) for m in result.methods]
+
+
+def test_paper_flag_prints_the_table_with_its_caption(tmp_path):
+    """--paper on a scenario without a paper table: ours alone, the cond caption below."""
+    result = runner.invoke(
+        app, ["benchmark", "--quick", "--methods", "ours", "--paper", "--out", str(tmp_path)]
+    )
+    assert result.exit_code == 0, result.stderr
+    words = " ".join(result.stdout.split())
+    assert "│ succ.rate (sampled) [%] │ 100 │" in words
+    assert "cond: over the runs that pass the sampled judge." in words

@@ -74,8 +74,9 @@ class Violation:
     relative: float
     time_s: float
 
-    def as_dict(self) -> dict[str, str | float]:
-        return asdict(self)
+    def as_dict(self) -> dict[str, str | float | None]:
+        """For JSON: a non-finite amount (a diverged run) becomes None."""
+        return {k: None if v != v or v in (np.inf, -np.inf) else v for k, v in asdict(self).items()}
 
 
 def continuous_margins(trajectory: Trajectory, limits: JointLimits, n_grid: int = GRID) -> Margins:
