@@ -12,8 +12,9 @@ practitioner would write them: per moving joint q_max - max q, min q - q_min,
 qd_max - max |qd| and qdd_max - max |qdd| over t_j = j dt, each >= 0. scipy has no evaluation
 cap, so the objective is wrapped and counted (finite-difference calls included) and the solver
 is stopped at the first iteration boundary after the budget is spent, as fmincon's
-MaxFunctionEvaluations does. Success is judged afterwards, in continuous time, by the same
-checker for every method (:func:`excit_cli.comparison.benchmark.continuous_margins`).
+MaxFunctionEvaluations does. Success is judged afterwards by the same two judges for every
+method (``excit_cli.comparison.judge``): in continuous time, and at the samples within fmincon's
+default ConstraintTolerance (the constraints above, as the solver sees them).
 """
 
 from __future__ import annotations
