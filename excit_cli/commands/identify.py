@@ -24,11 +24,13 @@ from excit_cli.dynamics.regressor import DriveModel, standard_parameters
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import LogError, SettingsError, UnknownChoiceError
 from excit_cli.files.identify_report import identify_report, input_files, per_joint
+from excit_cli.files.limits import parse_hold
 from excit_cli.files.outputs import atomic_outputs, read_coefficients, report_json
 from excit_cli.files.parameters import identified_urdf, parameters_yaml, read_body_parameters
 from excit_cli.identification.estimators import (
     STILL,
     BodyIdentification,
+    Held,
     PayloadIdentification,
     body_torques,
     hold_still,
@@ -76,6 +78,7 @@ class IdentifyRequest:
     torque_scale: str | None = None
     start: float | None = None
     end: float | None = None
+    hold: str | None = None
 
 
 @dataclass(frozen=True)
@@ -99,7 +102,7 @@ class _Inputs:
         drives: the drive columns of the regressor.
         period: the trajectory period [s] (None for a non-periodic log).
         harmonics: the trajectory's highest harmonic L.
-        held: (n,) joints the coefficients hold still, or None without coefficients.
+        held: the joints the coefficients or ``--hold`` hold still and where, or None.
         columns: the parsed ``--columns`` mapping, or None.
         torque_scale: the parsed ``--torque-scale`` gains, or None.
     """
@@ -110,7 +113,7 @@ class _Inputs:
     drives: DriveModel
     period: float | None
     harmonics: int
-    held: NDArray[np.bool_] | None
+    held: Held | None
     columns: Any
     torque_scale: list[float] | None
 
@@ -180,7 +183,10 @@ def _load_inputs(request: IdentifyRequest) -> _Inputs:
     if request.coefficients is not None:
         coeffs = read_coefficients(request.coefficients, robot.joint_names)
         period, harmonics = coeffs.period, coeffs.harmonics
-        held = np.all(coeffs.a == 0, axis=1) & np.all(coeffs.b == 0, axis=1)
+        still = np.all(coeffs.a == 0, axis=1) & np.all(coeffs.b == 0, axis=1)
+        held = Held(still, np.where(still, coeffs.q0, np.nan))
+    if request.hold is not None:
+        held = _with_hold(robot, request.hold, request.units, held)
     drive_values, drives_path = resolve_drives(robot, request.drives, shipped_drives)
     columns = parse_columns(request.columns) if request.columns else None
     # the count is checked against the joints actually read (log_reader)
@@ -192,6 +198,28 @@ def _load_inputs(request: IdentifyRequest) -> _Inputs:
     return _Inputs(
         robot, drive_values, drives_path, DriveModel(), period, harmonics, held, columns, scale
     )
+
+
+def _with_hold(robot: Robot, text: str, units: str, held: Held | None) -> Held:
+    """The held joints with ``--hold joint=value,...`` (in the logs' ``--units``) added.
+
+    A joint the coefficients file gives a trajectory, or already holds, is refused: the file
+    is what ``excit optimize`` planned with.
+    """
+    values = np.full(robot.n_joints, np.nan) if held is None else held.value.copy()
+    prismatic = robot.is_prismatic()
+    for name, value in parse_hold(text).items():
+        if name not in robot.joint_names:
+            raise UnknownChoiceError("joint", name, list(robot.joint_names))
+        k = robot.joint_names.index(name)
+        if held is not None:
+            doing = "holds" if held.joints[k] else "moves"
+            raise SettingsError(
+                f"--hold: the coefficients file {doing} {name}; --hold is for the joints of a "
+                "log without one (--period or --non-periodic)"
+            )
+        values[k] = np.radians(value) if units == "deg" and not prismatic[k] else value
+    return Held.at(values)
 
 
 def _process(path: Path, request: IdentifyRequest, inputs: _Inputs) -> ProcessedData:
@@ -215,7 +243,7 @@ def _process(path: Path, request: IdentifyRequest, inputs: _Inputs) -> Processed
         data = process_periodic(log, inputs.period, inputs.harmonics, request.settle_periods)
         _check_repeats(log, data, inputs.period, request.settle_periods)
     if inputs.held is not None:
-        _check_moves(path, robot.joint_names, data, inputs.held)
+        _check_moves(path, robot.joint_names, data, inputs.held.joints)
     return data
 
 

@@ -99,6 +99,9 @@ def identify_report(
             "name": "clarabel" if fit.estimator == "lmi" else "lstsq",
             "status": fit.solver_status,
             "solve_time_s": fit.solve_time_s,
+            "iterations": fit.iterations,
+            "attempts": list(fit.attempts),
+            "retried": len(fit.attempts) > 1,
         },
         "preprocessing": {
             "method": data[0].method,

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -56,31 +57,56 @@ STILL = 1e-3
 PRIOR_WEIGHT = 1e-6
 
 
-def hold_still(data: ProcessedData, held: NDArray[np.bool_]) -> ProcessedData:
-    """The data with held joints exactly still: q at its mean, qd = qdd = 0.
+def hold_still(
+    data: ProcessedData, held: NDArray[np.bool_], value: FloatArray | None = None
+) -> ProcessedData:
+    """The data with held joints exactly still: q at ``value`` (default its mean), qd = qdd = 0.
 
     Position noise on a held joint would otherwise feed noise velocities into the regressor
-    and flip the sign of its Coulomb friction.
+    and flip the sign of its Coulomb friction; and a held value off the declared one by noise
+    would make a link rigidly attached to its parent look separately identifiable.
     """
     q, qd, qdd = data.q.copy(), data.qd.copy(), data.qdd.copy()
-    q[:, held] = q[:, held].mean(axis=0)
+    at = q[:, held].mean(axis=0) if value is None else np.asarray(value)[held]
+    q[:, held] = at
     qd[:, held] = 0.0
     qdd[:, held] = 0.0
     return dataclasses.replace(data, q=q, qd=qd, qdd=qdd)
 
 
-def held_joints(data: list[ProcessedData], held: NDArray[np.bool_] | None) -> NDArray[np.bool_]:
-    """Joints held still: as the coefficients say, else those that barely move in the data."""
+@dataclass(frozen=True)
+class Held:
+    """Joints held still during the run, as the coefficients file or ``--hold`` declares them.
+
+    Attributes:
+        joints: (n,) True for a held joint.
+        value: (n,) where each held joint is held [rad or m] (NaN for the moving ones).
+    """
+
+    joints: NDArray[np.bool_]
+    value: FloatArray
+
+    @classmethod
+    def at(cls, values: FloatArray) -> Held:
+        """Held joints from (n,) values, NaN for a joint that moves."""
+        values = np.asarray(values, dtype=float)
+        return cls(np.isfinite(values), values)
+
+
+def held_joints(data: list[ProcessedData], held: Held | None) -> NDArray[np.bool_]:
+    """Joints held still: as declared, else those that barely move in the data."""
     if held is not None:
-        return np.asarray(held, dtype=bool)
+        return np.asarray(held.joints, dtype=bool)
     q = np.vstack([d.q for d in data])
     return np.asarray((q.max(axis=0) - q.min(axis=0)) < STILL)
 
 
-def data_limits(
-    robot: Robot, data: list[ProcessedData], held: NDArray[np.bool_] | None = None
-) -> JointLimits:
-    """Bounds seen in the data; held joints are fixed at their mean."""
+def data_limits(robot: Robot, data: list[ProcessedData], held: Held | None = None) -> JointLimits:
+    """Bounds seen in the data; held joints are fixed at their declared value, else their mean.
+
+    The fixed values are those ``excit optimize`` used when declared (coefficients or
+    ``--hold``), so the base set is the one it chose.
+    """
     q = np.vstack([d.q for d in data])
     qd = np.vstack([d.qd for d in data])
     qdd = np.vstack([d.qdd for d in data])
@@ -88,7 +114,8 @@ def data_limits(
     fixed = held_joints(data, held)
     if fixed.all():
         raise SettingsError("no joint moves in the log(s): nothing can be identified")
-    value = np.where(fixed, q.mean(axis=0), np.nan)
+    at = q.mean(axis=0) if held is None else np.where(fixed, held.value, q.mean(axis=0))
+    value = np.where(fixed, at, np.nan)
     return JointLimits(
         joint_names=robot.joint_names,
         fixed=fixed,
@@ -100,6 +127,11 @@ def data_limits(
         units="rad",
         prismatic=robot.is_prismatic(),
     )
+
+
+def _held_map(limits: JointLimits) -> dict[int, float]:
+    """The held joints and their values, as :class:`ObservationPlan` folds them in."""
+    return {int(k): float(limits.fixed_value[k]) for k in np.flatnonzero(limits.fixed)}
 
 
 @dataclass(frozen=True)
@@ -126,8 +158,9 @@ class BodyIdentification:
     def predict(self, robot: Robot, data: ProcessedData) -> FloatArray:
         """Predicted torques (M, n) on processed data (NaN for joints that never moved)."""
         rows = self.limits.moving
-        plan = ObservationPlan.build(robot, rows, self.base.columns, self.drives)
-        data = hold_still(data, self.limits.fixed)
+        held = _held_map(self.limits)
+        plan = ObservationPlan.build(robot, rows, self.base.columns, self.drives, held)
+        data = hold_still(data, self.limits.fixed, self.limits.fixed_value)
         pred = np.full(data.tau.shape, np.nan)
         pred[:, rows] = (plan(data.q, data.qd, data.qdd) @ self.fit.values).reshape(-1, len(rows))
         return pred
@@ -139,21 +172,25 @@ def identify_body(
     estimator: str = "lmi",
     prior_drives: DriveValues | None = None,
     drives: DriveModel | None = None,
-    held: NDArray[np.bool_] | None = None,
+    held: Held | None = None,
 ) -> BodyIdentification:
     """Identify base parameters (and, with lmi, consistent standard parameters).
 
+    Held joints are treated as ``excit optimize`` treats them: still at their declared value,
+    without a torque row, their links' columns regrouped into their parents' before the base
+    set is chosen (the same base set and the same H_b for the same trajectory).
+
     Args:
-        held: joints the trajectory holds still (from its coefficients); default: detected.
+        held: joints the trajectory holds still (coefficients or --hold); default: detected.
     """
     if estimator not in ESTIMATORS:
         raise UnknownChoiceError("estimator", estimator, ESTIMATORS)
     drives = drives or DriveModel()
     limits = data_limits(robot, data, held)
-    data = [hold_still(d, limits.fixed) for d in data]
+    data = [hold_still(d, limits.fixed, limits.fixed_value) for d in data]
     rows = limits.moving
     base = select_base_parameters(robot, limits, drives)
-    plan = ObservationPlan.build(robot, rows, base.columns, drives)
+    plan = ObservationPlan.build(robot, rows, base.columns, drives, _held_map(limits))
     designs = [plan(d.q, d.qd, d.qdd) for d in data]
     targets = [d.tau[:, rows].ravel() for d in data]
     reg, x_ols = weighted_regression(data, rows, designs, targets, estimator, robot.n_joints)
@@ -177,6 +214,7 @@ def identify_body(
         fit = make_fit(
             base.names, values, reg, n, estimator, (sdp.status, sdp.solve_time_s), standard
         )
+        fit = dataclasses.replace(fit, iterations=sdp.iterations, attempts=sdp.attempts)
         consistent = bool(np.all(link_min_eig > 0))
         return BodyIdentification(fit, base, limits, drives, consistent, link_min_eig)
     values = x_ols if estimator == "ols" else lstsq(*reg.weighted())
@@ -212,6 +250,8 @@ class PayloadIdentification:
         rows: joints whose torques were used.
         method: 'model' (body model subtracted) or 'difference' (unloaded log subtracted).
         held: (n,) joints held still during the run.
+        held_value: (n,) where they are held [rad or m] (NaN for moving joints; None: the
+            data's mean).
     """
 
     fit: Fit
@@ -219,6 +259,7 @@ class PayloadIdentification:
     rows: NDArray[np.intp]
     method: str
     held: NDArray[np.bool_]
+    held_value: FloatArray | None = None
 
     @property
     def mass(self) -> float:
@@ -251,7 +292,7 @@ class PayloadIdentification:
         """Payload torques (M, n) on processed data, every joint (held ones carry it too)."""
         every = np.arange(robot.n_joints)
         plan = PayloadPlan(robot, every, self.frame)
-        data = hold_still(data, self.held)
+        data = hold_still(data, self.held, self.held_value)
         return np.asarray(
             (plan(data.q, data.qd, data.qdd) @ self.fit.values).reshape(-1, robot.n_joints),
             dtype=np.float64,
@@ -279,7 +320,7 @@ def identify_payload(
     drives: DriveModel,
     unloaded: list[ProcessedData] | None = None,
     estimator: str = "lmi",
-    held: NDArray[np.bool_] | None = None,
+    held: Held | None = None,
 ) -> PayloadIdentification:
     """Identify the payload's 10 parameters.
 
@@ -289,21 +330,23 @@ def identify_payload(
             identification) subtracted from the torques (ignored with ``unloaded``).
         unloaded: the same trajectories logged without the payload, one per entry of
             ``data``; the payload is then fitted to the torque difference.
-        held: joints the trajectory holds still (from its coefficients); default: detected.
+        held: joints the trajectory holds still (coefficients or --hold); default: detected.
     """
     if estimator not in ESTIMATORS:
         raise UnknownChoiceError("estimator", estimator, ESTIMATORS)
     limits = data_limits(robot, data, held)
-    data = [hold_still(d, limits.fixed) for d in data]
+    data = [hold_still(d, limits.fixed, limits.fixed_value) for d in data]
     rows = limits.moving
     plan = PayloadPlan(robot, rows, frame)
     targets, method = _payload_targets(robot, data, rows, body_standard, drives, unloaded)
     designs = [plan(d.q, d.qd, d.qdd) for d in data]
     reg, x_ols = weighted_regression(data, rows, designs, targets, estimator, robot.n_joints)
     solve, standard = ("-", 0.0), None
+    solver_run: dict[str, Any] = {}
     if estimator == "lmi":
         sdp = consistent_least_squares(*reg.weighted(), [0], [])
         values, solve, standard = sdp.x, (sdp.status, sdp.solve_time_s), sdp.x
+        solver_run = {"iterations": sdp.iterations, "attempts": sdp.attempts}
     elif estimator == "wls":
         values = lstsq(*reg.weighted())
     else:
@@ -311,7 +354,8 @@ def identify_payload(
     from excit_cli.dynamics.payload import PAYLOAD_NAMES
 
     fit = make_fit(PAYLOAD_NAMES, values, reg, robot.n_joints, estimator, solve, standard)
-    return PayloadIdentification(fit, frame, rows, method, limits.fixed)
+    fit = dataclasses.replace(fit, **solver_run)
+    return PayloadIdentification(fit, frame, rows, method, limits.fixed, limits.fixed_value)
 
 
 def _payload_targets(

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -53,6 +54,8 @@ class Fit:
         solve_time_s: time of the SDP solve [s] (0 for ols/wls).
         standard: (n_std,) physically consistent standard parameters (lmi only).
         cond: cond of the (unweighted) regressor the fit used, i.e. the data's H_b.
+        iterations: the SDP solver's iterations (lmi; 0 otherwise).
+        attempts: the SDP solves tried, in order (lmi; see identification.lmi.ATTEMPTS).
     """
 
     names: tuple[str, ...]
@@ -64,6 +67,8 @@ class Fit:
     solve_time_s: float
     standard: FloatArray | None
     cond: float
+    iterations: int = 0
+    attempts: tuple[dict[str, Any], ...] = ()
 
     @property
     def rel_std_percent(self) -> FloatArray:
@@ -73,14 +78,29 @@ class Fit:
             return np.asarray(100.0 * sigma / np.abs(self.values), dtype=np.float64)
 
 
+# Floors of the per-joint noise variance the weights come from. Relative: no joint weighs more
+# than 1e4 times the noisiest one (variance ratio 1e-8), so a wrist whose torques are tiny does
+# not take over the fit. Absolute: (1e-6 N m)^2, far below any drive's torque resolution (a
+# 16-bit reading of a 1 N m range is 3e-5 N m), so a noise-free log is weighted uniformly
+# instead of by round-off (variances ~1e-28, weights ~1e14).
+WEIGHT_RELATIVE_FLOOR = 1e-8
+WEIGHT_ABSOLUTE_FLOOR = 1e-12  # [(N m)^2 or N^2]
+
+
+def floored_variance(var: FloatArray) -> FloatArray:
+    """Per-joint noise variances raised to the floors above [(N m)^2 or N^2]."""
+    floor = max(WEIGHT_RELATIVE_FLOOR * float(np.max(var)), WEIGHT_ABSOLUTE_FLOOR)
+    return np.asarray(np.maximum(var, floor), dtype=np.float64)
+
+
 def _weights(data: list[ProcessedData], rows: NDArray[np.intp], estimator: str) -> FloatArray:
-    """Per-joint 1 / sigma of the processed torques (before the OLS fallback)."""
+    """Per-joint 1 / sigma of the processed torques, floored (before the OLS fallback)."""
     if estimator == "ols":
         return np.ones(len(rows))
     var = np.array([d.noise_var[rows] / max(d.periods, 1) for d in data]).mean(axis=0)
-    if not np.all(np.isfinite(var)) or not np.all(var > 0):
+    if not np.all(np.isfinite(var)) or not np.all(var >= 0):
         return np.full(len(rows), np.nan)  # decided from the OLS residual
-    return np.asarray(1.0 / np.sqrt(var), dtype=np.float64)
+    return np.asarray(1.0 / np.sqrt(floored_variance(var)), dtype=np.float64)
 
 
 def _stack(
@@ -118,6 +138,8 @@ def _resolve_weights(reg: Regression, x_ols: FloatArray, n_joints: int) -> Regre
     if np.all(np.isfinite(reg.weights)):
         return reg
     rms = _residual_rms(reg, x_ols, n_joints)
+    seen = np.isfinite(rms)
+    rms[seen] = np.sqrt(floored_variance(rms[seen] ** 2))
     sigma = rms[reg.row_joint]
     good = np.isfinite(sigma) & (sigma > 0)
     w = np.where(good, 1.0 / np.where(good, sigma, 1.0), 1.0)

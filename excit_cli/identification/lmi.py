@@ -61,14 +61,27 @@ class ConsistentFit:
     Attributes:
         x: (n,) the parameters.
         status: the solver's status string.
-        solve_time_s: time of the cvxpy solve [s].
-        objective: the objective value at the optimum.
+        solve_time_s: time of every cvxpy solve attempted [s].
+        objective: the objective value at the optimum (of the unscaled problem).
+        iterations: the interior-point iterations of the successful attempt.
+        attempts: every attempt in order, each {scaling, formulation, status, iterations}.
     """
 
     x: FloatArray
     status: str
     solve_time_s: float
     objective: float
+    iterations: int = 0
+    attempts: tuple[dict[str, Any], ...] = ()
+
+
+# The attempts, in order. "rows": the compressed rows divided by ||Q^T y||, so the objective is
+# of order 1 whatever the units and weights (the weights themselves are floored, see
+# least_squares); "rows+columns": also every column by its norm (x = D z), which helps when the
+# parameters' scales differ by many orders but conditions the pseudo-inertia cones worse, so it
+# comes second; last the second-order cone form (min ||r x - rho|| rather than its square).
+ATTEMPTS = (("rows", "quadratic"), ("rows+columns", "quadratic"), ("rows", "cone"))
+_OK = ("optimal", "optimal_inaccurate")
 
 
 def consistent_least_squares(
@@ -82,6 +95,9 @@ def consistent_least_squares(
 ) -> ConsistentFit:
     """min ||a x - y||^2 + w ||x - prior||^2 s.t. J(x[b:b+10]) >= eps I, x[k] >= 0.
 
+    The solver sees a scaled copy of the same problem, the optimum unchanged; on a failure the
+    next scaling or formulation of :data:`ATTEMPTS` is tried, and every attempt is recorded.
+
     Args:
         a: (rows, n) design matrix (already weighted).
         y: (rows,) observations.
@@ -91,33 +107,88 @@ def consistent_least_squares(
         prior_weight: w, relative to the mean squared column norm of ``a``.
 
     Raises:
-        SolverError: the solver fails (the message says its status).
+        SolverError: every attempt fails (the message names --estimator wls).
     """
-    import cvxpy as cp
-
     q, r = np.linalg.qr(a)
     rho = q.T @ y
-    n = a.shape[1]
-    x = cp.Variable(n)
-    objective = cp.sum_squares(r @ x - rho)
+    scale = 0.0
     if prior is not None and prior_weight > 0:
         scale = prior_weight * float(np.mean(np.sum(a**2, axis=0)))
-        objective = objective + scale * cp.sum_squares(x - prior)
+    attempts: list[dict[str, Any]] = []
+    start = time.perf_counter()
+    for scaling, form in ATTEMPTS:
+        x, status, iters, reason = _attempt(
+            r, rho, bodies, nonnegative, prior, scale, eps, scaling, form
+        )
+        attempts.append(
+            {"scaling": scaling, "formulation": form, "status": status, "iterations": iters}
+            | ({"error": reason} if reason else {})
+        )
+        if x is not None:
+            elapsed = time.perf_counter() - start
+            objective = float(np.sum((r @ x - rho) ** 2))
+            if prior is not None and scale > 0:
+                objective += scale * float(np.sum((x - prior) ** 2))
+            return ConsistentFit(x, status, elapsed, objective, iters, tuple(attempts))
+    tried = "; ".join(f"{t['scaling']}/{t['formulation']}: {t['status']}" for t in attempts)
+    raise SolverError(
+        f"the physically consistent fit (--estimator lmi) found no solution after "
+        f"{len(attempts)} attempts ({tried}); --estimator wls fits the same data without the "
+        "physical-consistency constraints"
+    )
+
+
+def _attempt(
+    r: FloatArray,
+    rho: FloatArray,
+    bodies: list[int],
+    nonnegative: list[int],
+    prior: FloatArray | None,
+    scale: float,
+    eps: float,
+    scaling: str,
+    form: str,
+) -> tuple[FloatArray | None, str, int, str]:
+    """One solve of the scaled problem: (x or None, status, iterations, error text)."""
+    import cvxpy as cp
+
+    norms = np.linalg.norm(r, axis=0)
+    top = float(norms.max()) if norms.size and norms.max() > 0 else 1.0
+    # Columns the data does not see (norm ~0) keep the scale of the largest one.
+    d = 1.0 / np.maximum(norms, 1e-6 * top) if "columns" in scaling else np.full(r.shape[1], 1.0)
+    s = float(np.linalg.norm(rho)) or 1.0
+    z = cp.Variable(r.shape[1])
+    x = cp.multiply(d, z)
+    residual = (r * (d / s)[None, :]) @ z - rho / s
+    terms = []
+    if form == "quadratic":
+        terms.append(cp.sum_squares(residual))
+        if prior is not None and scale > 0:
+            terms.append((scale / s**2) * cp.sum_squares(x - prior))
+        objective = cp.sum(terms) if len(terms) > 1 else terms[0]
+    else:
+        parts = [residual]
+        if prior is not None and scale > 0:
+            parts.append(np.sqrt(scale) / s * (x - prior))
+        objective = cp.norm(cp.hstack(parts), 2)
     constraints = [_pseudo_inertia_expr(x[b : b + 10]) - eps * np.eye(4) >> 0 for b in bodies]
     if nonnegative:
         constraints.append(x[nonnegative] >= 0)
     problem = cp.Problem(cp.Minimize(objective), constraints)
-    start = time.perf_counter()
-    _solve(problem)
-    elapsed = time.perf_counter() - start
-    if x.value is None or problem.status not in ("optimal", "optimal_inaccurate"):
-        raise SolverError(
-            f"the LMI least squares has no solution (solver status: {problem.status}); "
-            "check the log or try --estimator ols"
-        )
-    return ConsistentFit(
-        np.asarray(x.value, dtype=float), str(problem.status), elapsed, float(problem.value)
-    )
+    try:
+        _solve(problem)
+    except SolverError as exc:
+        return None, "error", _iterations(problem), str(exc)
+    status = str(problem.status)
+    if z.value is None or status not in _OK:
+        return None, status, _iterations(problem), ""
+    return np.asarray(d * z.value, dtype=float), status, _iterations(problem), ""
+
+
+def _iterations(problem: Any) -> int:
+    stats = getattr(problem, "solver_stats", None)
+    iters = getattr(stats, "num_iters", None) if stats is not None else None
+    return int(iters) if iters is not None else 0
 
 
 def base_admits_consistent_parameters(
@@ -125,20 +196,28 @@ def base_admits_consistent_parameters(
 ) -> bool:
     """Is there any standard x with K x = base, every J(x_i) >= 0 and drives >= 0?
 
-    The check an OLS estimate of base parameters fails when it is not physically consistent.
+    The check an OLS estimate of base parameters fails when it is not physically consistent;
+    False also when the solver cannot decide.
     """
     import cvxpy as cp
 
-    x = cp.Variable(regroup.shape[1])
-    scale = np.maximum(np.abs(base), 1e-9)
-    constraints = [_pseudo_inertia_expr(x[b : b + 10]) >> 0 for b in bodies]
-    if nonnegative:
-        constraints.append(x[nonnegative] >= 0)
-    # A small tolerance on the equality: the base values themselves carry round-off.
-    constraints.append(cp.abs((regroup @ x - base) / scale) <= 1e-6)
-    problem = cp.Problem(cp.Minimize(0), constraints)
-    _solve(problem)
-    return problem.status in ("optimal", "optimal_inaccurate")
+    # Each base value may miss by 1e-6 of itself, but not less than 1e-9 of the largest (a base
+    # value at round-off would otherwise ask an exactness no solver reaches); on a solver
+    # failure once more with a floor of 1e-6 of the largest. Undecided counts as not shown.
+    for floor in (1e-9, 1e-6):
+        x = cp.Variable(regroup.shape[1])
+        scale = np.maximum(np.abs(base), floor * max(float(np.max(np.abs(base))), 1e-12))
+        constraints = [_pseudo_inertia_expr(x[b : b + 10]) >> 0 for b in bodies]
+        if nonnegative:
+            constraints.append(x[nonnegative] >= 0)
+        constraints.append(cp.abs((regroup @ x - base) / scale) <= 1e-6)
+        problem = cp.Problem(cp.Minimize(0), constraints)
+        try:
+            _solve(problem)
+        except SolverError:
+            continue
+        return problem.status in _OK
+    return False
 
 
 # Longest part of a backend's own message quoted in ours (a Rust panic can run to many lines).

@@ -1,0 +1,124 @@
+"""Identification where it used to break: a noise-free UR10 log (LMI) and a held gripper (Z1)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import yaml
+from typer.testing import CliRunner
+
+from excit_cli.cli import app
+from excit_cli.files.resources import _package_share
+from excit_cli.identification.least_squares import floored_variance
+from tests.conftest import ROOT
+
+runner = CliRunner()
+SHORT = ("--population", "2", "--iterations", "1", "--json")  # the paper's single-step run
+SHARE = _package_share("example-robot-data")
+assert SHARE is not None, "the tests need example-robot-data (pip install -e '.[dev]')"
+UR10 = SHARE / "robots" / "ur_description" / "urdf" / "ur10_robot.urdf"
+Z1 = SHARE / "robots" / "z1_description" / "urdf" / "z1.urdf"
+Z1_LIMITS = """schema: excit.limits/1
+units: rad
+joints:
+  joint1: {position: [-2.5, 2.5], velocity: [-2, 2], acceleration: [-8, 8]}
+  joint2: {position: [0.1, 2.9], velocity: [-2, 2], acceleration: [-8, 8]}
+  joint3: {position: [-2.8, -0.1], velocity: [-2, 2], acceleration: [-8, 8]}
+  joint4: {position: [-1.4, 1.4], velocity: [-2, 2], acceleration: [-8, 8]}
+  joint5: {position: [-1.3, 1.3], velocity: [-2, 2], acceleration: [-8, 8]}
+  joint6: {position: [-2.7, 2.7], velocity: [-2, 2], acceleration: [-8, 8]}
+  jointGripper: {fixed: 0}
+"""
+
+
+def _ok(args: list[str]) -> str:
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.stderr
+    return result.stdout
+
+
+def _optimize(tmp_path: Path, urdf: Path, limits: Path) -> dict:
+    out = tmp_path / "opt"
+    report = _ok(
+        ["optimize", "--urdf", str(urdf), "--limits", str(limits), "--out", str(out), *SHORT]
+    )
+    return json.loads(report)
+
+
+def _simulate(tmp_path: Path, urdf: Path, rate: str, noise: list[str]) -> Path:
+    log = tmp_path / "log.csv"
+    coefficients = str(tmp_path / "opt" / "coefficients.yaml")
+    _ok(
+        [
+            "simulate",
+            "--coefficients",
+            coefficients,
+            "--urdf",
+            str(urdf),
+            "--out",
+            str(log),
+            "--rate",
+            rate,
+            "--periods",
+            "3",
+            *noise,
+        ]
+    )
+    return log
+
+
+def _identify(tmp_path: Path, urdf: Path, log: Path, estimator: str) -> dict:
+    coefficients = str(tmp_path / "opt" / "coefficients.yaml")
+    out = str(tmp_path / "id")
+    report = _ok(
+        [
+            "identify",
+            str(log),
+            "--urdf",
+            str(urdf),
+            "--coefficients",
+            coefficients,
+            "--estimator",
+            estimator,
+            "--out",
+            out,
+            "--json",
+        ]
+    )
+    return json.loads(report)
+
+
+def test_weights_are_floored_relative_to_the_noisiest_joint_and_absolutely():
+    """A 1e-9 variance ratio is raised to 1e-8; round-off variances to (1e-6 N m)^2."""
+    np.testing.assert_allclose(floored_variance(np.array([0.88, 9e-10])), [0.88, 8.8e-9])
+    np.testing.assert_allclose(floored_variance(np.array([1e-27, 1e-34])), [1e-12, 1e-12])
+
+
+def test_lmi_identifies_a_noise_free_ur10_log_consistently(tmp_path):
+    """The noise-free UR10 log that made Clarabel fail (weights ~1e14) now fits, recorded."""
+    _optimize(tmp_path, UR10, ROOT / "configs" / "ur5_body.yaml")
+    log = _simulate(tmp_path, UR10, "250", [])
+    report = _identify(tmp_path, UR10, log, "lmi")
+    assert report["physically_consistent"] is True
+    assert report["eps_r"] < 1e-3
+    solver = report["solver"]
+    assert solver["name"] == "clarabel"
+    assert solver["status"] in ("optimal", "optimal_inaccurate")
+    assert solver["iterations"] > 0
+    assert solver["attempts"][-1]["status"] == solver["status"]
+    assert solver["retried"] == (len(solver["attempts"]) > 1)
+
+
+def test_identify_chooses_optimizes_base_set_and_cond_with_a_held_gripper(tmp_path):
+    """Z1 with its gripper held: the base names equal optimize's, cond within 0.5 %."""
+    (tmp_path / "z1.yaml").write_text(Z1_LIMITS)
+    planned = _optimize(tmp_path, Z1, tmp_path / "z1.yaml")
+    # 125 Hz is optimize's own sample period; the position noise used to shift the held value.
+    log = _simulate(tmp_path, Z1, "125", ["--position-noise", "1e-4", "--seed", "1"])
+    report = _identify(tmp_path, Z1, log, "wls")
+    names = list(yaml.safe_load((tmp_path / "id" / "parameters.yaml").read_text())["base"])
+    assert names == planned["base_parameters"]
+    assert report["held_fixed"] == ["jointGripper"]
+    assert abs(report["cond"] / planned["cond"] - 1.0) < 5e-3
