@@ -6,10 +6,13 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 import yaml
 from typer.testing import CliRunner
 
 from excit_cli.cli import app
+from excit_cli.commands.identify import IdentifyRequest, run_identify
+from excit_cli.errors import SettingsError
 from excit_cli.files.resources import _package_share
 from excit_cli.identification.least_squares import floored_variance
 from tests.conftest import ROOT
@@ -122,3 +125,41 @@ def test_identify_chooses_optimizes_base_set_and_cond_with_a_held_gripper(tmp_pa
     assert names == planned["base_parameters"]
     assert report["held_fixed"] == ["jointGripper"]
     assert abs(report["cond"] / planned["cond"] - 1.0) < 5e-3
+
+
+def test_hold_gives_a_log_without_coefficients_the_held_joint_and_its_value(tmp_path):
+    """--hold jointGripper=0 with --period: the same base set as optimize's, as with the file."""
+    (tmp_path / "z1.yaml").write_text(Z1_LIMITS)
+    planned = _optimize(tmp_path, Z1, tmp_path / "z1.yaml")
+    log = _simulate(tmp_path, Z1, "125", ["--position-noise", "1e-4", "--seed", "1"])
+    outcome = run_identify(
+        IdentifyRequest(
+            logs=(log,),
+            urdf=Z1,
+            period=6.0,
+            estimator="ols",
+            out=tmp_path / "id",
+            hold="jointGripper=0",
+        )
+    )
+    assert outcome.body is not None
+    assert list(outcome.body.base.names) == planned["base_parameters"]
+
+
+def test_hold_is_refused_beside_a_coefficients_file(tmp_path):
+    """The coefficients file already says which joints are held; --hold beside it is refused."""
+    (tmp_path / "z1.yaml").write_text(Z1_LIMITS)
+    _optimize(tmp_path, Z1, tmp_path / "z1.yaml")
+    log = _simulate(tmp_path, Z1, "125", [])
+    request = IdentifyRequest(
+        logs=(log,),
+        urdf=Z1,
+        coefficients=tmp_path / "opt" / "coefficients.yaml",
+        hold="jointGripper=0",
+    )
+    with pytest.raises(SettingsError) as error:
+        run_identify(request)
+    assert str(error.value) == (
+        "--hold: the coefficients file holds jointGripper; --hold is for the joints of a log "
+        "without one (--period or --non-periodic)"
+    )

@@ -212,16 +212,15 @@ def test_torques_at_the_bound_are_read(tmp_path):
 
 
 def test_a_panic_of_the_rust_solver_becomes_one_line_in_our_words():
-    """Clarabel panics on data scaled by 1e200; the PanicException (a BaseException) is ours."""
+    """Data scaled by 1e200 (on which Clarabel panicked) is refused in one line before it."""
     rng = np.random.default_rng(0)
     a, y = rng.standard_normal((40, 10)), rng.standard_normal(40)
     with pytest.raises(ExcitError) as error:
         consistent_least_squares(a, 1e200 * y, [0], [])
     assert str(error.value) == (
-        "the LMI solver (Clarabel) failed (PanicException: Eigval error: Eigen(1)); check the "
-        "log's magnitudes or try --estimator ols"
+        "the torques ask for parameters of 3.9e+199 (SI), beyond any robot's (at most 1e+12); "
+        "check the log's magnitudes (--units, --torque-scale)"
     )
-    assert type(error.value.__cause__).__name__ == "PanicException"
 
 
 def test_the_panic_text_of_the_solver_never_reaches_stderr():
@@ -248,8 +247,8 @@ def test_the_panic_text_of_the_solver_never_reaches_stderr():
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout == "optimal\n"
     assert proc.stderr.splitlines() == [
-        "error: the LMI solver (Clarabel) failed (PanicException: Eigval error: Eigen(1)); "
-        "check the log's magnitudes or try --estimator ols"
+        "error: the torques ask for parameters of 3.9e+199 (SI), beyond any robot's (at most "
+        "1e+12); check the log's magnitudes (--units, --torque-scale)"
     ]
 
 

@@ -75,7 +75,7 @@ class ConsistentFit:
     attempts: tuple[dict[str, Any], ...] = ()
 
 
-# The attempts, in order. "rows": the compressed rows divided by ||Q^T y||, so the objective is
+# The attempts, in order. "rows": the compressed rows divided by max |Q^T y|, so the objective is
 # of order 1 whatever the units and weights (the weights themselves are floored, see
 # least_squares); "rows+columns": also every column by its norm (x = D z), which helps when the
 # parameters' scales differ by many orders but conditions the pseudo-inertia cones worse, so it
@@ -111,6 +111,7 @@ def consistent_least_squares(
     """
     q, r = np.linalg.qr(a)
     rho = q.T @ y
+    _check_magnitude(r, rho)
     scale = 0.0
     if prior is not None and prior_weight > 0:
         scale = prior_weight * float(np.mean(np.sum(a**2, axis=0)))
@@ -126,9 +127,10 @@ def consistent_least_squares(
         )
         if x is not None:
             elapsed = time.perf_counter() - start
-            objective = float(np.sum((r @ x - rho) ** 2))
-            if prior is not None and scale > 0:
-                objective += scale * float(np.sum((x - prior) ** 2))
+            with np.errstate(over="ignore"):  # inf for data near the float range
+                objective = float(np.sum((r @ x - rho) ** 2))
+                if prior is not None and scale > 0:
+                    objective += scale * float(np.sum((x - prior) ** 2))
             return ConsistentFit(x, status, elapsed, objective, iters, tuple(attempts))
     tried = "; ".join(f"{t['scaling']}/{t['formulation']}: {t['status']}" for t in attempts)
     raise SolverError(
@@ -136,6 +138,25 @@ def consistent_least_squares(
         f"{len(attempts)} attempts ({tried}); --estimator wls fits the same data without the "
         "physical-consistency constraints"
     )
+
+
+# Largest |parameter| [SI] an unconstrained fit may ask for before the problem is refused: a
+# robot's masses, first moments and inertias are far below (1e12 kg is a mountain); numbers near
+# the float range would leave the scaled problem's coefficients at round-off.
+MAX_PARAMETER = 1e12
+
+
+def _check_magnitude(r: FloatArray, rho: FloatArray) -> None:
+    """Refuse a fit whose least-squares parameters are beyond any robot's (or not finite)."""
+    with np.errstate(all="ignore"):
+        ok = bool(np.all(np.isfinite(r)) and np.all(np.isfinite(rho)))
+        size = float(np.max(np.abs(np.linalg.pinv(r) @ rho))) if ok and rho.size else 0.0
+    if not ok or not np.isfinite(size) or size > MAX_PARAMETER:
+        shown = f"{size:.1e}" if ok and np.isfinite(size) else "infinity"
+        raise SolverError(
+            f"the torques ask for parameters of {shown} (SI), beyond any robot's "
+            f"(at most {MAX_PARAMETER:.0e}); check the log's magnitudes (--units, --torque-scale)"
+        )
 
 
 def _attempt(
@@ -156,7 +177,8 @@ def _attempt(
     top = float(norms.max()) if norms.size and norms.max() > 0 else 1.0
     # Columns the data does not see (norm ~0) keep the scale of the largest one.
     d = 1.0 / np.maximum(norms, 1e-6 * top) if "columns" in scaling else np.full(r.shape[1], 1.0)
-    s = float(np.linalg.norm(rho)) or 1.0
+    s = float(np.max(np.abs(rho))) if rho.size else 1.0  # no overflow, unlike the norm
+    s = s if np.isfinite(s) and s > 0 else 1.0
     z = cp.Variable(r.shape[1])
     x = cp.multiply(d, z)
     residual = (r * (d / s)[None, :]) @ z - rho / s
@@ -227,6 +249,8 @@ _SHOWN_REASON = 160
 def _solve(problem: Any) -> None:
     """Solve with Clarabel; any failure of the backend is re-raised as one SolverError line.
 
+    The callers catch it: an attempt of the fit (the next attempt follows), or the check.
+
     Besides cvxpy's SolverError, the Rust solver can panic on extreme numbers; pyo3 raises
     that as a PanicException, which derives from BaseException, so everything but the
     interpreter's own exits and MemoryError is caught.
@@ -242,7 +266,4 @@ def _solve(problem: Any) -> None:
     except BaseException as exc:  # a Rust panic: see the docstring
         lines = str(exc).strip().splitlines() or [type(exc).__name__]
         reason = lines[0][:_SHOWN_REASON]
-        raise SolverError(
-            f"the LMI solver (Clarabel) failed ({type(exc).__name__}: {reason}); check the "
-            "log's magnitudes or try --estimator ols"
-        ) from exc
+        raise SolverError(f"Clarabel failed ({type(exc).__name__}: {reason})") from exc
