@@ -50,9 +50,19 @@ def _optimize(tmp_path: Path, urdf: Path, limits: Path) -> dict:
     return json.loads(report)
 
 
-def _simulate(tmp_path: Path, urdf: Path, rate: str, noise: list[str]) -> Path:
+@pytest.fixture(scope="module")
+def z1_plan(tmp_path_factory) -> tuple[Path, dict]:
+    """Z1 with its gripper held, optimised once: (the folder holding opt/, optimize's report)."""
+    folder = tmp_path_factory.mktemp("z1")
+    (folder / "z1.yaml").write_text(Z1_LIMITS)
+    return folder, _optimize(folder, Z1, folder / "z1.yaml")
+
+
+def _simulate(
+    tmp_path: Path, urdf: Path, rate: str, noise: list[str], plan: Path | None = None
+) -> Path:
     log = tmp_path / "log.csv"
-    coefficients = str(tmp_path / "opt" / "coefficients.yaml")
+    coefficients = str((plan or tmp_path) / "opt" / "coefficients.yaml")
     _ok(
         [
             "simulate",
@@ -72,8 +82,10 @@ def _simulate(tmp_path: Path, urdf: Path, rate: str, noise: list[str]) -> Path:
     return log
 
 
-def _identify(tmp_path: Path, urdf: Path, log: Path, estimator: str) -> dict:
-    coefficients = str(tmp_path / "opt" / "coefficients.yaml")
+def _identify(
+    tmp_path: Path, urdf: Path, log: Path, estimator: str, plan: Path | None = None
+) -> dict:
+    coefficients = str((plan or tmp_path) / "opt" / "coefficients.yaml")
     out = str(tmp_path / "id")
     report = _ok(
         [
@@ -114,24 +126,22 @@ def test_lmi_identifies_a_noise_free_ur10_log_consistently(tmp_path):
     assert solver["retried"] == (len(solver["attempts"]) > 1)
 
 
-def test_identify_chooses_optimizes_base_set_and_cond_with_a_held_gripper(tmp_path):
+def test_identify_chooses_optimizes_base_set_and_cond_with_a_held_gripper(tmp_path, z1_plan):
     """Z1 with its gripper held: the base names equal optimize's, cond within 0.5 %."""
-    (tmp_path / "z1.yaml").write_text(Z1_LIMITS)
-    planned = _optimize(tmp_path, Z1, tmp_path / "z1.yaml")
+    plan, planned = z1_plan
     # 125 Hz is optimize's own sample period; the position noise used to shift the held value.
-    log = _simulate(tmp_path, Z1, "125", ["--position-noise", "1e-4", "--seed", "1"])
-    report = _identify(tmp_path, Z1, log, "wls")
+    log = _simulate(tmp_path, Z1, "125", ["--position-noise", "1e-4", "--seed", "1"], plan)
+    report = _identify(tmp_path, Z1, log, "wls", plan)
     names = list(yaml.safe_load((tmp_path / "id" / "parameters.yaml").read_text())["base"])
     assert names == planned["base_parameters"]
     assert report["held_fixed"] == ["jointGripper"]
     assert abs(report["cond"] / planned["cond"] - 1.0) < 5e-3
 
 
-def test_hold_gives_a_log_without_coefficients_the_held_joint_and_its_value(tmp_path):
+def test_hold_gives_a_log_without_coefficients_the_held_joint_and_its_value(tmp_path, z1_plan):
     """--hold jointGripper=0 with --period: the same base set as optimize's, as with the file."""
-    (tmp_path / "z1.yaml").write_text(Z1_LIMITS)
-    planned = _optimize(tmp_path, Z1, tmp_path / "z1.yaml")
-    log = _simulate(tmp_path, Z1, "125", ["--position-noise", "1e-4", "--seed", "1"])
+    plan, planned = z1_plan
+    log = _simulate(tmp_path, Z1, "125", ["--position-noise", "1e-4", "--seed", "1"], plan)
     outcome = run_identify(
         IdentifyRequest(
             logs=(log,),
@@ -146,15 +156,14 @@ def test_hold_gives_a_log_without_coefficients_the_held_joint_and_its_value(tmp_
     assert list(outcome.body.base.names) == planned["base_parameters"]
 
 
-def test_hold_is_refused_beside_a_coefficients_file(tmp_path):
+def test_hold_is_refused_beside_a_coefficients_file(tmp_path, z1_plan):
     """The coefficients file already says which joints are held; --hold beside it is refused."""
-    (tmp_path / "z1.yaml").write_text(Z1_LIMITS)
-    _optimize(tmp_path, Z1, tmp_path / "z1.yaml")
-    log = _simulate(tmp_path, Z1, "125", [])
+    plan, _ = z1_plan
+    log = _simulate(tmp_path, Z1, "125", [], plan)
     request = IdentifyRequest(
         logs=(log,),
         urdf=Z1,
-        coefficients=tmp_path / "opt" / "coefficients.yaml",
+        coefficients=plan / "opt" / "coefficients.yaml",
         hold="jointGripper=0",
     )
     with pytest.raises(SettingsError) as error:
