@@ -201,10 +201,9 @@ def _load_inputs(request: IdentifyRequest) -> _Inputs:
 
 
 def _with_hold(robot: Robot, text: str, units: str, held: Held | None) -> Held:
-    """The held joints with ``--hold joint=value,...`` (in the logs' ``--units``) added.
+    """The held joints of ``--hold joint=value,...`` (the logs' ``--units``); not with a file.
 
-    A joint the coefficients file gives a trajectory, or already holds, is refused: the file
-    is what ``excit optimize`` planned with.
+    With a coefficients file, --hold is refused: the file is what ``excit optimize`` planned.
     """
     values = np.full(robot.n_joints, np.nan) if held is None else held.value.copy()
     prismatic = robot.is_prismatic()

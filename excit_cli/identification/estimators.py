@@ -29,7 +29,7 @@ from excit_cli.dynamics.base_params import BaseParameters, select_base_parameter
 from excit_cli.dynamics.drives import DriveValues
 from excit_cli.dynamics.inertia import inertia_about_com, urdf_from_matrix
 from excit_cli.dynamics.observation import ObservationPlan
-from excit_cli.dynamics.payload import PayloadFrame, PayloadPlan
+from excit_cli.dynamics.payload import PAYLOAD_NAMES, PayloadFrame, PayloadPlan
 from excit_cli.dynamics.regressor import (
     DriveModel,
     body_regressor,
@@ -351,8 +351,6 @@ def identify_payload(
         values = lstsq(*reg.weighted())
     else:
         values = x_ols
-    from excit_cli.dynamics.payload import PAYLOAD_NAMES
-
     fit = make_fit(PAYLOAD_NAMES, values, reg, robot.n_joints, estimator, solve, standard)
     fit = dataclasses.replace(fit, **solver_run)
     return PayloadIdentification(fit, frame, rows, method, limits.fixed, limits.fixed_value)
