@@ -211,6 +211,7 @@ def identify(
     body_parameters: opt.BodyParameters = None,
     drives: opt.Drives = None,
     payload_frame: opt.PayloadFrame = None,
+    hold: opt.IdentifyHold = None,
     estimator: opt.Estimator = "lmi",
     out: opt.Out = Path("excit-identify"),
     units: opt.Units = "rad",

@@ -49,6 +49,14 @@ Hold = Annotated[
         "--hold", help="Hold joints the limits leave out: joint=value,... (limits units)."
     ),
 ]
+IdentifyHold = Annotated[
+    str | None,
+    typer.Option(
+        "--hold",
+        help="Joints held still in the logs: joint=value,... (--units; not with --coefficients, "
+        "which says what is held).",
+    ),
+]
 
 
 # Options of one command.

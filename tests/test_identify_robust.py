@@ -172,3 +172,19 @@ def test_hold_is_refused_beside_a_coefficients_file(tmp_path, z1_plan):
         "--hold: the coefficients file holds jointGripper; --hold is for the joints of a log "
         "without one (--period or --non-periodic)"
     )
+
+
+def test_identify_takes_hold_on_the_command_line_and_refuses_it_beside_coefficients(
+    tmp_path, z1_plan
+):
+    """`excit identify --hold` reaches the request: beside a coefficients file, one line, exit 2."""
+    plan, _ = z1_plan
+    log = _simulate(tmp_path, Z1, "125", [], plan)
+    coefficients = str(plan / "opt" / "coefficients.yaml")
+    args = ["identify", str(log), "--urdf", str(Z1), "--coefficients", coefficients]
+    result = CliRunner().invoke(app, [*args, "--hold", "jointGripper=0", "--out", str(tmp_path)])
+    assert result.exit_code == 2
+    assert result.stderr.strip() == (
+        "error: --hold: the coefficients file holds jointGripper; --hold is for the joints of a "
+        "log without one (--period or --non-periodic)"
+    )
