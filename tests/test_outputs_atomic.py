@@ -13,6 +13,7 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
 from typer.testing import CliRunner
 
 from excit_cli.cli import app
@@ -172,6 +173,36 @@ def test_the_next_run_removes_what_killed_runs_left_and_rolls_a_cut_switch_back(
     }
     recover(out)  # nothing left to do
     assert sorted(p.name for p in out.iterdir()) == ["report.json", "trajectory.csv"]
+
+
+def test_a_recovery_cut_short_is_finished_by_the_next_without_losing_an_old_file(tmp_path):
+    """A recovery stopped after one old file came back: the next restores the rest, loses none."""
+    out = tmp_path / "out"
+    out.mkdir()
+    aside = out / f"{ASIDE}999999"
+    aside.mkdir()
+    (aside / INCOMING).write_text("a.csv\nb.csv\n")
+    for name in ("a.csv", "b.csv"):
+        (out / name).write_text(f"new {name}")
+        (aside / name).write_text(f"old {name}")
+    with pytest.MonkeyPatch.context() as patch:  # the first recovery stops after one file
+        real = os.replace
+        moved = []
+
+        def replace_once(src: object, dst: object) -> None:
+            if moved:
+                raise KeyboardInterrupt
+            moved.append(src)
+            real(src, dst)
+
+        patch.setattr(os, "replace", replace_once)
+        with pytest.raises(KeyboardInterrupt):
+            recover(out)
+    recover(out)
+    assert {p.name: p.read_text() for p in out.iterdir()} == {
+        "a.csv": "old a.csv",
+        "b.csv": "old b.csv",
+    }
 
 
 def test_a_bad_input_makes_no_parent_folders(tmp_path):

@@ -146,20 +146,34 @@ def recover(out: Path) -> None:
     """Undo what killed runs left in ``out`` (call with its lock held: their owners are gone).
 
     An aside folder means a switch was cut short: the files it had moved in are removed and
-    the previous set is moved back. Staging and trash folders are removed.
+    the previous set is moved back. Staging and trash folders are removed. Each step can be
+    repeated: a recovery cut short itself is finished by the next one without loss (the list of
+    moved-in names goes before the first old file comes back, so no old file is taken for a new
+    one), and signals are held while it runs.
     """
-    for aside in sorted(out.glob(ASIDE + "*")):
-        incoming = aside / INCOMING
-        stage = out / (STAGE + aside.name[len(ASIDE) :])
-        names = incoming.read_text().split("\n") if incoming.is_file() else []
-        for name in filter(None, names):
-            if not (stage / name).exists():  # it had been moved in
-                with contextlib.suppress(FileNotFoundError):
-                    (out / name).unlink()
-        for item in aside.iterdir():
-            if item.name != INCOMING:
-                os.replace(item, out / item.name)
-        shutil.rmtree(aside)
+    with _signals_held():
+        for aside in sorted(out.glob(ASIDE + "*")):
+            _roll_back(out, aside)
+        _remove_leftovers(out)
+
+
+def _roll_back(out: Path, aside: Path) -> None:
+    """Undo one cut-short switch: remove what it moved in, move the previous set back."""
+    incoming = aside / INCOMING
+    stage = out / (STAGE + aside.name[len(ASIDE) :])
+    names = incoming.read_text().split("\n") if incoming.is_file() else []
+    for name in filter(None, names):
+        if not (stage / name).exists():  # it had been moved in
+            with contextlib.suppress(FileNotFoundError):
+                (out / name).unlink()
+    incoming.unlink(missing_ok=True)
+    for item in aside.iterdir():
+        os.replace(item, out / item.name)
+    shutil.rmtree(aside)
+
+
+def _remove_leftovers(out: Path) -> None:
+    """Remove the staging, trash and probe files of runs that are gone."""
     for pattern in (STAGE + "*", TRASH + "*", ".excit-probe-*"):
         for left in out.glob(pattern):
             if left.is_dir():
