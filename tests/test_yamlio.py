@@ -128,6 +128,20 @@ def test_a_list_as_a_mapping_key_is_refused_not_a_type_error():
     )
 
 
+def test_a_date_is_text_and_a_tagged_timestamp_is_refused_in_one_line():
+    """YAML 1.2 has no dates: 2024-13-45 is text, !!timestamp is refused, never a traceback."""
+    assert parse_yaml("stamp: 2024-13-45", "f") == {"stamp": "2024-13-45"}
+    assert _refused("stamp: !!timestamp 2024-13-45") == (
+        "f: malformed YAML at line 1, column 8: a date or time (!!timestamp) is not a value "
+        "excit reads"
+    )
+
+
+def test_a_tagged_hexadecimal_integer_keeps_its_sign():
+    """!!int -0x1f is -31 (the 1.2 resolver reads plain 0x1f; an explicit tag may sign it)."""
+    assert parse_yaml("a: !!int -0x1f\nb: !!int 0o17", "f") == {"a": -31, "b": 15}
+
+
 def test_a_file_past_max_bytes_is_refused_before_parsing(tmp_path):
     """8 MiB + 1 byte is refused; the reader never reads more than that."""
     path = tmp_path / "big.yaml"

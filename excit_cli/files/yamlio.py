@@ -31,6 +31,7 @@ MAX_INT_DIGITS = 1000  # Python refuses to read integers past 4300 digits; none 
 _INT_TAG = "tag:yaml.org,2002:int"
 _FLOAT_TAG = "tag:yaml.org,2002:float"
 _MERGE_TAG = "tag:yaml.org,2002:merge"
+_TIMESTAMP_TAG = "tag:yaml.org,2002:timestamp"
 # YAML 1.2 core schema (https://yaml.org/spec/1.2.2/#1032-tag-resolution)
 _INT_12 = re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$")
 _FLOAT_12 = re.compile(
@@ -138,7 +139,8 @@ def _construct_int(loader: _StrictLoader, node: ScalarNode) -> int:
         raise _BudgetError(f"an integer of {len(digits)} digits is out of range", node)
     try:
         if digits.startswith(("0o", "0x")):
-            return int(digits[2:], 8 if digits[1] == "o" else 16)
+            sign = -1 if text.startswith("-") else 1  # only an explicit !!int carries one
+            return sign * int(digits[2:], 8 if digits[1] == "o" else 16)
         return int(text, 10)
     except ValueError:
         raise ConstructorError(
@@ -159,20 +161,30 @@ def _construct_float(loader: _StrictLoader, node: ScalarNode) -> float:
         ) from None
 
 
-# YAML 1.1 numbers out, YAML 1.2 core numbers in (ints first: every int also matches the float
-# pattern); PyYAML copies the class's resolver table on the first add.
+def _refuse_timestamp(loader: _StrictLoader, node: ScalarNode) -> Any:
+    raise ConstructorError(
+        None, None, "a date or time (!!timestamp) is not a value excit reads", node.start_mark
+    )
+
+
+# YAML 1.1 numbers and timestamps out (YAML 1.2's core schema has no dates: `2024-13-45` is
+# text, not a crash in the date constructor), YAML 1.2 core numbers in (ints first: every int
+# also matches the float pattern); PyYAML copies the class's resolver table on the first add.
 _OURS = (_INT_12, _FLOAT_12)
 _StrictLoader.add_implicit_resolver(_INT_TAG, _INT_12, list("-+0123456789"))
 _StrictLoader.add_implicit_resolver(_FLOAT_TAG, _FLOAT_12, list("-+0123456789."))
 _StrictLoader.yaml_implicit_resolvers = {
     first: [
-        r for r in resolvers if r[0] not in (_INT_TAG, _FLOAT_TAG) or r[1] in (_INT_12, _FLOAT_12)
+        r
+        for r in resolvers
+        if r[0] != _TIMESTAMP_TAG and (r[0] not in (_INT_TAG, _FLOAT_TAG) or r[1] in _OURS)
     ]
     for first, resolvers in _StrictLoader.yaml_implicit_resolvers.items()
 }
 _StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
 _StrictLoader.add_constructor(_INT_TAG, _construct_int)
 _StrictLoader.add_constructor(_FLOAT_TAG, _construct_float)
+_StrictLoader.add_constructor(_TIMESTAMP_TAG, _refuse_timestamp)
 
 
 def parse_yaml(text: str, where: Any) -> Any:
@@ -185,6 +197,8 @@ def parse_yaml(text: str, where: Any) -> Any:
         return yaml.load(text, Loader=_StrictLoader)
     except RecursionError:  # every path that nests is bounded above; this is a last guard
         raise ConfigError(where, "YAML refused: nested too deeply") from None
+    except (ValueError, TypeError, OverflowError) as exc:  # a constructor's own error (!!binary)
+        raise ConfigError(where, f"malformed YAML: {quote(str(exc))}") from exc
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
