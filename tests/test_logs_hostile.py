@@ -83,6 +83,27 @@ def test_a_bad_cell_far_into_the_file_is_named_by_its_own_line(tmp_path, long_ro
     )
 
 
+def test_line_numbers_count_only_line_ends_not_form_feeds(tmp_path):
+    """A form feed inside a row does not start a line: the bad row keeps the editor's number."""
+    lines = _text(_rows(40)).splitlines()
+    lines[2] += "\x0c"
+    lines[5] = lines[5].replace(lines[5].split(",")[2], "nan", 1)
+    path = _write(tmp_path, "\n".join(lines) + "\n")
+    assert _refused(path) == (
+        "line 6, column 'q_j2': the cell is NaN; every used cell must be a finite number: "
+        "delete the row (its neighbours are interpolated over) or fix the logger"
+    )
+
+
+def test_a_tab_separated_log_may_end_its_rows_with_an_empty_unused_field(tmp_path):
+    """t<TAB>q..<TAB>note with the note left empty reads like the same file without it."""
+    rows = _rows(40)
+    plain = _write(tmp_path, _text(rows, HEADER.replace(",", "\t")).replace(",", "\t"), "a.tsv")
+    body = "\n".join("\t".join(f"{v:.17g}" for v in row) + "\t" for row in rows)
+    noted = _write(tmp_path, HEADER.replace(",", "\t") + "\tnote\n" + body + "\n", "b.tsv")
+    np.testing.assert_array_equal(read_log(noted, JOINTS).tau, read_log(plain, JOINTS).tau)
+
+
 def test_a_quote_left_open_is_refused_even_on_the_last_line_of_a_block(tmp_path, long_rows):
     """A quoted field would swallow the next line: refused wherever the block ends."""
     lines = _text(long_rows).splitlines()

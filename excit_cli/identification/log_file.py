@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import codecs
 import csv
+import re
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,6 +36,9 @@ BLOCK_BYTES = 1 << 18
 MAX_LINE_BYTES = 1 << 20
 MIN_ROWS = 3
 _DELIMITERS = ",;\t"
+# Line ends as an editor counts them (str.splitlines also breaks at form feeds, U+2028, ...,
+# which would shift every line number after them).
+_LINE_END = re.compile(r"\r\n|\r|\n")
 
 
 @dataclass(frozen=True)
@@ -231,12 +235,12 @@ def _split_blocks(path: Path, f: BinaryIO) -> Iterator[tuple[list[int], list[str
         offset += len(data)
         numbers: list[int] = []
         lines: list[str] = []
-        for line in text.splitlines():
+        for line in _LINE_END.split(text)[: -1 if text.endswith(("\n", "\r")) else None]:
             lineno += 1
             stripped = line.strip()
             if stripped and stripped[0] != "#":
                 numbers.append(lineno)
-                lines.append(stripped)
+                lines.append(line.strip(" "))  # a tab may delimit an empty first or last field
         yield numbers, lines, '"' in text
         if not chunk:
             return
