@@ -294,7 +294,7 @@ def benchmark(
         table_rows,
         write_benchmark,
     )
-    from excit_cli.files.outputs import claim_output_dir
+    from excit_cli.files.outfolder import claim_output_dir
 
     with _reported():
         chosen = parse_methods(methods)
@@ -310,8 +310,10 @@ def benchmark(
         with claim_output_dir(out):  # a folder it cannot write fails now, not after the run
             result = run_benchmark(prepare, 2 if quick and runs == 20 else runs, chosen, progress)
             files = write_benchmark(result, out)
+            # read while the folder is still this run's: another run may switch in after it
+            document = (out / "benchmark.json").read_text() if json_out else ""
     if json_out:
-        sys.stdout.write((out / "benchmark.json").read_text())
+        sys.stdout.write(document)
         return
     out_console.print(views.benchmark_table(result, table_rows(result, paper), paper))
     out_console.print(f"written to {files[0].parent} ({result.wall_time_s:.1f} s)")

@@ -37,6 +37,8 @@ def stderr_captured() -> Iterator[Captured]:
     try:
         saved = os.dup(2)
     except OSError:  # stderr closed (2>&-): nothing can leak, so nothing to capture
+        saved = -1
+    if saved < 0:  # outside the except: the block's own errors get no OSError as context
         yield captured
         return
     try:

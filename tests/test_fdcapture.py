@@ -36,3 +36,16 @@ def test_held_text_is_written_out_after_a_success_only(capfd):
         os.write(2, b"thread panicked at ...\n")
         raise ValueError("panic")
     assert capfd.readouterr().err == ""
+
+
+def test_with_stderr_closed_the_blocks_own_error_carries_no_os_error_as_context():
+    """2>&-: the capture steps aside, and an error of the block is not chained to EBADF."""
+    saved = os.dup(2)
+    os.close(2)
+    try:
+        with pytest.raises(ValueError) as error, stderr_captured():
+            raise ValueError("the block's own")
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+    assert error.value.__context__ is None

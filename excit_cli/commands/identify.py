@@ -25,7 +25,8 @@ from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import LogError, SettingsError, UnknownChoiceError
 from excit_cli.files.identify_report import identify_report, input_files, per_joint
 from excit_cli.files.limits import parse_hold
-from excit_cli.files.outputs import atomic_outputs, read_coefficients, report_json
+from excit_cli.files.outfolder import atomic_outputs
+from excit_cli.files.outputs import read_coefficients, report_json
 from excit_cli.files.parameters import identified_urdf, parameters_yaml, read_body_parameters
 from excit_cli.identification.estimators import (
     STILL,

@@ -26,10 +26,9 @@ from excit_cli.excitation.problem import (
 from excit_cli.excitation.tlbo import TLBOSettings
 from excit_cli.files.budgets import MAX_OUTPUT_ROWS, check_optimize_sizes, check_rows, steps
 from excit_cli.files.limits import JointLimits
+from excit_cli.files.outfolder import atomic_outputs, claim_output_dir
 from excit_cli.files.outputs import (
     REPORT_SCHEMA,
-    atomic_outputs,
-    claim_output_dir,
     coefficients_yaml,
     finite_or_none,
     margins_csv,

@@ -20,8 +20,6 @@ import yaml
 from excit_cli.arrays import FloatArray
 from excit_cli.errors import ConfigError, SettingsError
 from excit_cli.files.limits import JointLimits
-from excit_cli.files.outfolder import atomic_outputs as atomic_outputs
-from excit_cli.files.outfolder import claim_output_dir as claim_output_dir
 from excit_cli.files.yamlio import read_yaml
 from excit_cli.trajectory.constraints import Margins
 from excit_cli.trajectory.fourier import (
@@ -38,16 +36,6 @@ REPORT_SCHEMA = "excit.report/1"
 # Rows evaluated and formatted at once: a long file is written in bounded memory. The default
 # run's files (750 rows) are one chunk, so their bytes are those of an unchunked evaluation.
 CHUNK_ROWS = 100_000
-
-
-def trajectory_rows(
-    coeffs: FourierCoefficients, output_period: float, cycles: int
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Rows t = j * dt, j = 0 .. cycles * T_f / dt - 1, of q, qd, qdd (n_joints, rows)."""
-    per_period = whole_count(coeffs.period, output_period, "output period")
-    t = np.asarray(output_period * np.arange(per_period * cycles), dtype=np.float64)
-    q, qd, qdd = coeffs.evaluate(t)
-    return t, q, qd, qdd
 
 
 def write_trajectory_csv(
