@@ -165,12 +165,15 @@ def optimize(
 ) -> None:
     """Optimise an excitation trajectory for the robot body or payload model."""
     options = dict(locals())
-    from excit_cli.commands.optimize import OptimizeRequest, run_optimize
-    from excit_cli.excitation.problem import ExcitationSettings
-    from excit_cli.excitation.search import search_settings
+    from excit_cli.files.plot_process import plotter as plot_process
 
     started = time.perf_counter()
-    with _reported():
+    # started before the heavy imports below: its matplotlib import runs alongside them
+    with plot_process(plots) as plotter, _reported():
+        from excit_cli.commands.optimize import OptimizeRequest, run_optimize
+        from excit_cli.excitation.problem import ExcitationSettings
+        from excit_cli.excitation.search import search_settings
+
         options = _settled(ctx, options, (*_ROBOT, "limits", "hold", "payload_frame"))
         settings = _request(ExcitationSettings, options)
         search = search_settings(optimizer, population, iterations, evaluations, init_range)
@@ -179,7 +182,7 @@ def optimize(
         with views.tlbo_progress(
             err_console, search.evaluations, criterion, label=label, shown=not json_out
         ) as advance:
-            outcome = run_optimize(request, _warn, advance, started)
+            outcome = run_optimize(request, _warn, advance, started, plotter)
     for warning in outcome.report["peak_torque_warnings"]:
         _warn(warning)
     if json_out:

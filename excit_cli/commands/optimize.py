@@ -31,6 +31,7 @@ from excit_cli.files.outputs import (
     report_json,
     write_trajectory_csv,
 )
+from excit_cli.files.plot_process import PlotJob, Plotter, draw_here
 from excit_cli.files.run_record import run_document
 from excit_cli.inputs import resolve_inputs
 from excit_cli.options import check_seed
@@ -134,6 +135,7 @@ def run_optimize(
     on_warning: Callable[[str], None] | None = None,
     on_evaluation: Callable[[int, float], None] | None = None,
     started: float | None = None,
+    plotter: Plotter | None = None,
 ) -> OptimizeOutcome:
     """Optimise, check, and write every output file (all or nothing).
 
@@ -142,6 +144,8 @@ def run_optimize(
         on_evaluation: told (evaluations made, best value) as the search goes.
         started: ``time.perf_counter()`` at the start of the run (default: now), for
             report.json's ``total_time_s``.
+        plotter: draws the figures (default: in this process); the command line's starts a
+            child process early (:mod:`excit_cli.files.plot_process`).
     """
     started = time.perf_counter() if started is None else started
     robot, limits = resolve_inputs(
@@ -151,7 +155,7 @@ def run_optimize(
         if on_warning is not None:
             on_warning(note)
     inputs = _Inputs(robot, limits, _checked_output_period(request, limits))
-    return _optimize_into(request, inputs, on_evaluation, started)
+    return _optimize_into(request, inputs, on_evaluation, started, plotter or draw_here)
 
 
 def _checked_output_period(request: OptimizeRequest, limits: JointLimits) -> float:
@@ -191,6 +195,7 @@ def _optimize_into(
     inputs: _Inputs,
     on_evaluation: Callable[[int, float], None] | None,
     started: float,
+    plotter: Plotter,
 ) -> OptimizeOutcome:
     limits = inputs.limits
     problem = build_problem(inputs.robot, limits, request.settings)
@@ -207,7 +212,7 @@ def _optimize_into(
         report = build_report(
             request, (inputs.robot, inputs.limits, inputs.output_period), problem, result
         )
-        files = _write_outputs(request, inputs, result, from_pose, report, out, started)
+        files = _write_outputs(request, inputs, result, from_pose, report, out, started, plotter)
     gate_failed = request.max_cond is not None and not result.cond <= request.max_cond
     return OptimizeOutcome(result, problem, report, tuple(out / f for f in files), gate_failed)
 
@@ -242,18 +247,19 @@ def _write_outputs(
     report: dict[str, Any],
     out: Path,
     started: float,
+    plotter: Plotter,
 ) -> list[str]:
     """Write every output into ``out`` at once; ``report`` gains the optional files' entries.
 
     Returns:
         The names of the files written.
     """
-    from excit_cli.files.plots import plot_convergence, plot_trajectory
-
     robot, limits, output_period = inputs.robot, inputs.limits, inputs.output_period
     coeffs = result.coefficients
     files = list(OUTPUT_FILES)
     with atomic_outputs(out, OUTPUT_FILES + OPTIONAL_FILES) as stage:
+        # the figures first: a plot process draws them while the files below are written
+        drawn = plotter(_plot_jobs(result, limits, stage)) if request.plots else None
         with (stage / "trajectory.csv").open("w") as f:
             write_trajectory_csv(f, coeffs, robot.joint_names, output_period, request.cycles)
         run = run_document(report, request.robot, request.urdf, request.hold)
@@ -265,16 +271,22 @@ def _write_outputs(
         if request.dry_run_scale is not None:
             report["dry_run"] = _write_dry_run(stage, inputs, coeffs, request.dry_run_scale)
             files += ["dry_run.csv", "dry_run_margins.csv"]
-        if request.plots:
-            plot_trajectory(coeffs, limits, stage / "trajectory.png")
-            plot_convergence(
-                [optimisers.convergence_curve(result)], result.criterion, stage / "convergence.png"
-            )
+        if drawn is not None:
+            drawn()
         else:
             files = [f for f in files if not f.endswith(".png")]
         report["total_time_s"] = time.perf_counter() - started
         (stage / "report.json").write_text(report_json(report))
     return files
+
+
+def _plot_jobs(result: ExcitationResult, limits: JointLimits, stage: Path) -> list[PlotJob]:
+    """trajectory.png and convergence.png of a run, drawn into ``stage``."""
+    curve = optimisers.convergence_curve(result)
+    return [
+        PlotJob("plot_trajectory", (result.coefficients, limits, stage / "trajectory.png")),
+        PlotJob("plot_convergence", ([curve], result.criterion, stage / "convergence.png")),
+    ]
 
 
 def _write_moves(

@@ -13,7 +13,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import NDArray
 
 from excit_cli.arrays import FloatArray
@@ -105,7 +104,7 @@ def base_from_regressor(rows: FloatArray, n_joints: int, drives: DriveModel) -> 
     order = khalil_order(n_joints, drives)
     w = rows[:, order]
     norms = np.linalg.norm(w, axis=0)
-    r = scipy.linalg.qr(w, mode="r", pivoting=False)[0]
+    r = np.linalg.qr(w, mode="r")
     diag = np.abs(np.diag(r))
     scale = norms.max()
     keep = (diag > _RELATIVE_TOL * norms) & (norms > 1e-12 * scale)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import ctypes
 import functools
+import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -22,12 +23,15 @@ _SUFFIXES = ("64_", "")
 _PREFIXES = ("scipy_openblas", "openblas")
 
 
-@functools.cache
 def _loaded_openblas() -> list[tuple[Any, Any]]:
-    """(set, get) thread-count functions of every OpenBLAS loaded here (Linux only).
+    """(set, get) thread-count functions of every OpenBLAS loaded here (Linux only)."""
+    # looked up again once scipy's own OpenBLAS is loaded (an optimize run loads numpy's only)
+    return _openblas_controls("scipy.linalg" in sys.modules)
 
-    Looked up once: numpy's and scipy's are loaded by the time a search runs.
-    """
+
+@functools.cache
+def _openblas_controls(scipy_loaded: bool) -> list[tuple[Any, Any]]:
+    """:func:`_loaded_openblas`, looked up once per set of loaded libraries."""
     maps = Path("/proc/self/maps")
     if not maps.exists():
         return []

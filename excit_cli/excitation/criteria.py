@@ -10,9 +10,9 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import cast
 
 import numpy as np
-import scipy.linalg
 
 from excit_cli.arrays import FloatArray
 from excit_cli.errors import UnknownChoiceError
@@ -20,7 +20,10 @@ from excit_cli.errors import UnknownChoiceError
 
 def r_factor(h: FloatArray) -> FloatArray:
     """Upper-triangular R of H = Q R (economic), (n_base, n_base)."""
-    return scipy.linalg.qr(h, mode="r", check_finite=False)[0][: h.shape[1]]
+    # numpy's QR, not scipy's: the same LAPACK routine, and scipy.linalg costs 0.16 s of
+    # start-up in every optimize run
+    r = cast(FloatArray, np.linalg.qr(h, mode="r"))  # mode 'r': R alone, not a QRResult
+    return r[: h.shape[1]]
 
 
 # The Gram route loses about cond^2 * eps relative (2e-10 at cond 1e3); above this estimate

@@ -23,6 +23,12 @@ def _pyplot() -> Any:
     return plt
 
 
+def warm_up() -> None:
+    """Import what drawing needs (a process started early calls this while it waits)."""
+    _pyplot()
+    import matplotlib.backends.backend_agg  # noqa: F401  (savefig would import it)
+
+
 def _save(plt: Any, fig: Any, path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=90)
@@ -44,19 +50,26 @@ def plot_trajectory(coeffs: FourierCoefficients, limits: JointLimits, path: Path
         (qd, -limits.qd_max, limits.qd_max, 1),
         (qdd, -limits.qdd_max, limits.qdd_max, 2),
     )
+    period = coeffs.period
     for col, k in enumerate(moving):
         units = limits.unit_names(k)
         for row, (values, lo, hi, u) in enumerate(rows):
             ax = axes[row, col]
             ax.plot(t, values[k] * scale[k], lw=1.2)
-            for bound in (lo[k], hi[k]):
-                ax.axhline(bound * scale[k], color="tab:red", ls="--", lw=0.8)
+            bounds = [lo[k] * scale[k]] * 2, [hi[k] * scale[k]] * 2
+            ax.plot(
+                [0.0, period], bounds[0], [0.0, period], bounds[1], ls="--", c="tab:red", lw=0.8
+            )
             ax.set_ylabel(f"{('q', 'qd', 'qdd')[row]} [{units[u]}]")
+            # placed by hand: matplotlib's automatic title and label placement measures every
+            # tick label of the figure first (a fifth of the drawing time)
+            ax.yaxis.set_label_coords(-0.25, 0.5)
             if row == 0:
-                ax.set_title(limits.joint_names[k], fontsize=9)
+                ax.set_title(limits.joint_names[k], fontsize=9, y=1.0, pad=6.0)
             if row == 2:
                 ax.set_xlabel("t [s]")
             ax.grid(alpha=0.3)
+    axes[0, 0].set_xlim(0.0, period)  # shared: every column
     # fixed margins in inches instead of tight_layout, which draws the figure once more to
     # measure it (0.4 s of a 1.5 s command): 0.85 in of labels left of every column
     width = 3.0 * len(moving)
@@ -91,7 +104,9 @@ def plot_convergence(curves: Sequence[ConvergenceCurve], criterion: str, path: P
     ax.set_ylabel(f"best {criterion} [-]")
     ax.legend(loc="upper right", fontsize=8)
     ax.grid(alpha=0.3)
-    _save(plt, fig, path)
+    fig.subplots_adjust(left=0.16, right=0.97, bottom=0.15, top=0.96)  # tight_layout: a draw more
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
 
 
 def plot_conds(

@@ -1,0 +1,130 @@
+"""Figures drawn by a child Python that imported matplotlib while this process worked.
+
+Importing matplotlib takes about 0.4 s and drawing trajectory.png about 0.5 s: in a short run
+(a payload trajectory optimised on site, a single-step run in a CI pipeline) that is most of the
+run. So a command that will draw starts a child process first; the child imports matplotlib
+while this process loads the robot and searches, is then handed the figures (pickled over its
+stdin: this process's own objects, never a file's), draws them into the staging folder, and
+exits. The command waits for it before the outputs are committed, so a figure that failed
+still means nothing written. Where matplotlib is already imported (a test session, a notebook)
+there is no import to hide and the figures are drawn here.
+
+    python -m excit_cli.files.plot_process   # the child: the jobs come on stdin
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import pickle
+import subprocess
+import sys
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any, NamedTuple
+
+
+class PlotJob(NamedTuple):
+    """One figure: a function of :mod:`excit_cli.files.plots` and its arguments.
+
+    Attributes:
+        function: the function's name ('plot_trajectory', 'plot_convergence').
+        args: its positional arguments (the last one is the PNG's path).
+    """
+
+    function: str
+    args: tuple[Any, ...]
+
+
+# Hands the jobs over and returns the function that waits until they are drawn.
+Plotter = Callable[[Sequence[PlotJob]], Callable[[], None]]
+
+
+def draw_here(jobs: Sequence[PlotJob]) -> Callable[[], None]:
+    """Draw the figures in this process, now (the returned wait does nothing)."""
+    from excit_cli.files import plots
+
+    for job in jobs:
+        getattr(plots, job.function)(*job.args)
+    return lambda: None
+
+
+class PlotProcess:
+    """A child Python importing matplotlib from the moment it is made; :meth:`draw` hands it
+    the figures, the function it returns waits for them. :meth:`close` ends a child never
+    handed any (or not waited for)."""
+
+    def __init__(self) -> None:
+        self._child = subprocess.Popen(
+            [sys.executable, "-m", "excit_cli.files.plot_process"],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+        )
+
+    def draw(self, jobs: Sequence[PlotJob]) -> Callable[[], None]:
+        """Hand ``jobs`` to the child (a few kB: the pipe takes them without waiting).
+
+        A child that cannot draw them (gone, or this package not importable from it) costs
+        time, never the figures: they are then drawn here, where a bug in them raises.
+        """
+        stdin = self._child.stdin
+        assert stdin is not None  # made with stdin=PIPE
+        try:
+            stdin.write(pickle.dumps(list(jobs)))
+            stdin.close()
+        except BrokenPipeError:  # the child has exited already
+            return draw_here(jobs)
+        return lambda: self._wait(jobs)
+
+    def _wait(self, jobs: Sequence[PlotJob]) -> None:
+        """Wait for the child; if it failed, draw ``jobs`` here."""
+        assert self._child.stderr is not None  # made with stderr=PIPE
+        self._child.stderr.read()  # to the end: the child has exited or closed it
+        if self._child.wait() != 0:
+            draw_here(jobs)
+
+    def close(self) -> None:
+        if self._child.poll() is None:
+            self._child.kill()
+        self._child.wait()
+        for pipe in (self._child.stdin, self._child.stderr):
+            if pipe is not None:
+                pipe.close()
+
+
+@contextlib.contextmanager
+def plotter(enabled: bool) -> Iterator[Plotter | None]:
+    """The command's plotter: None when it draws nothing, else a child process (started now)
+    or, where matplotlib is already imported or no child can start, :func:`draw_here`."""
+    if not enabled:
+        yield None
+        return
+    if "matplotlib" in sys.modules or not sys.executable:
+        yield draw_here
+        return
+    try:
+        child = PlotProcess()
+    except OSError:  # no Python to start: draw here (slower, the same figures)
+        yield draw_here
+        return
+    try:
+        yield child.draw
+    finally:
+        child.close()
+
+
+def _serve() -> int:
+    """The child: import matplotlib, then draw the jobs read from stdin (none: exit 0)."""
+    from excit_cli.files import plots
+
+    plots.warm_up()
+    data = sys.stdin.buffer.read()
+    if data:
+        draw_here(pickle.loads(data))
+    return 0
+
+
+if __name__ == "__main__":
+    code = _serve()
+    sys.stderr.flush()
+    os._exit(code)  # no teardown of matplotlib and numpy (0.1 s): the PNGs are closed
