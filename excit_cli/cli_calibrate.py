@@ -5,10 +5,21 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import typer
+
 from excit_cli import cli_options as opt
+
+# Settings calibrate takes from --config and the --coefficients run record (inputs.settle):
+# the robot, the payload frame and how the cell logs. Its model is always payload. A cell's
+# torque_scale (a list, or its calibration file) is taken too, as the nominal gains: the fitted
+# gains are k = c k0 with c fitted on torques read at k0, so the result does not depend on k0
+# (a calibration file as k0 changed the determined gains by < 1e-9 relative), and a joint the
+# data leave undetermined keeps the cell's gain instead of 1. No calibration compounds.
+_CALIBRATE_SETTINGS = ("robot", "urdf", "payload_frame", "columns", "units", "torque_scale")
 
 
 def calibrate(
+    ctx: typer.Context,
     loaded: opt.Loaded,
     unloaded_log: opt.UnloadedRequired,
     payload_mass: opt.PayloadMassKnown,
@@ -19,7 +30,7 @@ def calibrate(
     period: opt.IdentifyPeriod = None,
     harmonics: opt.IdentifyHarmonics = 4,
     non_periodic: opt.NonPeriodic = False,
-    cutoff: opt.Cutoff = 10.0,
+    cutoff: opt.Cutoff = None,
     payload_frame: opt.PayloadFrame = None,
     hold: opt.IdentifyHold = None,
     out: opt.Out = Path("excit-calibrate"),
@@ -32,23 +43,25 @@ def calibrate(
     unloaded_start: opt.UnloadedStart = None,
     unloaded_end: opt.UnloadedEnd = None,
     load_friction: opt.LoadFriction = True,
+    config: opt.Config = None,
     json_out: opt.Json = False,
 ) -> None:
     """Estimate each drive's gain k (tau = k x logged value) from a payload of known mass."""
     options = dict(locals())
     from excit_cli import views
-    from excit_cli.cli import _print_json, _reported, _request, _warn, out_console
+    from excit_cli.cli import _print_json, _reported, _request, _settled, _warn, out_console
     from excit_cli.commands.calibrate import CalibrateRequest, run_calibrate
     from excit_cli.commands.identify import IdentifyRequest
 
-    reading = _request(
-        IdentifyRequest,
-        options,
-        logs=(loaded,),
-        unloaded_logs=(unloaded_log,),
-        model="payload",
-    )
     with _reported():
+        options = _settled(ctx, options, _CALIBRATE_SETTINGS, coefficients)
+        reading = _request(
+            IdentifyRequest,
+            options,
+            logs=(loaded,),
+            unloaded_logs=(unloaded_log,),
+            model="payload",
+        )
         outcome = run_calibrate(CalibrateRequest(reading, payload_mass, payload_com))
     for note in outcome.report["warnings"]:
         _warn(note)

@@ -8,10 +8,16 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import typer
+
 from excit_cli import cli_options as opt
+
+# Settings export takes from --config and its coefficients' run record (inputs.settle), as check
+_EXPORT_SETTINGS = ("robot", "urdf", "limits", "hold", "model")
 
 
 def export(
+    ctx: typer.Context,
     coefficients: opt.ExportCoefficients,
     format: opt.ExportFormat,
     out: opt.ExportOut,
@@ -28,13 +34,15 @@ def export(
     storage: opt.Storage = "sqlite3",
     lookahead_time: opt.Lookahead = 0.1,
     gain: opt.Gain = 300.0,
+    config: opt.Config = None,
 ) -> None:
     """Write a coefficients.yaml as a JointTrajectory (YAML or bag) or a URScript program."""
     options = dict(locals())
-    from excit_cli.cli import _reported, _request, out_console
+    from excit_cli.cli import _reported, _request, _settled, out_console
     from excit_cli.commands.export import ExportRequest, run_export
 
     with _reported():
+        options = _settled(ctx, options, _EXPORT_SETTINGS, coefficients)
         outcome = run_export(_request(ExportRequest, options))
     out_console.print(outcome.summary(), highlight=False, soft_wrap=True, markup=False)
 

@@ -19,6 +19,7 @@ from excit_cli.errors import LogError
 from excit_cli.files.limits import JointLimits
 from excit_cli.files.outputs import margins_table, read_coefficients
 from excit_cli.trajectory.constraints import BOUND_TOL, START_TOL, Margins, margins
+from excit_cli.trajectory.fourier import FourierCoefficients
 
 
 @dataclass(frozen=True)
@@ -50,24 +51,27 @@ def check_file(path: Path, limits: JointLimits) -> CheckResult:
         ExcitError: unreadable or malformed file.
     """
     if path.suffix.lower() in (".yaml", ".yml"):
-        coeffs = read_coefficients(path, limits.joint_names)
-        held = []
-        for k in np.flatnonzero(limits.fixed):
-            name = limits.joint_names[k]
-            if (
-                np.any(coeffs.a[k] != 0)
-                or np.any(coeffs.b[k] != 0)
-                or coeffs.qd0[k] != 0
-                or (coeffs.qdd0[k] != 0)
-            ):
-                held.append(f"{name}: held by the limits but moves in the trajectory")
-            elif abs(coeffs.q0[k] - limits.fixed_value[k]) > 1e-9 * max(1.0, abs(coeffs.q0[k])):
-                held.append(
-                    f"{name}: held at {coeffs.q0[k]:.6g} instead of "
-                    f"{limits.fixed_value[k]:.6g} (SI)"
-                )
-        return CheckResult(margins(coeffs, limits), True, tuple(held))
+        return check_coefficients(read_coefficients(path, limits.joint_names), limits)
     return _check_csv(path, limits)
+
+
+def check_coefficients(coeffs: FourierCoefficients, limits: JointLimits) -> CheckResult:
+    """Check coefficients already read (continuous time), and that held joints stay held."""
+    held = []
+    for k in np.flatnonzero(limits.fixed):
+        name = limits.joint_names[k]
+        if (
+            np.any(coeffs.a[k] != 0)
+            or np.any(coeffs.b[k] != 0)
+            or coeffs.qd0[k] != 0
+            or (coeffs.qdd0[k] != 0)
+        ):
+            held.append(f"{name}: held by the limits but moves in the trajectory")
+        elif abs(coeffs.q0[k] - limits.fixed_value[k]) > 1e-9 * max(1.0, abs(coeffs.q0[k])):
+            held.append(
+                f"{name}: held at {coeffs.q0[k]:.6g} instead of {limits.fixed_value[k]:.6g} (SI)"
+            )
+    return CheckResult(margins(coeffs, limits), True, tuple(held))
 
 
 def _check_csv(path: Path, limits: JointLimits) -> CheckResult:

@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from excit_cli.commands.check import check_file
+from excit_cli.commands.check import check_coefficients
 from excit_cli.errors import SettingsError, UnknownChoiceError
 from excit_cli.files.outfolder import atomic_outputs
 from excit_cli.files.outputs import read_coefficients
@@ -89,13 +89,13 @@ def run_export(request: ExportRequest) -> ExportOutcome:
     _, limits = resolve_inputs(
         request.robot, request.urdf, request.limits, request.model, request.hold
     )
-    checked = check_file(request.coefficients, limits)
+    coeffs = read_coefficients(request.coefficients, limits.joint_names)
+    checked = check_coefficients(coeffs, limits)
     if not checked.ok:
         raise SettingsError(
             f"{request.coefficients}: the trajectory violates its limits "
             f"({checked.violations()[0]}); see excit check; nothing exported"
         )
-    coeffs = read_coefficients(request.coefficients, limits.joint_names)
     pose = parse_pose(request.from_pose, limits) if request.from_pose else None
     default = URSCRIPT_PERIOD if request.format == "urscript" else DEFAULT_PERIOD
     step = default if request.output_period is None else request.output_period
