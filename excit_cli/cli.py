@@ -338,7 +338,7 @@ def check(
     trajectory: opt.Trajectory,
     limits: opt.CheckLimits = None,
     robot: opt.Robot = None,
-    urdf: opt.Urdf = None,
+    urdf: opt.UrdfRecorded = None,
     hold: opt.Hold = None,
     config: opt.Config = None,
     json_out: opt.Json = False,

@@ -22,7 +22,16 @@ Robot = Annotated[
     ),
 ]
 Urdf = Annotated[
-    Path | None, typer.Option("--urdf", help="Any URDF file (needs --limits).", dir_okay=False)
+    Path | None,
+    typer.Option("--urdf", help="Any URDF file (needs --limits or --config).", dir_okay=False),
+]
+UrdfRecorded = Annotated[
+    Path | None,
+    typer.Option(
+        "--urdf",
+        help="Any URDF file (its limits: --limits, --config or the run record).",
+        dir_okay=False,
+    ),
 ]
 UrdfAlone = Annotated[
     Path | None, typer.Option("--urdf", help="Any URDF file (instead of --robot).", dir_okay=False)

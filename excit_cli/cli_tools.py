@@ -22,7 +22,7 @@ def export(
     format: opt.ExportFormat,
     out: opt.ExportOut,
     robot: opt.Robot = None,
-    urdf: opt.Urdf = None,
+    urdf: opt.UrdfRecorded = None,
     limits: opt.Limits = None,
     model: opt.Model = "body",
     hold: opt.Hold = None,
