@@ -22,7 +22,7 @@ from excit_cli.dynamics.drives import DriveValues, load_drives
 from excit_cli.dynamics.robot import Robot, load_robot
 from excit_cli.errors import ExcitError, SettingsError
 from excit_cli.files.cell_config import read_cell_config
-from excit_cli.files.limits import JointLimits, parse_hold, parse_limits
+from excit_cli.files.limits import JointLimits, load_limits, parse_hold
 from excit_cli.files.resources import DEFAULT_ROBOT, RobotEntry, data_dir, find_robot
 from excit_cli.files.run_record import RunRecord, file_sha256, read_run_record
 from excit_cli.files.yamlio import read_yaml
@@ -104,9 +104,8 @@ def resolve_inputs(
             limits = _shipped_config(entry, model)
     held = parse_hold(hold) if hold else None
     path = Path(shipped_file(limits, "limits") or limits)
-    data = read_yaml(path)
     with default_named(robot_name, urdf):  # what does not fit the robot names it
-        return robot, parse_limits(data, robot, path, held)
+        return robot, load_limits(path, robot, held)
 
 
 def _shipped_config(entry: RobotEntry, model: str) -> Path:

@@ -18,10 +18,11 @@ from excit_cli.errors import LogError, SettingsError, UnknownChoiceError
 from excit_cli.files.calibration import looks_like_file, read_torque_scale
 from excit_cli.files.limits import parse_hold
 from excit_cli.files.outputs import read_coefficients
-from excit_cli.identification.estimators import STILL, Held
+from excit_cli.identification.estimators import Held
 from excit_cli.identification.friction import coulomb_smoothing
 from excit_cli.identification.gates import check_gate_options
 from excit_cli.identification.log_reader import JointLog, parse_columns, read_log
+from excit_cli.identification.motion import STILL
 from excit_cli.identification.preprocess import ProcessedData, process_nonperiodic, process_periodic
 from excit_cli.identification.preprocess_options import check_single_run_options
 from excit_cli.inputs import resolve_drives, resolve_robot

@@ -33,9 +33,8 @@ from scipy.optimize import minimize_scalar
 from excit_cli.arrays import FloatArray
 from excit_cli.errors import LogError, PairingError
 from excit_cli.identification.log_reader import JointLog
+from excit_cli.identification.motion import STILL
 
-# A joint whose range in a log is below this [rad or m] does not move (estimators.STILL).
-MOVING = 1e-3
 ONSET_FRACTION = 0.01  # of a joint's range: the motion has started
 SEARCH_STEPS = 10  # whole samples searched either side of the onsets' difference
 PAIR_TOLERANCE = 0.01  # default RMS position mismatch allowed, a fraction of the range
@@ -70,7 +69,7 @@ class Alignment:
     @property
     def moving(self) -> FloatArray:
         """(n,) True for the joints compared (those that move)."""
-        return np.asarray(self.motion_range > MOVING)
+        return np.asarray(self.motion_range > STILL)
 
     def worst(self) -> tuple[int, float]:
         """The moving joint with the largest mismatch and that mismatch, a fraction of range."""
@@ -86,7 +85,7 @@ def motion_onset(log: JointLog) -> float:
         LogError: no joint moves in the log.
     """
     span = log.q.max(axis=0) - log.q.min(axis=0)
-    moving = span > MOVING
+    moving = span > STILL
     if not np.any(moving):
         raise LogError(log.path, "no joint moves in the log: it cannot be paired with another run")
     start = np.median(log.q[: max(3, min(10, len(log.t) // 100))], axis=0)
@@ -108,7 +107,7 @@ def find_lag(loaded: JointLog, unloaded: JointLog) -> tuple[float, tuple[float, 
     """(lag [s], (loaded onset, unloaded onset) [s]): unloaded clock minus loaded clock."""
     onsets = (motion_onset(loaded), motion_onset(unloaded))
     span = loaded.q.max(axis=0) - loaded.q.min(axis=0)
-    moving = span > MOVING
+    moving = span > STILL
     spline = CubicSpline(unloaded.t, unloaded.q[:, moving], axis=0)
 
     def cost(lag: float) -> float:

@@ -46,11 +46,9 @@ from excit_cli.identification.lmi import (
     consistent_least_squares,
     pseudo_inertia,
 )
+from excit_cli.identification.motion import moving_joints
 from excit_cli.identification.preprocess import ProcessedData
 
-# Without a coefficients file, a joint whose processed range is below this [rad or m] is taken
-# as held still (a servo holding a joint jitters by ~1e-5 rad; an excitation moves by ~1).
-STILL = 1e-3
 # The prior's weight relative to the data's weakest seen direction (identification.lmi.prior_scale)
 PRIOR_WEIGHT = 1e-3
 
@@ -92,11 +90,14 @@ class Held:
 
 
 def held_joints(data: list[ProcessedData], held: Held | None) -> NDArray[np.bool_]:
-    """Joints held still: as declared, else those that barely move in the data."""
+    """Joints held still: as declared, else those that barely move in the data.
+
+    (A servo holding a joint jitters by ~1e-5 rad; an excitation moves it by ~1 rad.)
+    """
     if held is not None:
         return np.asarray(held.joints, dtype=bool)
     q = np.vstack([d.q for d in data])
-    return np.asarray((q.max(axis=0) - q.min(axis=0)) < STILL)
+    return ~moving_joints(q)
 
 
 def data_limits(robot: Robot, data: list[ProcessedData], held: Held | None = None) -> JointLimits:

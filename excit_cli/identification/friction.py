@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 
 from excit_cli.arrays import FloatArray
 from excit_cli.identification.log_reader import JointLog
+from excit_cli.identification.motion import moving_joints
 from excit_cli.identification.preprocess import ProcessedData
 
 _MAD_TO_STD = 1.4826  # std of a normal variable per median absolute deviation
@@ -158,10 +159,6 @@ def rest_conditioned(
     return dataclasses.replace(data, qd=data.qd - err_v, qdd=data.qdd - err_a)
 
 
-# A joint moving less than this [rad or m] over the processed period has no velocity to condition.
-_STILL = 1e-3
-
-
 def coulomb_smoothing(
     log: JointLog,
     data: ProcessedData,
@@ -177,7 +174,7 @@ def coulomb_smoothing(
     log comes back as it is, with its velocity noise std (:func:`velocity_noise`).
     """
     noise = velocity_noise(log, data, period, harmonics, cutoff)
-    moving = np.ptp(data.q, axis=0) > _STILL
+    moving = moving_joints(data.q)
     if held is not None:
         moving &= ~np.asarray(held, dtype=bool)
     rested = rest_conditioned(data, moving, noise, harmonics)

@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 from excit_cli.arrays import FloatArray
 from excit_cli.errors import LogError, SettingsError, UnknownChoiceError
 from excit_cli.identification.log_reader import JointLog
+from excit_cli.identification.motion import moving_joints
 
 if TYPE_CHECKING:
     from excit_cli.identification.preprocess import ProcessedData
@@ -91,17 +92,12 @@ def check_single_run_options(
         )
 
 
-# A joint whose filtered position spans less than this [rad or m] is not moving (its speed
-# says nothing of friction signs); the estimators' own STILL.
-MOVING_SPAN = 1e-3
-
-
 def slow_samples(
     q: FloatArray, q_f: FloatArray, qd: FloatArray, cutoff: float
 ) -> NDArray[np.bool_]:
     """(N,) True where a moving joint is slower than its velocity resolution (drop_slow)."""
     resolution = 2 * np.pi * cutoff * np.sqrt(np.mean((q - q_f) ** 2, axis=0))
-    moving = np.ptp(q_f, axis=0) > MOVING_SPAN
+    moving = moving_joints(q_f)  # a still joint's speed says nothing of friction signs
     return np.asarray(np.any((np.abs(qd) < resolution) & moving, axis=1))
 
 
