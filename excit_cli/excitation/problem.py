@@ -243,17 +243,11 @@ class ExcitationProblem:
         return get_criterion(self.settings.criterion)(h)
 
 
+@one_blas_thread()  # small QRs and products: more threads only oversubscribe the cores
 def build_problem(
     robot: Robot, limits: JointLimits, settings: ExcitationSettings
 ) -> ExcitationProblem:
     """Fix bounds, sample times and the base-parameter set for a task."""
-    with one_blas_thread():  # small QRs and products: threads only oversubscribe the cores
-        return _build_problem(robot, limits, settings)
-
-
-def _build_problem(
-    robot: Robot, limits: JointLimits, settings: ExcitationSettings
-) -> ExcitationProblem:
     bounds = MovingBounds.from_limits(limits, settings.margin)
     # Held joints sit exactly at their value in every decoded trajectory (a = b = 0).
     held = {int(k): float(limits.fixed_value[k]) for k in np.flatnonzero(limits.fixed)}
