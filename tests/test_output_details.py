@@ -86,3 +86,12 @@ def test_check_json_gives_null_for_the_position_at_t0(tmp_path, co605):
     rows = json.loads(result.stdout)["margins"]
     assert {r["at_t0"] is None for r in rows if r["quantity"] == "position"} == {True}
     assert {r["at_t0"] for r in rows if r["quantity"] != "position"} == {0.0}
+
+
+def test_report_settings_give_the_runs_budget_as_the_optimizer_entry_does(tmp_path):
+    """settings.budget is the budget the run had (N_pop (1 + 2 N_iter)), not null."""
+    out = tmp_path / "run"
+    args = ["optimize", "--population", "2", "--iterations", "1", "--no-plots", "--out", str(out)]
+    assert runner.invoke(app, args).exit_code == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["settings"]["budget"] == report["optimizer"]["budget"] == 6

@@ -103,6 +103,9 @@ def _report_settings(request: OptimizeRequest, output_period: float) -> dict[str
     """The settings of the run, as report.json lists them."""
     settings = asdict(request.settings)
     settings.update(request.search.as_dict())
+    # the evaluations the run may make, as optimizer.budget (TLBO's own field is None unless
+    # --evaluations sized the run)
+    settings["budget"] = request.search.evaluations
     settings.update(
         {
             "output_period": output_period,
