@@ -26,16 +26,13 @@ import time
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli.arrays import FloatArray
-from excit_cli.excitation.cmaes import CMAESSettings, solve_cmaes
 from excit_cli.excitation.criteria import condition_number, hadamard
 from excit_cli.excitation.problem import ExcitationProblem
-from excit_cli.excitation.tlbo import TLBOSettings
 from excit_cli.trajectory.fourier import FourierCoefficients
 
 METHODS = {
@@ -311,31 +308,3 @@ def _constraints(
         if not hybrid:
             constraints.append(NonlinearConstraint(initial, 0.0, 0.0))
     return constraints
-
-
-class OursBudget(Protocol):
-    """A benchmark scenario's budget of ours (``benchmark.Scenario``)."""
-
-    @property
-    def population(self) -> int: ...
-    @property
-    def iterations(self) -> int: ...
-    @property
-    def time_budget(self) -> float | None: ...
-
-
-def run_cmaes(
-    problem: ExcitationProblem, scenario: OursBudget, seed: int
-) -> tuple[FourierCoefficients, float, int, float]:
-    """CMA-ES (method 'cma-es') at ours' budget: N_pop (1 + 2 N_iter) evaluations, one core.
-
-    Its population and sigma0 are the defaults of ``excit optimize --optimizer cma-es``
-    (:class:`CMAESSettings`); with a time budget it stops there, as ours does.
-
-    Returns:
-        The trajectory, its cond(H_b), the evaluations made and the cost [s].
-    """
-    budget = TLBOSettings(scenario.population, scenario.iterations).evaluations
-    settings = CMAESSettings(budget)
-    run = solve_cmaes(problem, settings, seed, scenario.time_budget, processes=1)
-    return run.coefficients, run.cond, run.evaluations, run.wall_time_s

@@ -27,14 +27,19 @@ from numpy.typing import NDArray
 from excit_cli import __version__
 from excit_cli.arrays import FloatArray
 from excit_cli.choices import Model
-from excit_cli.comparison.baselines import METHODS, run_baseline, run_cmaes
+from excit_cli.comparison.baselines import METHODS, run_baseline
 from excit_cli.comparison.judge import CRITERIA, SAMPLED_TOL, Trajectory
 from excit_cli.comparison.paper import PAPER, paper_cell, paper_note
-from excit_cli.comparison.runs import RunRecord, check_processes, run_all
+from excit_cli.comparison.runs import (
+    OPTIMIZER_OF,
+    RunRecord,
+    check_processes,
+    optimizer_run,
+    run_all,
+)
 from excit_cli.errors import SettingsError, UnknownChoiceError
 from excit_cli.excitation.cmaes import CMA_ES
-from excit_cli.excitation.problem import ExcitationProblem, ExcitationSettings, build_problem, solve
-from excit_cli.excitation.tlbo import TLBOSettings
+from excit_cli.excitation.problem import ExcitationProblem, ExcitationSettings, build_problem
 from excit_cli.files.limits import JointLimits
 from excit_cli.files.outfolder import atomic_outputs
 from excit_cli.files.outputs import finite_or_none, margins_csv
@@ -252,17 +257,8 @@ def _one_run(
     problem: ExcitationProblem, method: str, seed: int, scenario: Scenario
 ) -> tuple[Trajectory, float, int, float]:
     """One optimisation: its trajectory, cond(H_b), evaluations and cost [s]."""
-    if method == CMA_ES:
-        return run_cmaes(problem, scenario, seed)
-    if method == "ours":
-        run = solve(
-            problem,
-            TLBOSettings(scenario.population, scenario.iterations),
-            seed,
-            scenario.time_budget,
-            processes=1,  # one core, like every baseline
-        )
-        return run.coefficients, run.cond, run.evaluations, run.wall_time_s
+    if method in OPTIMIZER_OF:
+        return optimizer_run(problem, method, scenario, seed)
     base = run_baseline(problem, method, seed, scenario.evaluations, scenario.time_budget)
     return base.trajectory, base.cond, base.evaluations, base.wall_time_s
 

@@ -18,7 +18,7 @@ import signal
 import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, Protocol
 
 from excit_cli.comparison.judge import (
     SAMPLED_TOL,
@@ -30,10 +30,50 @@ from excit_cli.errors import SettingsError
 from excit_cli.excitation.blas import one_blas_thread
 from excit_cli.excitation.parallel import can_fork
 from excit_cli.excitation.problem import ExcitationProblem
+from excit_cli.excitation.search import CMA_ES, TLBO, run_search, search_settings
+from excit_cli.excitation.tlbo import TLBOSettings
 from excit_cli.trajectory.constraints import Margins
 
 # One optimisation (problem, method, seed) -> (trajectory, cond(H_b), evaluations, wall [s]).
 OneRun = Callable[[ExcitationProblem, str, int], tuple[Trajectory, float, int, float]]
+
+
+# The benchmark's methods that are ``excit optimize --optimizer`` runs, and their optimiser.
+OPTIMIZER_OF = {"ours": TLBO, CMA_ES: CMA_ES}
+
+
+class OursBudget(Protocol):
+    """A benchmark scenario's budget of ours (``benchmark.Scenario``)."""
+
+    @property
+    def population(self) -> int: ...
+    @property
+    def iterations(self) -> int: ...
+    @property
+    def time_budget(self) -> float | None: ...
+
+
+def optimizer_run(
+    problem: ExcitationProblem, method: str, scenario: OursBudget, seed: int
+) -> tuple[Trajectory, float, int, float]:
+    """'ours' (TLBO) or 'cma-es' as ``excit optimize --optimizer`` runs it, on one core.
+
+    Its settings are those ``search_settings`` makes of the scenario: TLBO at its N_pop and
+    N_iter; CMA-ES at their budget N_pop (1 + 2 N_iter) with its default population and sigma0.
+    With a time budget the run stops there.
+
+    Returns:
+        The trajectory, its cond(H_b), the evaluations made and the cost [s].
+    """
+    init_range = TLBOSettings().init_range  # optimize's default --init-range
+    if OPTIMIZER_OF[method] == TLBO:
+        search = search_settings(TLBO, scenario.population, scenario.iterations, None, init_range)
+    else:
+        budget = TLBOSettings(scenario.population, scenario.iterations).evaluations
+        search = search_settings(CMA_ES, None, None, budget, init_range)
+    # One core, like every baseline.
+    run = run_search(problem, search, seed, scenario.time_budget, processes=1)
+    return run.coefficients, run.cond, run.evaluations, run.wall_time_s
 
 
 class RunRecord(NamedTuple):

@@ -16,7 +16,6 @@ import contextlib
 import io
 import math
 import sys
-import time
 import warnings
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -26,16 +25,9 @@ import numpy as np
 
 from excit_cli.arrays import FloatArray
 from excit_cli.errors import SettingsError
-from excit_cli.excitation.blas import one_blas_thread
+from excit_cli.excitation.bookkeeping import BatchEvaluator, SearchOutcome, SearchRun
 from excit_cli.excitation.parallel import Pool
-from excit_cli.excitation.problem import (
-    ExcitationProblem,
-    ExcitationResult,
-    deadline,
-    process_count,
-    search_result,
-)
-from excit_cli.excitation.tlbo import BatchEvaluator, TLBOResult
+from excit_cli.excitation.problem import ExcitationProblem, ExcitationResult, Stop, solve_with
 
 CMA_ES = "cma-es"
 
@@ -101,18 +93,6 @@ def cma_seed(rng: np.random.Generator) -> int:
     return int(rng.integers(1, 2**32))
 
 
-@contextlib.contextmanager
-def _quiet_global_random() -> Iterator[None]:
-    """cma draws from numpy's global generator: it is put back as it was, and cma kept quiet."""
-    state = np.random.get_state()
-    try:
-        with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
-            warnings.simplefilter("ignore")
-            yield
-    finally:
-        np.random.set_state(state)
-
-
 # cma's package imports matplotlib.pyplot (its plots) and scipy.stats (kendalltau, for its
 # surrogate models, with a fallback of its own): neither is used here, and together they are
 # most of cma's import time (docs/design.md "CMA-ES"). Not yet imported, they are hidden from
@@ -136,23 +116,67 @@ def import_cma() -> Any:
     return cma
 
 
-def _strategy(x0: FloatArray, settings: CMAESSettings, seed: int, population: int) -> Any:
-    cma = import_cma()
-    options = {
-        "seed": seed,
-        "popsize": population,
-        "verbose": -9,
-        "verb_log": 0,
-        "verb_disp": 0,
-        "tolx": 0,
-        "tolfun": 0,
-        "tolfunhist": 0,
-        "tolfunrel": 0,
-        "tolstagnation": 10**9,
-        "tolflatfitness": 10**9,
-        "maxiter": 10**9,
-    }
-    return cma.CMAEvolutionStrategy(list(x0), settings.step, options)
+class _Strategy:
+    """cma's evolution strategy, each of its calls quiet and on a numpy stream of its own.
+
+    cma seeds and draws from numpy's global generator: around each call it holds cma's
+    stream, and the caller's state is put back after, so cma's draws are those of one
+    uninterrupted run and nothing else sees or moves them; cma's prints and warnings there
+    are dropped (nothing reaches ``--json``).
+    """
+
+    def __init__(self, settings: CMAESSettings, population: int) -> None:
+        self.settings, self.population = settings, population
+        self._stream: Any = None  # numpy's global state between cma's calls
+        self._es: Any = None
+
+    @contextlib.contextmanager
+    def _quiet(self) -> Iterator[None]:
+        outer = np.random.get_state()
+        try:
+            if self._stream is not None:
+                np.random.set_state(self._stream)
+            with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
+                warnings.simplefilter("ignore")
+                yield
+        finally:
+            self._stream = np.random.get_state()
+            np.random.set_state(outer)
+
+    def start(self, x0: FloatArray, seed: int) -> None:
+        """A new strategy at ``x0`` whose draws come from ``seed`` (cma's stopping tests off)."""
+        options = {
+            "seed": seed,
+            "popsize": self.population,
+            "verbose": -9,
+            "verb_log": 0,
+            "verb_disp": 0,
+            "tolx": 0,
+            "tolfun": 0,
+            "tolfunhist": 0,
+            "tolfunrel": 0,
+            "tolstagnation": 10**9,
+            "tolflatfitness": 10**9,
+            "maxiter": 10**9,
+        }
+        cma = import_cma()
+        with self._quiet():
+            self._es = cma.CMAEvolutionStrategy(list(x0), self.settings.step, options)
+
+    def stopped(self) -> bool:
+        """cma's own stopping tests say stop (a degenerate covariance)."""
+        with self._quiet():
+            return bool(self._es.stop())
+
+    def ask(self) -> list[FloatArray]:
+        """A generation of lambda candidates."""
+        with self._quiet():
+            return list(self._es.ask())
+
+    def tell(self, zs: list[FloatArray], values: list[float]) -> None:
+        """The values of a whole generation."""
+        with self._quiet():
+            self._es.tell(zs, values)
 
 
 def cmaes(
@@ -163,7 +187,7 @@ def cmaes(
     rng: np.random.Generator,
     should_stop: Callable[[], bool] | None = None,
     on_evaluation: Callable[[int, float], None] | None = None,
-) -> TLBOResult:
+) -> SearchOutcome:
     """Minimise over the active coefficients; every candidate is corrected by ``evaluate``.
 
     Args:
@@ -182,33 +206,20 @@ def cmaes(
     x0 = rng.uniform(-settings.init_range, settings.init_range, size=active.size)
     seed = cma_seed(rng)
     population = settings.population_for(active.size)
-    best_x, best_z, best_f, count, stopped = np.zeros(n_vars), x0, math.inf, 0, False
-    history: list[float] = []
-    counts: list[int] = []
-    with _quiet_global_random():
-        es = _strategy(x0, settings, seed, population)
-        while count < settings.evaluations and not stopped:
-            if es.stop():
-                seed += 1  # a restart: a new stream, from the best point so far
-                es = _strategy(best_z, settings, seed, population)
-            zs = es.ask()[: settings.evaluations - count]
-            values = []
-            raws = [_full(z, n_vars, active) for z in zs]
-            for z, (x, value) in zip(zs, evaluate(raws), strict=True):
-                count += 1
-                if value < best_f:
-                    best_x, best_z, best_f = x, z, value
-                values.append(value if math.isfinite(value) else 1e300)
-                if on_evaluation is not None:
-                    on_evaluation(count, best_f)
-            if len(zs) == population:
-                es.tell(zs, values)
-            history.append(best_f)
-            counts.append(count)
-            stopped = should_stop is not None and count < settings.evaluations and should_stop()
-    return TLBOResult(
-        best_x.copy(), float(best_f), np.array(history), count, stopped, np.array(counts)
-    )
+    run = SearchRun(evaluate, should_stop, on_evaluation, settings.evaluations)
+    es = _Strategy(settings, population)
+    es.start(x0, seed)
+    while not run.ended():
+        if es.stopped():
+            seed += 1  # a restart: a new stream, from the best point so far
+            es.start(x0 if run.best_raw is None else run.best_raw[active], seed)
+        zs = es.ask()[: settings.evaluations - run.count]
+        results = run([_full(z, n_vars, active) for z in zs])
+        if len(zs) == population:
+            es.tell(zs, [value if math.isfinite(value) else 1e300 for _, value in results])
+        run.record()
+        run.stop()
+    return run.outcome(np.zeros(n_vars) if run.best_x is None else run.best_x, run.best)
 
 
 def _full(z: FloatArray, n_vars: int, active: np.ndarray) -> FloatArray:
@@ -235,13 +246,10 @@ def solve_cmaes(
             more where two cores are free. Without a time budget the result is the same for
             any number (a generation is one batch, each result independent of the others).
     """
-    rng = np.random.default_rng(seed)
     import_cma()  # before the clock starts, as the problem is built before it
-    start = time.perf_counter()
-    should_stop = deadline(start, time_budget)
-    processes = process_count(processes, settings.evaluations)
     active = active_indices(problem.n_moving, problem.settings.harmonics)
-    with one_blas_thread(), Pool(problem.evaluate_many, processes) as pool:
-        run = cmaes(pool, problem.n_vars, active, settings, rng, should_stop, on_evaluation)
-    wall = time.perf_counter() - start
-    return search_result(problem, run, seed, wall, pool.processes, CMA_ES)
+
+    def search(pool: Pool, rng: np.random.Generator, should_stop: Stop) -> SearchOutcome:
+        return cmaes(pool, problem.n_vars, active, settings, rng, should_stop, on_evaluation)
+
+    return solve_with(problem, search, settings.evaluations, seed, time_budget, processes, CMA_ES)

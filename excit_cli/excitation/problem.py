@@ -25,9 +25,10 @@ from excit_cli.dynamics.regressor import DriveModel
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import SettingsError, UnknownChoiceError
 from excit_cli.excitation.blas import one_blas_thread
+from excit_cli.excitation.bookkeeping import SearchOutcome, Stop, deadline, process_count
 from excit_cli.excitation.criteria import condition_number, get_criterion, gram_condition
-from excit_cli.excitation.parallel import Pool, available_cores
-from excit_cli.excitation.tlbo import TLBOResult, TLBOSettings, tlbo
+from excit_cli.excitation.parallel import Pool
+from excit_cli.excitation.tlbo import TLBOSettings, tlbo
 from excit_cli.files.limits import JointLimits
 from excit_cli.trajectory.constraints import Margins, MovingBounds, apply_algorithm1, margins
 from excit_cli.trajectory.fourier import (
@@ -37,9 +38,6 @@ from excit_cli.trajectory.fourier import (
     check_period,
 )
 from excit_cli.trajectory.sampling import whole_count
-
-# Below this many evaluations a run is over before a second process pays for its start.
-PARALLEL_MIN_EVALUATIONS = 100
 
 
 class Plan(Protocol):
@@ -322,56 +320,52 @@ def solve(
             member is feasible, so any stop is a valid answer); None runs every iteration.
         processes: processes evaluating candidates, this one included; None uses two where
             this process may run on two cores (its CPU affinity) and the run has at least
-            PARALLEL_MIN_EVALUATIONS evaluations. Without a time budget the result is the
-            same for any number (tlbo batches only candidates that do not depend on each
-            other); a budget is polled after each batch.
+            bookkeeping.PARALLEL_MIN_EVALUATIONS evaluations. Without a time budget the result
+            is the same for any number (tlbo batches only candidates that do not depend on
+            each other); a budget is polled after each batch.
+    """
+
+    def search(pool: Pool, rng: np.random.Generator, should_stop: Stop) -> SearchOutcome:
+        # One process batches too (Algorithm 1 in one pass per batch), except under a time
+        # budget, which is then polled after every single evaluation.
+        batch = pool if pool.processes > 1 or time_budget is None else None
+        args = (problem.objective, problem.correct, problem.n_vars, tlbo_settings, rng)
+        return tlbo(*args, should_stop, on_evaluation, batch)
+
+    return solve_with(problem, search, tlbo_settings.evaluations, seed, time_budget, processes)
+
+
+# A search: (the run's pool, its generator, its stop) -> its outcome.
+Search = Callable[[Pool, np.random.Generator, Stop], SearchOutcome]
+
+
+def solve_with(
+    problem: ExcitationProblem,
+    search: Search,
+    evaluations: int,
+    seed: int,
+    time_budget: float | None,
+    processes: int | None,
+    optimizer: str = "tlbo",
+) -> ExcitationResult:
+    """Run a search of ``evaluations`` on the run's pool, timed, with one BLAS thread.
+
+    The one home of what TLBO and CMA-ES runs share: the generator of the seed, the clock and
+    its deadline, the processes (:func:`process_count`) and the result (:func:`search_result`).
     """
     rng = np.random.default_rng(seed)
     start = time.perf_counter()
     should_stop = deadline(start, time_budget)
-    processes = process_count(processes, tlbo_settings.evaluations)
+    processes = process_count(processes, evaluations)
     with one_blas_thread(), Pool(problem.evaluate_many, processes) as pool:
-        run = tlbo(
-            problem.objective,
-            problem.correct,
-            problem.n_vars,
-            tlbo_settings,
-            rng,
-            should_stop=should_stop,
-            on_evaluation=on_evaluation,
-            # One process batches too (Algorithm 1 in one pass per batch), except under a
-            # time budget, which is then polled after every single evaluation.
-            batch=pool if pool.processes > 1 or time_budget is None else None,
-        )
+        run = search(pool, rng, should_stop)
     wall = time.perf_counter() - start
-    return search_result(problem, run, seed, wall, pool.processes)
-
-
-def deadline(start: float, time_budget: float | None) -> Callable[[], bool] | None:
-    """The stop of a run ``time_budget`` seconds [s] after ``start``; None without a budget."""
-    if time_budget is not None and not time_budget > 0:
-        raise SettingsError(
-            f"the time budget must be a positive number of seconds, got {time_budget}"
-        )
-    if time_budget is None:
-        return None
-    deadline = start + time_budget
-    return lambda: time.perf_counter() >= deadline
-
-
-def process_count(processes: int | None, evaluations: int) -> int:
-    """The processes of a run: two for a long run where two cores are free, unless given."""
-    if processes is None:
-        long_run = evaluations >= PARALLEL_MIN_EVALUATIONS
-        processes = min(2, available_cores()) if long_run else 1
-    if processes < 1:
-        raise SettingsError(f"the number of processes must be at least 1, got {processes}")
-    return processes
+    return search_result(problem, run, seed, wall, pool.processes, optimizer)
 
 
 def search_result(
     problem: ExcitationProblem,
-    run: TLBOResult,
+    run: SearchOutcome,
     seed: int,
     wall: float,
     processes: int,

@@ -13,10 +13,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 
 from excit_cli.arrays import FloatArray
 from excit_cli.errors import SettingsError
+from excit_cli.excitation.bookkeeping import BatchEvaluator, SearchOutcome, SearchRun
 
 
 @dataclass(frozen=True)
@@ -74,32 +74,6 @@ class TLBOSettings:
         return full if self.budget is None else min(full, self.budget)
 
 
-@dataclass(frozen=True)
-class TLBOResult:
-    """Outcome of a TLBO run.
-
-    Attributes:
-        x: (n_vars,) best corrected decision vector.
-        f: its objective value.
-        history: (completed_iterations + 1,) best value after initialisation and after
-            each iteration (CMA-ES: after each generation).
-        evaluations: objective evaluations made.
-        stopped_early: True if ``should_stop`` ended the run before N_iter.
-        history_evaluations: (len(history),) evaluations made at each ``history`` entry.
-    """
-
-    x: FloatArray
-    f: float
-    history: FloatArray
-    evaluations: int
-    stopped_early: bool
-    history_evaluations: NDArray[np.intp]
-
-
-# A batch evaluator: raw candidates in, (corrected vector, objective value) out, in order.
-BatchEvaluator = Callable[[list[FloatArray]], list[tuple[FloatArray, float]]]
-
-
 def tlbo(
     objective: Callable[[FloatArray], float],
     correct: Callable[[FloatArray], FloatArray],
@@ -109,7 +83,7 @@ def tlbo(
     should_stop: Callable[[], bool] | None = None,
     on_evaluation: Callable[[int, float], None] | None = None,
     batch: BatchEvaluator | None = None,
-) -> TLBOResult:
+) -> SearchOutcome:
     """Minimise ``objective`` over corrected vectors.
 
     Args:
@@ -130,37 +104,29 @@ def tlbo(
     """
     # Without a batch evaluator every group is one member: the stop is polled after each.
     size = settings.population if batch is not None else 1
-    run = _Evaluator(
+    run = SearchRun(
         _one_evaluator(objective, correct, batch), should_stop, on_evaluation, settings.evaluations
     )
     pop, fit, done = _initialise(run, n_vars, settings, rng, size)
+    # Acceptance is greedy, so the best value seen is the best member's: the history is the
+    # class's best.
+    run.record()
     if done is not None:  # the budget can end even the first class: best so far
-        return _answer(pop[:done], fit[:done], [float(fit[:done].min())], [run.count], run)
-    history, counts = [float(fit.min())], [run.count]
+        return _answer(pop[:done], fit[:done], run)
     for _ in range(settings.iterations):
         # A stop in the teacher phase ends the iteration there; so does a spent budget.
         if not _teacher_phase(run, pop, fit, rng, size):
             _learner_phase(run, pop, fit, rng, size)
-        history.append(float(fit.min()))
-        counts.append(run.count)
+        run.record()
         if run.ended():
             break
-    return _answer(pop, fit, history, counts, run)
+    return _answer(pop, fit, run)
 
 
-def _answer(
-    pop: FloatArray, fit: FloatArray, history: list[float], counts: list[int], run: _Evaluator
-) -> TLBOResult:
-    """Step 4: the best member is the answer."""
+def _answer(pop: FloatArray, fit: FloatArray, run: SearchRun) -> SearchOutcome:
+    """Step 4: the best member is the answer (the first of equal ones)."""
     i_best = int(np.argmin(fit))
-    return TLBOResult(
-        pop[i_best].copy(),
-        float(fit[i_best]),
-        np.array(history),
-        run.count,
-        run.timed_out,
-        np.array(counts),
-    )
+    return run.outcome(pop[i_best], fit[i_best])
 
 
 def _one_evaluator(
@@ -178,54 +144,13 @@ def _one_evaluator(
     return evaluate
 
 
-@dataclass
-class _Evaluator:
-    """Counts the evaluations of a run, reports them and polls the stop.
-
-    Attributes:
-        evaluate: the run's one batch evaluator.
-        should_stop: polled after each batch; None never stops.
-        on_evaluation: called with (evaluations so far, best value so far).
-        limit: evaluations the run may make; a batch past it is cut to the first candidates.
-        count: evaluations made.
-        best: best value seen.
-        timed_out: ``should_stop`` said stop.
-    """
-
-    evaluate: BatchEvaluator
-    should_stop: Callable[[], bool] | None
-    on_evaluation: Callable[[int, float], None] | None
-    limit: int
-    count: int = 0
-    best: float = float("inf")
-    timed_out: bool = False
-
-    def __call__(self, raws: list[FloatArray]) -> list[tuple[FloatArray, float]]:
-        results = self.evaluate(raws[: self.limit - self.count])
-        for _, value in results:
-            self.count += 1
-            self.best = min(self.best, value)
-            if self.on_evaluation is not None:
-                self.on_evaluation(self.count, self.best)
-        return results
-
-    def stop(self) -> bool:
-        """True once the budget is spent or ``should_stop`` says stop (polled once a batch)."""
-        if not self.timed_out and self.count < self.limit and self.should_stop is not None:
-            self.timed_out = self.should_stop()
-        return self.ended()
-
-    def ended(self) -> bool:
-        return self.timed_out or self.count >= self.limit
-
-
 def _groups(n_pop: int, size: int) -> list[list[int]]:
     """Consecutive members, ``size`` at a time."""
     return [list(range(d, min(d + size, n_pop))) for d in range(0, n_pop, size)]
 
 
 def _initialise(
-    run: _Evaluator, n_vars: int, settings: TLBOSettings, rng: np.random.Generator, size: int
+    run: SearchRun, n_vars: int, settings: TLBOSettings, rng: np.random.Generator, size: int
 ) -> tuple[FloatArray, FloatArray, int | None]:
     """Step 1: a random class, every member corrected before evaluation.
 
@@ -256,7 +181,7 @@ def _accept(
 
 
 def _teacher_phase(
-    run: _Evaluator, pop: FloatArray, fit: FloatArray, rng: np.random.Generator, size: int
+    run: SearchRun, pop: FloatArray, fit: FloatArray, rng: np.random.Generator, size: int
 ) -> bool:
     """Step 2 (eq. 33-36): one step for the class, members independent; True if stopped."""
     n_pop, n_vars = pop.shape
@@ -274,7 +199,7 @@ def _teacher_phase(
 
 
 def _learner_phase(
-    run: _Evaluator, pop: FloatArray, fit: FloatArray, rng: np.random.Generator, size: int
+    run: SearchRun, pop: FloatArray, fit: FloatArray, rng: np.random.Generator, size: int
 ) -> bool:
     """Step 3 (eq. 37): each learner moves toward a better partner; True if stopped.
 
