@@ -25,9 +25,9 @@ import numpy as np
 
 from excit_cli.arrays import FloatArray
 from excit_cli.errors import SettingsError
-from excit_cli.excitation.bookkeeping import BatchEvaluator, SearchOutcome, SearchRun
+from excit_cli.excitation.bookkeeping import BatchEvaluator, SearchOutcome, SearchRun, Stop
 from excit_cli.excitation.parallel import Pool
-from excit_cli.excitation.problem import ExcitationProblem, ExcitationResult, Stop, solve_with
+from excit_cli.excitation.problem import ExcitationProblem, ExcitationResult, solve_with
 
 CMA_ES = "cma-es"
 
@@ -185,7 +185,7 @@ def cmaes(
     active: np.ndarray,
     settings: CMAESSettings,
     rng: np.random.Generator,
-    should_stop: Callable[[], bool] | None = None,
+    should_stop: Stop = None,
     on_evaluation: Callable[[int, float], None] | None = None,
 ) -> SearchOutcome:
     """Minimise over the active coefficients; every candidate is corrected by ``evaluate``.

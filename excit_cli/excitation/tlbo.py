@@ -16,7 +16,7 @@ import numpy as np
 
 from excit_cli.arrays import FloatArray
 from excit_cli.errors import SettingsError
-from excit_cli.excitation.bookkeeping import BatchEvaluator, SearchOutcome, SearchRun
+from excit_cli.excitation.bookkeeping import BatchEvaluator, SearchOutcome, SearchRun, Stop
 
 
 @dataclass(frozen=True)
@@ -80,7 +80,7 @@ def tlbo(
     n_vars: int,
     settings: TLBOSettings,
     rng: np.random.Generator,
-    should_stop: Callable[[], bool] | None = None,
+    should_stop: Stop = None,
     on_evaluation: Callable[[int, float], None] | None = None,
     batch: BatchEvaluator | None = None,
 ) -> SearchOutcome:
