@@ -7,10 +7,7 @@ Gaussian noise. This is how users without a robot try the tool, and how tests kn
 
 from __future__ import annotations
 
-import contextlib
-import glob
 import io
-import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,11 +16,17 @@ from typing import TextIO
 import numpy as np
 
 from excit_cli.arrays import FloatArray
-from excit_cli.commands.simulate_field import FieldSettings, simulate_field, write_field_csv
+from excit_cli.commands.simulate_field import (
+    FieldSettings,
+    check_field,
+    simulate_field,
+    write_field_csv,
+)
+from excit_cli.commands.simulate_output import log_file
 from excit_cli.dynamics.drives import DriveValues
 from excit_cli.dynamics.inertia import URDF_NAMES, matrix_from_urdf
 from excit_cli.dynamics.robot import Robot
-from excit_cli.errors import OutputError, SettingsError
+from excit_cli.errors import SettingsError
 from excit_cli.files.budgets import check_log_rows
 from excit_cli.files.outputs import read_coefficients
 from excit_cli.inputs import resolve_drives, resolve_robot
@@ -172,8 +175,7 @@ def simulate(
     payload: Payload | None = None,
 ) -> SimulatedLog:
     """Log ``settings.periods`` periods of the trajectory at ``settings.rate``."""
-    per_period = whole_count(coeffs.period, 1.0 / settings.rate, "controller sample period")
-    check_log_rows(settings.rate, settings.periods, coeffs.period, 1 + 2 * robot.n_joints)
+    per_period = check_plain(settings, coeffs.period, robot.n_joints)
     t = np.arange(per_period * settings.periods) / settings.rate
     q, qd, qdd = (v.T for v in coeffs.evaluate(t))
     tau = robot_torques(robot, q, qd, qdd, drives, payload)
@@ -182,6 +184,17 @@ def simulate(
     noisy_q = q + settings.position_noise * rng.standard_normal(q.shape)
     noisy_tau = tau + tau_std * rng.standard_normal(tau.shape)
     return SimulatedLog(t, noisy_q, noisy_tau, q, qd, qdd, tau, tau_std)
+
+
+def check_plain(settings: SimulationSettings, period: float, n_joints: int) -> int:
+    """Refuse a rate that does not fit the period [s] or a log above its size; samples a period.
+
+    Raises:
+        SettingsError: naming the option and its value.
+    """
+    per_period = whole_count(period, 1.0 / settings.rate, "controller sample period")
+    check_log_rows(settings.rate, settings.periods, period, 1 + 2 * n_joints)
+    return per_period
 
 
 def log_csv(log: SimulatedLog, joint_names: tuple[str, ...], derivatives: bool = False) -> str:
@@ -213,34 +226,15 @@ def simulate_log(
     payload: Payload | None = None,
     derivatives: bool = False,
 ) -> SimulatedLog:
-    """Simulate and write the log CSV atomically (a temporary file renamed into place).
+    """Simulate and write the log CSV atomically (:func:`simulate_output.log_file`).
 
-    The temporary file, ``.<name>.excit-<pid>.tmp`` beside the log, is made with the
-    permissions of a normal file (the umask applies); those of killed runs (their pid gone)
-    are removed by the next run writing the same log.
+    The rate and the log's size are checked, and the log's folder made, before the work.
     """
-    log = simulate(robot, coeffs, drives, settings, payload)
-    write_atomically(Path(out), lambda f: write_log_csv(f, log, robot.joint_names, derivatives))
+    check_plain(settings, coeffs.period, robot.n_joints)
+    with log_file(Path(out)) as f:
+        log = simulate(robot, coeffs, drives, settings, payload)
+        write_log_csv(f, log, robot.joint_names, derivatives)
     return log
-
-
-def write_atomically(path: Path, write: Callable[[TextIO], None]) -> None:
-    """Write a file through a temporary one renamed into place (see :func:`simulate_log`)."""
-    tmp = path.parent / f".{path.name}.excit-{os.getpid()}.tmp"
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        _remove_stale(path)
-        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
-        try:
-            with os.fdopen(fd, "w") as f:
-                write(f)
-            os.replace(tmp, path)
-        except BaseException:
-            with contextlib.suppress(OSError):
-                tmp.unlink()
-            raise
-    except OSError as exc:
-        raise OutputError(f"{path}: cannot write the log ({exc.strerror})") from exc
 
 
 @dataclass(frozen=True)
@@ -295,72 +289,69 @@ class SimulateOutcome:
 def run_simulate(
     request: SimulateRequest, on_warning: Callable[[str], None] | None = None
 ) -> SimulateOutcome:
-    """Simulate the trajectory on the robot and write the log (atomically).
+    """Check every input, make the log's folder, then simulate and write the log (atomically).
 
     Args:
         on_warning: told each warning of the robot's URDF, before anything else is read.
     """
+    _check_options(request)
     robot, shipped = resolve_robot(request.robot, request.urdf)
     for note in robot.warnings:
         if on_warning is not None:
             on_warning(note)
     drives, _ = resolve_drives(robot, request.drives, shipped)
     coeffs = read_coefficients(request.coefficients, robot.joint_names)
-    payload = _payload(request)
-    if request.field_log.active:
-        log = _field_log(robot, coeffs, drives, request, payload)
+    payload = _payload(request, robot)
+    settings, field_log = request.settings, request.field_log
+    if field_log.active:
+        check_field(settings, field_log, coeffs.period, robot.joint_names)
     else:
-        log = simulate_log(
-            robot, coeffs, drives, request.settings, request.out, payload, request.derivatives
-        )
+        check_plain(settings, coeffs.period, robot.n_joints)
+    with log_file(request.out) as f:  # the folder: after the checks, before the work
+        if field_log.active:
+            log = simulate_field(robot, coeffs, drives, settings, field_log, payload)
+            names, seed = robot.joint_names, settings.seed
+            write_field_csv(f, log, names, field_log, seed, request.derivatives)
+        else:
+            log = simulate(robot, coeffs, drives, settings, payload)
+            write_log_csv(f, log, robot.joint_names, request.derivatives)
     floor = float(np.linalg.norm(log.tau - log.tau_true) / np.linalg.norm(log.tau))
     return SimulateOutcome(log, request.out, floor)
 
 
-def _field_log(
-    robot: Robot,
-    coeffs: FourierCoefficients,
-    drives: DriveValues,
-    request: SimulateRequest,
-    payload: Payload | None,
-) -> SimulatedLog:
-    """Simulate and write a field log (:mod:`excit_cli.commands.simulate_field`) atomically."""
-    options, seed = request.field_log, request.settings.seed
-    log = simulate_field(robot, coeffs, drives, request.settings, options, payload)
-    names = robot.joint_names
-    write_atomically(
-        request.out, lambda f: write_field_csv(f, log, names, options, seed, request.derivatives)
-    )
-    return log
+def _check_options(request: SimulateRequest) -> None:
+    """Refuse options that would be ignored, before any file is read."""
+    given = [
+        name
+        for name, value in (
+            ("--payload-com", request.payload_com),
+            ("--payload-inertia", request.payload_inertia),
+        )
+        if value is not None
+    ]
+    if given and request.payload_mass is None:
+        raise SettingsError(
+            f"{' and '.join(given)} {'describe' if len(given) > 1 else 'describes'} a payload: "
+            "give its --payload-mass too (without it the log has no payload)"
+        )
+    if request.field_log.velocity_noise > 0 and not request.derivatives:
+        raise SettingsError(
+            "--velocity-noise is the noise of the logged qd: add --derivatives or leave it out"
+        )
 
 
-def _payload(request: SimulateRequest) -> Payload | None:
+def _payload(request: SimulateRequest, robot: Robot) -> Payload | None:
     """The payload of ``--payload-mass/-com/-inertia/-frame``, or None without a mass."""
+    from excit_cli.dynamics.payload import payload_frame
+
     if request.payload_mass is None:
         return None
     com = parse_numbers(request.payload_com or "0,0,0", "--payload-com", 3, ("x", "y", "z"))
     inertia = parse_numbers(
         request.payload_inertia or "0,0,0,0,0,0", "--payload-inertia", 6, URDF_NAMES
     )
-    return Payload(
+    payload = Payload(
         request.payload_mass, np.array(com), matrix_from_urdf(inertia), request.payload_frame
     )
-
-
-def _remove_stale(path: Path) -> None:
-    """Remove the temporary files of runs that wrote ``path`` and were killed."""
-    for left in path.parent.glob(f".{glob.escape(path.name)}.excit-*.tmp"):
-        pid = left.name[len(path.name) + 8 : -4]
-        if pid.isdigit() and not _alive(int(pid)):
-            with contextlib.suppress(OSError):
-                left.unlink()
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:  # another user's process
-        return True
-    return True
+    payload_frame(robot, payload.frame)  # an unknown frame: refused before the work
+    return payload

@@ -102,10 +102,37 @@ class FieldSettings:
         return gains
 
 
-def sample_times(
+def check_field(
+    settings: SimulationSettings,
+    field: FieldSettings,
+    period: float,
+    joint_names: tuple[str, ...],
+) -> None:
+    """Refuse field options that cannot give a log, from the options alone (before any work).
+
+    The gains, then :func:`log_rows`'s checks, then ``--damage-lines`` against the rows.
+
+    Raises:
+        SettingsError: naming the option and its value.
+    """
+    field.drive_gains(joint_names)
+    rows = log_rows(settings, field, period, 1 + 2 * len(joint_names))
+    _check_damage(rows, field.damage_lines)
+
+
+def log_rows(
     settings: SimulationSettings, field: FieldSettings, period: float, columns: int
-) -> FloatArray:
-    """(K,) the actual sample instants [s]: nominal k / rate plus the seeded jitter."""
+) -> int:
+    """The field log's row count, after checking the jitter, the rate and the log's size.
+
+    Args:
+        period: the trajectory's period [s].
+        columns: the log's columns (for the size quoted when refused).
+
+    Raises:
+        SettingsError: the jitter reaches half a sample period, the rate does not fit the
+            period (except ``--single-pass``), or the log is above MAX_LOG_ROWS.
+    """
     rate = settings.rate
     if field.jitter >= 0.5 / rate:
         raise SettingsError(
@@ -118,8 +145,17 @@ def sample_times(
     rows = np.floor(duration * rate + 1e-9) + (1 if field.single_pass else 0)
     cause = f"--rate {rate:g} Hz over {duration:g} s (delay, lead-in and motion)"
     check_rows(cause, rows, "the log", MAX_LOG_ROWS, table_bytes(rows, columns))
+    return int(rows)
+
+
+def sample_times(
+    settings: SimulationSettings, field: FieldSettings, period: float, columns: int
+) -> FloatArray:
+    """(K,) the actual sample instants [s]: nominal k / rate plus the seeded jitter."""
+    rate = settings.rate
+    rows = log_rows(settings, field, period, columns)
     rng = np.random.default_rng([settings.seed, 13])
-    t = np.arange(int(rows)) / rate
+    t = np.arange(rows) / rate
     if field.jitter > 0:
         shift = rng.uniform(-field.jitter, field.jitter, t.shape)
         shift[0] = abs(shift[0])  # the log starts at t >= 0
@@ -158,7 +194,7 @@ def simulate_field(
     """The field log (torques in N m or N; :func:`write_field_csv` divides by the gains)."""
     from excit_cli.commands.simulate import SimulatedLog, robot_torques
 
-    field.drive_gains(robot.joint_names)  # refused before any work
+    check_field(settings, field, coeffs.period, robot.joint_names)  # refused before any work
     t = sample_times(settings, field, coeffs.period, 1 + 2 * robot.n_joints)
     q, qd, qdd = motion(coeffs, t, field)
     zeros = DriveValues.zeros(robot.n_joints)
@@ -225,7 +261,12 @@ def _damaged_rows(rows: int, count: int, seed: int) -> FloatArray:
     """Sorted distinct data-row indices to truncate (never the first or last row)."""
     if count == 0:
         return np.zeros(0, dtype=np.intp)
-    if count > rows - 2:
-        raise SettingsError(f"--damage-lines {count}: the log has only {rows} rows")
+    _check_damage(rows, count)
     rng = np.random.default_rng([seed, 23])
     return np.sort(rng.choice(np.arange(1, rows - 1), size=count, replace=False))
+
+
+def _check_damage(rows: int, count: int) -> None:
+    """Refuse more damaged lines than the log's inner rows (first and last stay whole)."""
+    if count > 0 and count > rows - 2:
+        raise SettingsError(f"--damage-lines {count}: the log has only {rows} rows")
