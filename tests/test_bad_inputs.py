@@ -16,6 +16,7 @@ from excit_cli.excitation.tlbo import TLBOSettings
 from excit_cli.files.outputs import coefficients_yaml
 from excit_cli.inputs import resolve_inputs
 from tests.bad_inputs import CHECK, IDENTIFY, OPTIMIZE
+from tests.bad_inputs_early import EARLY_CASES
 from tests.bad_inputs_extrema import EXTREMA_CASES
 from tests.bad_inputs_logs import LOGS_CASES
 from tests.bad_inputs_outputs import OUTPUTS_CASES
@@ -33,6 +34,7 @@ CASES = (
     + OUTPUTS_CASES
     + LOGS_CASES
     + EXTREMA_CASES
+    + EARLY_CASES
 )
 
 

@@ -20,13 +20,13 @@ import numpy as np
 
 from excit_cli import __version__
 from excit_cli.commands.identify import IdentifyRequest
-from excit_cli.commands.identify_inputs import check_request, load_inputs
+from excit_cli.commands.identify_inputs import Inputs, check_request, load_inputs
 from excit_cli.commands.identify_payload import paired_data
 from excit_cli.dynamics.payload import payload_frame
 from excit_cli.errors import SettingsError
 from excit_cli.files.calibration import CALIBRATION_UNITS, calibration_yaml
 from excit_cli.files.identify_report import alignment_report, input_files, per_joint
-from excit_cli.files.outfolder import atomic_outputs
+from excit_cli.files.outfolder import atomic_outputs, claim_output_dir
 from excit_cli.files.outputs import finite_or_none, report_json
 from excit_cli.identification.alignment import Alignment, alignment_warnings
 from excit_cli.identification.gains import GAIN_STD_LIMIT, GainCalibration, calibrate_gains
@@ -80,7 +80,19 @@ def run_calibrate(request: CalibrateRequest) -> CalibrateOutcome:
     if request.payload_com is not None:
         com = np.array(parse_numbers(request.payload_com, "--payload-com", 3))
     check_request(reading)
-    inputs = load_inputs(reading)
+    inputs = load_inputs(reading)  # every input checked that can be before the logs are read
+    with claim_output_dir(reading.out):  # a folder it cannot write fails now, not after the fit
+        return _calibrate(request, reading, inputs, com, started)
+
+
+def _calibrate(
+    request: CalibrateRequest,
+    reading: IdentifyRequest,
+    inputs: Inputs,
+    com: np.ndarray | None,
+    started: float,
+) -> CalibrateOutcome:
+    """The work of :func:`run_calibrate` once its inputs are checked and its folder claimed."""
     robot = inputs.robot
     paired = paired_data(reading, inputs)
     frame = payload_frame(robot, reading.payload_frame)

@@ -77,23 +77,21 @@ def check_coefficients(coeffs: FourierCoefficients, limits: JointLimits) -> Chec
 def _check_csv(path: Path, limits: JointLimits) -> CheckResult:
     try:
         with path.open(newline="") as f:
-            rows = list(csv.reader(f))
+            reader = csv.reader(f)
+            rows = [row for _, row in zip(range(2), reader, strict=False)]
+            if len(rows) < 2:
+                raise LogError(path, "expected a header and at least one row")
+            header = [h.strip() for h in rows[0]]
+            _check_header(path, header, limits.joint_names)  # before the other rows are read
+            rows += reader
     except OSError as exc:
         raise LogError(path, f"cannot read the file ({exc.strerror})") from exc
-    if len(rows) < 2:
-        raise LogError(path, "expected a header and at least one row")
-    header = [h.strip() for h in rows[0]]
-    names = limits.joint_names
-    wanted = [f"{p}_{j}" for j in names for p in ("q", "qd", "qdd")]
-    missing = [c for c in wanted if c not in header]
-    if missing:
+    except csv.Error as exc:
         raise LogError(
             path,
-            "missing column(s) "
-            + ", ".join(missing[:6])
-            + (" ..." if len(missing) > 6 else "")
-            + "; a trajectory CSV has q_<joint>, qd_<joint>, qdd_<joint> per joint",
-        )
+            f"line {reader.line_num} cannot be split into fields ({exc}); write one row per line",
+        ) from exc
+    names = limits.joint_names
     try:
         table = np.array([[float(v) for v in r] for r in rows[1:] if r], dtype=float)
     except ValueError as exc:
@@ -121,6 +119,20 @@ def _check_csv(path: Path, limits: JointLimits) -> CheckResult:
         qdd[0, idx],
     )
     return CheckResult(result, False, tuple(held))
+
+
+def _check_header(path: Path, header: list[str], names: tuple[str, ...]) -> None:
+    """Refuse a trajectory CSV without q, qd and qdd columns for every joint."""
+    wanted = [f"{p}_{j}" for j in names for p in ("q", "qd", "qdd")]
+    missing = [c for c in wanted if c not in header]
+    if missing:
+        raise LogError(
+            path,
+            "missing column(s) "
+            + ", ".join(missing[:6])
+            + (" ..." if len(missing) > 6 else "")
+            + "; a trajectory CSV has q_<joint>, qd_<joint>, qdd_<joint> per joint",
+        )
 
 
 TOLERANCES = {

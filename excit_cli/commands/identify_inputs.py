@@ -12,12 +12,14 @@ from numpy.typing import NDArray
 from excit_cli.arrays import FloatArray
 from excit_cli.choices import ESTIMATORS, MODELS
 from excit_cli.dynamics.drives import DriveValues
+from excit_cli.dynamics.payload import payload_frame
 from excit_cli.dynamics.regressor import DriveModel
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import LogError, SettingsError, UnknownChoiceError
 from excit_cli.files.calibration import looks_like_file, read_torque_scale
 from excit_cli.files.limits import parse_hold
 from excit_cli.files.outputs import read_coefficients
+from excit_cli.files.parameters import read_body_parameters
 from excit_cli.identification.estimators import Held
 from excit_cli.identification.friction import coulomb_smoothing
 from excit_cli.identification.gates import check_gate_options
@@ -110,6 +112,7 @@ def load_inputs(request: IdentifyRequest) -> Inputs:
         scale, gains = read_torque_scale(request.torque_scale, robot.joint_names), "calibration"
     elif request.torque_scale is not None:
         scale, gains = parse_numbers(request.torque_scale, "--torque-scale"), "list"
+    _check_before_reading(request, robot)
     return Inputs(
         robot,
         drive_values,
@@ -122,6 +125,19 @@ def load_inputs(request: IdentifyRequest) -> Inputs:
         scale,
         gains,
     )
+
+
+def _check_before_reading(request: IdentifyRequest, robot: Robot) -> None:
+    """What would otherwise be refused only after the logs are read and processed: the payload
+    frame, the ``--body-parameters`` file and every log's path (identify and calibrate)."""
+    if request.model == "payload":
+        payload_frame(robot, request.payload_frame)
+        if request.body_parameters is not None:
+            read_body_parameters(request.body_parameters, robot, DriveModel())
+    logs = [*request.logs, *request.unloaded_logs]
+    for path in [*logs, *([] if request.validate is None else [request.validate])]:
+        if not Path(path).exists():  # as the log reader says it (identification.log_file)
+            raise LogError(Path(path), "no such file; check the path")
 
 
 def _with_hold(robot: Robot, text: str, units: str, held: Held | None) -> Held:
