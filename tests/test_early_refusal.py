@@ -1,0 +1,189 @@
+"""Bad inputs refused before the work, proved without timing: a call-through spy on the
+expensive step (the torques of a simulation, the reading of a log) counts no call for the bad
+input, and the fault-free run beside it, the same command without the fault, reaches it."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pytest
+from typer.testing import CliRunner
+
+from excit_cli.cli import app
+from excit_cli.commands import identify_inputs
+from excit_cli.commands import simulate as simulate_module
+from excit_cli.commands.simulate import SimulateRequest, SimulationSettings, run_simulate
+from tests.test_bad_inputs import good_inputs
+
+runner = CliRunner()
+RATE = ["--rate", "250"]
+SOLVE = ["--estimator", "ols", "--no-plots"]  # the quickest full identification
+
+
+class Spy:
+    """Calls the real function and counts the calls (no numerics replaced)."""
+
+    def __init__(self, real: Any) -> None:
+        self.real, self.calls = real, 0
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        self.calls += 1
+        return self.real(*args, **kwargs)
+
+
+@pytest.fixture(scope="module")
+def folder(tmp_path_factory) -> Path:
+    """c.yaml (co605 body run), log.csv (3 periods at 250 Hz), unloaded.csv and loaded.csv
+    (4 periods at 250 Hz, without and with a 2 kg payload)."""
+    folder = tmp_path_factory.mktemp("early")
+    (folder / "c.yaml").write_text(good_inputs(folder)["c.yaml"])
+    loaded = ["--payload-mass", "2", "--payload-com", "0,0,0.05", "--payload-inertia"]
+    loaded += ["0.01,0,0,0.01,0,0.01"]
+    for name, extra in (("unloaded.csv", []), ("loaded.csv", loaded)):
+        result = runner.invoke(app, [*_simulate(folder, name), "--periods", "4", *extra])
+        assert result.exit_code == 0, result.stderr
+    (folder / "file.txt").write_text("in the way")
+    return folder
+
+
+def _simulate(folder: Path, out: str) -> list[str]:
+    """``excit simulate`` of c.yaml at 250 Hz into ``folder/out``."""
+    return ["simulate", "--coefficients", f"{folder}/c.yaml", "--out", f"{folder}/{out}", *RATE]
+
+
+def _run(argv: list[str], folder: Path) -> Any:
+    return runner.invoke(app, [a.replace("{f}", str(folder)) for a in argv])
+
+
+SIM = ["simulate", "--coefficients", "{f}/c.yaml", "--rate", "250", "--periods", "3"]
+SIMULATE_CASES = {  # id: (fault-free argv, bad argv, message); 4500 rows
+    "damage-lines": (
+        [*SIM, "--out", "{f}/s1.csv", "--damage-lines", "4498"],
+        [*SIM, "--out", "{f}/s1.csv", "--damage-lines", "4499"],
+        "error: --damage-lines 4499: the log has only 4500 rows",
+    ),
+    "out-under-a-file": (
+        [*SIM, "--out", "{f}/new/s2.csv"],
+        [*SIM, "--out", "{f}/file.txt/s2.csv"],
+        "error: {f}/file.txt/s2.csv: cannot write the log (Not a directory)",
+    ),
+    "payload-frame": (
+        [*SIM, "--out", "{f}/s3.csv", "--payload-mass", "1", "--payload-frame", "flange"],
+        [*SIM, "--out", "{f}/s3.csv", "--payload-mass", "1", "--payload-frame", "tool0"],
+        "error: unknown payload frame 'tool0'; valid: base_link, flange, flange_joint, joint1, "
+        "joint2, joint3, joint4, joint5, joint6, link1, link2, link3, link4, link5, link6",
+    ),
+    "velocity-noise": (
+        [*SIM, "--out", "{f}/s4.csv", "--velocity-noise", "0.01", "--derivatives"],
+        [*SIM, "--out", "{f}/s4.csv", "--velocity-noise", "0.01"],
+        "error: --velocity-noise is the noise of the logged qd: add --derivatives or leave it out",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", SIMULATE_CASES, ids=list(SIMULATE_CASES))
+def test_simulate_refuses_a_bad_input_before_computing_any_torque(folder, monkeypatch, case):
+    """No RNEA call for the bad input, which writes nothing; the fault-free run makes them."""
+    good, bad, message = SIMULATE_CASES[case]
+    spy = Spy(simulate_module.robot_torques)
+    monkeypatch.setattr(simulate_module, "robot_torques", spy)
+    refused = _run(bad, folder)
+    assert (refused.exit_code, spy.calls) == (2, 0), refused.stderr
+    assert refused.stderr.strip() == message.replace("{f}", str(folder))
+    assert not Path(bad[bad.index("--out") + 1].replace("{f}", str(folder))).exists()
+    done = _run(good, folder)
+    assert done.exit_code == 0, done.stderr
+    assert spy.calls >= 1
+
+
+CAL = ["calibrate", "{f}/loaded.csv", "--payload-mass", "2", "--coefficients", "{f}/c.yaml"]
+ID = ["identify", "{f}/log.csv", "--coefficients", "{f}/c.yaml", *SOLVE]
+PAYLOAD = ["identify", "{f}/loaded.csv", "--model", "payload", "--unloaded-log", "{f}/unloaded.csv"]
+PAYLOAD += ["--coefficients", "{f}/c.yaml", *SOLVE]
+READING_CASES = {  # id: (fault-free argv, bad argv, message)
+    "calibrate-payload-frame": (
+        [
+            *CAL,
+            "--unloaded-log",
+            "{f}/unloaded.csv",
+            "--out",
+            "{f}/c1",
+            "--payload-frame",
+            "joint6",
+        ],
+        [*CAL, "--unloaded-log", "{f}/unloaded.csv", "--out", "{f}/c1", "--payload-frame", "tool0"],
+        "error: unknown payload frame 'tool0'; valid: base_link, flange, flange_joint, joint1, "
+        "joint2, joint3, joint4, joint5, joint6, link1, link2, link3, link4, link5, link6",
+    ),
+    "calibrate-out-under-a-file": (
+        [*CAL, "--unloaded-log", "{f}/unloaded.csv", "--out", "{f}/c2"],
+        [*CAL, "--unloaded-log", "{f}/unloaded.csv", "--out", "{f}/file.txt/c2"],
+        "error: {f}/file.txt/c2: cannot write the output directory (Not a directory)",
+    ),
+    "calibrate-unloaded-log-missing": (
+        [*CAL, "--unloaded-log", "{f}/unloaded.csv", "--out", "{f}/c3"],
+        [*CAL, "--unloaded-log", "{f}/empty.csv", "--out", "{f}/c3"],
+        "error: {f}/empty.csv: no such file; check the path",
+    ),
+    "identify-validate-missing": (
+        [*ID, "--validate", "{f}/log.csv", "--out", "{f}/i1"],
+        [*ID, "--validate", "{f}/other.csv", "--out", "{f}/i1"],
+        "error: {f}/other.csv: no such file; check the path",
+    ),
+    "identify-second-log-missing": (
+        [*ID, "{f}/log.csv", "--out", "{f}/i2"],
+        [*ID, "{f}/second.csv", "--out", "{f}/i2"],
+        "error: {f}/second.csv: no such file; check the path",
+    ),
+    "identify-payload-frame": (
+        [*PAYLOAD, "--payload-frame", "joint6", "--out", "{f}/i3"],
+        [*PAYLOAD, "--payload-frame", "tool0", "--out", "{f}/i3"],
+        "error: unknown payload frame 'tool0'; valid: base_link, flange, flange_joint, joint1, "
+        "joint2, joint3, joint4, joint5, joint6, link1, link2, link3, link4, link5, link6",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", READING_CASES, ids=list(READING_CASES))
+def test_calibrate_and_identify_refuse_a_bad_input_before_reading_any_log(
+    folder, monkeypatch, case
+):
+    """No log is read for the bad input, no folder is made; the fault-free run reads them."""
+    good, bad, message = READING_CASES[case]
+    spy = Spy(identify_inputs.read_log)
+    monkeypatch.setattr(identify_inputs, "read_log", spy)
+    refused = _run(bad, folder)
+    assert (refused.exit_code, spy.calls) == (2, 0), refused.stderr
+    assert refused.stderr.strip() == message.replace("{f}", str(folder))
+    assert not Path(bad[bad.index("--out") + 1].replace("{f}", str(folder))).exists()
+    done = _run(good, folder)
+    assert done.exit_code == 0, done.stderr
+    assert spy.calls >= 1
+
+
+def test_a_bad_simulate_input_makes_no_parent_folders(folder, tmp_path):
+    """--out new/a/b/s.csv with too many --damage-lines: exit 2 and no folder made."""
+    out = tmp_path / "new" / "a" / "b" / "s.csv"
+    result = _run([*SIM, "--damage-lines", "5000", "--out", str(out)], folder)
+    assert result.exit_code == 2
+    assert result.stderr.strip() == "error: --damage-lines 5000: the log has only 4500 rows"
+    assert not (tmp_path / "new").exists()
+
+
+def test_an_interrupted_simulation_removes_its_temporary_file_and_the_folders_it_made(
+    folder, tmp_path, monkeypatch
+):
+    """Ctrl-C at the first torque (the folder made, the work started): nothing is left."""
+
+    def interrupted(*args: Any, **kwargs: Any) -> Any:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(simulate_module, "robot_torques", interrupted)
+    out = tmp_path / "new" / "a" / "s.csv"
+    request = SimulateRequest(
+        folder / "c.yaml", out, robot="co605", settings=SimulationSettings(rate=250, periods=3)
+    )
+    with pytest.raises(KeyboardInterrupt):
+        run_simulate(request)
+    assert list(tmp_path.iterdir()) == []
