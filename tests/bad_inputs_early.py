@@ -142,6 +142,18 @@ EARLY_CASES = [
         "(identify the body with --estimator lmi first)",
     ),
     (
+        "early-identify-start-not-before-end",
+        {},
+        [*IDENTIFY, "--start", "10", "--end", "5"],
+        "error: --start 10 s is not before --end 5 s: the window would be empty",
+    ),
+    (
+        "early-calibrate-unloaded-start-not-before-end",
+        {},
+        [*CALIBRATE, "--unloaded-start", "3", "--unloaded-end", "3", "--out", "{out}"],
+        "error: --unloaded-start 3 s is not before --unloaded-end 3 s: the window would be empty",
+    ),
+    (
         "early-check-csv-columns-from-the-header",
         {"t.csv": "t,q_joint1\n0,0\n" + WIDE},
         ["check", "{tmp}/t.csv", "--limits", "{root}/configs/co605_body.yaml"],

@@ -136,6 +136,11 @@ READING_CASES = {  # id: (fault-free argv, bad argv, message)
         [*ID, "{f}/second.csv", "--out", "{f}/i2"],
         "error: {f}/second.csv: no such file; check the path",
     ),
+    "identify-start-not-before-end": (
+        [*ID, "--start", "0", "--end", "18", "--out", "{f}/i4"],
+        [*ID, "--start", "18", "--end", "0", "--out", "{f}/i4"],
+        "error: --start 18 s is not before --end 0 s: the window would be empty",
+    ),
     "identify-payload-frame": (
         [*PAYLOAD, "--payload-frame", "joint6", "--out", "{f}/i3"],
         [*PAYLOAD, "--payload-frame", "tool0", "--out", "{f}/i3"],

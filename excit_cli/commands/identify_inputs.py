@@ -90,6 +90,21 @@ def check_request(request: IdentifyRequest) -> None:
     if request.period is not None:
         check_period(request.period)
         check_harmonics_cap(request.harmonics)
+    _check_windows(request)
+
+
+def _check_windows(request: IdentifyRequest) -> None:
+    """Refuse a ``--start`` not before its ``--end`` (an empty window) before any log is read."""
+    for (first, start), (last, end) in (
+        (("--start", request.start), ("--end", request.end)),
+        (("--unloaded-start", request.unloaded_start), ("--unloaded-end", request.unloaded_end)),
+    ):
+        if start is None or end is None or not (np.isfinite(start) and np.isfinite(end)):
+            continue  # a time that is not finite: the log reader's message names it
+        if not start < end:
+            raise SettingsError(
+                f"{first} {start:g} s is not before {last} {end:g} s: the window would be empty"
+            )
 
 
 def load_inputs(request: IdentifyRequest) -> Inputs:
