@@ -154,6 +154,23 @@ EARLY_CASES = [
         "error: --unloaded-start 3 s is not before --unloaded-end 3 s: the window would be empty",
     ),
     (
+        "early-export-out-under-a-file",
+        {},
+        [
+            "export",
+            "{tmp}/c.yaml",
+            "--format",
+            "ros2-yaml",
+            "--output-period",
+            "0.0001",
+            "--cycles",
+            "16",
+            "--out",
+            "{out}/previous-run.txt/t.yaml",
+        ],
+        "error: {out}/previous-run.txt: cannot write the output directory (File exists)",
+    ),
+    (
         "early-check-csv-columns-from-the-header",
         {"t.csv": "t,q_joint1\n0,0\n" + WIDE},
         ["check", "{tmp}/t.csv", "--limits", "{root}/configs/co605_body.yaml"],

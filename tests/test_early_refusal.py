@@ -11,6 +11,7 @@ import pytest
 from typer.testing import CliRunner
 
 from excit_cli.cli import app
+from excit_cli.commands import export as export_module
 from excit_cli.commands import identify_inputs
 from excit_cli.commands import simulate as simulate_module
 from excit_cli.commands.simulate import SimulateRequest, SimulationSettings, run_simulate
@@ -165,6 +166,33 @@ def test_calibrate_and_identify_refuse_a_bad_input_before_reading_any_log(
     done = _run(good, folder)
     assert done.exit_code == 0, done.stderr
     assert spy.calls >= 1
+
+
+def test_export_refuses_a_folder_it_cannot_write_before_sampling(folder, monkeypatch, tmp_path):
+    """A file in the way of --out: no playback is sampled; the fault-free export samples one."""
+    spy = Spy(export_module.build_playback)
+    monkeypatch.setattr(export_module, "build_playback", spy)
+    argv = ["export", "{f}/c.yaml", "--format", "urscript", "--out"]
+    refused = _run([*argv, "{f}/file.txt/x.script"], folder)
+    assert (refused.exit_code, spy.calls) == (2, 0), refused.stderr
+    assert refused.stderr.strip() == (
+        f"error: {folder}/file.txt: cannot write the output directory (File exists)"
+    )
+    done = _run([*argv, f"{tmp_path}/new/x.script"], folder)
+    assert (done.exit_code, spy.calls) == (0, 1), done.stderr
+
+
+def test_an_export_size_refused_after_the_claim_leaves_no_folder(folder, tmp_path):
+    """--output-period 1e-9 with --out new/a/x.yaml: exit 2 and the claimed folders removed."""
+    out = tmp_path / "new" / "a" / "x.yaml"
+    argv = ["export", "{f}/c.yaml", "--format", "ros2-yaml", "--output-period", "1e-9"]
+    result = _run([*argv, "--out", str(out)], folder)
+    assert result.exit_code == 2
+    assert result.stderr.strip() == (
+        "error: --output-period 1e-09 s over 1 cycle(s) of 6 s gives 6000000000 rows of the "
+        "exported trajectory; the limit is 10000000 rows"
+    )
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_a_bad_simulate_input_makes_no_parent_folders(folder, tmp_path):

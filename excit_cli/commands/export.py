@@ -15,7 +15,7 @@ from pathlib import Path
 
 from excit_cli.commands.check import check_coefficients
 from excit_cli.errors import SettingsError, UnknownChoiceError
-from excit_cli.files.outfolder import atomic_outputs
+from excit_cli.files.outfolder import atomic_outputs, claim_output_dir
 from excit_cli.files.outputs import read_coefficients
 from excit_cli.formats.playback import Playback, build_playback
 from excit_cli.formats.ros2_bag import DEFAULT_OUT_TOPIC, STORAGES, write_trajectory_bag
@@ -99,19 +99,22 @@ def run_export(request: ExportRequest) -> ExportOutcome:
     pose = parse_pose(request.from_pose, limits) if request.from_pose else None
     default = URSCRIPT_PERIOD if request.format == "urscript" else DEFAULT_PERIOD
     step = default if request.output_period is None else request.output_period
-    playback = build_playback(coeffs, limits, step, request.cycles, pose, request.margin)
     out = request.out
-    with atomic_outputs(out.parent, (out.name,)) as stage:
-        target = stage / out.name
-        if request.format == "ros2-bag":
-            write_trajectory_bag(
-                target, playback, request.topic or DEFAULT_OUT_TOPIC, request.storage
-            )
-        elif request.format == "ros2-yaml":
-            with target.open("w") as f:
-                write_trajectory_yaml(f, playback)
-        else:
-            target.write_text(urscript(playback, request.lookahead_time, request.gain))
+    # claimed before the sampling: a folder it cannot write fails now (a size refused by
+    # build_playback leaves no folder either: the claim removes the folders it made)
+    with claim_output_dir(out.parent):
+        playback = build_playback(coeffs, limits, step, request.cycles, pose, request.margin)
+        with atomic_outputs(out.parent, (out.name,)) as stage:
+            target = stage / out.name
+            if request.format == "ros2-bag":
+                write_trajectory_bag(
+                    target, playback, request.topic or DEFAULT_OUT_TOPIC, request.storage
+                )
+            elif request.format == "ros2-yaml":
+                with target.open("w") as f:
+                    write_trajectory_yaml(f, playback)
+            else:
+                target.write_text(urscript(playback, request.lookahead_time, request.gain))
     return ExportOutcome(playback, out)
 
 
