@@ -1,8 +1,10 @@
 """Bad inputs refused before the work (same tuple format as tests/bad_inputs.py).
 
 Each was refused only after the expensive part (the simulation, the logs read and processed,
-the whole CSV split), or not at all. The simulate cases ask for a log of 1.8 million rows
-(about a minute of torques if it were simulated): refused at once, before any of it.
+the whole CSV split, the playback sampled), or not at all. The simulate cases ask for a log of
+1.8 million rows (about a minute of torques if it were simulated) and the export case for
+960 000 rows: refused at once, before any of it. The check cases end in a line csv cannot
+split (a traceback before): the header is refused before it is reached.
 tests/test_early_refusal.py proves the order without timing, with a fault-free run beside.
 """
 
