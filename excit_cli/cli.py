@@ -295,16 +295,18 @@ def identify(
 ) -> None:
     """Identify body or payload parameters from logged joint data."""
     options = dict(locals())
-    from excit_cli.commands.identify import IdentifyRequest, run_identify
+    from excit_cli.files.plot_process import plotter as plot_process
 
     unloaded = tuple(unloaded_log or ())
-    with _reported():
+    with plot_process(plots, "excit_cli.files.identify_plots") as plotter, _reported():
+        from excit_cli.commands.identify import IdentifyRequest, run_identify
+
         wanted = (*_ROBOT, "model", "drives", "payload_frame", *_LOG_FORMAT)
         options = _settled(ctx, options, wanted, coefficients)
         request = _request(IdentifyRequest, options, logs=tuple(logs), unloaded_logs=unloaded)
         steps = len(logs) + len(unloaded) + (validate is not None) + 2  # reading each, solve, write
         with views.stage_progress(err_console, steps, not json_out) as stage:
-            outcome = run_identify(request, stage)
+            outcome = run_identify(request, stage, plotter)
     for note in [*outcome.report["inputs"]["urdf"]["warnings"], *outcome.report["warnings"]]:
         _warn(note)
     if json_out:

@@ -12,7 +12,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -25,16 +25,17 @@ from excit_cli.commands.identify_payload import (
     payload_warnings,
 )
 from excit_cli.dynamics.robot import Robot
-from excit_cli.files.identify_plots import identification_figures, torques_figure
+from excit_cli.files.identify_plots import parameters_job, torques_job
 from excit_cli.files.identify_report import (
     alignment_report,
     identify_report,
     input_files,
     per_joint,
 )
-from excit_cli.files.outfolder import atomic_outputs
+from excit_cli.files.outfolder import atomic_outputs, claim_output_dir
 from excit_cli.files.outputs import report_json
 from excit_cli.files.parameters import identified_urdf, parameters_yaml
+from excit_cli.files.plot_process import PlotJob, Plotter, draw_here
 from excit_cli.identification.alignment import PAIR_TOLERANCE, Alignment
 from excit_cli.identification.estimators import (
     PRIOR_WEIGHT,
@@ -115,16 +116,75 @@ class IdentifyOutcome:
 
 
 def run_identify(
-    request: IdentifyRequest, on_stage: Callable[[str], None] | None = None
+    request: IdentifyRequest,
+    on_stage: Callable[[str], None] | None = None,
+    plotter: Plotter | None = None,
 ) -> IdentifyOutcome:
     """Read, preprocess, identify, validate and write every output (all or nothing).
 
-    ``on_stage`` is told each step as it starts: 'reading NAME' per log, 'solving', 'writing'.
+    Args:
+        on_stage: told each step as it starts: 'reading NAME' per log, 'solving', 'writing'.
+        plotter: draws the figures (default: in this process); the command line's starts a
+            child process early (:mod:`excit_cli.files.plot_process`).
     """
     started = time.perf_counter()
-    stage = on_stage or (lambda _: None)
     check_request(request)
     inputs = load_inputs(request)
+    # Claimed before the long part: a busy or unwritable --out fails now. A log refused
+    # below still leaves no folder (the claim removes the folders it made).
+    with claim_output_dir(request.out):
+        return _identify(request, inputs, on_stage or (lambda _: None), plotter, started)
+
+
+class _Logs(NamedTuple):
+    """The processed logs: identification, unloaded (paired runs) and validation."""
+
+    data: list[ProcessedData]
+    unloaded: list[ProcessedData] | None
+    alignments: list[Alignment]
+    validation: ProcessedData | None
+
+
+def _identify(
+    request: IdentifyRequest,
+    inputs: Inputs,
+    stage: Callable[[str], None],
+    plotter: Plotter | None,
+    started: float,
+) -> IdentifyOutcome:
+    logs, inputs = _read_logs(request, inputs, stage)
+    data, unloaded = logs.data, logs.unloaded
+    stage(f"solving ({request.estimator})")
+    if request.model == "body":
+        estimate = _estimate_body(request, inputs, data)
+    else:
+        estimate = estimate_payload(request, inputs, data, unloaded)
+    # predicted once, for eps_r and the torque figure (never again in the plotting)
+    torques = None if unloaded is not None and not request.plots else _stacked(data, estimate)
+    eps, eps_joint = (float("nan"), np.full(inputs.robot.n_joints, np.nan))
+    if unloaded is None:
+        assert torques is not None
+        eps, eps_joint = relative_error(*torques)
+    elif estimate.payload is not None and estimate.payload.eps_r is not None:
+        eps = estimate.payload.eps_r  # of the difference torques
+    report = _report(request, inputs, logs, estimate, (eps, eps_joint))
+    stage("writing")
+    files = _write_outputs(
+        request, inputs, estimate, (logs, torques), report, (started, plotter or draw_here)
+    )
+    return IdentifyOutcome(
+        estimate.body,
+        estimate.payload,
+        report,
+        tuple(request.out / f for f in files),
+        eps_r_gate_failed(report, request.max_eps_r),
+    )
+
+
+def _read_logs(
+    request: IdentifyRequest, inputs: Inputs, stage: Callable[[str], None]
+) -> tuple[_Logs, Inputs]:
+    """Every log read and processed; ``inputs`` with the logs' Coulomb smoothing (single runs)."""
     alignments: list[Alignment] = []
     unloaded: list[ProcessedData] | None = None
     if request.unloaded_logs:
@@ -140,16 +200,17 @@ def run_identify(
     validation = (
         None if request.validate is None else _read(request.validate, request, inputs, stage)[0]
     )
-    stage(f"solving ({request.estimator})")
-    if request.model == "body":
-        estimate = _estimate_body(request, inputs, data)
-    else:
-        estimate = estimate_payload(request, inputs, data, unloaded)
-    eps, eps_joint = (float("nan"), np.full(inputs.robot.n_joints, np.nan))
-    if unloaded is None:
-        eps, eps_joint = _pooled(data, estimate.predict)
-    elif estimate.payload is not None and estimate.payload.eps_r is not None:
-        eps = estimate.payload.eps_r  # of the difference torques
+    return _Logs(data, unloaded, alignments, validation), inputs
+
+
+def _report(
+    request: IdentifyRequest,
+    inputs: Inputs,
+    logs: _Logs,
+    estimate: Estimate,
+    eps: tuple[float, FloatArray],
+) -> dict[str, Any]:
+    """report.json's content but the validation's entry, the quality warnings and the time."""
     sources = input_files(
         inputs.robot,
         request.logs,
@@ -158,25 +219,19 @@ def run_identify(
         inputs.drives_path,
         request.body_parameters,
     )
-    report = identify_report(inputs.robot, sources, request.model, data, estimate, eps, eps_joint)
+    data = logs.data
+    report = identify_report(inputs.robot, sources, request.model, data, estimate, *eps)
     names = inputs.robot.joint_names
-    if alignments:
-        report["alignment"] = alignment_report(alignments, names)
-    everything = [*data, *(unloaded or []), *([] if validation is None else [validation])]
+    if logs.alignments:
+        report["alignment"] = alignment_report(logs.alignments, names)
+    validation = [] if logs.validation is None else [logs.validation]
+    everything = [*data, *(logs.unloaded or []), *validation]
     report["warnings"] = [
         *(w for d in everything for w in d.warnings),
-        *payload_warnings(estimate.payload, inputs.gains, alignments, names),
-        *units_warnings(request.model, request.units, eps, inputs, data),
+        *payload_warnings(estimate.payload, inputs.gains, logs.alignments, names),
+        *units_warnings(request.model, request.units, eps[0], inputs, data),
     ]
-    stage("writing")
-    files = _write_outputs(request, inputs, estimate, (data, validation), report, started)
-    return IdentifyOutcome(
-        estimate.body,
-        estimate.payload,
-        report,
-        tuple(request.out / f for f in files),
-        eps_r_gate_failed(report, request.max_eps_r),
-    )
+    return report
 
 
 def _read(
@@ -208,43 +263,72 @@ def _write_outputs(
     request: IdentifyRequest,
     inputs: Inputs,
     estimate: Estimate,
-    logs: tuple[list[ProcessedData], ProcessedData | None],
+    logs: tuple[_Logs, tuple[FloatArray, FloatArray] | None],
     report: dict[str, Any],
-    started: float,
+    run: tuple[float, Plotter],
 ) -> list[str]:
     """Write every output at once; ``report`` gains the validation's entry.
 
     Args:
-        logs: the processed identification logs, and the validation log (or None).
+        logs: the processed logs, and the identification logs' (measured, predicted) raw
+            torques (None: not predicted, as no figure or eps_r needs them).
+        run: the run's start (``time.perf_counter()``) and the plotter drawing its figures.
 
     Returns:
         The names of the files written.
     """
     robot, drives, body = inputs.robot, inputs.drives, estimate.body
-    data, validation = logs
+    processed, torques = logs
     plots = ["torques.png", "parameters.png"] if request.plots else []
     files = ["parameters.yaml", "report.json", *plots]
-    # made only now (by atomic_outputs): a bad input leaves no folder
     with atomic_outputs(request.out, IDENTIFY_FILES) as stage:
+        validation = None
+        if processed.validation is not None:
+            validation = _validate(request, robot, estimate, processed.validation, stage)
+            report["validation"] = validation[0]
+        drawn = None
+        if request.plots:
+            assert torques is not None
+            jobs = _figures(request, inputs, estimate, (processed.data, torques), stage)
+            # handed first: the plot process draws while the files below are written
+            drawn = run[1]([*jobs, *([] if validation is None else [validation[1]])])
+            files += [] if validation is None else ["torques_validation.png"]
         (stage / "parameters.yaml").write_text(
             parameters_yaml(robot, body, estimate.payload, drives)
         )
-        title = "identification log " + ", ".join(str(p) for p in request.logs)
-        figures = (stage / "torques.png", stage / "parameters.png", title)
-        if request.plots:
-            identification_figures(figures, inputs, data, estimate.predict, estimate)
-        if validation is not None:
-            report["validation"] = _validate(request, robot, estimate, validation, stage)
-            files += ["torques_validation.png"] if request.plots else []
         if body is not None and body.fit.standard is not None:
             (stage / "identified.urdf").write_text(
                 identified_urdf(robot, body.fit.standard, drives)
             )
             files.append("identified.urdf")
         report["warnings"] = [*report.get("warnings", []), *quality_warnings(report)]
-        report["total_time_s"] = time.perf_counter() - started
+        if drawn is not None:
+            drawn()
+        report["total_time_s"] = time.perf_counter() - run[0]
         (stage / "report.json").write_text(report_json(report))
     return files
+
+
+def _figures(
+    request: IdentifyRequest,
+    inputs: Inputs,
+    estimate: Estimate,
+    torques: tuple[list[ProcessedData], tuple[FloatArray, FloatArray]],
+    stage: Path,
+) -> list[PlotJob]:
+    """torques.png of the identification log(s) and parameters.png, as jobs."""
+    from excit_cli.dynamics.regressor import standard_parameters
+
+    robot, body = inputs.robot, estimate.body
+    data, (measured, predicted) = torques
+    title = "identification log " + ", ".join(str(p) for p in request.logs)
+    # the raw samples' step: a decimated single run keeps every d-th of them in t
+    dt = data[0].dt / data[0].decimation
+    job = torques_job(stage / "torques.png", title, measured, predicted, robot, dt)[0]
+    prior = None
+    if body is not None and body.fit.standard is not None:
+        prior = standard_parameters(robot, inputs.drives, inputs.drive_values.as_standard())
+    return [job, parameters_job(stage / "parameters.png", robot, body, estimate.payload, prior)]
 
 
 def _validate(
@@ -253,27 +337,23 @@ def _validate(
     estimate: Estimate,
     validation: ProcessedData,
     stage: Path,
-) -> dict[str, Any]:
-    """eps_r on the validation log, and torques_validation.png of it (measured, predicted)."""
-    names = robot.joint_names
-    measured = validation.raw_tau
-    predicted = estimate.predict(validation)[validation.raw_index]
+) -> tuple[dict[str, Any], PlotJob]:
+    """eps_r on the validation log, and the job drawing torques_validation.png of it."""
+    measured, predicted = _stacked([validation], estimate)
     v_eps, v_joint = relative_error(measured, predicted)
     title = f"validation log {request.validate}"
-    if request.plots:
-        path = stage / "torques_validation.png"
-        torques_figure(path, title, [validation], estimate.predict, robot)
-    return {
+    dt = validation.dt / validation.decimation
+    path = stage / "torques_validation.png"
+    entry = {
         "log": str(request.validate),
         "eps_r": v_eps,
-        "eps_r_per_joint": per_joint(names, v_joint),
+        "eps_r_per_joint": per_joint(robot.joint_names, v_joint),
     }
+    return entry, torques_job(path, title, measured, predicted, robot, dt)[0]
 
 
-def _pooled(
-    data: list[ProcessedData], predict: Callable[[ProcessedData], FloatArray]
-) -> tuple[float, FloatArray]:
-    """eps_r over every log (one log: its own)."""
+def _stacked(data: list[ProcessedData], estimate: Estimate) -> tuple[FloatArray, FloatArray]:
+    """(K, n) raw torques of every log one after the other, and the fit's prediction of them."""
     measured = np.vstack([d.raw_tau for d in data])
-    predicted = np.vstack([predict(d)[d.raw_index] for d in data])
-    return relative_error(measured, predicted)
+    predicted = np.vstack([estimate.predict(d)[d.raw_index] for d in data])
+    return measured, predicted

@@ -1,34 +1,134 @@
 """Figures of ``excit identify``: torques with residuals, parameters with uncertainty.
 
-matplotlib is imported inside the functions (through :mod:`excit_cli.files.plots`), so the
-command's start-up does not pay for it.
+The ``*_job`` functions run in the command's process: they take arrays the command computed
+anyway (no prediction is made again here) and return :class:`PlotJob` s of plain, picklable
+values, which :mod:`excit_cli.files.plot_process` draws, usually in a child process that
+imported matplotlib while the logs were read and the fit solved. The ``plot_*`` functions
+draw; matplotlib is imported inside them (through :mod:`excit_cli.files.plots`).
+
+Titles, labels and margins are placed by hand (in inches): matplotlib's automatic placement
+and ``tight_layout`` measure every tick label, which cost more than the drawing itself.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli.arrays import FloatArray
-from excit_cli.dynamics.robot import Robot
-from excit_cli.identification.estimators import (
-    BodyIdentification,
-    relative_error,
-)
-from excit_cli.identification.payload_fit import PayloadIdentification
-from excit_cli.identification.preprocess import ProcessedData
+from excit_cli.files.plot_process import PlotJob
+
+if TYPE_CHECKING:  # the drawing child imports this module: nothing of the robot or the fit
+    from excit_cli.dynamics.robot import Robot
+    from excit_cli.identification.estimators import BodyIdentification
+    from excit_cli.identification.payload_fit import PayloadIdentification
+
+MODULE = "excit_cli.files.identify_plots"
+WIDTH_IN, DPI = 9.0, 90  # torques.png: 810 px wide
+LEFT_IN, RIGHT_IN = 0.75, 0.15  # margins of the torque panels [in]
+LABEL_IN = 0.55  # y labels' centre left of the panels [in]
+_PANEL_STYLE = {
+    "xtick.labelsize": 7,
+    "ytick.labelsize": 7,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+}
+# Bins of the display envelope: 4 per pixel column of a torque panel (one per column leaves
+# a noise band's thin lines lighter than the tens of overlapping ones of every sample).
+COLUMNS = 4 * (int((WIDTH_IN - LEFT_IN - RIGHT_IN) * DPI) + 1)
+
+
+def warm_up() -> None:
+    """Import matplotlib and draw a small figure like identify's, into memory: the first
+    figure of a process pays for loading fonts and the PNG writer, which a child does while
+    it waits."""
+    import io
+
+    from excit_cli.files.plots import _pyplot, warm_up
+
+    warm_up()
+    plt = _pyplot()
+    with plt.rc_context(_PANEL_STYLE):
+        fig, axes = plt.subplots(2, 1, figsize=(2.0, 2.0), sharex=True)
+    axes[0].plot([0.0, 1.0], [0.0, 1.0], label="x")
+    axes[0].set_title("x", fontsize=9, loc="left", y=1.0)
+    axes[0].legend(fontsize=8)
+    _symlog(axes[1], 1e-3)
+    axes[1].set_yticks([0.0], ["x"], fontsize=6)
+    fig.savefig(io.BytesIO(), dpi=DPI, format="png")
+    plt.close(fig)
+
+
+def display_envelope(values: FloatArray, columns: int = COLUMNS) -> tuple[FloatArray, FloatArray]:
+    """Rows of ``values`` reduced for display: per bin its min and max, in their order.
+
+    A line through these points covers, in every pixel column, the same vertical extent as
+    the line through every sample (a spike or a residual band looks the same), with 2 points
+    per column instead of tens. Logs with at most ``2 columns`` rows are returned whole.
+
+    Args:
+        values: (K, n) samples, one column per series; NaN series stay NaN.
+        columns: bins wanted (at least the pixel columns the panel is wide).
+
+    Returns:
+        (m,) positions [samples, fractional] and (m, n) values at them: each bin's first
+        extreme at its start, the other at its middle (both within one pixel column).
+    """
+    rows = values.shape[0]
+    if rows <= 2 * columns:
+        return np.arange(rows, dtype=float), values
+    per = -(-rows // columns)  # ceiling: bins of `per` rows, the last padded with its last row
+    bins = -(-rows // per)
+    padded = np.concatenate([values, np.repeat(values[-1:], bins * per - rows, axis=0)])
+    blocks = padded.reshape(bins, per, values.shape[1])
+    low, high = np.argmin(blocks, axis=1), np.argmax(blocks, axis=1)
+    low_v = np.take_along_axis(blocks, low[:, None, :], axis=1)[:, 0, :]
+    high_v = np.take_along_axis(blocks, high[:, None, :], axis=1)[:, 0, :]
+    low_first = low <= high
+    pairs = np.stack(
+        [np.where(low_first, low_v, high_v), np.where(low_first, high_v, low_v)], axis=1
+    )
+    start = per * np.arange(bins, dtype=float)
+    middle = np.minimum(start + 0.5 * per, rows - 1.0)
+    return np.stack([start, middle], axis=1).reshape(-1), pairs.reshape(2 * bins, -1)
+
+
+def torques_job(
+    path: Path,
+    title: str,
+    measured: FloatArray,
+    predicted: FloatArray,
+    robot: Robot,
+    dt: float,
+) -> tuple[PlotJob, FloatArray]:
+    """The job drawing :func:`plot_identify_torques`, and the (n,) per-joint eps_r it shows.
+
+    Args:
+        measured, predicted: (K, n) raw torque samples and the fit's prediction at them
+            [N m or N] (logs one after the other).
+        dt: step [s] of the raw samples.
+    """
+    from excit_cli.identification.estimators import relative_error
+
+    eps_joint = relative_error(measured, predicted)[1]
+    at, shown = display_envelope(np.hstack([measured, predicted, measured - predicted]))
+    n = measured.shape[1]
+    units = tuple("N" if p else "N m" for p in robot.is_prismatic())
+    traces = (dt * at, shown[:, :n], shown[:, n : 2 * n], shown[:, 2 * n :])
+    args = (*traces, robot.joint_names, units, eps_joint, title, path)
+    return PlotJob("plot_identify_torques", args, MODULE), eps_joint
 
 
 def plot_identify_torques(
+    t: FloatArray,
     measured: FloatArray,
     predicted: FloatArray,
+    residual: FloatArray,
     joint_names: tuple[str, ...],
     units: tuple[str, ...],
-    dt: float,
     eps_joint: FloatArray,
     title: str,
     path: Path,
@@ -36,45 +136,92 @@ def plot_identify_torques(
     """Per joint: measured and predicted torque, and below it the residual, eps_r in the title.
 
     Args:
-        measured, predicted: (K, n) torques [N m or N]; a joint predicted NaN (never moved)
-            shows the measured torque only.
+        t: (m,) times [s] of the rows (a display envelope: :func:`display_envelope`).
+        measured, predicted, residual: (m, n) torques [N m or N]; a joint predicted NaN (never
+            moved) shows the measured torque only.
         units: (n,) 'N m' or 'N' per joint.
-        dt: sample period [s] of the rows.
         eps_joint: (n,) eps_r per joint (fraction; NaN: not fitted).
         title: what the log is ("identification log x.csv", "validation log y.csv").
     """
-    from excit_cli.files.plots import _pyplot, _save
+    from excit_cli.files.plots import _pyplot
 
     plt = _pyplot()
     n = len(joint_names)
-    t = dt * np.arange(measured.shape[0])
-    fig, axes = plt.subplots(
-        2 * n,
-        1,
-        figsize=(9.0, 2.1 * n + 0.8),
-        sharex=True,
-        squeeze=False,
-        gridspec_kw={"height_ratios": [3, 1] * n},
-    )
+    height = 2.1 * n + 0.8
+    # tick sizes and grids as the axes are made: set afterwards, every tick is restyled
+    with plt.rc_context(_PANEL_STYLE):
+        fig, axes = plt.subplots(
+            2 * n,
+            1,
+            figsize=(WIDTH_IN, height),
+            sharex=True,
+            squeeze=False,
+            gridspec_kw={"height_ratios": [3, 1] * n},
+        )
     for k, name in enumerate(joint_names):
         top, bottom = axes[2 * k, 0], axes[2 * k + 1, 0]
         top.plot(t, measured[:, k], lw=0.6, color="tab:blue", label="measured")
-        fitted = bool(np.all(np.isfinite(predicted[:, k])))
-        if fitted:
+        if bool(np.all(np.isfinite(predicted[:, k]))):
             top.plot(t, predicted[:, k], lw=0.8, color="tab:orange", label="predicted")
-            bottom.plot(t, measured[:, k] - predicted[:, k], lw=0.5, color="tab:red")
+            bottom.plot(t, residual[:, k], lw=0.5, color="tab:red")
         eps = eps_joint[k]
         shown = f"eps_r {100 * eps:.2f} %" if np.isfinite(eps) else "not fitted (held)"
-        top.set_title(f"{name}: {shown}", fontsize=9, loc="left")
+        top.set_title(f"{name}: {shown}", fontsize=9, loc="left", y=1.0, pad=3.0)
         top.set_ylabel(f"tau [{units[k]}]", fontsize=8)
         bottom.set_ylabel(f"resid. [{units[k]}]", fontsize=8)
         for ax in (top, bottom):
-            ax.grid(alpha=0.3)
-            ax.tick_params(labelsize=7)
+            ax.yaxis.set_label_coords(-LABEL_IN / (WIDTH_IN - LEFT_IN - RIGHT_IN), 0.5)
     axes[0, 0].legend(loc="upper right", fontsize=8)
     axes[-1, 0].set_xlabel("t [s]")
-    fig.suptitle(title, fontsize=10)
-    _save(plt, fig, path)
+    fig.suptitle(title, fontsize=10, y=1 - 0.12 / height, va="top")
+    _place(fig, height, 2 * n, (0.55, 0.55, 0.33))
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+
+
+def _place(fig: Any, height: float, rows: int, inches: tuple[float, float, float]) -> None:
+    """Margins in inches: (top, bottom, gap between rows) of a column of ``rows`` panels."""
+    top, bottom, gap = inches
+    room = height - top - bottom  # panels and gaps
+    mean = (room - gap * (rows - 1)) / rows  # mean panel height [in]
+    fig.subplots_adjust(
+        left=LEFT_IN / WIDTH_IN,
+        right=1 - RIGHT_IN / WIDTH_IN,
+        top=1 - top / height,
+        bottom=bottom / height,
+        hspace=gap / mean,
+    )
+
+
+def parameters_job(
+    path: Path,
+    robot: Robot,
+    body: BodyIdentification | None,
+    payload: PayloadIdentification | None,
+    prior: FloatArray | None,
+) -> PlotJob:
+    """The job drawing parameters.png of a body (base, and standard with prior-set marks) or
+    payload fit.
+
+    Args:
+        prior: the standard parameters lmi was pulled towards (body with lmi), else None.
+    """
+    from excit_cli.dynamics.regressor import standard_names
+    from excit_cli.files.parameters import parameter_std, prior_set
+
+    if payload is not None:
+        fit = payload.fit
+        args: tuple[Any, ...] = (fit.names, fit.values, parameter_std(fit), "payload parameters")
+        return PlotJob("plot_parameters", (*args, path), MODULE)
+    assert body is not None
+    fit = body.fit
+    standard = None
+    if fit.standard is not None and prior is not None:
+        names = standard_names(robot.n_joints, body.drives)
+        standard = (names, fit.standard, prior_set(body.base.regroup), prior)
+    title = f"base parameters ({fit.estimator})"
+    args = (fit.names, fit.values, parameter_std(fit), title, path, standard)
+    return PlotJob("plot_parameters", args, MODULE)
 
 
 def plot_parameters(
@@ -95,22 +242,51 @@ def plot_parameters(
             parameters: a second panel with every value the prior set (not the data) marked
             and the prior's values beside them.
     """
-    from excit_cli.files.plots import _pyplot, _save
+    from excit_cli.files.plots import _pyplot
 
     plt = _pyplot()
-    rows = [len(names)] + ([len(standard[0])] if standard is not None else [])
-    fig, axes = plt.subplots(
-        1,
-        len(rows),
-        figsize=(6.0 * len(rows), 0.17 * max(rows) + 1.6),
-        squeeze=False,
-    )
+    labels = [names] + ([standard[0]] if standard is not None else [])
+    height = 0.17 * max(len(n) for n in labels) + 1.6
+    fig, axes = plt.subplots(1, len(labels), figsize=(6.0 * len(labels), height), squeeze=False)
     ax = axes[0, 0]
     _errorbars(ax, names, values, std)
-    ax.set_title(f"{title}: value +- 2 std (SI)", fontsize=9)
+    ax.set_title(f"{title}: value +- 2 std (SI)", fontsize=9, y=1.0, pad=6.0)
     if standard is not None:
         _standard_panel(axes[0, 1], *standard)
-    _save(plt, fig, path)
+    for panel, (ax, shown) in enumerate(zip(axes[0], labels, strict=True)):
+        # left of each panel: its longest y tick label (about 0.55 em per character)
+        size = 6 if panel == 0 else 5
+        left = 0.2 + 0.55 * size / 72 * max((len(n) for n in shown), default=1)
+        width = 6.0 * len(labels)
+        ax.set_position(
+            [(6.0 * panel + left) / width, 0.4 / height, (5.85 - left) / width, 1 - 0.75 / height]
+        )
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+
+
+_SUPERSCRIPT = str.maketrans(
+    "-0123456789", "\u207b\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079"
+)
+
+
+def decade_label(value: float, _position: object = None) -> str:
+    """A symlog tick's label, '-10⁻⁵' in Unicode superscripts (what matplotlib writes in
+    mathtext, whose parser costs 10 ms a label); a tick off the decades in plain digits."""
+    if value == 0:
+        return "0"
+    exponent = round(float(np.log10(abs(value))))
+    if not np.isclose(abs(value), 10.0**exponent, rtol=1e-9):
+        return f"{value:g}".replace("-", "\u2212")
+    sign = "\u2212" if value < 0 else ""
+    return f"{sign}10{str(exponent).translate(_SUPERSCRIPT)}"
+
+
+def _symlog(ax: Any, linthresh: float) -> None:
+    from matplotlib.ticker import FuncFormatter
+
+    ax.set_xscale("symlog", linthresh=linthresh)
+    ax.xaxis.set_major_formatter(FuncFormatter(decade_label))
 
 
 def _linthresh(values: FloatArray) -> float:
@@ -133,7 +309,7 @@ def _errorbars(ax: Any, names: tuple[str, ...], values: FloatArray, std: FloatAr
         label="zero within 3 std",
     )
     ax.set_yticks(y, names, fontsize=6)
-    ax.set_xscale("symlog", linthresh=_linthresh(np.concatenate([values, std])))
+    _symlog(ax, _linthresh(np.concatenate([values, std])))
     ax.axvline(0.0, color="k", lw=0.5)
     ax.grid(alpha=0.3, axis="x")
     ax.tick_params(axis="x", labelsize=7)
@@ -159,89 +335,9 @@ def _standard_panel(
         label="set by the prior: torques cannot separate it",
     )
     ax.set_yticks(y, names, fontsize=5)
-    ax.set_xscale("symlog", linthresh=_linthresh(np.concatenate([values, prior])))
+    _symlog(ax, _linthresh(np.concatenate([values, prior])))
     ax.axvline(0.0, color="k", lw=0.5)
     ax.grid(alpha=0.3, axis="x")
     ax.tick_params(axis="x", labelsize=7)
-    ax.set_title("standard parameters (lmi), SI", fontsize=9)
+    ax.set_title("standard parameters (lmi), SI", fontsize=9, y=1.0, pad=6.0)
     ax.legend(fontsize=7, loc="lower right")
-
-
-def torques_figure(
-    path: Path,
-    title: str,
-    data: list[ProcessedData],
-    predict: Callable[[ProcessedData], FloatArray],
-    robot: Robot,
-) -> FloatArray:
-    """Draw :func:`plot_identify_torques` of the raw samples of ``data`` (logs one after
-    the other) against ``predict``; returns the (n,) per-joint eps_r shown."""
-    measured = np.vstack([d.raw_tau for d in data])
-    predicted = np.vstack([predict(d)[d.raw_index] for d in data])
-    eps_joint = relative_error(measured, predicted)[1]
-    units = tuple("N" if p else "N m" for p in robot.is_prismatic())
-    plot_identify_torques(
-        # the raw samples' step: a decimated single run keeps every d-th of them in t
-        measured,
-        predicted,
-        robot.joint_names,
-        units,
-        data[0].dt / data[0].decimation,
-        eps_joint,
-        title,
-        path,
-    )
-    return eps_joint
-
-
-def parameters_figure(
-    path: Path,
-    robot: Robot,
-    body: BodyIdentification | None,
-    payload: PayloadIdentification | None,
-    prior: FloatArray | None,
-) -> None:
-    """parameters.png of a body (base, and standard with prior-set marks) or payload fit.
-
-    Args:
-        prior: the standard parameters lmi was pulled towards (body with lmi), else None.
-    """
-    from excit_cli.dynamics.regressor import standard_names
-    from excit_cli.files.parameters import parameter_std, prior_set
-
-    if payload is not None:
-        fit = payload.fit
-        plot_parameters(fit.names, fit.values, parameter_std(fit), "payload parameters", path)
-        return
-    assert body is not None
-    fit = body.fit
-    standard = None
-    if fit.standard is not None and prior is not None:
-        names = standard_names(robot.n_joints, body.drives)
-        standard = (names, fit.standard, prior_set(body.base.regroup), prior)
-    title = f"base parameters ({fit.estimator})"
-    plot_parameters(fit.names, fit.values, parameter_std(fit), title, path, standard)
-
-
-def identification_figures(
-    paths: tuple[Path, Path, str],
-    inputs: Any,
-    data: list[ProcessedData],
-    predict: Callable[[ProcessedData], FloatArray],
-    estimate: Any,
-) -> None:
-    """torques.png of the identification log(s) and parameters.png.
-
-    Args:
-        paths: (torques.png, parameters.png, the torque figure's title).
-        inputs: identify's loaded inputs (robot, drives, prior drive values).
-        estimate: identify's estimate (body or payload).
-    """
-    from excit_cli.dynamics.regressor import standard_parameters
-
-    robot, body = inputs.robot, estimate.body
-    torques_figure(paths[0], paths[2], data, predict, robot)
-    prior = None
-    if body is not None and body.fit.standard is not None:
-        prior = standard_parameters(robot, inputs.drives, inputs.drive_values.as_standard())
-    parameters_figure(paths[1], robot, body, estimate.payload, prior)

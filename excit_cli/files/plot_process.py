@@ -9,30 +9,37 @@ exits. The command waits for it before the outputs are committed, so a figure th
 still means nothing written. Where matplotlib is already imported (a test session, a notebook)
 there is no import to hide and the figures are drawn here.
 
-    python -m excit_cli.files.plot_process   # the child: the jobs come on stdin
+    python -m excit_cli.files.plot_process [MODULE]   # the child: the jobs come on stdin
 """
 
 from __future__ import annotations
 
 import contextlib
+import importlib
 import os
 import pickle
 import subprocess
 import sys
+import threading
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any, NamedTuple
 
+# The modules whose functions a job may name (the child imports nothing else on request).
+MODULES = ("excit_cli.files.plots", "excit_cli.files.identify_plots")
+
 
 class PlotJob(NamedTuple):
-    """One figure: a function of :mod:`excit_cli.files.plots` and its arguments.
+    """One figure: a function of one of :data:`MODULES` and its arguments.
 
     Attributes:
-        function: the function's name ('plot_trajectory', 'plot_convergence').
+        function: the function's name ('plot_trajectory', 'plot_identify_torques').
         args: its positional arguments (the last one is the PNG's path).
+        module: the module holding it (default :mod:`excit_cli.files.plots`).
     """
 
     function: str
     args: tuple[Any, ...]
+    module: str = MODULES[0]
 
 
 # Hands the jobs over and returns the function that waits until they are drawn.
@@ -41,28 +48,33 @@ Plotter = Callable[[Sequence[PlotJob]], Callable[[], None]]
 
 def draw_here(jobs: Sequence[PlotJob]) -> Callable[[], None]:
     """Draw the figures in this process, now (the returned wait does nothing)."""
-    from excit_cli.files import plots
-
     for job in jobs:
-        getattr(plots, job.function)(*job.args)
+        if job.module not in MODULES:
+            raise ValueError(f"internal error: {job.module} is not a module of figures")
+        getattr(importlib.import_module(job.module), job.function)(*job.args)
     return lambda: None
 
 
 class PlotProcess:
     """A child Python importing matplotlib from the moment it is made; :meth:`draw` hands it
     the figures, the function it returns waits for them. :meth:`close` ends a child never
-    handed any (or not waited for)."""
+    handed any (or not waited for).
 
-    def __init__(self) -> None:
+    Args:
+        module: the module of :data:`MODULES` whose ``warm_up()`` the child runs while it
+            waits (identify's also draws a small figure: fonts, mathtext, the PNG writer).
+    """
+
+    def __init__(self, module: str = MODULES[0]) -> None:
         self._child = subprocess.Popen(
-            [sys.executable, "-m", "excit_cli.files.plot_process"],
+            [sys.executable, "-m", "excit_cli.files.plot_process", module],
             stdin=subprocess.PIPE,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.PIPE,
         )
 
     def draw(self, jobs: Sequence[PlotJob]) -> Callable[[], None]:
-        """Hand ``jobs`` to the child (a few kB: the pipe takes them without waiting).
+        """Hand ``jobs`` to the child (it reads them while it imports, so this hardly waits).
 
         A child that cannot draw them (gone, or this package not importable from it) costs
         time, never the figures: they are then drawn here, where a bug in them raises.
@@ -93,9 +105,10 @@ class PlotProcess:
 
 
 @contextlib.contextmanager
-def plotter(enabled: bool) -> Iterator[Plotter | None]:
-    """The command's plotter: None when it draws nothing, else a child process (started now)
-    or, where matplotlib is already imported or no child can start, :func:`draw_here`."""
+def plotter(enabled: bool, module: str = MODULES[0]) -> Iterator[Plotter | None]:
+    """The command's plotter: None when it draws nothing, else a child process (started now,
+    warming ``module`` up) or, where matplotlib is already imported or no child can start,
+    :func:`draw_here`."""
     if not enabled:
         yield None
         return
@@ -103,7 +116,7 @@ def plotter(enabled: bool) -> Iterator[Plotter | None]:
         yield draw_here
         return
     try:
-        child = PlotProcess()
+        child = PlotProcess(module)
     except OSError:  # no Python to start: draw here (slower, the same figures)
         yield draw_here
         return
@@ -113,18 +126,26 @@ def plotter(enabled: bool) -> Iterator[Plotter | None]:
         child.close()
 
 
-def _serve() -> int:
-    """The child: import matplotlib, then draw the jobs read from stdin (none: exit 0)."""
-    from excit_cli.files import plots
+def _serve(module: str) -> int:
+    """The child: warm ``module`` up, then draw the jobs read from stdin (none: exit 0).
 
-    plots.warm_up()
-    data = sys.stdin.buffer.read()
+    Stdin is read by a thread from the start: jobs larger than the pipe (identify's decimated
+    torques, a few hundred kB) are taken while matplotlib is imported, not after it.
+    """
+    received: list[bytes] = []
+    reader = threading.Thread(target=lambda: received.append(sys.stdin.buffer.read()))
+    reader.start()
+    if module not in MODULES:
+        raise SystemExit(f"internal error: {module} is not a module of figures")
+    importlib.import_module(module).warm_up()
+    reader.join()
+    data = received[0] if received else b""
     if data:
         draw_here(pickle.loads(data))
     return 0
 
 
 if __name__ == "__main__":
-    code = _serve()
+    code = _serve(sys.argv[1] if len(sys.argv) > 1 else MODULES[0])
     sys.stderr.flush()
     os._exit(code)  # no teardown of matplotlib and numpy (0.1 s): the PNGs are closed

@@ -1,0 +1,127 @@
+"""identify's figures: decimated for display without losing extremes, drawn by the plot
+process from plain arrays, and the output folder claimed before the work."""
+
+from __future__ import annotations
+
+import fcntl
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from excit_cli.cli import app
+from excit_cli.commands.identify import IdentifyRequest, run_identify
+from excit_cli.errors import OutputError
+from excit_cli.files.identify_plots import (
+    COLUMNS,
+    decade_label,
+    display_envelope,
+    torques_job,
+)
+from excit_cli.files.plot_process import PlotJob, PlotProcess, draw_here
+
+runner = CliRunner()
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def test_the_display_envelope_keeps_every_bins_min_and_max_in_their_order():
+    """30,000 noisy samples become 2 per bin, each bin's extremes exactly, spikes kept."""
+    rng = np.random.default_rng(7)
+    values = rng.normal(size=(30_000, 3))
+    values[12_345, 1] = 40.0  # a spike
+    at, shown = display_envelope(values, 500)
+    per = 60  # 30,000 rows in 500 bins
+    assert (at.shape, shown.shape) == ((1000,), (1000, 3))
+    blocks = values.reshape(500, per, 3)
+    np.testing.assert_array_equal(shown[0::2].clip(max=shown[1::2]), blocks.min(axis=1))
+    np.testing.assert_array_equal(shown[0::2].clip(min=shown[1::2]), blocks.max(axis=1))
+    first_low = blocks.argmin(axis=1) <= blocks.argmax(axis=1)
+    np.testing.assert_array_equal(shown[0::2] == blocks.min(axis=1), first_low)
+    assert shown[:, 1].max() == 40.0
+    np.testing.assert_array_equal(at[:4], [0.0, 30.0, 60.0, 90.0])
+
+
+def test_the_display_envelope_pads_a_short_last_bin_and_leaves_short_logs_whole():
+    """A last bin with fewer rows keeps its own extremes; a short log is not reduced."""
+    values = np.arange(10.0)[:, None]
+    at, shown = display_envelope(values, 3)  # bins of 4 rows: 0-3, 4-7, 8-9
+    np.testing.assert_array_equal(shown[:, 0], [0.0, 3.0, 4.0, 7.0, 8.0, 9.0])
+    np.testing.assert_array_equal(at, [0.0, 2.0, 4.0, 6.0, 8.0, 9.0])
+    whole = np.arange(12.0).reshape(6, 2)
+    at, shown = display_envelope(whole, 3)
+    np.testing.assert_array_equal(shown, whole)
+    np.testing.assert_array_equal(at, np.arange(6.0))
+
+
+def test_decade_labels_are_written_in_superscripts_without_mathtext():
+    """The symlog axis's labels read as matplotlib's, -10⁻⁵, with plain digits off the decades."""
+    labels = [decade_label(v) for v in (0.0, 1.0, 100.0, -1e-5, 2.5e-3)]
+    assert labels == ["0", "10\u2070", "10\u00b2", "\u221210\u207b\u2075", "0.0025"]
+
+
+def test_a_torque_job_of_a_long_log_is_small_and_drawn_by_the_child(tmp_path, co605):
+    """30,000 rows of 6 joints go to the child as a few thousand, and it writes the PNG."""
+    robot, _ = co605
+    rng = np.random.default_rng(3)
+    t = 1e-3 * np.arange(30_000)
+    predicted = np.sin(np.outer(t, np.arange(1.0, 7.0)))
+    measured = predicted + rng.normal(scale=0.01, size=predicted.shape)
+    predicted[:, 5] = np.nan  # a held joint: measured only
+    job, eps_joint = torques_job(tmp_path / "t.png", "log", measured, predicted, robot, 1e-3)
+    bins = -(-30_000 // -(-30_000 // COLUMNS))  # bins of 11 rows: 2,728 (COLUMNS 2,920)
+    assert job.args[0].shape == (2 * bins,) == (5456,)
+    assert job.args[1].shape == (2 * bins, 6)
+    assert np.isnan(eps_joint[5]) and np.all((eps_joint[:5] > 0.005) & (eps_joint[:5] < 0.05))
+    child = PlotProcess(job.module)
+    try:
+        child.draw([job])()
+    finally:
+        child.close()
+    assert (tmp_path / "t.png").read_bytes()[:8] == PNG_SIGNATURE
+
+
+def test_a_job_naming_a_module_outside_the_figures_is_refused(tmp_path):
+    """Only the two modules of figures can be named: nothing else is imported on request."""
+    with pytest.raises(ValueError) as caught:
+        draw_here([PlotJob("rmtree", (tmp_path,), "shutil")])
+    assert str(caught.value) == "internal error: shutil is not a module of figures"
+    assert tmp_path.exists()
+
+
+def _held(out: Path):
+    out.mkdir()
+    held = (out / ".excit-lock").open("w")  # as another process holds it
+    held.write("4242\n")
+    held.flush()
+    fcntl.flock(held, fcntl.LOCK_EX)
+    return held
+
+
+def test_identify_into_a_busy_folder_stops_before_reading_any_log(tmp_path):
+    """The folder is claimed up front: a busy --out fails before the logs are read."""
+    out = tmp_path / "out"
+    stages: list[str] = []
+    request = IdentifyRequest(logs=(tmp_path / "never-read.csv",), period=6.0, out=out)
+    with _held(out), pytest.raises(OutputError) as caught:
+        run_identify(request, stages.append)
+    assert str(caught.value) == (
+        f"{out}: another excit run (pid 4242) is writing this folder; wait for it to end "
+        "or choose another --out"
+    )
+    assert stages == []
+
+
+def test_identify_with_a_bad_log_leaves_no_output_folder(tmp_path):
+    """Claimed before the logs are read, the folder is removed again when a log is refused."""
+    log = tmp_path / "log.csv"
+    log.write_text("t,q_joint1\n0,0\n")
+    out = tmp_path / "new" / "out"
+    result = runner.invoke(app, ["identify", str(log), "--period", "6", "--out", str(out)])
+    assert result.exit_code == 2, result.stderr
+    assert result.stderr.strip() == (
+        f"error: {log}: missing column(s) q_joint2, q_joint3, q_joint4, q_joint5, q_joint6, "
+        "tau_joint1, tau_joint2, tau_joint3, tau_joint4, tau_joint5, tau_joint6; the header has "
+        "t, q_joint1; name them so, or map other names with --columns (e.g. t=time,q_joint1=pos1)"
+    )
+    assert not (tmp_path / "new").exists()
