@@ -8,7 +8,8 @@ alternating with this one in one loop, so a loaded machine slows both alike.
     python -m excit_cli.devtools.startup
     python -m excit_cli.devtools.startup --baseline /path/to/other/.venv/bin/excit
 
-Targets (idle machine): --help 0.4 s, check 0.8 s, single-step optimize 1.5 s, payload 1.8 s.
+Targets (idle machine): --help 0.4 s, check 0.8 s, single-step optimize 1.5 s, payload 1.8 s;
+the figures of a payload identification (30,000 samples) at most 0.5 s more than --no-plots.
 """
 
 from __future__ import annotations
@@ -31,6 +32,11 @@ def _commands(folder: Path) -> dict[str, list[str]]:
     """The timed commands (arguments after ``excit``), writing into ``folder``."""
     coefficients = folder / "ready" / "coefficients.yaml"
     limits = data_dir("configs") / "co605_body.yaml"
+    logs = folder / "logs"
+    identify = [
+        *("identify", str(logs / "loaded.csv"), "--unloaded-log", str(logs / "unloaded.csv")),
+        *("--coefficients", str(logs / "coefficients.yaml"), "--model", "payload"),
+    ]
     return {
         "--help": ["--help"],
         "check": ["check", str(coefficients), "--limits", str(limits)],
@@ -51,7 +57,26 @@ def _commands(folder: Path) -> dict[str, list[str]]:
             *("optimize", "--model", "payload", "--population", "6", "--iterations", "2"),
             *("--no-plots", "--out", str(folder / "payload-np")),
         ],
+        # a payload identified from two 1 kHz runs of 30,000 samples (the logs of _logs)
+        "identify payload": [*identify, "--out", str(folder / "identified")],
+        "identify --no-plots": [*identify, "--no-plots", "--out", str(folder / "identified-np")],
     }
+
+
+def _logs(excit: str, folder: Path) -> None:
+    """``folder/logs``: a payload trajectory and its simulated runs, loaded (2 kg, com 5 cm
+    along the flange's z) and unloaded, 1 kHz over 5 periods (the simulate defaults)."""
+    logs = folder / "logs"
+    optimize = ["optimize", "--model", "payload", "--population", "6", "--iterations", "2"]
+    simulate = ["simulate", "--coefficients", str(logs / "coefficients.yaml")]
+    simulate += ["--torque-noise", "0.01"]
+    loaded = ["--payload-mass", "2", "--payload-com", "0,0,0.05", "--seed", "1"]
+    for args in (
+        [*optimize, "--no-plots", "--out", str(logs)],
+        [*simulate, *loaded, "--out", str(logs / "loaded.csv")],
+        [*simulate, "--seed", "2", "--out", str(logs / "unloaded.csv")],
+    ):
+        subprocess.run([excit, *args], check=True, capture_output=True)
 
 
 def _elapsed(argv: list[str]) -> float:
@@ -73,6 +98,7 @@ def startup(repeats: int = 5, baseline: str | None = None) -> dict[str, dict[str
         folder = Path(tmp)
         ready = ["optimize", "--population", "2", "--iterations", "1", "--out"]
         subprocess.run([ours, *ready, str(folder / "ready")], check=True, capture_output=True)
+        _logs(ours, folder)
         times: dict[str, dict[str, list[float]]] = {}
         for _ in range(repeats):
             for name, args in _commands(folder).items():
