@@ -17,7 +17,9 @@ from excit_cli.files.identify_plots import (
     COLUMNS,
     decade_label,
     display_envelope,
+    plot_identify_torques,
     torques_job,
+    warm_up,
 )
 from excit_cli.files.plot_process import PlotJob, PlotProcess, draw_here
 
@@ -63,11 +65,7 @@ def test_decade_labels_are_written_in_superscripts_without_mathtext():
 def test_a_torque_job_of_a_long_log_is_small_and_drawn_by_the_child(tmp_path, co605):
     """30,000 rows of 6 joints go to the child as a few thousand, and it writes the PNG."""
     robot, _ = co605
-    rng = np.random.default_rng(3)
-    t = 1e-3 * np.arange(30_000)
-    predicted = np.sin(np.outer(t, np.arange(1.0, 7.0)))
-    measured = predicted + rng.normal(scale=0.01, size=predicted.shape)
-    predicted[:, 5] = np.nan  # a held joint: measured only
+    measured, predicted = _torques(5)
     job, eps_joint = torques_job(tmp_path / "t.png", "log", measured, predicted, robot, 1e-3)
     bins = -(-30_000 // -(-30_000 // COLUMNS))  # bins of 11 rows: 2,728 (COLUMNS 2,920)
     assert job.args[0].shape == (2 * bins,) == (5456,)
@@ -79,6 +77,31 @@ def test_a_torque_job_of_a_long_log_is_small_and_drawn_by_the_child(tmp_path, co
     finally:
         child.close()
     assert (tmp_path / "t.png").read_bytes()[:8] == PNG_SIGNATURE
+
+
+def _torques(held: int) -> tuple[np.ndarray, np.ndarray]:
+    """30 s at 1 kHz of six joints, predicted and measured (1 % noise), one joint held."""
+    rng = np.random.default_rng(3)
+    t = 1e-3 * np.arange(30_000)
+    predicted = np.sin(np.outer(t, np.arange(1.0, 7.0)))
+    measured = predicted + rng.normal(scale=0.01, size=predicted.shape)
+    predicted[:, held] = np.nan  # a held joint: measured only
+    return measured, predicted
+
+
+def test_the_figure_prepared_while_the_child_waits_draws_the_same_pixels(tmp_path, co605):
+    """torques.png on the axes warm_up made and drew is pixel for pixel a new figure's."""
+    from matplotlib.image import imread
+
+    robot, _ = co605
+    measured, predicted = _torques(2)
+    job = torques_job(tmp_path / "prepared.png", "log", measured, predicted, robot, 1e-3)[0]
+    warm_up()
+    plot_identify_torques(*job.args)  # on the prepared axes (used once)
+    plot_identify_torques(*job.args[:-1], tmp_path / "new.png")
+    prepared, new = imread(tmp_path / "prepared.png"), imread(tmp_path / "new.png")
+    assert prepared.shape == new.shape == (1206, 810, 4)
+    assert np.array_equal(prepared, new)
 
 
 def test_a_job_naming_a_module_outside_the_figures_is_refused(tmp_path):

@@ -41,25 +41,66 @@ _PANEL_STYLE = {
 COLUMNS = 4 * (int((WIDTH_IN - LEFT_IN - RIGHT_IN) * DPI) + 1)
 
 
+# A child's torque figure made and drawn once while it waits, for this many joints (co605's,
+# the default robot's): its axes and ticks exist, which is most of a first draw's cost.
+PREPARED_JOINTS = 6
+_prepared: dict[int, tuple[Any, Any]] = {}
+
+
 def warm_up() -> None:
-    """Import matplotlib and draw a small figure like identify's, into memory: the first
-    figure of a process pays for loading fonts and the PNG writer, which a child does while
-    it waits."""
+    """Import matplotlib and prepare a torque figure (:data:`PREPARED_JOINTS` joints) by
+    drawing it once, into memory, with stand-in data: a process's first figure pays for
+    loading fonts and the PNG writer, and each new figure for making its axes and ticks
+    (0.2 s of torques.png's 0.35 s); a child does that while the command reads and solves.
+    The figure of a command with as many joints reuses those axes (its data and texts are
+    all set anew), another joint count makes its own."""
     import io
 
     from excit_cli.files.plots import _pyplot, warm_up
 
     warm_up()
     plt = _pyplot()
-    with plt.rc_context(_PANEL_STYLE):
-        fig, axes = plt.subplots(2, 1, figsize=(2.0, 2.0), sharex=True)
-    axes[0].plot([0.0, 1.0], [0.0, 1.0], label="x")
-    axes[0].set_title("x", fontsize=9, loc="left", y=1.0)
-    axes[0].legend(fontsize=8)
-    _symlog(axes[1], 1e-3)
-    axes[1].set_yticks([0.0], ["x"], fontsize=6)
+    n = PREPARED_JOINTS
+    t = np.linspace(0.0, 20.0, 200)
+    fig, axes = _torque_axes(plt, n)
+    for ax in axes[:, 0]:
+        ax.plot(t, np.sin(t), label="x")
+        ax.set_title("x", fontsize=9, loc="left", y=1.0, pad=3.0)
+        ax.set_ylabel("x", fontsize=8)
+    axes[0, 0].legend(loc="upper right", fontsize=8)
+    axes[-1, 0].set_xlabel("t [s]")
+    fig.suptitle("x", fontsize=10)
     fig.savefig(io.BytesIO(), dpi=DPI, format="png")
-    plt.close(fig)
+    for ax in axes[:, 0]:
+        for line in list(ax.lines):
+            line.remove()
+        ax.relim()  # the stand-in data's limits forgotten, the view a new panel's
+        ax.set_ylim(0.0, 1.0)
+        ax.set_autoscaley_on(True)
+        ax.set_title("", loc="left")
+    axes[0, 0].get_legend().remove()
+    _prepared[n] = fig, axes
+    panel = plt.subplots(figsize=(2.0, 2.0))[1]  # parameters.png's texts
+    _symlog(panel, 1e-3)
+    panel.set_yticks([0.0], ["x"], fontsize=6)
+    panel.figure.savefig(io.BytesIO(), dpi=DPI, format="png")
+    plt.close(panel.figure)
+
+
+def _torque_axes(plt: Any, n: int) -> tuple[Any, Any]:
+    """The figure and (2 n, 1) panels of a torque figure: the prepared one, else new."""
+    if n in _prepared:
+        return _prepared.pop(n)
+    # tick sizes and grids as the axes are made: set afterwards, every tick is restyled
+    with plt.rc_context(_PANEL_STYLE):
+        return plt.subplots(
+            2 * n,
+            1,
+            figsize=(WIDTH_IN, 2.1 * n + 0.8),
+            sharex=True,
+            squeeze=False,
+            gridspec_kw={"height_ratios": [3, 1] * n},
+        )
 
 
 def display_envelope(values: FloatArray, columns: int = COLUMNS) -> tuple[FloatArray, FloatArray]:
@@ -148,16 +189,7 @@ def plot_identify_torques(
     plt = _pyplot()
     n = len(joint_names)
     height = 2.1 * n + 0.8
-    # tick sizes and grids as the axes are made: set afterwards, every tick is restyled
-    with plt.rc_context(_PANEL_STYLE):
-        fig, axes = plt.subplots(
-            2 * n,
-            1,
-            figsize=(WIDTH_IN, height),
-            sharex=True,
-            squeeze=False,
-            gridspec_kw={"height_ratios": [3, 1] * n},
-        )
+    fig, axes = _torque_axes(plt, n)
     for k, name in enumerate(joint_names):
         top, bottom = axes[2 * k, 0], axes[2 * k + 1, 0]
         top.plot(t, measured[:, k], lw=0.6, color="tab:blue", label="measured")
