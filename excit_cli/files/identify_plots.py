@@ -70,7 +70,7 @@ def warm_up() -> None:
     axes[0, 0].legend(loc="upper right", fontsize=8)
     axes[-1, 0].set_xlabel("t [s]")
     fig.suptitle("x", fontsize=10)
-    fig.savefig(io.BytesIO(), dpi=DPI, format="png")
+    fig.canvas.draw()  # the ticks made (at DPI, as saved), no PNG encoded
     for ax in axes[:, 0]:
         for line in list(ax.lines):
             line.remove()
@@ -97,6 +97,7 @@ def _torque_axes(plt: Any, n: int) -> tuple[Any, Any]:
             2 * n,
             1,
             figsize=(WIDTH_IN, 2.1 * n + 0.8),
+            dpi=DPI,
             sharex=True,
             squeeze=False,
             gridspec_kw={"height_ratios": [3, 1] * n},
