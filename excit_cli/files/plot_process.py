@@ -62,7 +62,8 @@ class PlotProcess:
 
     Args:
         module: the module of :data:`MODULES` whose ``warm_up()`` the child runs while it
-            waits (identify's also draws a small figure: fonts, mathtext, the PNG writer).
+            waits (identify's also makes and draws a torque figure, whose axes its first
+            torque figure reuses: see :func:`excit_cli.files.identify_plots.warm_up`).
     """
 
     def __init__(self, module: str = MODULES[0]) -> None:
@@ -129,11 +130,12 @@ def plotter(enabled: bool, module: str = MODULES[0]) -> Iterator[Plotter | None]
 def _serve(module: str) -> int:
     """The child: warm ``module`` up, then draw the jobs read from stdin (none: exit 0).
 
-    Stdin is read by a thread from the start: jobs larger than the pipe (identify's decimated
-    torques, a few hundred kB) are taken while matplotlib is imported, not after it.
+    Stdin is read by a thread from the start: jobs larger than the pipe (identify's torques as
+    a display envelope, 0.8 MB a figure of 6 joints) are taken while matplotlib is imported,
+    so the command does not wait to hand them over.
     """
     received: list[bytes] = []
-    reader = threading.Thread(target=lambda: received.append(sys.stdin.buffer.read()))
+    reader = threading.Thread(target=lambda: received.append(sys.stdin.buffer.read()), daemon=True)
     reader.start()
     if module not in MODULES:
         raise SystemExit(f"internal error: {module} is not a module of figures")
