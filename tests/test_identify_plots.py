@@ -125,7 +125,9 @@ def test_identify_into_a_busy_folder_stops_before_reading_any_log(tmp_path):
     """The folder is claimed up front: a busy --out fails before the logs are read."""
     out = tmp_path / "out"
     stages: list[str] = []
-    request = IdentifyRequest(logs=(tmp_path / "never-read.csv",), period=6.0, out=out)
+    log = tmp_path / "never-read.csv"
+    log.write_text("not a log: reading it would fail with a LogError\n")
+    request = IdentifyRequest(logs=(log,), period=6.0, out=out)
     with _held(out), pytest.raises(OutputError) as caught:
         run_identify(request, stages.append)
     assert str(caught.value) == (
