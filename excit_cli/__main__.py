@@ -1,5 +1,24 @@
-"""`python -m excit_cli` runs the command-line interface."""
+"""``python -m excit_cli`` and the ``excit`` console script: the command-line interface.
 
-from excit_cli.cli import main
+A command that will draw figures has its plot process started first, before the command
+line's own imports (Typer, rich) and parsing, which then overlap matplotlib's import as the
+command's work does (:mod:`excit_cli.files.plot_process`).
+"""
 
-main()
+from __future__ import annotations
+
+import sys
+
+
+def main() -> None:
+    """Start the plot process a drawing command needs, then run the command line."""
+    from excit_cli.files.plot_process import start_early
+
+    start_early(sys.argv[1:])
+    from excit_cli.cli import main as command_line
+
+    command_line()
+
+
+if __name__ == "__main__":
+    main()

@@ -367,7 +367,7 @@ def check(
 
 
 def main() -> None:
-    """Console-script entry point: usage errors, too, end in one line and exit code 2.
+    """The command line (after :mod:`excit_cli.__main__`): usage errors end in one line, exit 2.
 
     SIGTERM ends a run the way Ctrl-C (SIGINT) does: staging folders removed, nothing written.
     """

@@ -11,7 +11,15 @@ import pytest
 
 from excit_cli.commands.optimize import OptimizeRequest, run_optimize
 from excit_cli.excitation.search import search_settings
-from excit_cli.files.plot_process import PlotJob, PlotProcess, draw_here, plotter
+from excit_cli.files import plot_process
+from excit_cli.files.plot_process import (
+    MODULES,
+    PlotJob,
+    PlotProcess,
+    draw_here,
+    plotter,
+    start_early,
+)
 from excit_cli.files.plots import ConvergenceCurve
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -111,3 +119,31 @@ def test_the_command_line_draws_through_the_child_the_same_pngs(tmp_path):
     assert done.returncode == 0, done.stderr.decode()
     for name in ("trajectory.png", "convergence.png"):
         assert (out / name).read_bytes()[:8] == PNG_SIGNATURE
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [["optimize", "--no-plots"], ["optimize", "-h"], ["check", "c.yaml"], ["--version"], []],
+)
+def test_no_child_is_started_early_for_a_command_that_will_not_draw(argv):
+    """--no-plots, help, a command without figures, no command: nothing started."""
+    start_early(argv)
+    assert plot_process._early == {}
+
+
+def test_the_child_started_early_is_the_one_the_command_draws_with():
+    """``excit --debug optimize ...``: started before parsing, taken by the plotter, ended."""
+    start_early(["--debug", "optimize", "--out", "x"])
+    child = plot_process._early[MODULES[0]]
+    with plotter(True) as drawing:
+        assert drawing == child.draw
+    assert plot_process._early == {} and child._child.returncode is not None
+
+
+def test_a_child_started_early_for_a_run_that_then_draws_nothing_is_ended():
+    """The guess was wrong (the options turned plotting off): the child is closed at once."""
+    start_early(["identify", "log.csv"])
+    child = plot_process._early[MODULES[1]]
+    with plotter(False, MODULES[1]) as drawing:
+        assert drawing is None
+    assert child._child.returncode is not None

@@ -14,6 +14,7 @@ there is no import to hide and the figures are drawn here.
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import importlib
 import os
@@ -105,19 +106,46 @@ class PlotProcess:
                 pipe.close()
 
 
+# The commands that draw, and the module of their figures.
+DRAWING_COMMANDS = {"optimize": MODULES[0], "identify": MODULES[1]}
+_early: dict[str, PlotProcess] = {}
+
+
+def start_early(argv: Sequence[str]) -> None:
+    """Start a command's child before the command line is imported and parsed (0.2 s more
+    for matplotlib's import to overlap), when ``argv`` names a command that draws and does
+    not say ``--no-plots`` or ask for help.
+
+    A guess from the words alone, before Typer has parsed them: :func:`plotter` takes the
+    child if the command gets that far, and a child nobody took is ended at exit.
+    """
+    command = next((arg for arg in argv if not arg.startswith("-")), None)
+    module = DRAWING_COMMANDS.get(command or "")
+    if module is None or {"--no-plots", "-h", "--help", "--version"} & set(argv):
+        return
+    if not sys.executable:
+        return
+    with contextlib.suppress(OSError):  # no Python to start: the figures are drawn here
+        child = _early[module] = PlotProcess(module)
+        atexit.register(child.close)
+
+
 @contextlib.contextmanager
 def plotter(enabled: bool, module: str = MODULES[0]) -> Iterator[Plotter | None]:
-    """The command's plotter: None when it draws nothing, else a child process (started now,
-    warming ``module`` up) or, where matplotlib is already imported or no child can start,
-    :func:`draw_here`."""
+    """The command's plotter: None when it draws nothing, else a child process (the one
+    :func:`start_early` started, or one started now, warming ``module`` up) or, where
+    matplotlib is already imported or no child can start, :func:`draw_here`."""
+    early = _early.pop(module, None)
     if not enabled:
+        if early is not None:
+            early.close()
         yield None
         return
-    if "matplotlib" in sys.modules or not sys.executable:
+    if early is None and ("matplotlib" in sys.modules or not sys.executable):
         yield draw_here
         return
     try:
-        child = PlotProcess(module)
+        child = early or PlotProcess(module)
     except OSError:  # no Python to start: draw here (slower, the same figures)
         yield draw_here
         return
