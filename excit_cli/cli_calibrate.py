@@ -12,9 +12,9 @@ from excit_cli import cli_options as opt
 # Settings calibrate takes from --config and the --coefficients run record (inputs.settle):
 # the robot, the payload frame and how the cell logs. Its model is always payload. A cell's
 # torque_scale (a list, or its calibration file) is taken too, as the nominal gains: the fitted
-# gains are k = c k0 with c fitted on torques read at k0, so the result does not depend on k0
-# (a calibration file as k0 changed the determined gains by < 1e-9 relative), and a joint the
-# data leave undetermined keeps the cell's gain instead of 1. No calibration compounds.
+# gains are k = c k0 with c fitted on torques read at k0: independent of a common scale of k0,
+# moved by a per-joint k0 by a small fraction of their std (docs/design.md); a joint the data
+# leave undetermined keeps the cell's gain instead of 1.
 _CALIBRATE_SETTINGS = ("robot", "urdf", "payload_frame", "columns", "units", "torque_scale")
 
 

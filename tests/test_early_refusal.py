@@ -220,3 +220,15 @@ def test_an_interrupted_simulation_removes_its_temporary_file_and_the_folders_it
     with pytest.raises(KeyboardInterrupt):
         run_simulate(request)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_check_refuses_a_csv_that_is_not_utf8_in_one_line(tmp_path):
+    """Binary bytes where a trajectory CSV should be: exit 2, one line, no traceback."""
+    path = tmp_path / "bin.csv"
+    path.write_bytes(b"t,q_joint1\n\xff\xfe\x00binary\n")
+    result = runner.invoke(app, ["check", str(path), "--robot", "co605"])
+    assert (result.exit_code, result.stderr) == (
+        2,
+        f"error: {path}: cannot read the file (not UTF-8 text: invalid start byte); give a "
+        "UTF-8 CSV file\n",
+    )

@@ -76,7 +76,7 @@ def check_coefficients(coeffs: FourierCoefficients, limits: JointLimits) -> Chec
 
 def _check_csv(path: Path, limits: JointLimits) -> CheckResult:
     try:
-        with path.open(newline="") as f:
+        with path.open(newline="", encoding="utf-8") as f:
             reader = csv.reader(f)
             rows = [row for _, row in zip(range(2), reader, strict=False)]
             if len(rows) < 2:
@@ -86,6 +86,10 @@ def _check_csv(path: Path, limits: JointLimits) -> CheckResult:
             rows += reader
     except OSError as exc:
         raise LogError(path, f"cannot read the file ({exc.strerror})") from exc
+    except UnicodeDecodeError as exc:
+        raise LogError(
+            path, f"cannot read the file (not UTF-8 text: {exc.reason}); give a UTF-8 CSV file"
+        ) from exc
     except csv.Error as exc:
         raise LogError(
             path,
