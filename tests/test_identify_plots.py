@@ -73,7 +73,7 @@ def test_a_torque_job_of_a_long_log_is_small_and_drawn_by_the_child(tmp_path, co
     assert np.isnan(eps_joint[5]) and np.all((eps_joint[:5] > 0.005) & (eps_joint[:5] < 0.05))
     child = PlotProcess(job.module)
     try:
-        child.draw([job])()
+        child.draw([job]).wait()
     finally:
         child.close()
     assert (tmp_path / "t.png").read_bytes()[:8] == PNG_SIGNATURE

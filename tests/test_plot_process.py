@@ -17,6 +17,7 @@ from excit_cli.files.plot_process import (
     PlotJob,
     PlotProcess,
     draw_here,
+    drawing,
     plotter,
     start_early,
 )
@@ -34,8 +35,7 @@ def test_a_plot_process_draws_the_figures_it_is_handed(tmp_path):
     """The child writes the PNG of every job before the returned wait comes back."""
     child = PlotProcess()
     try:
-        wait = child.draw([_curve_job(tmp_path / "a.png"), _curve_job(tmp_path / "b.png")])
-        wait()
+        child.draw([_curve_job(tmp_path / "a.png"), _curve_job(tmp_path / "b.png")]).wait()
     finally:
         child.close()
     for name in ("a.png", "b.png"):
@@ -46,9 +46,9 @@ def test_a_figure_the_child_fails_on_is_drawn_here_where_its_bug_raises(tmp_path
     """The child only saves time: its failure is retried in this process, with the real error."""
     child = PlotProcess()
     try:
-        wait = child.draw([PlotJob("plot_nothing", (tmp_path / "x.png",))])
+        pending = child.draw([PlotJob("plot_nothing", (tmp_path / "x.png",))])
         with pytest.raises(AttributeError) as caught:
-            wait()
+            pending.wait()
     finally:
         child.close()
     assert str(caught.value) == "module 'excit_cli.files.plots' has no attribute 'plot_nothing'"
@@ -61,7 +61,7 @@ def test_figures_handed_to_a_child_that_is_gone_are_drawn_here(tmp_path):
     child._child.kill()
     child._child.wait()
     try:
-        child.draw([_curve_job(tmp_path / "c.png")])()
+        child.draw([_curve_job(tmp_path / "c.png")]).wait()
     finally:
         child.close()
     assert (tmp_path / "c.png").read_bytes()[:8] == PNG_SIGNATURE
@@ -96,11 +96,15 @@ def test_no_plots_means_no_plotter_and_a_loaded_matplotlib_means_drawing_here():
 def test_an_optimize_run_whose_figures_fail_writes_nothing(tmp_path):
     """The figures are part of the run's outputs: their failure leaves no output folder."""
 
-    def failing(jobs: object) -> object:
-        def wait() -> None:
+    class Failing:
+        def wait(self) -> None:
             raise RuntimeError("internal error: drawing failed")
 
-        return wait
+        def cancel(self) -> None:
+            pass
+
+    def failing(jobs: object) -> Failing:
+        return Failing()
 
     out = tmp_path / "run"
     request = OptimizeRequest(out=out, search=search_settings("tlbo", 2, 1, None, 3.0))
@@ -146,4 +150,27 @@ def test_a_child_started_early_for_a_run_that_then_draws_nothing_is_ended():
     child = plot_process._early[MODULES[1]]
     with plotter(False, MODULES[1]) as drawing:
         assert drawing is None
+    assert child._child.returncode is not None
+
+
+def test_the_child_does_not_import_modules_from_the_current_folder(tmp_path, monkeypatch):
+    """A matplotlib.py where the user works is not what the child imports (no -m path)."""
+    (tmp_path / "matplotlib.py").write_text(
+        f"open({str(tmp_path / 'imported')!r}, 'w').close()\nraise ImportError('shadow')\n"
+    )
+    monkeypatch.chdir(tmp_path)
+    child = PlotProcess()
+    try:
+        child.draw([_curve_job(tmp_path / "d.png")]).wait()
+    finally:
+        child.close()
+    assert (tmp_path / "d.png").read_bytes()[:8] == PNG_SIGNATURE
+    assert not (tmp_path / "imported").exists()
+
+
+def test_an_error_while_the_figures_are_drawn_ends_the_child_before_the_block_is_left(tmp_path):
+    """drawing(): a failing write cancels the child, so nothing writes into a removed stage."""
+    child = PlotProcess()
+    with pytest.raises(OSError), drawing(child.draw, [_curve_job(tmp_path / "e.png")]):
+        raise OSError("disk full")
     assert child._child.returncode is not None

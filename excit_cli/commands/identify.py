@@ -35,7 +35,7 @@ from excit_cli.files.identify_report import (
 from excit_cli.files.outfolder import atomic_outputs, claim_output_dir
 from excit_cli.files.outputs import report_json
 from excit_cli.files.parameters import identified_urdf, parameters_yaml
-from excit_cli.files.plot_process import PlotJob, Plotter, draw_here
+from excit_cli.files.plot_process import PlotJob, Plotter, draw_here, drawing
 from excit_cli.identification.alignment import PAIR_TOLERANCE, Alignment
 from excit_cli.identification.estimators import (
     PRIOR_WEIGHT,
@@ -286,24 +286,23 @@ def _write_outputs(
         if processed.validation is not None:
             validation = _validate(request, robot, estimate, processed.validation, stage)
             report["validation"] = validation[0]
-        drawn = None
+        jobs: list[PlotJob] = []
         if request.plots:
             assert torques is not None
             jobs = _figures(request, inputs, estimate, (processed.data, torques), stage)
-            # handed first: the plot process draws while the files below are written
-            drawn = run[1]([*jobs, *([] if validation is None else [validation[1]])])
+            jobs += [] if validation is None else [validation[1]]
             files += [] if validation is None else ["torques_validation.png"]
-        (stage / "parameters.yaml").write_text(
-            parameters_yaml(robot, body, estimate.payload, drives)
-        )
-        if body is not None and body.fit.standard is not None:
-            (stage / "identified.urdf").write_text(
-                identified_urdf(robot, body.fit.standard, drives)
+        # handed first: the plot process draws while the files below are written
+        with drawing(run[1], jobs):
+            (stage / "parameters.yaml").write_text(
+                parameters_yaml(robot, body, estimate.payload, drives)
             )
-            files.append("identified.urdf")
-        report["warnings"] = [*report.get("warnings", []), *quality_warnings(report)]
-        if drawn is not None:
-            drawn()
+            if body is not None and body.fit.standard is not None:
+                (stage / "identified.urdf").write_text(
+                    identified_urdf(robot, body.fit.standard, drives)
+                )
+                files.append("identified.urdf")
+            report["warnings"] = [*report.get("warnings", []), *quality_warnings(report)]
         report["total_time_s"] = time.perf_counter() - run[0]
         (stage / "report.json").write_text(report_json(report))
     return files

@@ -31,7 +31,7 @@ from excit_cli.files.outputs import (
     report_json,
     write_trajectory_csv,
 )
-from excit_cli.files.plot_process import PlotJob, Plotter, draw_here
+from excit_cli.files.plot_process import PlotJob, Plotter, draw_here, drawing
 from excit_cli.files.run_record import run_document
 from excit_cli.inputs import resolve_inputs
 from excit_cli.options import check_seed
@@ -257,24 +257,23 @@ def _write_outputs(
     robot, limits, output_period = inputs.robot, inputs.limits, inputs.output_period
     coeffs = result.coefficients
     files = list(OUTPUT_FILES)
+    if not request.plots:
+        files = [f for f in files if not f.endswith(".png")]
     with atomic_outputs(out, OUTPUT_FILES + OPTIONAL_FILES) as stage:
         # the figures first: a plot process draws them while the files below are written
-        drawn = plotter(_plot_jobs(result, limits, stage)) if request.plots else None
-        with (stage / "trajectory.csv").open("w") as f:
-            write_trajectory_csv(f, coeffs, robot.joint_names, output_period, request.cycles)
-        run = run_document(report, request.robot, request.urdf, request.hold)
-        (stage / "coefficients.yaml").write_text(coefficients_yaml(coeffs, limits, run))
-        (stage / "margins.csv").write_text(margins_csv(result.margins, limits))
-        if from_pose is not None:
-            report["approach"] = _write_moves(stage, inputs, coeffs, from_pose, request)
-            files += ["approach.csv", "retreat.csv"]
-        if request.dry_run_scale is not None:
-            report["dry_run"] = _write_dry_run(stage, inputs, coeffs, request.dry_run_scale)
-            files += ["dry_run.csv", "dry_run_margins.csv"]
-        if drawn is not None:
-            drawn()
-        else:
-            files = [f for f in files if not f.endswith(".png")]
+        jobs = _plot_jobs(result, limits, stage) if request.plots else []
+        with drawing(plotter, jobs):
+            with (stage / "trajectory.csv").open("w") as f:
+                write_trajectory_csv(f, coeffs, robot.joint_names, output_period, request.cycles)
+            run = run_document(report, request.robot, request.urdf, request.hold)
+            (stage / "coefficients.yaml").write_text(coefficients_yaml(coeffs, limits, run))
+            (stage / "margins.csv").write_text(margins_csv(result.margins, limits))
+            if from_pose is not None:
+                report["approach"] = _write_moves(stage, inputs, coeffs, from_pose, request)
+                files += ["approach.csv", "retreat.csv"]
+            if request.dry_run_scale is not None:
+                report["dry_run"] = _write_dry_run(stage, inputs, coeffs, request.dry_run_scale)
+                files += ["dry_run.csv", "dry_run_margins.csv"]
         report["total_time_s"] = time.perf_counter() - started
         (stage / "report.json").write_text(report_json(report))
     return files

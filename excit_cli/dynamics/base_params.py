@@ -103,6 +103,8 @@ def base_from_regressor(rows: FloatArray, n_joints: int, drives: DriveModel) -> 
     """Base parameters of a stacked regressor (rows, n_std) by unpivoted QR in Khalil order."""
     order = khalil_order(n_joints, drives)
     w = rows[:, order]
+    if not np.all(np.isfinite(w)):  # numpy's QR, unlike scipy's, would return NaN silently
+        raise ValueError("internal error: the regressor has non-finite entries")
     norms = np.linalg.norm(w, axis=0)
     r = np.linalg.qr(w, mode="r")
     diag = np.abs(np.diag(r))

@@ -185,7 +185,7 @@ def plot_identify_torques(
         eps_joint: (n,) eps_r per joint (fraction; NaN: not fitted).
         title: what the log is ("identification log x.csv", "validation log y.csv").
     """
-    from excit_cli.files.plots import _pyplot
+    from excit_cli.files.plots import _pyplot, ylabel_room
 
     plt = _pyplot()
     n = len(joint_names)
@@ -202,8 +202,9 @@ def plot_identify_torques(
         top.set_title(f"{name}: {shown}", fontsize=9, loc="left", y=1.0, pad=3.0)
         top.set_ylabel(f"tau [{units[k]}]", fontsize=8)
         bottom.set_ylabel(f"resid. [{units[k]}]", fontsize=8)
-        for ax in (top, bottom):
-            ax.yaxis.set_label_coords(-LABEL_IN / (WIDTH_IN - LEFT_IN - RIGHT_IN), 0.5)
+        for ax in (top, bottom):  # by hand (plots.ylabel_room), clear of the tick labels
+            label_in = max(LABEL_IN, ylabel_room(ax, 7.0))
+            ax.yaxis.set_label_coords(-label_in / (WIDTH_IN - LEFT_IN - RIGHT_IN), 0.5)
     axes[0, 0].legend(loc="upper right", fontsize=8)
     axes[-1, 0].set_xlabel("t [s]")
     fig.suptitle(title, fontsize=10, y=1 - 0.12 / height, va="top")

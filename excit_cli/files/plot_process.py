@@ -9,7 +9,7 @@ exits. The command waits for it before the outputs are committed, so a figure th
 still means nothing written. Where matplotlib is already imported (a test session, a notebook)
 there is no import to hide and the figures are drawn here.
 
-    python -m excit_cli.files.plot_process [MODULE]   # the child: the jobs come on stdin
+    python -m excit_cli.files.plot_process [MODULE]   # a child by hand: the jobs on stdin
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import subprocess
 import sys
 import threading
 from collections.abc import Callable, Iterator, Sequence
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, Protocol
 
 # The modules whose functions a job may name (the child imports nothing else on request).
 MODULES = ("excit_cli.files.plots", "excit_cli.files.identify_plots")
@@ -43,23 +43,80 @@ class PlotJob(NamedTuple):
     module: str = MODULES[0]
 
 
-# Hands the jobs over and returns the function that waits until they are drawn.
-Plotter = Callable[[Sequence[PlotJob]], Callable[[], None]]
+class Pending(Protocol):
+    """Figures handed to a plotter: :meth:`wait` until they are drawn, or :meth:`cancel`."""
+
+    def wait(self) -> None: ...
+
+    def cancel(self) -> None: ...
 
 
-def draw_here(jobs: Sequence[PlotJob]) -> Callable[[], None]:
-    """Draw the figures in this process, now (the returned wait does nothing)."""
+# Hands the jobs over; what it returns waits for them (or cancels them).
+Plotter = Callable[[Sequence[PlotJob]], Pending]
+
+
+class _Drawn:
+    """Figures already drawn: nothing to wait for or cancel."""
+
+    def wait(self) -> None:
+        pass
+
+    def cancel(self) -> None:
+        pass
+
+
+def draw_here(jobs: Sequence[PlotJob]) -> Pending:
+    """Draw the figures in this process, now.
+
+    Args:
+        jobs: the figures.
+
+    Returns:
+        A :class:`Pending` with nothing left to do.
+
+    Raises:
+        ValueError: a job names a module that is not one of :data:`MODULES` (a bug).
+    """
     for job in jobs:
         if job.module not in MODULES:
             raise ValueError(f"internal error: {job.module} is not a module of figures")
         getattr(importlib.import_module(job.module), job.function)(*job.args)
-    return lambda: None
+    return _Drawn()
+
+
+@contextlib.contextmanager
+def drawing(plotter: Plotter, jobs: Sequence[PlotJob]) -> Iterator[None]:
+    """Hand ``jobs`` to ``plotter`` (none: nothing to do); the block runs while they are drawn.
+
+    The block's end waits for them; an error in it cancels them first, so that no child is
+    still writing into a staging folder its caller is about to remove.
+    """
+    pending = plotter(jobs) if jobs else _Drawn()
+    try:
+        yield
+    except BaseException:
+        pending.cancel()
+        raise
+    pending.wait()
+
+
+# The child's program: this module's main, with the current folder left off its import path
+# (``-m`` would put it first: a matplotlib.py or numpy.py where the user works would run).
+_CHILD = (
+    "import sys\n"
+    "if sys.path and sys.path[0] == '':\n"
+    "    del sys.path[0]\n"
+    "from excit_cli.files.plot_process import main\n"
+    "main()\n"
+)
+# A child that has not drawn its figures by then is ended, and they are drawn here [s].
+WAIT_S = 120.0
 
 
 class PlotProcess:
     """A child Python importing matplotlib from the moment it is made; :meth:`draw` hands it
-    the figures, the function it returns waits for them. :meth:`close` ends a child never
-    handed any (or not waited for).
+    the figures and returns what waits for them. :meth:`close` ends a child never handed
+    any (or not waited for).
 
     Args:
         module: the module of :data:`MODULES` whose ``warm_up()`` the child runs while it
@@ -69,17 +126,18 @@ class PlotProcess:
 
     def __init__(self, module: str = MODULES[0]) -> None:
         self._child = subprocess.Popen(
-            [sys.executable, "-m", "excit_cli.files.plot_process", module],
+            [sys.executable, "-c", _CHILD, module],
             stdin=subprocess.PIPE,
             stdout=subprocess.DEVNULL,
-            stderr=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
         )
 
-    def draw(self, jobs: Sequence[PlotJob]) -> Callable[[], None]:
+    def draw(self, jobs: Sequence[PlotJob]) -> Pending:
         """Hand ``jobs`` to the child (it reads them while it imports, so this hardly waits).
 
-        A child that cannot draw them (gone, or this package not importable from it) costs
-        time, never the figures: they are then drawn here, where a bug in them raises.
+        A child that cannot draw them (gone, stuck past :data:`WAIT_S`, or this package not
+        importable from it) costs time, never the figures: they are then drawn here, where a
+        bug in them raises.
         """
         stdin = self._child.stdin
         assert stdin is not None  # made with stdin=PIPE
@@ -88,22 +146,38 @@ class PlotProcess:
             stdin.close()
         except BrokenPipeError:  # the child has exited already
             return draw_here(jobs)
-        return lambda: self._wait(jobs)
+        return _Handed(self, jobs)
 
-    def _wait(self, jobs: Sequence[PlotJob]) -> None:
-        """Wait for the child; if it failed, draw ``jobs`` here."""
-        assert self._child.stderr is not None  # made with stderr=PIPE
-        self._child.stderr.read()  # to the end: the child has exited or closed it
-        if self._child.wait() != 0:
+    def wait(self, jobs: Sequence[PlotJob]) -> None:
+        """Wait for the child; if it failed or is stuck, draw ``jobs`` here."""
+        try:
+            code = self._child.wait(timeout=WAIT_S)
+        except subprocess.TimeoutExpired:
+            self.close()
+            code = None
+        if code != 0:
             draw_here(jobs)
 
     def close(self) -> None:
+        """End the child (if it still runs) and release its pipe."""
         if self._child.poll() is None:
             self._child.kill()
         self._child.wait()
-        for pipe in (self._child.stdin, self._child.stderr):
-            if pipe is not None:
-                pipe.close()
+        if self._child.stdin is not None:
+            self._child.stdin.close()
+
+
+class _Handed(NamedTuple):
+    """Jobs handed to a :class:`PlotProcess`."""
+
+    process: PlotProcess
+    jobs: Sequence[PlotJob]
+
+    def wait(self) -> None:
+        self.process.wait(self.jobs)
+
+    def cancel(self) -> None:
+        self.process.close()
 
 
 # The commands that draw, and the module of their figures.
@@ -175,7 +249,12 @@ def _serve(module: str) -> int:
     return 0
 
 
-if __name__ == "__main__":
+def main() -> None:
+    """The child's entry: serve the module named on the command line, then exit at once."""
     code = _serve(sys.argv[1] if len(sys.argv) > 1 else MODULES[0])
     sys.stderr.flush()
     os._exit(code)  # no teardown of matplotlib and numpy (0.1 s): the PNGs are closed
+
+
+if __name__ == "__main__":
+    main()

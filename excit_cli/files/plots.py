@@ -61,9 +61,6 @@ def plot_trajectory(coeffs: FourierCoefficients, limits: JointLimits, path: Path
                 [0.0, period], bounds[0], [0.0, period], bounds[1], ls="--", c="tab:red", lw=0.8
             )
             ax.set_ylabel(f"{('q', 'qd', 'qdd')[row]} [{units[u]}]")
-            # placed by hand: matplotlib's automatic title and label placement measures every
-            # tick label of the figure first (a fifth of the drawing time)
-            ax.yaxis.set_label_coords(-0.25, 0.5)
             if row == 0:
                 ax.set_title(limits.joint_names[k], fontsize=9, y=1.0, pad=6.0)
             if row == 2:
@@ -71,13 +68,32 @@ def plot_trajectory(coeffs: FourierCoefficients, limits: JointLimits, path: Path
             ax.grid(alpha=0.3)
     axes[0, 0].set_xlim(0.0, period)  # shared: every column
     # fixed margins in inches instead of tight_layout, which draws the figure once more to
-    # measure it (0.4 s of a 1.5 s command): 0.85 in of labels left of every column
-    width = 3.0 * len(moving)
+    # measure it (0.4 s of a 1.5 s command): left of every column its tick labels and y label
+    label_in = max(0.53, *(ylabel_room(ax, 10.0) for ax in axes.flat))
+    width, n = 3.0 * len(moving), len(moving)
+    gap_in = label_in + 0.32  # the label's own height and a gap
+    panel_in = (width - gap_in * n - 0.1) / n
     fig.subplots_adjust(
-        left=0.85 / width, right=1 - 0.1 / width, bottom=0.07, top=0.95, wspace=0.85 / 2.15
+        left=gap_in / width, right=1 - 0.1 / width, bottom=0.07, top=0.95, wspace=gap_in / panel_in
     )
+    for ax in axes.flat:
+        ax.yaxis.set_label_coords(-label_in / panel_in, 0.5)
     fig.savefig(path, dpi=90)
     plt.close(fig)
+
+
+def ylabel_room(ax: Any, tick_pt: float) -> float:
+    """The room [in] ``ax``'s tick labels take left of its panel ('-10000' at 10 pt: 0.7 in).
+
+    Counted, not measured: matplotlib's automatic placement of titles and labels measures
+    every tick label of the figure first (a fifth of the drawing time).
+
+    Args:
+        tick_pt: the tick labels' font size [pt].
+    """
+    labels = ax.yaxis.get_major_formatter().format_ticks(ax.get_yticks())
+    widest = max((len(label) for label in labels), default=0)
+    return widest * 0.7 * tick_pt / 72 + 0.12  # 0.7 em a character; tick, pad and a gap
 
 
 class ConvergenceCurve(NamedTuple):
