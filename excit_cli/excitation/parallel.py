@@ -22,6 +22,7 @@ import numpy as np
 
 from excit_cli.arrays import FloatArray
 from excit_cli.errors import WorkerError
+from excit_cli.signals_held import HELD, signals_held
 
 # A batch of candidates in, (corrected vector, value) of each out, in order.
 Work = Callable[[list[FloatArray]], list[tuple[FloatArray, float]]]
@@ -40,8 +41,9 @@ def can_fork() -> bool:
 
 
 # Held while a worker is forked: Python drops an exception raised in its fork handlers, so a
-# Ctrl-C or SIGTERM arriving then would be lost; held, it arrives just after.
-_HELD = {signal.SIGINT, signal.SIGTERM}
+# Ctrl-C or SIGTERM arriving then would be lost; held, it arrives just after (in this process;
+# a worker starts with them blocked and the held handlers, and sets its own).
+_HELD = set(HELD)
 
 # How often an idle worker checks that the process that forked it is still there [s].
 _PARENT_CHECK_S = 1.0
@@ -96,11 +98,8 @@ class Pool:
 
     def __enter__(self) -> Pool:
         context = multiprocessing.get_context("fork")
-        previous = signal.pthread_sigmask(signal.SIG_BLOCK, _HELD)
-        try:
+        with signals_held():
             self._start(context)
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, previous)
         self.processes = 1 + len(self._workers)
         return self
 

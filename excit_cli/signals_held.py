@@ -1,0 +1,56 @@
+"""Holding Ctrl-C (SIGINT) and SIGTERM over a block of code, delivering them just after.
+
+Blocking a signal in this thread (``pthread_sigmask``) does not hold it when the process has
+other threads (rich's refresh thread, BLAS threads): the kernel hands a signal sent to the
+process to one of them, its C handler marks the signal, and Python runs the handler in the
+main thread at its next bytecode, inside the block all the same. Raised inside a fork
+handler (``os.register_at_fork``: logging registers two), the KeyboardInterrupt is printed as
+"Exception ignored" and the signal is lost; raised midway through a switch of output files,
+it cuts the switch. So the block also swaps the Python handlers for ones that only note the
+signal, and the noted signal is sent again once the real handlers are back.
+"""
+
+from __future__ import annotations
+
+import signal
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+from types import FrameType
+from typing import Any
+
+HELD = (signal.SIGINT, signal.SIGTERM)
+
+
+@contextmanager
+def signals_held() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM until the block ends, then deliver any that came meanwhile.
+
+    Outside the main thread only the mask is set: Python runs its handlers in the main
+    thread, which is not inside this block.
+    """
+    noted: list[int] = []
+
+    def note(signum: int, frame: FrameType | None) -> None:
+        noted.append(signum)
+
+    swapped: dict[signal.Signals, Any] = {}
+    if threading.current_thread() is threading.main_thread():
+        for signum in HELD:
+            swapped[signum] = signal.signal(signum, note)
+    # The mask keeps a signal sent to this thread pending (a forked worker starts with it and
+    # unblocks it once it has set its own handlers); the swap alone holds it where it is not.
+    masks = hasattr(signal, "pthread_sigmask")
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, HELD) if masks else set()
+    try:
+        yield
+    finally:
+        # The handlers go back before the mask does: a signal still pending in the kernel
+        # then reaches the real handler once it is unblocked.
+        for signum, handler in swapped.items():
+            # None: a handler set from C, not by Python; the default is the nearest to it.
+            signal.signal(signum, signal.SIG_DFL if handler is None else handler)
+        if masks:
+            signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+        if noted:
+            signal.raise_signal(noted[0])  # the real handler now, in this thread

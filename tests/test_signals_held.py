@@ -1,0 +1,107 @@
+"""A SIGINT sent to the process while signals are held is neither lost nor raised inside.
+
+The main thread blocks SIGINT around a fork and a switch of output files, but the process has
+other threads (rich's refresh thread on a terminal, BLAS threads), so the kernel hands the
+signal to one of those and Python raises it in the main thread anyway: inside a fork handler
+(where it was printed as "Exception ignored" and lost: the run wrote its files, exit 0) or
+midway through the switch. Each test sends SIGINT to its own process, with a sleeping thread
+beside the main one, at one chosen point inside a held block and waits (on the wakeup fd, not
+a timer) until the signal has been taken by the C handler: no timing, the same each run.
+"""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+import pytest
+
+from excit_cli.excitation.parallel import available_cores, can_fork
+from excit_cli.signals_held import signals_held
+
+# A thread beside the main one, as rich's refresh thread; deliver() sends SIGINT to the
+# process (as `kill -INT PID`) and returns once the C handler has run (in the other thread,
+# the main one has it blocked), so Python raises it at the next line that checks.
+PRELUDE = """import os, select, signal, sys, threading, time
+threading.Thread(target=time.sleep, args=(120,), daemon=True).start()
+_r, _w = os.pipe()
+os.set_blocking(_w, False)
+signal.set_wakeup_fd(_w)
+def deliver():
+    os.write(2, b"delivering\\n")
+    os.kill(os.getpid(), signal.SIGINT)
+    select.select([_r], [], [])
+    os.read(_r, 64)
+"""
+# At the first fork made with SIGINT held in this thread: the pool's worker.
+AT_FORK = """_fired = []
+def _before_fork():
+    if not _fired and signal.SIGINT in signal.pthread_sigmask(signal.SIG_BLOCK, []):
+        _fired.append(1)
+        deliver()
+os.register_at_fork(before=_before_fork)
+"""
+MAIN = "from excit_cli.cli import main\nmain()\n"
+
+
+def _run(hook: str, out: Path, *args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-c", PRELUDE + hook + MAIN, "optimize", *args, "--out", str(out)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        timeout=120,
+    )
+
+
+@pytest.mark.skipif(not can_fork() or available_cores() < 2, reason="needs fork and two cores")
+def test_sigint_while_a_worker_is_forked_ends_the_run_with_nothing_written(tmp_path):
+    """The default run (two processes): exit 130, no folder, no "Exception ignored"."""
+    out = tmp_path / "out"
+    done = _run(AT_FORK, out)
+    assert "delivering" in done.stderr, done.stderr  # the signal came inside the fork window
+    assert done.returncode == 130, done.stderr
+    assert "Exception ignored" not in done.stderr
+    assert not out.exists()
+
+
+@pytest.mark.skipif(
+    threading.current_thread() is not threading.main_thread(), reason="handlers: main thread"
+)
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_taken_inside_the_block_is_raised_at_its_end_by_the_real_handler(signum):
+    """Inside, Python's handler only notes it (no raise); at the end the real one raises."""
+
+    def interrupt(sig: int, frame: object) -> None:
+        raise KeyboardInterrupt
+
+    before = signal.signal(signum, interrupt)
+    try:
+        reached = False
+        with pytest.raises(KeyboardInterrupt), signals_held():  # raised as the block ends
+            inside = signal.getsignal(signum)
+            assert callable(inside) and inside is not interrupt
+            inside(signum, None)  # as Python runs it for a signal another thread took
+            reached = True
+        assert reached
+        assert signal.getsignal(signum) is interrupt
+        assert signum not in signal.pthread_sigmask(signal.SIG_BLOCK, [])
+    finally:
+        signal.signal(signum, before)
+
+
+@pytest.mark.skipif(
+    threading.current_thread() is not threading.main_thread(), reason="handlers: main thread"
+)
+def test_an_ignored_signal_stays_ignored_after_the_block():
+    """SIG_IGN before: the noted signal is sent again and ignored, nothing raised."""
+    before = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        with signals_held():
+            signal.getsignal(signal.SIGINT)(signal.SIGINT, None)  # type: ignore[operator]
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGINT, before)
