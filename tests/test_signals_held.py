@@ -20,6 +20,7 @@ from pathlib import Path
 import pytest
 
 from excit_cli.excitation.parallel import available_cores, can_fork
+from excit_cli.files.outfolder import TRASH
 from excit_cli.signals_held import signals_held
 
 # A thread beside the main one, as rich's refresh thread; deliver() sends SIGINT to the
@@ -44,6 +45,14 @@ def _before_fork():
         deliver()
 os.register_at_fork(before=_before_fork)
 """
+# Just after the commit of the switch (the aside folder renamed to the trash).
+AT_COMMIT = f"""_replace = os.replace
+def _replace_then_deliver(src, dst, **kw):
+    _replace(src, dst, **kw)
+    if os.path.basename(dst).startswith({TRASH!r}):
+        deliver()
+os.replace = _replace_then_deliver
+"""
 MAIN = "from excit_cli.cli import main\nmain()\n"
 
 
@@ -66,6 +75,16 @@ def test_sigint_while_a_worker_is_forked_ends_the_run_with_nothing_written(tmp_p
     assert done.returncode == 130, done.stderr
     assert "Exception ignored" not in done.stderr
     assert not out.exists()
+
+
+def test_sigint_at_the_commit_of_the_switch_ends_the_run_after_it(tmp_path):
+    """Exit 130 once the switch is done: the new set in place, no trash or staging left."""
+    out = tmp_path / "out"
+    done = _run(AT_COMMIT, out, "--model", "payload", "--population", "2", "--iterations", "1")
+    assert "delivering" in done.stderr, done.stderr
+    assert done.returncode == 130, done.stderr
+    assert not [p.name for p in out.iterdir() if p.name.startswith(".excit-")]
+    assert {"report.json", "trajectory.csv"} <= {p.name for p in out.iterdir()}
 
 
 @pytest.mark.skipif(

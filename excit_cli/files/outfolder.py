@@ -7,9 +7,10 @@ written into ``DIR/.excit-stage-<pid>/`` and switched in at the end: every file 
 kind already in the folder is moved aside into ``DIR/.excit-aside-<pid>/``, the new files are
 moved in, and the aside folder is renamed ``.excit-trash-<pid>`` (the commit) and removed.
 A failure before the commit moves the previous set back. SIGINT and SIGTERM are held during
-the switch, so a signal ends the run before it or after it. A run killed outright (SIGKILL,
-power loss) leaves its staging folder, and during the switch (a few renames) a partial switch;
-the next run into the folder, holding the lock, removes the former and rolls the latter back.
+the switch (:mod:`excit_cli.signals_held`), so a signal ends the run before it or after it.
+A run killed outright (SIGKILL, power loss) leaves its staging folder, and during the switch
+(a few renames) a partial switch; the next run into the folder, holding the lock, removes the
+former and rolls the latter back.
 """
 
 from __future__ import annotations
@@ -18,13 +19,13 @@ import contextlib
 import fcntl
 import os
 import shutil
-import signal
 import time
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
 from excit_cli.errors import OutputError
+from excit_cli.signals_held import signals_held
 
 LOCK_NAME = ".excit-lock"
 STAGE, ASIDE, TRASH = ".excit-stage-", ".excit-aside-", ".excit-trash-"
@@ -151,7 +152,7 @@ def recover(out: Path) -> None:
     moved-in names goes before the first old file comes back, so no old file is taken for a new
     one), and signals are held while it runs.
     """
-    with _signals_held():
+    with signals_held():
         for aside in sorted(out.glob(ASIDE + "*")):
             _roll_back(out, aside)
         _remove_leftovers(out)
@@ -209,7 +210,7 @@ def atomic_outputs(out: Path, managed: Iterable[str] = ()) -> Iterator[Path]:
                 for name in set(managed) | set(written)
                 if (out / name).is_symlink() or (out / name).is_file()
             )
-            with _signals_held():
+            with signals_held():
                 _switch(out, stage, written, old)
         except OSError as exc:
             raise OutputError(f"{out}: cannot write the outputs ({exc.strerror})") from exc
@@ -241,18 +242,3 @@ def _switch(out: Path, stage: Path, written: list[str], old: list[str]) -> None:
     trash = out / f"{TRASH}{os.getpid()}"
     os.replace(aside, trash)  # the commit: from here on the new set stands
     shutil.rmtree(trash, ignore_errors=True)
-
-
-@contextmanager
-def _signals_held() -> Iterator[None]:
-    """Hold SIGINT and SIGTERM (main thread only) until the block ends."""
-    held = {signal.SIGINT, signal.SIGTERM}
-    try:
-        previous = signal.pthread_sigmask(signal.SIG_BLOCK, held)
-    except (AttributeError, OSError):  # pragma: no cover - no POSIX signal masks
-        yield
-        return
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
