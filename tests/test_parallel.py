@@ -160,6 +160,26 @@ def test_a_refused_fork_leaves_a_pool_of_the_processes_it_has(monkeypatch):
 
 
 @needs_two
+def test_an_interrupt_while_workers_are_forked_ends_those_already_started(monkeypatch):
+    """Ctrl-C raised at the second fork: the first worker is ended, not left to notice."""
+    import multiprocessing.process
+
+    start = multiprocessing.process.BaseProcess.start
+    started = []
+
+    def start_once(self):
+        if started:
+            raise KeyboardInterrupt
+        start(self)
+        started.append(self)
+
+    monkeypatch.setattr(multiprocessing.process.BaseProcess, "start", start_once)
+    with pytest.raises(KeyboardInterrupt), Pool(lambda xs: [(x, 0.0) for x in xs], 3):
+        pytest.fail("the pool started")
+    assert len(started) == 1 and not started[0].is_alive()
+
+
+@needs_two
 def test_workers_end_when_the_main_process_is_killed(tmp_path):
     """SIGKILL of the main process leaves no worker behind (they notice within a second)."""
     import signal

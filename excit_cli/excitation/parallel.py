@@ -98,8 +98,12 @@ class Pool:
 
     def __enter__(self) -> Pool:
         context = multiprocessing.get_context("fork")
-        with signals_held():
-            self._start(context)
+        try:
+            with signals_held():
+                self._start(context)
+        except BaseException:  # a signal held over the fork, raised at its end
+            self.__exit__(None, None, None)  # __exit__ is not called when __enter__ raises
+            raise
         self.processes = 1 + len(self._workers)
         return self
 
