@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import signal
 import sys
 import time
 from collections.abc import Iterator
@@ -21,7 +20,7 @@ from rich.console import Console
 from rich.markup import escape
 
 from excit_cli import cli_options as opt
-from excit_cli import views
+from excit_cli import signals_held, views
 from excit_cli.cli_calibrate import calibrate
 from excit_cli.cli_tools import benchmark, export, robots
 from excit_cli.errors import EXIT_INTERNAL, EXIT_QUALITY_GATE, ExcitError
@@ -371,7 +370,7 @@ def main() -> None:
 
     SIGTERM ends a run the way Ctrl-C (SIGINT) does: staging folders removed, nothing written.
     """
-    signal.signal(signal.SIGTERM, signal.default_int_handler)
+    signals_held.install()  # a signal is recorded: one whose raise is dropped still counts
     try:  # typer vendors click in recent releases
         from typer._click.exceptions import ClickException
     except ImportError:  # pragma: no cover - older typer uses click itself

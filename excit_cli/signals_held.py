@@ -8,6 +8,12 @@ handler (``os.register_at_fork``: logging registers two), the KeyboardInterrupt 
 "Exception ignored" and the signal is lost; raised midway through a switch of output files,
 it cuts the switch. So the block also swaps the Python handlers for ones that only note the
 signal, and the noted signal is sent again once the real handlers are back.
+
+A KeyboardInterrupt can also be lost outside any such block: raised in code that C calls
+and whose errors it drops (a ``__del__``, or a Cython module's start-up, which registers its
+types with ``collections.abc`` and ignores any failure: numpy.random and lxml, imported
+mid-run). So the command line's handler (:func:`interrupt`) also records the signal, and
+:func:`raise_if_interrupted` raises it again before anything is committed.
 """
 
 from __future__ import annotations
@@ -20,6 +26,39 @@ from types import FrameType
 from typing import Any
 
 HELD = (signal.SIGINT, signal.SIGTERM)
+
+_received: list[int] = []  # the signals :func:`interrupt` has taken in this process
+
+
+def interrupt(signum: int, frame: FrameType | None) -> None:
+    """SIGINT's and SIGTERM's handler: record the signal, raise KeyboardInterrupt.
+
+    Raises:
+        KeyboardInterrupt: always (the exit code 130 of an interrupted run).
+    """
+    _received.append(signum)
+    raise KeyboardInterrupt
+
+
+def raise_if_interrupted() -> None:
+    """Raise KeyboardInterrupt if :func:`interrupt` ran, even if its raise was dropped.
+
+    Raises:
+        KeyboardInterrupt: a SIGINT or SIGTERM has come since the handler was installed.
+    """
+    if _received:
+        raise KeyboardInterrupt
+
+
+def install() -> None:
+    """Make :func:`interrupt` the handler of SIGTERM, and of SIGINT unless it is ignored.
+
+    A SIGINT ignored from the start (a shell's background job) stays ignored.
+    """
+    _received.clear()
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        signal.signal(signal.SIGINT, interrupt)
+    signal.signal(signal.SIGTERM, interrupt)
 
 
 @contextmanager

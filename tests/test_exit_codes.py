@@ -22,8 +22,8 @@ class _GateError(ExcitError):
 
 @pytest.fixture(autouse=True)
 def _keep_sigterm(monkeypatch):
-    """main() installs a SIGTERM handler; the test process keeps its own."""
-    monkeypatch.setattr(cli.signal, "signal", lambda *args: None)
+    """main() installs SIGINT and SIGTERM handlers; the test process keeps its own."""
+    monkeypatch.setattr(cli.signals_held, "install", lambda: None)
 
 
 def _raise(exc: ExcitError):

@@ -20,7 +20,7 @@ from pathlib import Path
 import pytest
 
 from excit_cli.excitation.parallel import available_cores, can_fork
-from excit_cli.files.outfolder import TRASH
+from excit_cli.files.outfolder import STAGE, TRASH
 from excit_cli.signals_held import signals_held
 
 # A thread beside the main one, as rich's refresh thread; deliver() sends SIGINT to the
@@ -52,6 +52,18 @@ def _replace_then_deliver(src, dst, **kw):
     if os.path.basename(dst).startswith({TRASH!r}):
         deliver()
 os.replace = _replace_then_deliver
+"""
+# Inside a __del__ (whose exceptions Python prints and drops, as a Cython module's start-up
+# drops them) as the staging folder is made: no signal is held there.
+IN_A_DEL = f"""class _Dropper:
+    def __del__(self):
+        deliver()
+_fired = []
+def _audit(event, args):
+    if event == "os.mkdir" and {STAGE!r} in str(args[0]) and not _fired:
+        _fired.append(1)
+        _Dropper()
+sys.addaudithook(_audit)
 """
 MAIN = "from excit_cli.cli import main\nmain()\n"
 
@@ -85,6 +97,16 @@ def test_sigint_at_the_commit_of_the_switch_ends_the_run_after_it(tmp_path):
     assert done.returncode == 130, done.stderr
     assert not [p.name for p in out.iterdir() if p.name.startswith(".excit-")]
     assert {"report.json", "trajectory.csv"} <= {p.name for p in out.iterdir()}
+
+
+def test_sigint_whose_keyboard_interrupt_was_dropped_still_ends_the_run_unwritten(tmp_path):
+    """The interrupt raised (and dropped) in a __del__ mid-run: exit 130, no folder."""
+    out = tmp_path / "out"
+    done = _run(IN_A_DEL, out, "--model", "payload", "--population", "2", "--iterations", "1")
+    assert "delivering" in done.stderr, done.stderr
+    assert "Exception ignored" in done.stderr  # dropped where it was raised
+    assert done.returncode == 130, done.stderr
+    assert not out.exists()
 
 
 @pytest.mark.skipif(

@@ -25,7 +25,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from excit_cli.errors import OutputError
-from excit_cli.signals_held import signals_held
+from excit_cli.signals_held import raise_if_interrupted, signals_held
 
 LOCK_NAME = ".excit-lock"
 STAGE, ASIDE, TRASH = ".excit-stage-", ".excit-aside-", ".excit-trash-"
@@ -211,6 +211,7 @@ def atomic_outputs(out: Path, managed: Iterable[str] = ()) -> Iterator[Path]:
                 if (out / name).is_symlink() or (out / name).is_file()
             )
             with signals_held():
+                raise_if_interrupted()  # a signal whose KeyboardInterrupt was dropped
                 _switch(out, stage, written, old)
         except OSError as exc:
             raise OutputError(f"{out}: cannot write the outputs ({exc.strerror})") from exc
