@@ -342,12 +342,7 @@ def _errorbars(ax: Any, names: tuple[str, ...], values: FloatArray, std: FloatAr
         ms=3.5,
         label="zero within 3 std",
     )
-    ax.set_yticks(y, names, fontsize=6)
-    _symlog(ax, _linthresh(np.concatenate([values, std])))
-    ax.axvline(0.0, color="k", lw=0.5)
-    ax.grid(alpha=0.3, axis="x")
-    ax.tick_params(axis="x", labelsize=7)
-    ax.legend(fontsize=7, loc="lower right")
+    _value_axis(ax, y, names, 6, np.concatenate([values, std]))
 
 
 def _standard_panel(
@@ -368,10 +363,18 @@ def _standard_panel(
         ms=4,
         label="set by the prior: torques cannot separate it",
     )
-    ax.set_yticks(y, names, fontsize=5)
-    _symlog(ax, _linthresh(np.concatenate([values, prior])))
+    ax.set_title("standard parameters (lmi), SI", fontsize=9, y=1.0, pad=6.0)
+    _value_axis(ax, y, names, 5, np.concatenate([values, prior]))
+
+
+def _value_axis(
+    ax: Any, y: NDArray[np.intp], names: tuple[str, ...], name_pt: float, shown: FloatArray
+) -> None:
+    """A panel of named values: names down the side, a symmetric-log value axis fitting
+    ``shown``, zero marked, the legend."""
+    ax.set_yticks(y, names, fontsize=name_pt)
+    _symlog(ax, _linthresh(shown))
     ax.axvline(0.0, color="k", lw=0.5)
     ax.grid(alpha=0.3, axis="x")
     ax.tick_params(axis="x", labelsize=7)
-    ax.set_title("standard parameters (lmi), SI", fontsize=9, y=1.0, pad=6.0)
     ax.legend(fontsize=7, loc="lower right")
