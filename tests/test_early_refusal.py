@@ -83,12 +83,14 @@ SIMULATE_CASES = {  # id: (fault-free argv, bad argv, message); 4500 rows
 }
 
 
-@pytest.mark.parametrize("case", SIMULATE_CASES, ids=list(SIMULATE_CASES))
-def test_simulate_refuses_a_bad_input_before_computing_any_torque(folder, monkeypatch, case):
-    """No RNEA call for the bad input, which writes nothing; the fault-free run makes them."""
-    good, bad, message = SIMULATE_CASES[case]
-    spy = Spy(simulate_module.robot_torques)
-    monkeypatch.setattr(simulate_module, "robot_torques", spy)
+def _refused_before(
+    module: Any, step: str, case: tuple[list[str], list[str], str], folder: Path, monkeypatch: Any
+) -> None:
+    """The bad argv of ``case`` exits 2 with its message, writes nothing and never calls
+    ``module.step``; its good argv succeeds and calls it."""
+    good, bad, message = case
+    spy = Spy(getattr(module, step))
+    monkeypatch.setattr(module, step, spy)
     refused = _run(bad, folder)
     assert (refused.exit_code, spy.calls) == (2, 0), refused.stderr
     assert refused.stderr.strip() == message.replace("{f}", str(folder))
@@ -96,6 +98,12 @@ def test_simulate_refuses_a_bad_input_before_computing_any_torque(folder, monkey
     done = _run(good, folder)
     assert done.exit_code == 0, done.stderr
     assert spy.calls >= 1
+
+
+@pytest.mark.parametrize("case", SIMULATE_CASES, ids=list(SIMULATE_CASES))
+def test_simulate_refuses_a_bad_input_before_computing_any_torque(folder, monkeypatch, case):
+    """No RNEA call for the bad input, which writes nothing; the fault-free run makes them."""
+    _refused_before(simulate_module, "robot_torques", SIMULATE_CASES[case], folder, monkeypatch)
 
 
 CAL = ["calibrate", "{f}/loaded.csv", "--payload-mass", "2", "--coefficients", "{f}/c.yaml"]
@@ -156,16 +164,7 @@ def test_calibrate_and_identify_refuse_a_bad_input_before_reading_any_log(
     folder, monkeypatch, case
 ):
     """No log is read for the bad input, no folder is made; the fault-free run reads them."""
-    good, bad, message = READING_CASES[case]
-    spy = Spy(identify_inputs.read_log)
-    monkeypatch.setattr(identify_inputs, "read_log", spy)
-    refused = _run(bad, folder)
-    assert (refused.exit_code, spy.calls) == (2, 0), refused.stderr
-    assert refused.stderr.strip() == message.replace("{f}", str(folder))
-    assert not Path(bad[bad.index("--out") + 1].replace("{f}", str(folder))).exists()
-    done = _run(good, folder)
-    assert done.exit_code == 0, done.stderr
-    assert spy.calls >= 1
+    _refused_before(identify_inputs, "read_log", READING_CASES[case], folder, monkeypatch)
 
 
 def test_export_refuses_a_folder_it_cannot_write_before_sampling(folder, monkeypatch, tmp_path):
