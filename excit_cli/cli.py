@@ -279,6 +279,7 @@ def identify(
     drives: opt.Drives = None,
     payload_frame: opt.PayloadFrame = None,
     hold: opt.IdentifyHold = None,
+    hold_tolerance: opt.HoldTolerance = None,
     estimator: opt.Estimator = "lmi",
     offsets: opt.Offsets = True,
     friction: opt.Friction = "symmetric",

@@ -33,6 +33,7 @@ def calibrate(
     cutoff: opt.Cutoff = None,
     payload_frame: opt.PayloadFrame = None,
     hold: opt.IdentifyHold = None,
+    hold_tolerance: opt.HoldTolerance = None,
     out: opt.Out = Path("excit-calibrate"),
     units: opt.Units = "rad",
     columns: opt.Columns = None,

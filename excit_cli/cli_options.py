@@ -298,6 +298,14 @@ Runs = Annotated[int, typer.Option(help="Seeded runs per method.")]
 Methods = Annotated[str, typer.Option(help="Comma-separated: ours,cma-es,A1,A2,B1,B2,C1,C2.")]
 Quick = Annotated[bool, typer.Option(help="A tiny payload scenario that still runs every method.")]
 Paper = Annotated[bool, typer.Option(help="Show the paper's figures beside ours: 'ours / paper'.")]
+HoldTolerance = Annotated[
+    float | None,
+    typer.Option(
+        help="How far a held joint may be logged from its hold (--units; m if prismatic) "
+        "[default: 0.01 rad, 0.01 m].",
+        show_default=False,
+    ),
+]
 PairTolerance = Annotated[
     float,
     typer.Option(help="Paired runs' RMS position mismatch allowed, a fraction of each range."),

@@ -107,6 +107,23 @@ class LogError(ExcitError):
         self.path = path
 
 
+class TorqueSignError(ExcitError):
+    """The payload's torque points the wrong way in the data (exit 2): the loaded and unloaded
+    logs swapped, or a torque column logged with the opposite sign.
+
+    Attributes:
+        joints: the joints whose torques point the wrong way.
+        figures: per joint, the figure that says so (a gain factor, a cosine, the mass [kg]).
+        cause: the likely cause the message names.
+    """
+
+    def __init__(
+        self, message: str, joints: Sequence[str], figures: Sequence[float], cause: str
+    ) -> None:
+        super().__init__(message)
+        self.joints, self.figures, self.cause = tuple(joints), tuple(figures), cause
+
+
 class PairingError(LogError):
     """Two runs that must be one trajectory are not (exit 2): the worst joint and its figures.
 

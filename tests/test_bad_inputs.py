@@ -21,6 +21,7 @@ from tests.bad_inputs_extrema import EXTREMA_CASES
 from tests.bad_inputs_logs import LOGS_CASES
 from tests.bad_inputs_outputs import OUTPUTS_CASES
 from tests.bad_inputs_overwrite import OVERWRITE_CASES
+from tests.bad_inputs_records import RECORDS_CASES
 from tests.bad_inputs_urdf import URDF_CASES
 from tests.bad_inputs_verdicts import VERDICTS_CASES
 from tests.bad_inputs_yaml import YAML_CASES
@@ -39,6 +40,7 @@ CASES = (
     + EARLY_CASES
     + VERDICTS_CASES
     + OVERWRITE_CASES
+    + RECORDS_CASES
 )
 
 

@@ -8,6 +8,7 @@ their own. Gains of joints 1 and 2 (held by the Table XIII trajectory) cannot be
 
 from __future__ import annotations
 
+import hashlib
 import json
 from functools import cache
 from pathlib import Path
@@ -21,7 +22,9 @@ from excit_cli.cli import app
 from excit_cli.commands.calibrate import CalibrateRequest, run_calibrate
 from excit_cli.commands.identify import IdentifyRequest, run_identify
 from excit_cli.commands.simulate import Payload
+from excit_cli.files.calibration import read_torque_scale
 from excit_cli.files.plot_process import draw_here
+from tests.conftest import ROOT
 from tests.field_logs import GAINS, NOMINAL, FieldRun, field_log
 
 runner = CliRunner()
@@ -87,17 +90,16 @@ def calibrated(logs, tmp_path_factory, drawn):
 
 
 @pytest.fixture(scope="module")
-def swapped(logs, tmp_path_factory):
-    """excit calibrate with the loaded and unloaded logs swapped, --max-com-distance 0.05 and
-    --no-plots: (the result, its output folder)."""
-    out = tmp_path_factory.mktemp("swapped") / "cal"
+def reach(logs, tmp_path_factory):
+    """excit calibrate with --max-com-distance 0.05 and --no-plots: (the result, its folder)."""
+    out = tmp_path_factory.mktemp("reach") / "cal"
     result = runner.invoke(
         app,
         [
             "calibrate",
-            str(logs["cal_unloaded"]),
-            "--unloaded-log",
             str(logs["cal_loaded"]),
+            "--unloaded-log",
+            str(logs["cal_unloaded"]),
             "--payload-mass",
             "2.8",
             "--torque-scale",
@@ -177,26 +179,14 @@ def test_the_torques_plot_shows_the_eps_r_per_joint_the_report_gives(calibrated,
     assert (calibrated.files[0].parent / "torques.png").is_file()
 
 
-def test_swapped_logs_give_negative_gains_with_a_warning_naming_the_swap(swapped):
-    """Loaded and unloaded swapped: every fitted gain factor < 0, one warning saying so."""
-    result, _ = swapped
-    assert result.exit_code == 0, result.stderr
-    warned = [line for line in result.stderr.splitlines() if "is negative for" in line]
-    assert warned == [
-        "warning: the fitted gain factor k / nominal is negative for joint3 (-0.906), joint4 "
-        "(-1.09), joint5 (-0.903), joint6 (-1.11): the loaded and unloaded logs look swapped; "
-        "--torque-scale refuses a calibration.yaml with a negative gain"
-    ]
-
-
-def test_a_com_beyond_max_com_distance_is_warned_about(swapped):
+def test_a_com_beyond_max_com_distance_is_warned_about(reach):
     """--max-com-distance 0.05 with the com 99 mm out: the reach warning, in mm."""
-    result, out = swapped
+    result, out = reach
     report = json.loads((out / "report.json").read_text())
     assert report["payload"]["com_reach"] == 0.05
     assert (
-        "the fitted payload's com is 99 mm from the origin of joint6, beyond the 50 mm a payload "
-        "of 2.8 kg plausibly reaches (docs/design.md; --max-com-distance sets it): check "
+        "the fitted payload's com is 99 mm from the origin of joint6, beyond the 50 mm a "
+        "payload of 2.8 kg plausibly reaches (docs/design.md; --max-com-distance sets it): check "
         "--payload-frame, or give --payload-com"
     ) in report["warnings"]
     assert "warning: the fitted payload's com is 99 mm" in result.stderr
@@ -230,9 +220,9 @@ def test_a_payload_frame_before_the_payload_gives_both_payload_warnings(logs, tm
     ]
 
 
-def test_no_plots_writes_no_torques_png(swapped):
+def test_no_plots_writes_no_torques_png(reach):
     """calibrate --no-plots: calibration.yaml and report.json only."""
-    _, out = swapped
+    _, out = reach
     assert sorted(p.name for p in out.iterdir()) == ["calibration.yaml", "report.json"]
 
 
@@ -248,9 +238,15 @@ def test_calibrate_and_the_paired_identify_count_every_log_s_rows_and_leave_none
 
 
 def test_calibration_yaml_is_read_back_by_torque_scale(calibrated):
-    """calibration.yaml: schema, gains keyed by joint, their std, eps_r and the lag."""
+    """calibration.yaml: schema, robot, gains keyed by joint, their std, eps_r and the lag."""
     doc = yaml.safe_load((calibrated.files[0]).read_text())
-    assert doc["schema"] == "excit.calibration/1"
+    assert doc["schema"] == "excit.calibration/2"
+    urdf = ROOT / "robots" / "co605.urdf"
+    assert doc["robot"] == {
+        "name": "co605",
+        "urdf_sha256": hashlib.sha256(urdf.read_bytes()).hexdigest(),
+        "joints": [f"joint{k}" for k in range(1, 7)],
+    }
     assert list(doc["torque_scale"].values()) == list(calibrated.gains)
     assert doc["torque_scale_std"]["joint1"] is None
     assert 0 < doc["torque_scale_std"]["joint3"] < 0.01 * doc["torque_scale"]["joint3"]
@@ -379,7 +375,7 @@ def test_torque_scale_refuses_a_yaml_that_is_not_a_calibration(tmp_path, logs):
     )
     assert result.exit_code == 2
     assert result.stderr.strip() == (
-        f"error: {bad}: not a calibration file (expected schema: excit.calibration/1, written "
+        f"error: {bad}: not a calibration file (expected schema: excit.calibration/2, written "
         "by excit calibrate); --torque-scale takes such a file or a list k1,k2,..."
     )
 
@@ -431,3 +427,48 @@ def test_torque_scale_refuses_a_calibration_without_a_joint(tmp_path, logs):
         f"error: {bad}: torque_scale of joint6 is missing; every joint needs a positive gain "
         "(joints: joint1, joint2, joint3, joint4, joint5, joint6)"
     )
+
+
+def test_another_robots_calibration_is_refused_before_the_logs_are_read(calibrated, logs, tmp_path):
+    """co605's calibration.yaml given to a scara4 identify: exit 2, both robots named."""
+    cal = calibrated.files[0]
+    reading = ["--robot", "scara4", "--period", "6", "--torque-scale", str(cal)]
+    result = runner.invoke(
+        app, ["identify", str(logs["loaded"]), *reading, "--out", str(tmp_path / "id")]
+    )
+    assert result.exit_code == 2
+    assert result.stderr.strip() == (
+        f"error: {cal}: a calibration of robot co605, not of scara4 (scara4.urdf): drive gains "
+        "belong to the robot they were calibrated on"
+    )
+
+
+def test_a_calibration_without_the_robot_record_is_read_with_a_warning(calibrated, co605, tmp_path):
+    """Schema excit.calibration/1 (before the record): its gains, and a warning it is unchecked."""
+    doc = yaml.safe_load(calibrated.files[0].read_text())
+    old = tmp_path / "old.yaml"
+    del doc["robot"]
+    old.write_text(yaml.safe_dump(doc | {"schema": "excit.calibration/1"}))
+    gains, warnings = read_torque_scale(old, co605[0])
+    assert gains == list(calibrated.gains)
+    assert warnings == [
+        f"{old}: a calibration file of schema excit.calibration/1 records no robot: it is taken "
+        "as co605's (run excit calibrate again to record the robot)"
+    ]
+
+
+def test_a_calibration_with_another_urdf_of_the_robot_is_read_with_a_warning(
+    calibrated, co605, tmp_path
+):
+    """The same robot name and joints, another URDF's sha256: the gains, and a warning."""
+    doc = yaml.safe_load(calibrated.files[0].read_text())
+    doc["robot"]["urdf_sha256"] = "0" * 64
+    edited = tmp_path / "edited.yaml"
+    edited.write_text(yaml.safe_dump(doc))
+    gains, warnings = read_torque_scale(edited, co605[0])
+    assert gains == list(calibrated.gains)
+    sha = co605[0].sha256()[:12]
+    assert warnings == [
+        f"{edited}: calibrated with another URDF of co605 (sha256 000000000000..., this one "
+        f"{sha}...): its gains are taken, the joints being the same"
+    ]

@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 from excit_cli.dynamics.inertia import pinocchio_from_matrix
+from excit_cli.errors import TorqueSignError
 from excit_cli.identification.payload_checks import (
+    check_gain_signs,
     com_reach,
     consistency_problem,
     payload_check_warnings,
@@ -71,3 +73,14 @@ def test_the_default_reach_is_a_ball_of_the_mass_at_100_kg_per_m3():
     assert com_reach(2.8) == pytest.approx(0.18837, abs=1e-5)
     assert com_reach(8 * 2.8) == pytest.approx(2 * com_reach(2.8), rel=1e-12)
     assert com_reach(2.8, 0.5) == 0.5
+
+
+def test_a_negative_gain_within_three_std_is_noise_and_one_beyond_is_refused():
+    """-0.2 with std 0.1 (2 std) passes; -0.4 (4 std) names its joint, the others positive."""
+    names = ("joint1", "joint2", "joint3")
+    std = np.array([np.inf, 0.01, 0.1])  # joint1 not fitted
+    check_gain_signs(np.array([np.nan, 1.02, -0.2]), std, names)
+    with pytest.raises(TorqueSignError) as refused:
+        check_gain_signs(np.array([np.nan, 1.02, -0.4]), std, names)
+    assert refused.value.joints == ("joint3",)
+    assert refused.value.cause.startswith("the torque column of joint3 looks logged with the")

@@ -4,11 +4,12 @@ A loaded run (a payload of known mass) and an unloaded run of the same trajector
 (:mod:`excit_cli.identification.alignment`) and processed as ``excit identify --model payload
 --unloaded-log`` does; :func:`excit_cli.identification.gains.calibrate_gains` then fits, per
 moving joint, the gain factor, with the payload's other parameters and the friction
-differences. Files: ``calibration.yaml`` (schema excit.calibration/1, what ``--torque-scale``
-reads), ``report.json`` and ``torques.png`` (the difference torques against their fit, with
-the residual; not with ``--no-plots``). The fit is checked (warnings, as identify's gates):
-its eps_r overall and per joint, the fitted payload's physical consistency and the reach of
-its com (:mod:`excit_cli.identification.payload_checks`).
+differences. Files: ``calibration.yaml`` (schema excit.calibration/2, what ``--torque-scale``
+reads; it records the robot), ``report.json`` and ``torques.png`` (the difference torques
+against their fit, with the residual; not with ``--no-plots``). The fit is checked
+(warnings, as identify's gates): its eps_r overall and per joint, the fitted payload's
+physical consistency and the reach of its com; a negative gain is refused (the logs swapped,
+or a torque column of the opposite sign: :mod:`excit_cli.identification.payload_checks`).
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from excit_cli.commands.identify_inputs import Inputs, check_request, load_input
 from excit_cli.commands.identify_payload import paired_data
 from excit_cli.dynamics.payload import payload_frame
 from excit_cli.errors import SettingsError
-from excit_cli.files.calibration import CALIBRATION_UNITS, calibration_yaml
+from excit_cli.files.calibration import CALIBRATION_UNITS, calibration_yaml, robot_record
 from excit_cli.files.identify_plots import torques_job
 from excit_cli.files.identify_report import alignment_report, input_files, per_joint
 from excit_cli.files.outfolder import atomic_outputs, claim_output_dir
@@ -38,6 +39,7 @@ from excit_cli.identification.estimators import Score
 from excit_cli.identification.gains import GAIN_STD_LIMIT, GainCalibration, calibrate_gains
 from excit_cli.identification.gates import EPS_R_WARNING, joint_outlier_warnings
 from excit_cli.identification.payload_checks import (
+    check_gain_signs,
     com_reach,
     consistency_problem,
     payload_check_warnings,
@@ -143,11 +145,14 @@ def _calibrate(
         request.offsets,
         reading.friction_load is True,  # off by default: partly a gain change (docs)
     )
+    check_gain_signs(cal.factor, cal.factor_std, robot.joint_names)  # before any file
     nominal = (
         np.ones(robot.n_joints) if inputs.torque_scale is None else np.array(inputs.torque_scale)
     )
     gains = np.where(cal.determined, cal.factor * nominal, nominal)
-    doc = _calibration_doc(robot.joint_names, nominal, gains, cal, paired.alignments, inputs.gains)
+    doc = {"robot": robot_record(robot)} | _calibration_doc(
+        robot.joint_names, nominal, gains, cal, paired.alignments, inputs.gains
+    )
     report = _report(reading, inputs, (request, frame.name), doc, cal, paired.alignments)
     # as identify's report counts them (a difference fit leaves no row out)
     report["preprocessing"] = {
@@ -280,7 +285,8 @@ def _report(
         }
     checks = payload_check_warnings(x, frame, reach, request.payload_com is not None)
     outliers = joint_outlier_warnings("calibration fit", report["eps_r_per_joint"])
-    report["warnings"] = _warnings(cal, alignments, names, doc["kept_nominal"], checks + outliers)
+    notes = [*inputs.warnings, *checks, *outliers]
+    report["warnings"] = _warnings(cal, alignments, names, doc["kept_nominal"], notes)
     return report
 
 
@@ -291,8 +297,8 @@ def _warnings(
     kept: list[str],
     checks: list[str],
 ) -> list[str]:
-    """The report's warnings: eps_r overall, ``checks`` (the payload's, the joints' eps_r),
-    the gains kept nominal, the pairing."""
+    """The report's warnings: eps_r overall, ``checks`` (the inputs', the payload's, the
+    joints' eps_r), the gains kept nominal, the pairing."""
     out = []
     if cal.eps_r > EPS_R_WARNING:
         out.append(
@@ -300,7 +306,7 @@ def _warnings(
             f"torques unexplained (above {100 * EPS_R_WARNING:g} %): check the payload mass and "
             "that the runs are the same trajectory"
         )
-    out += _sign_warnings(cal, names) + checks
+    out += checks
     if kept:
         out.append(
             f"the data do not determine the gain of {', '.join(kept)} (std above "
@@ -308,25 +314,3 @@ def _warnings(
             "the nominal value"
         )
     return out + alignment_warnings(alignments, names)
-
-
-def _sign_warnings(cal: GainCalibration, names: tuple[str, ...]) -> list[str]:
-    """A gain factor below 0: the difference has the opposite sign of the payload's torque.
-
-    All of them: the loaded and unloaded logs swapped (the difference is the payload's
-    torque with its sign turned, which a gain of -1 explains as well as the right fit).
-    """
-    negative = [k for k in range(len(names)) if cal.factor[k] < 0]
-    if not negative:
-        return []
-    fitted = [k for k in range(len(names)) if np.isfinite(cal.factor[k])]
-    shown = ", ".join(f"{names[k]} ({cal.factor[k]:.3g})" for k in negative)
-    why = (
-        "the loaded and unloaded logs look swapped"
-        if negative == fitted
-        else "those joints' logged values have the opposite sign of their torques"
-    )
-    return [
-        f"the fitted gain factor k / nominal is negative for {shown}: {why}; --torque-scale "
-        "refuses a calibration.yaml with a negative gain"
-    ]

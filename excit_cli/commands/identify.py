@@ -100,6 +100,8 @@ class IdentifyRequest:
     start: float | None = None
     end: float | None = None
     hold: str | None = None
+    # a held joint's logged distance from its hold allowed (--units, m if prismatic; None: 0.01)
+    hold_tolerance: float | None = None
     pair_tolerance: float = PAIR_TOLERANCE
     unloaded_start: float | None = None
     unloaded_end: float | None = None
@@ -242,6 +244,7 @@ def _report(
     validation = [] if logs.validation is None else [logs.validation]
     everything = [*data, *(logs.unloaded or []), *validation]
     report["warnings"] = [
+        *inputs.warnings,
         *(w for d in everything for w in d.warnings),
         *payload_warnings(estimate.payload, inputs.gains, logs.alignments, names),
         *units_warnings(request.model, request.units, scores[0].eps_r, inputs, data),

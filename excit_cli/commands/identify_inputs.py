@@ -22,7 +22,7 @@ from excit_cli.files.limits import load_limits, parse_hold
 from excit_cli.files.outputs import read_coefficients
 from excit_cli.files.parameters import read_body_parameters
 from excit_cli.files.resources import DEFAULT_ROBOT, find_robot
-from excit_cli.identification.estimators import Held
+from excit_cli.identification.estimators import HOLD_TOLERANCE, Held
 from excit_cli.identification.friction import coulomb_smoothing
 from excit_cli.identification.gates import check_gate_options
 from excit_cli.identification.log_reader import JointLog, parse_columns, read_log
@@ -63,6 +63,8 @@ class Inputs:
             those ``held`` holds, else (no coefficients, no ``--hold``) those the robot's
             shipped limits file fixes.
         windows: the cell config's log windows, by resolved file path.
+        warnings: the inputs' own warnings (a calibration file recording no robot, or
+            another URDF of it), for the report.
     """
 
     robot: Robot
@@ -77,6 +79,7 @@ class Inputs:
     gains: str = "none"
     unlogged_ok: dict[str, float] = field(default_factory=dict)
     windows: dict[Path, LogWindow] = field(default_factory=dict)
+    warnings: tuple[str, ...] = ()
 
 
 def check_request(request: IdentifyRequest) -> None:
@@ -108,6 +111,12 @@ def check_request(request: IdentifyRequest) -> None:
     check_gate_options(request.prior_weight, request.max_eps_r)
     if request.unloaded_logs and len(request.unloaded_logs) != len(request.logs):
         raise SettingsError("give one --unloaded-log per loaded log, in the same order")
+    tolerance = request.hold_tolerance
+    if tolerance is not None and not (np.isfinite(tolerance) and tolerance > 0):
+        raise SettingsError(
+            f"--hold-tolerance must be a positive distance (--units; m for a prismatic joint), "
+            f"got {tolerance:g}"
+        )
     if not (np.isfinite(request.pair_tolerance) and request.pair_tolerance > 0):
         raise SettingsError(
             f"--pair-tolerance must be a positive fraction of each joint's range, got "
@@ -163,8 +172,9 @@ def load_inputs(request: IdentifyRequest) -> Inputs:
     columns = parse_columns(request.columns) if request.columns else None
     # the count is checked against the joints actually read (log_reader)
     scale, gains = None, "none"
+    notes: list[str] = []  # the calibration file's warnings
     if request.torque_scale is not None and looks_like_file(request.torque_scale):
-        scale, gains = read_torque_scale(request.torque_scale, robot.joint_names), "calibration"
+        (scale, notes), gains = read_torque_scale(request.torque_scale, robot), "calibration"
     elif request.torque_scale is not None:
         scale, gains = parse_numbers(request.torque_scale, "--torque-scale"), "list"
     _check_before_reading(request, robot)
@@ -187,6 +197,7 @@ def load_inputs(request: IdentifyRequest) -> Inputs:
         gains,
         unlogged,
         windows,
+        tuple(notes),
     )
 
 
@@ -311,6 +322,9 @@ def process_read(log: JointLog, request: IdentifyRequest, inputs: Inputs) -> Pro
         check_repeats(log, data, inputs.period, request.settle_periods)
     if inputs.held is not None:
         check_moves(log.path, inputs.robot.joint_names, data, inputs.held.joints)
+        source = "the coefficients file" if request.hold is None else "--hold"
+        limit = hold_tolerance(inputs.robot, request.hold_tolerance, request.units)
+        check_holds(log.path, inputs.robot, data, inputs.held, (limit, source))
     return data
 
 
@@ -348,6 +362,47 @@ def check_torques_vary(log: JointLog) -> None:
             f"{log.tau[0, 0]:g} throughout); a log whose torques are all zero or constant "
             "carries no information: check that the drives' torques were logged, or map "
             "their columns with --columns",
+        )
+
+
+def hold_tolerance(robot: Robot, given: float | None, units: str) -> FloatArray:
+    """(n,) the distance [rad or m] a held joint may be logged from its hold: ``given`` in the
+    logs' --units (m for a prismatic joint), as --hold; None: :data:`HOLD_TOLERANCE`."""
+    prismatic = robot.is_prismatic()
+    if given is None:
+        return np.full(robot.n_joints, HOLD_TOLERANCE)
+    return np.where(~prismatic & (units == "deg"), np.radians(given), given)
+
+
+def check_holds(
+    path: Path, robot: Robot, data: ProcessedData, held: Held, tolerance: tuple[FloatArray, str]
+) -> None:
+    """Refuse a log whose held joint is farther from its declared hold than the tolerance.
+
+    The fit puts every held joint at its declared value (estimators.hold_still): a log recorded
+    at another pose would give a payload fitted at the wrong pose, silently. Compared on the
+    processed positions (one period averaged, or low-passed), so a jitter or a spike of one
+    sample does not count; joints the log has no column for are at their hold by definition.
+
+    Args:
+        tolerance: ((n,) the largest distance allowed [rad or m], where the holds come from).
+    """
+    limit, source = tolerance
+    names, prismatic = robot.joint_names, robot.is_prismatic()
+    for k in map(int, np.flatnonzero(held.joints)):
+        away = float(np.max(np.abs(data.q[:, k] - held.value[k])))
+        if names[k] in data.unlogged or away <= limit[k]:
+            continue
+
+        def shown(x: float, k: int = k) -> str:
+            return f"{1000 * x:.3g} mm" if prismatic[k] else f"{np.degrees(x):.3g} deg"
+
+        raise LogError(
+            path,
+            f"{names[k]} is held at {shown(float(held.value[k]))} by {source} but logged up to "
+            f"{shown(away)} from there, beyond the {shown(float(limit[k]))} --hold-tolerance "
+            "allows: was the log recorded at that hold? a payload fitted at the declared pose "
+            "would be wrong",
         )
 
 

@@ -54,6 +54,11 @@ from excit_cli.identification.preprocess import ProcessedData
 
 # The prior's weight relative to the data's weakest seen direction (identification.lmi.prior_scale)
 PRIOR_WEIGHT = 1e-3
+# [rad or m] how far a held joint's logged position may be from its declared hold value
+# (--hold-tolerance): a servo holds a joint within ~1e-4 rad, an encoder reads it to ~1e-5; a
+# joint further off is at another pose than the one the fit puts it at (hold_still), which
+# turns the gravity torques the payload is fitted to by that angle.
+HOLD_TOLERANCE = 0.01
 
 
 def hold_still(

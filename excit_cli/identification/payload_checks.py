@@ -1,6 +1,20 @@
-"""Is a fitted payload a body that could be mounted there? Checks of ``excit calibrate``'s fit.
+"""Is a fitted payload a body that could be mounted there? Checks of the payload fits.
 
-Two checks of the 10 payload parameters [M, MX, MY, MZ, XX, XY, YY, XZ, YZ, ZZ] (inertia
+Refusals (:class:`~excit_cli.errors.TorqueSignError`, docs/design.md "Torques that point the
+wrong way"): a payload torque that points the wrong way in the data, which a fit explains as
+well as the right one with its sign turned (a negative gain, a negative mass), so that no
+residual shows it:
+
+- ``excit calibrate``: a gain factor k / nominal below 0 by more than :data:`SIGN_SIGMAS` std;
+  every such gain: the loaded and unloaded logs swapped; some: those joints' torque columns
+  logged with the opposite sign.
+- the payload difference fit (``identify --unloaded-log``): a mass below 0 by more than
+  :data:`SIGN_SIGMAS` std in the least-squares fit without the consistency constraint (LMI
+  keeps the mass >= 0 and would fit a swap with a mass near 0); then, joint by joint, a
+  difference torque pointing against the fitted payload's torque (cosine below
+  :data:`AGAINST_COSINE`): that joint's column logged with the opposite sign.
+
+Two warnings of the 10 payload parameters [M, MX, MY, MZ, XX, XY, YY, XZ, YZ, ZZ] (inertia
 about the payload frame's origin), each a warning (docs/design.md, "Checks of the
 calibration's payload"):
 
@@ -22,6 +36,7 @@ import numpy as np
 
 from excit_cli.arrays import FloatArray
 from excit_cli.dynamics.inertia import matrix_from_pinocchio
+from excit_cli.errors import TorqueSignError
 from excit_cli.identification.lmi import pseudo_inertia
 
 # [kg/m^3] the lowest mean density, over the ball the payload fits in, that the reach rule
@@ -29,6 +44,17 @@ from excit_cli.identification.lmi import pseudo_inertia
 # denser; only foam (30-100 kg/m^3) or a small mass on a long bracket is lighter, and those
 # set --max-com-distance.
 MIN_MEAN_DENSITY = 100.0
+# [-] a gain factor or a mass this many std below 0 is negative, not noise (a gain the data
+# barely see may come out slightly negative: it is kept nominal, not refused)
+SIGN_SIGMAS = 3.0
+# [-] a joint's difference torque d and the fitted payload's torque p with
+# <d, p> / (|d| |p|) below this point against each other: a torque of the wrong sign gives
+# about -1, a joint whose difference is mostly friction or noise about 0
+AGAINST_COSINE = -0.5
+SWAPPED = (
+    "the loaded and unloaded logs look swapped (the log with the payload comes first, the one "
+    "without it goes to --unloaded-log)"
+)
 # [-] J's eigenvalues this close to 0 (relative to its largest) are 0: a fit's last digits
 ROUNDING = 1e-9
 
@@ -102,3 +128,105 @@ def payload_check_warnings(
             "give --payload-com"
         )
     return out
+
+
+def _turned(joints: list[str]) -> str:
+    """The likely cause when some joints' torques, not all, point the wrong way."""
+    which = ", ".join(joints)
+    return (
+        f"the torque column of {which} looks logged with the opposite sign (a drive's sign "
+        "convention): negate it in both logs (--torque-scale takes positive gains only)"
+    )
+
+
+def check_gain_signs(factor: FloatArray, factor_std: FloatArray, names: tuple[str, ...]) -> None:
+    """Refuse gain factors k / nominal below 0 by more than :data:`SIGN_SIGMAS` std.
+
+    Args:
+        factor, factor_std: (n,) the fitted factors and their std [-] (NaN / inf: not fitted).
+
+    Raises:
+        TorqueSignError: every such factor negative (the logs swapped), or some (those joints'
+            torque columns of the opposite sign).
+    """
+    with np.errstate(invalid="ignore"):
+        seen = np.isfinite(factor) & (np.abs(factor) > SIGN_SIGMAS * factor_std)
+    negative = seen & (factor < 0)
+    if not negative.any():
+        return
+    joints = [names[k] for k in np.flatnonzero(negative)]
+    cause = SWAPPED if np.array_equal(negative, seen) else _turned(joints)
+    shown = ", ".join(
+        f"{names[k]} ({factor[k]:.3g}, std {factor_std[k]:.2g})" for k in np.flatnonzero(negative)
+    )
+    raise TorqueSignError(
+        f"the fitted gain factor k / nominal is negative for {shown}: {cause}",
+        joints,
+        [float(factor[k]) for k in np.flatnonzero(negative)],
+        cause,
+    )
+
+
+def _cosines(measured: FloatArray, payload: FloatArray) -> FloatArray:
+    """(r,) <d_j, p_j> / (|d_j| |p_j|) per column (NaN where either is 0)."""
+    norms = np.linalg.norm(measured, axis=0) * np.linalg.norm(payload, axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.asarray(np.sum(measured * payload, axis=0) / norms)
+
+
+def check_mass_sign(mass: float, std: float, names: tuple[str, ...]) -> None:
+    """Refuse a difference fit's unconstrained mass below 0 by more than :data:`SIGN_SIGMAS` std.
+
+    Args:
+        mass, std: the mass of the least-squares fit without the consistency constraint and
+            its std [kg]. names: the fitted (moving) joints.
+
+    Raises:
+        TorqueSignError: the difference torques are a payload's with their sign turned: the
+            logs swapped, or the torques of the joints that carry most of it logged with the
+            opposite sign (a single joint's, when the others outweigh it, is
+            :func:`check_difference_directions`'s).
+    """
+    if not mass + SIGN_SIGMAS * std < 0:
+        return
+    cause = (
+        f"{SWAPPED}, or torques logged with the opposite sign (every one, or those of the joints "
+        "carrying most of the payload's torque)"
+    )
+    raise TorqueSignError(
+        f"the payload difference fit gives a negative mass ({mass:.4g} kg, std {std:.2g} kg, "
+        f"least squares without the consistency constraint): {cause}",
+        names,
+        [mass] * len(names),
+        cause,
+    )
+
+
+def check_difference_directions(
+    measured: FloatArray, payload: FloatArray, names: tuple[str, ...]
+) -> None:
+    """Refuse joints whose difference torque points against the fitted payload's torque.
+
+    Args:
+        measured: (K, r) the loaded-minus-unloaded torques of the fitted joints [N m or N].
+        payload: (K, r) the fitted payload's torques on them (its regressor times its 10
+            parameters, without the friction and offset columns) [N m or N].
+        names: (r,) the joints.
+
+    Raises:
+        TorqueSignError: a cosine below :data:`AGAINST_COSINE`, naming each such joint.
+    """
+    cosine = _cosines(measured, payload)
+    against = np.flatnonzero(np.isfinite(cosine) & (cosine < AGAINST_COSINE))
+    if not len(against):
+        return
+    joints = [names[k] for k in against]
+    cause = _turned(joints)
+    shown = ", ".join(f"{names[k]} ({cosine[k]:.2f})" for k in against)
+    raise TorqueSignError(
+        "the loaded-minus-unloaded torques point against the fitted payload's torque on "
+        f"{shown} (cosine below {AGAINST_COSINE:g}): {cause}",
+        joints,
+        [float(cosine[k]) for k in against],
+        cause,
+    )

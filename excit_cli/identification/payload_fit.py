@@ -41,6 +41,7 @@ from excit_cli.identification.least_squares import (
     weighted_regression,
 )
 from excit_cli.identification.lmi import consistent_least_squares
+from excit_cli.identification.payload_checks import check_difference_directions, check_mass_sign
 from excit_cli.identification.preprocess import ProcessedData
 
 BLOCKS = 40  # time blocks of the residual-based covariance
@@ -231,6 +232,10 @@ def identify_payload(
         for a, d in zip(designs, data, strict=True)
     ]
     reg, x_ols = weighted_regression(data, rows, designs, targets, estimator, robot.n_joints)
+    names_rows = tuple(robot.joint_names[j] for j in rows)
+    if method == "difference":  # before the solve: LMI would fit a swap with a mass near 0
+        x_w = lstsq(*reg.weighted())
+        check_mass_sign(x_w[0], float(np.sqrt(block_covariance(reg, x_w)[0, 0])), names_rows)
     values, solve, standard, solver_run = _solve(reg, x_ols, estimator)
     load = friction and load_torque
     if load:
@@ -257,11 +262,12 @@ def identify_payload(
         return result
     assert unloaded is not None  # method 'difference'
     robust = block_covariance(reg, values)
-    names_rows = tuple(robot.joint_names[j] for j in rows)
     r = len(rows)
     at = 10 + ((3 if load else 2) * r if friction else 0)  # where the offset differences start
     std = np.sqrt(np.maximum(np.diag(robust), 0.0))
     difference = _difference_torques(data, unloaded, reg, values, rows)
+    payload_torque = np.vstack([(a[:, :10] @ values[:10]).reshape(-1, r) for a in designs])
+    check_difference_directions(difference.measured[:, rows], payload_torque, names_rows)
     return dataclasses.replace(
         result,
         friction=_friction(names_rows, values, robust, load) if friction else None,

@@ -1,0 +1,101 @@
+"""Bad inputs of issue 26 (items 4 and 5): another robot's calibration file, a held joint logged
+away from its hold. Same tuple format as tests/bad_inputs.py. (Item 3, logs swapped, needs
+paired runs: tests/test_calibrate.py.)"""
+
+from __future__ import annotations
+
+import hashlib
+
+from tests.conftest import ROOT
+
+IDENTIFY_P = ["identify", "{tmp}/log.csv", "--period", "6"]
+CO605 = [f"joint{k}" for k in range(1, 7)]
+CO605_SHA = hashlib.sha256((ROOT / "robots" / "co605.urdf").read_bytes()).hexdigest()
+
+
+def calibration(name: str, joints: list[str], sha: str = CO605_SHA) -> str:
+    """A calibration.yaml of schema 2 recording robot ``name`` with ``joints`` (gains 1)."""
+    gains = ", ".join(f"{j}: 1.0" for j in joints)
+    listed = ", ".join(joints)
+    return (
+        "schema: excit.calibration/2\n"
+        f"robot: {{name: {name}, urdf_sha256: '{sha}', joints: [{listed}]}}\n"
+        f"torque_scale: {{{gains}}}\n"
+    )
+
+
+RECORDS_CASES = [
+    (
+        "calibration-of-another-robot",
+        {"cal.yaml": calibration("scara4", ["joint1", "joint2", "joint3", "joint4"])},
+        [*IDENTIFY_P, "--torque-scale", "{tmp}/cal.yaml"],
+        "error: {tmp}/cal.yaml: a calibration of robot scara4, not of co605 (co605.urdf): drive "
+        "gains belong to the robot they were calibrated on",
+    ),
+    (
+        "calibration-of-other-joints",
+        {"cal.yaml": calibration("co605", [*CO605[:5], "joint7"])},
+        [*IDENTIFY_P, "--torque-scale", "{tmp}/cal.yaml"],
+        "error: {tmp}/cal.yaml: calibrated on robot co605 with other joints (co605 has joint6, "
+        "the file not; the file has joint7, co605 not): drive gains belong to the joints they "
+        "were calibrated on",
+    ),
+    (
+        "calibration-record-not-a-mapping",
+        {"cal.yaml": "schema: excit.calibration/2\nrobot: co605\ntorque_scale: {joint1: 1}\n"},
+        [*IDENTIFY_P, "--torque-scale", "{tmp}/cal.yaml"],
+        "error: {tmp}/cal.yaml: robot must be {name, urdf_sha256, joints: [names]} (the robot "
+        "excit calibrate calibrated)",
+    ),
+    (
+        "calibration-of-another-robot-in-calibrate",
+        {"cal.yaml": calibration("scara4", ["joint1", "joint2", "joint3", "joint4"])},
+        [
+            "calibrate",
+            "{tmp}/log.csv",
+            "--unloaded-log",
+            "{tmp}/log.csv",
+            "--payload-mass",
+            "1",
+            "--period",
+            "6",
+            "--torque-scale",
+            "{tmp}/cal.yaml",
+            "--out",
+            "{out}",
+        ],
+        "error: {tmp}/cal.yaml: a calibration of robot scara4, not of co605 (co605.urdf): drive "
+        "gains belong to the robot they were calibrated on",
+    ),
+    (
+        "hold-of-a-joint-the-log-moves",
+        {},
+        [*IDENTIFY_P, "--hold", "joint6=0.5"],
+        "error: {tmp}/log.csv: joint6 is held at 28.6 deg by --hold but logged up to 169 deg from "
+        "there, beyond the 0.573 deg --hold-tolerance allows: was the log recorded at that hold? "
+        "a payload fitted at the declared pose would be wrong",
+    ),
+    (
+        # the log read in degrees: --hold and --hold-tolerance are in degrees too
+        "hold-in-degrees-of-a-joint-the-log-moves",
+        {},
+        [*IDENTIFY_P, "--units", "deg", "--hold", "joint6=10", "--hold-tolerance", "0.5"],
+        "error: {tmp}/log.csv: joint6 is held at 10 deg by --hold but logged up to 12.5 deg from "
+        "there, beyond the 0.5 deg --hold-tolerance allows: was the log recorded at that hold? a "
+        "payload fitted at the declared pose would be wrong",
+    ),
+    (
+        "hold-tolerance-zero",
+        {},
+        [*IDENTIFY_P, "--hold-tolerance", "0"],
+        "error: --hold-tolerance must be a positive distance (--units; m for a prismatic joint), "
+        "got 0",
+    ),
+    (
+        "hold-tolerance-nan",
+        {},
+        [*IDENTIFY_P, "--hold-tolerance", "nan"],
+        "error: --hold-tolerance must be a positive distance (--units; m for a prismatic joint), "
+        "got nan",
+    ),
+]
