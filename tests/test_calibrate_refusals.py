@@ -34,6 +34,12 @@ def _edited(path: Path, column: str, edit, folder: Path) -> Path:
     return copy
 
 
+def _negated(logs, pair: tuple[str, str], joint: str, folder: Path) -> tuple[Path, Path]:
+    """Copies of a loaded and an unloaded field log with ``joint``'s torques negated in both."""
+    loaded, unloaded = (_edited(logs[k], f"tau_{joint}", np.negative, folder) for k in pair)
+    return loaded, unloaded
+
+
 def _calibrate(loaded: Path, unloaded: Path, out: Path, *extra: str):
     args = [str(loaded), "--unloaded-log", str(unloaded), "--payload-mass", "2.8"]
     scale = ["--torque-scale", NOMINAL_TEXT, "--out", str(out)]
@@ -80,10 +86,9 @@ def test_calibrate_refuses_swapped_logs_naming_every_negative_gain(logs, tmp_pat
 
 def test_calibrate_refuses_one_torque_column_of_the_opposite_sign(logs, tmp_path):
     """joint4's torques negated in both logs: only its gain is negative, its column is named."""
-    loaded = _edited(logs["cal_loaded"], "tau_joint4", np.negative, tmp_path)
-    unloaded = _edited(logs["cal_unloaded"], "tau_joint4", np.negative, tmp_path)
+    pair = _negated(logs, ("cal_loaded", "cal_unloaded"), "joint4", tmp_path)
     out = tmp_path / "cal"
-    assert _refused(_calibrate(loaded, unloaded, out), out) == (
+    assert _refused(_calibrate(*pair, out), out) == (
         "error: the fitted gain factor k / nominal is negative for joint4 (-1.09, std 0.0066): "
         f"{_turned('joint4')}"
     )
@@ -103,10 +108,9 @@ def test_identify_refuses_swapped_logs_by_their_negative_mass(logs, tmp_path):
 
 def test_identify_refuses_a_difference_torque_pointing_against_the_payload(logs, tmp_path):
     """joint5's torques negated in both logs: its difference against the payload's, cosine -1."""
-    loaded = _edited(logs["loaded"], "tau_joint5", np.negative, tmp_path)
-    unloaded = _edited(logs["unloaded"], "tau_joint5", np.negative, tmp_path)
+    pair = _negated(logs, ("loaded", "unloaded"), "joint5", tmp_path)
     out = tmp_path / "id"
-    assert _refused(_identify(loaded, unloaded, out), out) == (
+    assert _refused(_identify(*pair, out), out) == (
         "error: the loaded-minus-unloaded torques point against the fitted payload's torque on "
         f"joint5 (-0.99) (cosine below -0.5): {_turned('joint5')}"
     )
