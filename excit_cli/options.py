@@ -3,7 +3,8 @@
 Comma-separated lists (``--from-pose``, ``--payload-com``, ``--payload-inertia``,
 ``--torque-scale``, ``--hold`` and its values, ``--methods``) refuse empty items (a doubled
 or trailing comma is a typo, not a missing value) and values that are not finite numbers;
-every message names the option and the item. Seeds are checked here too.
+every message names the option and the item. Seeds are checked here too, and the names a
+file puts into option text (:func:`option_name`).
 """
 
 from __future__ import annotations
@@ -15,6 +16,26 @@ from excit_cli.errors import SettingsError
 from excit_cli.files.yamlio import quote
 
 MAX_SEED = 2**32 - 1
+
+
+def option_name(value: object) -> str:
+    """Why ``value`` cannot be a name inside an option's text ('' if it can).
+
+    A cell config's ``hold`` and ``columns`` and a run record's ``hold`` become ``--hold`` and
+    ``--columns`` texts, ``name=value`` items separated by commas: a name holding ',' or '='
+    would be read as several items (``joint1=82,joint2`` as two holds). A line break or
+    another control character would split a message or a CSV header; spaces at either end
+    would be stripped.
+    """
+    if not isinstance(value, str) or not value.strip():
+        return "expected a non-empty text"
+    if any(c in ",=" for c in value):
+        return "',' and '=' separate the option's items"
+    if not value.isprintable():
+        return "it holds a line break or another control character"
+    if value != value.strip():
+        return "it starts or ends with a space"
+    return ""
 
 
 def parse_number(text: str, option: str, label: str) -> float:

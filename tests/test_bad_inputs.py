@@ -18,6 +18,7 @@ from excit_cli.inputs import resolve_inputs
 from tests.bad_inputs import CHECK, IDENTIFY, OPTIMIZE
 from tests.bad_inputs_early import EARLY_CASES
 from tests.bad_inputs_extrema import EXTREMA_CASES
+from tests.bad_inputs_io import IO_CASES
 from tests.bad_inputs_logs import LOGS_CASES
 from tests.bad_inputs_outputs import OUTPUTS_CASES
 from tests.bad_inputs_overwrite import OVERWRITE_CASES
@@ -39,6 +40,7 @@ CASES = (
     + EARLY_CASES
     + VERDICTS_CASES
     + OVERWRITE_CASES
+    + IO_CASES
 )
 
 

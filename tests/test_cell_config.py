@@ -58,7 +58,7 @@ def test_an_unknown_key_is_refused_naming_the_valid_ones(tmp_path):
         ("log: {units: 3}\n", "log.units: expected a name, got 3"),
         (
             "log: {torque_scale: [1, x]}\n",
-            "log.torque_scale: expected a list of numbers, got [1, 'x']",
+            "log.torque_scale[1]: expected a number, got 'x'",
         ),
         (
             "log: [1]\n",

@@ -21,6 +21,7 @@ from excit_cli.arrays import FloatArray
 from excit_cli.errors import LogError
 from excit_cli.files.limits import JointLimits
 from excit_cli.files.outputs import margins_table, read_coefficients
+from excit_cli.files.regular import require_regular
 from excit_cli.trajectory.constraints import BOUND_TOL, START_TOL, Margins, margins
 from excit_cli.trajectory.fourier import FourierCoefficients
 
@@ -78,6 +79,7 @@ def check_coefficients(coeffs: FourierCoefficients, limits: JointLimits) -> Chec
 
 
 def _check_csv(path: Path, limits: JointLimits) -> CheckResult:
+    require_regular(path, LogError)
     try:
         with path.open(newline="", encoding="utf-8") as f:
             reader = csv.reader(f)

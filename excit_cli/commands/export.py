@@ -11,6 +11,7 @@ written. ``--from-pose`` adds the approach and retreat moves of ``excit optimize
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 from excit_cli.commands.check import check_coefficients
@@ -18,7 +19,13 @@ from excit_cli.errors import SettingsError, UnknownChoiceError
 from excit_cli.files.outfolder import atomic_outputs, claim_output_dir
 from excit_cli.files.outputs import read_coefficients
 from excit_cli.formats.playback import Playback, build_playback
-from excit_cli.formats.ros2_bag import DEFAULT_OUT_TOPIC, STORAGES, write_trajectory_bag
+from excit_cli.formats.ros2_bag import (
+    DEFAULT_OUT_TOPIC,
+    STORAGES,
+    check_bag_size,
+    check_topic,
+    write_trajectory_bag,
+)
 from excit_cli.formats.ros2_trajectory import write_trajectory_yaml
 from excit_cli.formats.urscript import check_servo, urscript
 from excit_cli.inputs import resolve_inputs
@@ -103,7 +110,9 @@ def run_export(request: ExportRequest) -> ExportOutcome:
     # claimed before the sampling: a folder it cannot write fails now (a size refused by
     # build_playback leaves no folder either: the claim removes the folders it made)
     with claim_output_dir(out.parent):
-        playback = build_playback(coeffs, limits, step, request.cycles, pose, request.margin)
+        bag = request.format == "ros2-bag"
+        size = partial(check_bag_size, joint_names=limits.joint_names) if bag else None
+        playback = build_playback(coeffs, limits, step, request.cycles, pose, request.margin, size)
         with atomic_outputs(out.parent, (out.name,)) as stage:
             target = stage / out.name
             if request.format == "ros2-bag":
@@ -130,6 +139,8 @@ def _check_request(request: ExportRequest) -> None:
         check_servo(request.lookahead_time, request.gain)
     if request.format != "ros2-bag" and (request.topic is not None or request.storage != "sqlite3"):
         raise SettingsError("--topic and --storage are for --format ros2-bag")
+    if request.topic is not None:
+        check_topic(request.topic)
     out = request.out
     if request.format == "ros2-bag":
         if out.exists() or out.is_symlink():

@@ -22,6 +22,7 @@ from excit_cli.files.limits import load_limits, parse_hold
 from excit_cli.files.outputs import read_coefficients
 from excit_cli.files.parameters import read_body_parameters
 from excit_cli.files.resources import DEFAULT_ROBOT, find_robot
+from excit_cli.formats.ros2_bag import check_topic
 from excit_cli.identification.estimators import Held
 from excit_cli.identification.friction import coulomb_smoothing
 from excit_cli.identification.gates import check_gate_options
@@ -94,6 +95,7 @@ def check_request(request: IdentifyRequest) -> None:
         )
     if not request.logs:
         raise SettingsError("give at least one log file")
+    check_topic(request.topic)
     _check_mode(request)
     check_single_run_options(request.non_periodic, request.cutoff, request.decimation)
     check_slow_rows(request.slow_rows, request.non_periodic, bool(request.unloaded_logs))

@@ -33,8 +33,8 @@ from excit_cli.files.outfolder import atomic_outputs, claim_output_dir
 from excit_cli.files.outputs import (
     coefficients_yaml,
     margins_csv,
-    motion_csv,
     report_json,
+    write_move_csv,
     write_trajectory_csv,
 )
 from excit_cli.files.plot_process import PlotJob, Plotter, draw_here, drawing
@@ -324,9 +324,8 @@ def _write_moves(
         MAX_OUTPUT_ROWS,
     )
     for name, move in (("approach.csv", approach), ("retreat.csv", retreat)):
-        (stage / name).write_text(
-            motion_csv(*move.samples(output_period), inputs.robot.joint_names, output_period)
-        )
+        with (stage / name).open("w") as f:  # in blocks of rows: a long move is never whole
+            write_move_csv(f, move, inputs.robot.joint_names, output_period)
     return {"duration_s": approach.duration, "from_pose": list(from_pose)}
 
 

@@ -21,6 +21,7 @@ from excit_cli.dynamics.urdf_check import check_urdf
 from excit_cli.dynamics.urdf_rounding import snap_right_angles
 from excit_cli.errors import UrdfError
 from excit_cli.fdcapture import stderr_captured
+from excit_cli.files.regular import require_regular
 
 JointKind = Literal["revolute", "continuous", "prismatic"]
 
@@ -117,6 +118,7 @@ def load_robot(path: str | Path) -> Robot:
     warning (:mod:`excit_cli.dynamics.urdf_rounding`).
     """
     path = Path(path)
+    require_regular(path, UrdfError)
     if not path.is_file():
         raise UrdfError(path, "no such URDF file")
     urdf = _parse_structure(path)

@@ -8,6 +8,8 @@ that names the link or joint and the value.
 
 Rules (docs/manual.md, "Files and units"):
 
+- joint names hold no ',', '=', line break or other control character, nor spaces at either
+  end (they go into CSV headers, ``--hold`` and ``--columns``), link names no line break;
 - the joints form one tree: every joint's parent and child links exist, every link has at most
   one parent joint, exactly one link (the root) has none, and every link is reached from it;
 - a movable joint's axis is three finite numbers, not all zero (a non-unit axis is normalised,
@@ -32,6 +34,8 @@ import numpy as np
 
 from excit_cli.dynamics.inertia import URDF_NAMES, urdf_rows
 from excit_cli.errors import UrdfError
+from excit_cli.files.yamlio import quote
+from excit_cli.options import option_name
 
 _MOVABLE = ("revolute", "continuous", "prismatic")
 # The URDF attribute of each entry of the 3 x 3 inertia, for messages.
@@ -86,6 +90,8 @@ def _check_tree(path: Path, robot: Any) -> None:
     for name in links:
         if name in known:
             raise UrdfError(path, f"link '{name}' is defined more than once")
+        if not name.isprintable():  # a line break would split every message naming it
+            raise UrdfError(path, f"link {quote(name)} holds a line break or control character")
         known.add(name)
     parent_of: dict[str, str] = {}
     children: dict[str, list[str]] = {}
@@ -93,6 +99,9 @@ def _check_tree(path: Path, robot: Any) -> None:
     for joint in robot.joints:
         if joint.name in joint_names:
             raise UrdfError(path, f"joint '{joint.name}' is defined more than once")
+        problem = option_name(joint.name)  # it goes into CSV headers, --hold and --columns
+        if problem:
+            raise UrdfError(path, f"joint {quote(joint.name)}: a name excit cannot use ({problem})")
         joint_names.add(joint.name)
         for role, link in (("parent", joint.parent), ("child", joint.child)):
             if link is None:

@@ -20,18 +20,21 @@ shipped file, ``co605_body``). See docs/manual.md ("Cell config") and
 :func:`cell_windows`, not turned into an option.
 
 The values are turned into what the command-line options would have given (``hold`` into
-``joint=value,...``), so they are then checked by the same code, with the same messages.
+``joint=value,...``), so they are then checked by the same code, with the same messages. Each
+value is checked by type first: a number is a YAML number (not the text ``"82"``), and a name
+that goes into option text holds none of its separators (:func:`option_name`: a ``hold`` key
+``"joint1=82,joint2"`` would become two holds, a column ``"t,q_joint1=q_joint2"`` a remapping).
 """
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Any
 
 from excit_cli.errors import ConfigError, SettingsError, UnknownChoiceError
-from excit_cli.files.yamlio import quote, read_yaml
+from excit_cli.files.yamlio import is_number, quote, read_yaml
 from excit_cli.identification.log_window import LogWindow, parse_window
+from excit_cli.options import option_name
 
 CELL_SCHEMA = "excit.cell/1"
 TOP_KEYS = ("schema", "robot", "urdf", "limits", "drives", "hold", "payload_frame", "log")
@@ -93,24 +96,39 @@ def _value(path: Path, key: str, value: Any) -> Any:
             raise ConfigError(path, f"{where}: expected a name, got {quote(value)}")
         return value
     if key == "hold":
-        if not isinstance(value, dict) or not all(_number(v) for v in value.values()):
+        if not isinstance(value, dict) or not value:
             raise ConfigError(path, f"hold: expected joint: value pairs, got {quote(value)}")
+        for joint, held in value.items():
+            _name(path, "hold", joint, "a joint name")
+            if not is_number(held):
+                raise ConfigError(path, f"hold.{joint}: expected a number, got {quote(held)}")
         return ",".join(f"{k}={float(v)!r}" for k, v in value.items())
     if key == "torque_scale":
-        if not isinstance(value, list) or not value or not all(_number(v) for v in value):
+        if not isinstance(value, list) or not value:
             raise ConfigError(path, f"{where}: expected a list of numbers, got {quote(value)}")
+        for k, gain in enumerate(value):
+            if not is_number(gain):
+                raise ConfigError(path, f"{where}[{k}]: expected a number, got {quote(gain)}")
         return ",".join(repr(float(v)) for v in value)
     # columns: a mapping excit name -> header name or 0-based index
-    if not isinstance(value, dict) or not all(
-        isinstance(v, str) or (isinstance(v, int) and not isinstance(v, bool))
-        for v in value.values()
-    ):
+    if not isinstance(value, dict) or not value:
         raise ConfigError(path, f"{where}: expected name: column pairs, got {quote(value)}")
+    for name, column in value.items():
+        _name(path, where, name, "a column name such as t or q_joint1")
+        if isinstance(column, int) and not isinstance(column, bool):
+            continue
+        if not isinstance(column, str):
+            raise ConfigError(
+                path, f"{where}.{name}: expected a header name or index, got {quote(column)}"
+            )
+        _name(path, f"{where}.{name}", column, "a header name")
     return ",".join(f"{k}={v}" for k, v in value.items())
 
 
-def _number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+def _name(path: Path, where: str, value: Any, what: str) -> None:
+    problem = option_name(value)
+    if problem:
+        raise ConfigError(path, f"{where}: {quote(value)} is not {what} ({problem})")
 
 
 def cell_windows(path: Path) -> dict[Path, LogWindow]:

@@ -205,7 +205,13 @@ def _with_hold(where: Any, data: dict[Any, Any], hold: dict[str, float] | None) 
 
 
 def _document(where: Any, data: dict[Any, Any]) -> tuple[str, dict[Any, Any]]:
-    """The units and the joints mapping of a document whose top level is checked."""
+    """The units and the joints mapping of a document whose top level is checked.
+
+    A mapping with none of the keys is another kind of file: said without quoting it (a
+    --limits naming some other file must not print its contents).
+    """
+    if not any(key in data for key in _TOP_KEYS):
+        raise ConfigError(where, f"not a limits file (expected keys {', '.join(_TOP_KEYS)})")
     reject_unknown(where, data, _TOP_KEYS, "top-level key")
     schema = data.get("schema", SCHEMA)
     if schema != SCHEMA:

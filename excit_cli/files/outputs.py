@@ -20,13 +20,14 @@ import yaml
 from excit_cli.arrays import FloatArray
 from excit_cli.errors import ConfigError, SettingsError
 from excit_cli.files.limits import JointLimits
-from excit_cli.files.yamlio import read_yaml
+from excit_cli.files.yamlio import is_number, quote, read_yaml
 from excit_cli.trajectory.constraints import Margins
 from excit_cli.trajectory.fourier import (
     FourierCoefficients,
     check_harmonics_cap,
     check_period,
 )
+from excit_cli.trajectory.moves import RestToRest
 from excit_cli.trajectory.sampling import whole_count
 
 COEFFICIENTS_SCHEMA = "excit.coefficients/1"
@@ -99,6 +100,16 @@ def write_motion_rows(
         columns += [q[k], qd[k], qdd[k]]
     fmt = [time_format(step, t)] + ["%.17g"] * (len(columns) - 1)
     np.savetxt(f, np.column_stack(columns), fmt=fmt, delimiter=",")
+
+
+def write_move_csv(
+    f: TextIO, move: RestToRest, joint_names: tuple[str, ...], step: float, block: int = CHUNK_ROWS
+) -> None:
+    """Write a rest-to-rest move sampled at ``step`` [s] in the trajectory.csv format, ``block``
+    rows at a time (approach.csv, retreat.csv: text as :func:`motion_csv` writes it)."""
+    f.write(motion_header(joint_names))
+    for rows in move.blocks(step, block):
+        write_motion_rows(f, *rows, step=step)
 
 
 def motion_csv(
@@ -268,7 +279,13 @@ def read_coefficients(path: Path, joint_names: tuple[str, ...]) -> FourierCoeffi
     q0, qd0, qdd0 = np.zeros(n), np.zeros(n), np.zeros(n)
     for k, name in enumerate(joint_names):
         entry = joints[name]
+        if isinstance(entry, dict) and "fixed" in entry and len(entry) > 1:
+            others = ", ".join(str(x) for x in entry if x != "fixed")[:60]
+            raise ConfigError(
+                path, f"joints.{name}: a fixed joint takes no other keys (got {others})"
+            )
         try:
+            _numbers_only(entry)
             if "fixed" in entry:
                 q0[k] = float(entry["fixed"])
                 continue
@@ -289,6 +306,29 @@ def read_coefficients(path: Path, joint_names: tuple[str, ...]) -> FourierCoeffi
     return FourierCoefficients(a, b, q0, qd0, qdd0, period)
 
 
+_JOINT_KEYS = ("a", "b", "q0", "qd0", "qdd0")
+
+
+def _numbers_only(entry: Any) -> None:
+    """A joint entry's keys are its coefficients' and its values numbers, not texts (float()
+    would read '0.5' as 0.5) nor booleans.
+
+    Raises:
+        TypeError: not a mapping, a value that is no number.
+        ValueError: a key that is no coefficient (it would be ignored).
+    """
+    if not isinstance(entry, dict):
+        raise TypeError(f"a {type(entry).__name__}, not a mapping")
+    for key, value in entry.items():
+        if key not in (*_JOINT_KEYS, "fixed"):
+            raise ValueError(f"unknown key {quote(key)}")
+        for item in value if isinstance(value, list) else [value]:
+            if isinstance(item, bool) or not isinstance(item, int | float):
+                raise TypeError(f"{key} holds {quote(item)}, not a number")
+            if not is_number(item):
+                raise ValueError("every value must be a finite number")
+
+
 # omega is written as repr(2 pi / period), which reads back to the bit; the tolerance lets a
 # file edited by hand at 10 significant digits through and no player-visible speed error.
 OMEGA_RTOL = 1e-9
@@ -301,8 +341,8 @@ def _check_omega(path: Path, raw: Any, period: float) -> None:
     """
     expected = 2.0 * np.pi / period
     try:
-        if isinstance(raw, bool):
-            raise TypeError("a boolean")
+        if isinstance(raw, bool) or not isinstance(raw, int | float):
+            raise TypeError("not a number")  # float() would read the text '1.05'
         omega = float(raw)
     except (TypeError, ValueError, OverflowError):
         raise ConfigError(path, f"omega: expected a number [rad/s], got {raw!r:.40}") from None
@@ -326,7 +366,10 @@ def _coefficients_header(
     if not isinstance(data, dict) or data.get("schema") != COEFFICIENTS_SCHEMA:
         raise ConfigError(path, f"not a coefficients file (expected schema: {COEFFICIENTS_SCHEMA})")
     try:
-        period = float(data["period"])
+        raw_period = data["period"]
+        if isinstance(raw_period, bool) or not isinstance(raw_period, int | float):
+            raise ConfigError(path, f"period: expected a number [s], got {quote(raw_period)}")
+        period = float(raw_period)
         raw_harmonics = data["harmonics"]
         harmonics = int(raw_harmonics)
         joints = data["joints"]

@@ -23,7 +23,7 @@ from excit_cli.dynamics.regressor import DriveModel, standard_names
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import ConfigError
 from excit_cli.files.outputs import finite_or_none
-from excit_cli.files.yamlio import read_yaml
+from excit_cli.files.yamlio import is_number, quote, read_yaml
 from excit_cli.identification.estimators import BodyIdentification
 from excit_cli.identification.payload_fit import PayloadIdentification
 
@@ -327,7 +327,16 @@ def read_body_parameters(path: Path, robot: Robot) -> tuple[FloatArray, DriveMod
             f"({len(data.get('standard_order') or [])} parameters, expected "
             f"{len(expected)}, or {with_offsets} with offsets)",
         )
-    return np.asarray(data["standard"], dtype=np.float64), drives
+    standard = data["standard"]
+    if (
+        not isinstance(standard, list)
+        or len(standard) != len(expected)
+        or not all(map(is_number, standard))
+    ):
+        raise ConfigError(
+            path, f"standard: expected {len(expected)} finite numbers, got {quote(standard)}"
+        )
+    return np.asarray(standard, dtype=np.float64), drives
 
 
 def identified_urdf(robot: Robot, standard: FloatArray, drives: DriveModel) -> str:

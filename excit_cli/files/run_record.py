@@ -23,6 +23,7 @@ from excit_cli.errors import ConfigError
 from excit_cli.files.limits import parse_hold
 from excit_cli.files.resources import DEFAULT_ROBOT
 from excit_cli.files.yamlio import quote, read_yaml
+from excit_cli.options import option_name
 
 RUN_KEYS = (
     "robot",
@@ -229,4 +230,8 @@ def _hold(path: Path, value: Any) -> dict[str, float]:
     )
     if not ok:
         raise ConfigError(path, f"run.hold: expected joint: value pairs, got {quote(value)}")
+    for joint in value:  # the holds go back into --hold text (excit_cli.inputs.settle)
+        problem = option_name(joint)
+        if problem:
+            raise ConfigError(path, f"run.hold: {quote(joint)} is not a joint name ({problem})")
     return {str(k): float(v) for k, v in value.items()}

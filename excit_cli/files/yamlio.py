@@ -12,6 +12,7 @@ mapping's own keys override the merged ones, and a key given twice is still an e
 
 from __future__ import annotations
 
+import math
 import re
 import reprlib
 from pathlib import Path
@@ -22,6 +23,7 @@ from yaml.constructor import ConstructorError
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from excit_cli.errors import ConfigError
+from excit_cli.files.regular import require_regular
 
 MAX_BYTES = 8 * 1024 * 1024
 MAX_DEPTH = 100
@@ -52,6 +54,17 @@ def quote(value: Any, limit: int = 60) -> str:
     """
     text = _REPR.repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def is_number(value: Any) -> bool:
+    """Whether a YAML value is a finite number within float range: not a boolean, and not a
+    text such as '0.5' (float() and numpy would read it as a number)."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:  # an integer past float's range
+        return False
 
 
 class _BudgetError(yaml.YAMLError):
@@ -211,10 +224,11 @@ def read_yaml(path: str | Path) -> Any:
     """Parse a YAML file strictly (see the module docstring for its limits).
 
     Raises:
-        ConfigError: the file is missing, unreadable, too large, malformed, has a duplicate
-            key, or is past the nesting or node limit.
+        ConfigError: the file is missing, not a regular file (a FIFO), unreadable, too large,
+            malformed, has a duplicate key, or is past the nesting or node limit.
     """
     path = Path(path)
+    require_regular(path, ConfigError)
     try:
         with path.open("rb") as stream:
             raw = stream.read(MAX_BYTES + 1)

@@ -10,6 +10,7 @@ trajectory's first row again (it is periodic). Moves are those of ``excit optimi
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from decimal import Decimal
 
@@ -91,12 +92,17 @@ def build_playback(
     cycles: int,
     from_pose: FloatArray | None = None,
     margin: float = 0.0,
+    check_rows_of: Callable[[int], None] | None = None,
 ) -> Playback:
     """Sample the approach, ``cycles`` periods of the trajectory and the retreat at ``step``.
 
+    Args:
+        check_rows_of: called with the number of rows before they are sampled (a format's own
+            size limit: :func:`excit_cli.formats.ros2_bag.check_bag_size`).
+
     Raises:
         SettingsError: a period ``step`` does not divide, a pose outside the limits, or more
-            rows than a written table may have.
+            rows than a written table (or the format) may have.
     """
     step_ns = step_nanoseconds(step)
     if cycles < 1:
@@ -119,13 +125,29 @@ def build_playback(
             "the exported motion",
             MAX_OUTPUT_ROWS,
         )
-    parts: list[tuple[FloatArray, ...]] = [_trajectory(coeffs, step, per_period * cycles)]
-    if approach is not None and retreat is not None:
-        parts.insert(0, tuple(s[:, :-1] for s in approach.samples(step)[1:]))
-        parts.append(retreat.samples(step)[1:])
-    else:
-        parts.append(tuple(s[:, :1].copy() for s in parts[0]))
-    q, qd, qdd = (np.concatenate([p[i] for p in parts], axis=1) for i in range(3))
+    traj = per_period * cycles
+    before = 0 if approach is None else approach.rows(step) - 1  # its end is the trajectory's
+    after = 1 if retreat is None else retreat.rows(step)  # the closing row
+    if check_rows_of is not None:
+        check_rows_of(before + traj + after)
+    # allocated once and filled a block at a time: the motion is never held in pieces as well
+    q, qd, qdd = (np.empty((len(limits.joint_names), before + traj + after)) for _ in range(3))
+
+    def blocks() -> Iterator[tuple[int, tuple[FloatArray, ...]]]:
+        if approach is not None:
+            yield from _move(approach, step, 0, before)
+        for first in range(0, traj, CHUNK_ROWS):  # trajectory.csv's chunks: the same values
+            j = np.arange(first, min(first + CHUNK_ROWS, traj))
+            yield before + first, coeffs.evaluate(np.asarray(step * j, dtype=np.float64))
+        if retreat is not None:
+            yield from _move(retreat, step, before + traj, after)
+
+    for first, values in blocks():
+        for whole, part in zip((q, qd, qdd), values[-3:], strict=True):
+            whole[:, first : first + part.shape[1]] = part
+    if retreat is None:  # the closing row: the trajectory's first again (it is periodic)
+        for whole in (q, qd, qdd):
+            whole[:, -1] = whole[:, 0]
     return Playback(
         limits.joint_names,
         step_ns,
@@ -136,18 +158,18 @@ def build_playback(
         retreat,
         coeffs,
         cycles,
-        0 if approach is None else parts[0][0].shape[1],
-        per_period * cycles,
+        before,
+        traj,
     )
 
 
-def _trajectory(
-    coeffs: FourierCoefficients, step: float, rows: int
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """q, qd, qdd at t = j * step, evaluated in trajectory.csv's chunks (the same values)."""
-    chunks = []
-    for first in range(0, rows, CHUNK_ROWS):
-        j = np.arange(first, min(first + CHUNK_ROWS, rows))
-        chunks.append(coeffs.evaluate(np.asarray(step * j, dtype=np.float64)))
-    q, qd, qdd = (np.concatenate([c[i] for c in chunks], axis=1) for i in range(3))
-    return q, qd, qdd
+def _move(
+    move: RestToRest, step: float, at: int, rows: int
+) -> Iterator[tuple[int, tuple[FloatArray, ...]]]:
+    """The first ``rows`` rows of a move's samples, in blocks, placed from row ``at``."""
+    first = 0
+    for values in move.blocks(step, CHUNK_ROWS):
+        keep = min(values[0].shape[0], rows - first)
+        if keep > 0:
+            yield at + first, tuple(v[..., :keep] for v in values)
+        first += values[0].shape[0]

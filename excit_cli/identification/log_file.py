@@ -1,10 +1,10 @@
 """A log CSV file read in bounded memory: blocks of lines parsed into preallocated float arrays.
 
-A regular file is read twice: once to count its line ends (the capacity of the arrays, so
-they are allocated once and never grown), then block by block (about :data:`BLOCK_BYTES` of
-text at a time); a pipe is read once, its arrays growing by half as rows come. Each block's
-used cells are parsed by numpy's C reader; a block it refuses is parsed again cell by cell,
-which names the first bad cell. So the peak memory is the floats kept plus one block of text,
+The file is read twice: once to count its line ends (the capacity of the arrays, so they
+are allocated once and never grown), then block by block (about :data:`BLOCK_BYTES` of text at
+a time); read_log refuses a FIFO or a device before (:mod:`excit_cli.files.regular`). Each
+block's used cells are parsed by numpy's C reader; a block it refuses is parsed again cell by
+cell, which names the first bad cell. So the peak memory is the floats kept plus one block of text,
 whatever the file's size.
 
 Lines are split as ``str.splitlines`` does, stripped, and skipped when blank or starting with
@@ -120,8 +120,7 @@ def read_numbers(path: Path, layout_of: Callable[[list[str], int], Layout]) -> N
     """
     if not path.exists():
         raise LogError(path, "no such file; check the path")
-    # A pipe cannot be read twice: its arrays grow instead.
-    capacity = _count_lines(path) + 1 if path.is_file() else 4096
+    capacity = _count_lines(path) + 1  # a regular file: read_log refused any other
     blocks = _blocks(path)
     fmt: _Format | None = None
     out: list[FloatArray] = []

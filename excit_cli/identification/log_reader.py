@@ -34,6 +34,7 @@ from numpy.typing import NDArray
 
 from excit_cli.arrays import FloatArray
 from excit_cli.errors import LogError, ShapeError
+from excit_cli.files.regular import require_regular
 from excit_cli.identification.damaged_rows import increasing_rows
 from excit_cli.identification.log_clock import SNAP_JITTER, uniform
 from excit_cli.identification.log_columns import DERIVATIVES as _DERIVATIVES
@@ -156,6 +157,7 @@ def read_log(
         LogError: for anything that makes the file or these settings unusable.
     """
     path = Path(path)
+    require_regular(path, LogError)  # a bag folder passes: its files are checked as it opens
     names = tuple(joint_names)
     revolute, scale = _check_settings(path, names, prismatic, units, torque_scale, start, end)
     from excit_cli.formats.logs import read_any  # a ROS 2 bag, an RTDE CSV, or this CSV

@@ -11,9 +11,11 @@ between its two end poses, both inside the position interval.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from excit_cli.arrays import FloatArray
 from excit_cli.errors import SettingsError
@@ -55,8 +57,24 @@ class RestToRest:
 
     def samples(self, step: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """Rows at t = j step up to T (the last row is the end pose at rest)."""
-        count = math.ceil(self.duration / step - 1e-9) if self.duration > 0 else 0
-        t = np.minimum(step * np.arange(count + 1), self.duration)
+        return self._rows(step, np.arange(self.rows(step)))
+
+    def rows(self, step: float) -> int:
+        """How many rows :meth:`samples` has at ``step`` [s]."""
+        return (math.ceil(self.duration / step - 1e-9) if self.duration > 0 else 0) + 1
+
+    def blocks(
+        self, step: float, size: int
+    ) -> Iterator[tuple[FloatArray, FloatArray, FloatArray, FloatArray]]:
+        """:meth:`samples`' rows, ``size`` at a time (a long move is never held whole)."""
+        total = self.rows(step)
+        for first in range(0, total, size):
+            yield self._rows(step, np.arange(first, min(first + size, total)))
+
+    def _rows(
+        self, step: float, j: NDArray[np.int_]
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        t = np.minimum(step * j, self.duration)
         return (t, *self.evaluate(t))
 
 
