@@ -12,6 +12,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+from excit_cli.dynamics.regressor import DriveModel, standard_names
 from tests.bad_inputs import IDENTIFY_BASE
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -24,6 +25,14 @@ EXPORT_BAG = ["export", "{tmp}/c.yaml", "--robot", "co605", "--format", "ros2-ba
 TOPIC_RULES = (
     "is not a ROS 2 topic name (tokens of letters, digits and '_' separated by '/', none "
     "starting with a digit, no '/' at the end), e.g. /joint_states"
+)
+
+
+STANDARD = list(standard_names(6, DriveModel()))
+# a body parameters file whose values are texts: np.asarray would have read them as numbers
+TEXT_PARAMETERS = (
+    f"schema: excit.parameters/1\nmodel: body\nstandard_order: {STANDARD}\n"
+    f"standard: {['0.5'] * len(STANDARD)}\n"
 )
 
 
@@ -123,11 +132,19 @@ IO_CASES = [
     (
         "run-record-hold-key-with-separators",
         {
-            "c.yaml": lambda good: good
-            + "run: {urdf: {path: r.urdf, sha256: '0'}, hold: {'joint1=82,joint2': 0}}\n"
+            "c.yaml": lambda good: (
+                good + "run: {urdf: {path: r.urdf, sha256: '0'}, hold: {'joint1=82,joint2': 0}}\n"
+            )
         },
         ["check", "{tmp}/c.yaml"],
         f"error: {{tmp}}/c.yaml: run.hold: 'joint1=82,joint2' is not a joint name {SEPARATORS}",
+    ),
+    (
+        "body-parameters-as-text",
+        {"p.yaml": TEXT_PARAMETERS},
+        [*IDENTIFY_BASE, "--model", "payload", "--body-parameters", "{tmp}/p.yaml"],
+        f"error: {{tmp}}/p.yaml: standard: expected {len(STANDARD)} finite numbers, got ['0.5', "
+        "'0.5', '0.5', '0.5', '0.5', '0.5', ...]",
     ),
     (
         "limits-another-kind-of-file-is-not-quoted",

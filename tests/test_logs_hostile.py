@@ -6,7 +6,6 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-import threading
 import tracemalloc
 from pathlib import Path
 
@@ -276,20 +275,12 @@ def test_the_panic_text_of_the_solver_never_reaches_stderr():
     ]
 
 
-def test_a_log_from_a_pipe_is_read_in_one_pass_with_growing_arrays(tmp_path, long_rows):
-    """A FIFO cannot be read twice (no line count first): the arrays grow as rows come."""
+def test_a_log_from_a_pipe_is_refused_before_it_is_opened(tmp_path):
+    """A FIFO cannot be read twice (line count, then rows; the command hashes it too), and
+    opening it waits for a writer: refused at once, no writer needed."""
     fifo = tmp_path / "log.fifo"
     os.mkfifo(fifo)
-    text = _text(long_rows).encode()
-
-    def feed() -> None:
-        with fifo.open("wb") as f:
-            f.write(text)
-
-    writer = threading.Thread(target=feed)
-    writer.start()
-    try:
-        log = read_log(fifo, JOINTS)
-    finally:
-        writer.join(timeout=10)
-    np.testing.assert_array_equal(log.tau, long_rows[:, 3:5])
+    assert _refused(fifo) == (
+        "is a FIFO (named pipe), not a regular file; excit reads its inputs from regular files "
+        "only (reading this could wait forever)"
+    )

@@ -195,7 +195,7 @@ def _fail_read(path: Path, reason: str, exc: Exception) -> LogError:
 
 def _count_lines(path: Path) -> int:
     """Line ends (LF, CRLF or CR) in the file: an upper bound on its rows (a CRLF split by a
-    block edge counts twice; rarer separators of str.splitlines make the arrays grow)."""
+    block edge counts twice; a log appended to between the two reads makes the arrays grow)."""
     try:
         with path.open("rb") as f:
             blocks = iter(lambda: f.read(BLOCK_BYTES), b"")
