@@ -159,10 +159,11 @@ def test_a_bag_whose_metadata_undercounts_its_messages_reads_every_one(tmp_path)
 
 
 def test_a_joint_state_naming_a_joint_twice_is_refused(tmp_path):
-    """Which of the two values is joint3's cannot be known: exit 2, one line."""
+    """Which of the two values is the joint's cannot be known: exit 2, one line (a gripper
+    name with a line break shown as its repr)."""
     robot, limits, coeffs = _scara4()
     (tmp_path / "c.yaml").write_text(coefficients_yaml(coeffs, limits))
-    names = list(robot.joint_names)
+    names = [*robot.joint_names, "grip\nper"]
     names.insert(1, names[2])
     _joint_states(tmp_path / "bag", names, 3)
     result = runner.invoke(
@@ -174,6 +175,6 @@ def test_a_joint_state_naming_a_joint_twice_is_refused(tmp_path):
     twice = names[1]
     assert result.stderr.strip() == (
         f"error: {tmp_path / 'bag'}: JointState message 1 names {twice} 2 times (it names "
-        f"{', '.join(names)}); each joint must be named once"
+        f"{', '.join(names[:-1])}, 'grip\\nper'); each joint must be named once"
     )
     assert not (tmp_path / "out").exists()

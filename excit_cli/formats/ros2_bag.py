@@ -319,16 +319,23 @@ def _match(
         raise LogError(
             path,
             f"JointState message {index} names {twice[0]} {key.count(twice[0])} times (it names "
-            f"{', '.join(key)}); each joint must be named once",
+            f"{_shown(key)}); each joint must be named once",
         )
     missing = [n for n, k in zip(names, found, strict=True) if k < 0]
     if missing:
         raise LogError(
             path,
             f"JointState message {index} has no {', '.join(missing)} (it names "
-            f"{', '.join(key)}); every URDF joint must be in each message",
+            f"{_shown(key)}); every URDF joint must be in each message",
         )
     return found
+
+
+def _shown(names: tuple[str, ...], most: int = 12) -> str:
+    """A message's names for an error: on one line (a name with a line break as its repr),
+    at most ``most`` of them."""
+    shown = [n if n.isprintable() else quote(n) for n in names[:most]]
+    return ", ".join(shown) + (f", ... ({len(names)} names)" if len(names) > most else "")
 
 
 def _values(path: Path, msg: Any, pick: list[int], index: int, width: int) -> tuple[Any, Any, Any]:
