@@ -73,8 +73,8 @@ def main(folder: Path) -> None:
         print(
             f"identify 2.6 kg, {name}: mass {p['mass']:.5f} kg ({100 * (p['mass'] / 2.6 - 1):+.3f}"
             f" %), vs the first {100 * (p['mass'] / base - 1):+.4f} %, com error {com:.2f} mm, "
-            f"eps_r {p['eps_r']:.4f}, mass_std {p['mass_std']:.4f} / residual "
-            f"{p['mass_std_residual']:.4f} kg, warnings {report['warnings']}"
+            f"eps_r {p['eps_r']:.4f}, mass_std {p['mass_std']:.4f} / textbook "
+            f"{p['mass_std_textbook']:.4f} kg, warnings {report['warnings']}"
         )
     try:
         run_identify(

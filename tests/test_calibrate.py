@@ -266,7 +266,7 @@ def test_calibrated_gains_give_the_second_payload_within_one_percent(second):
     assert np.linalg.norm(np.array(payload["com"]) - SECOND.com) < 5e-3
     assert report["warnings"] == []
     assert report["eps_r"] == payload["eps_r"] < 0.05
-    assert payload["mass_std_residual"] > 0
+    assert payload["mass_std"] >= payload["mass_std_textbook"] > 0
 
 
 def test_nominal_gains_without_calibration_bias_the_mass_and_are_warned_about(logs, tmp_path):

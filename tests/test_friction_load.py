@@ -66,18 +66,32 @@ def test_the_load_coefficients_of_the_revolute_joints_are_recovered_within_3_std
 
 def test_the_load_term_lowers_the_residual_and_unbiases_the_coulomb_friction():
     """Joints 1, 2: residual rms down by more than half; fc within 3 std of the drives file's
-    with the term, more than 10 std above it without (the load friction it absorbed)."""
+    with the term, more than 10 textbook std above it without (the load friction it absorbed)."""
     fits = _fits()
     off, on = (fits[k].fit.residual_rms for k in (False, True))
     assert np.all(on[:2] < 0.5 * off[:2])
     shipped = _log()[3].coulomb
-    for on, within in ((True, 3.0), (False, -10.0)):
-        fit = fits[on].fit
-        std = np.sqrt(np.diag(fit.covariance))
-        for j in (0, 1):
-            i = fit.names.index(f"fc{j + 1}")
-            error = (fit.values[i] - shipped[j]) / std[i]
-            assert abs(error) < within if on else error > -within
+    with_term, without = fits[True].fit, fits[False].fit
+    assert without.uncertainty is not None
+    for j in (0, 1):
+        i = with_term.names.index(f"fc{j + 1}")
+        std = np.sqrt(with_term.covariance[i, i])
+        assert abs(with_term.values[i] - shipped[j]) < 3.0 * std
+        k = without.names.index(f"fc{j + 1}")
+        assert without.values[k] - shipped[j] > 10.0 * np.sqrt(without.uncertainty.textbook[k, k])
+
+
+def test_without_the_load_term_the_stated_std_widens_to_cover_the_friction_it_absorbed():
+    """The load friction the fit does not carry leaves a residual correlated over many samples:
+    joint 1's and 2's stated std of fc are over 3x the textbook one, and cover the bias in 3 std
+    (identification.uncertainty)."""
+    fit, shipped = _fits()[False].fit, _log()[3].coulomb
+    assert fit.uncertainty is not None
+    for j in (0, 1):
+        i = fit.names.index(f"fc{j + 1}")
+        std = np.sqrt(fit.covariance[i, i])
+        assert std > 3.0 * np.sqrt(fit.uncertainty.textbook[i, i])
+        assert abs(fit.values[i] - shipped[j]) < 3.0 * std
 
 
 def test_a_joint_under_constant_gravity_leaves_its_load_term_unidentified():

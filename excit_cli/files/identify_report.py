@@ -21,6 +21,7 @@ from excit_cli.identification.log_window import log_file
 from excit_cli.identification.payload_fit import PayloadIdentification
 from excit_cli.identification.preprocess import ProcessedData
 from excit_cli.identification.preprocess_options import preprocessing_details
+from excit_cli.identification.uncertainty import Uncertainty
 
 IDENTIFY_REPORT_SCHEMA = "excit.identify-report/1"
 
@@ -137,6 +138,9 @@ def identify_report(
         },
         "total_time_s": None,
     }
+    if fit.uncertainty is not None:
+        dt = float(np.median(np.diff(data[0].t))) if len(data[0].t) > 1 else float("nan")
+        report["uncertainty"] = uncertainty_entry(fit.uncertainty, names, estimate, dt)
     body, payload = estimate.body, estimate.payload
     if body is not None:
         report["physically_consistent"] = body.consistent
@@ -165,17 +169,45 @@ def alignment_report(alignments: Sequence[Alignment], names: tuple[str, ...]) ->
     return entries[0] if len(entries) == 1 else entries
 
 
+def uncertainty_entry(
+    uncertainty: Uncertainty, names: tuple[str, ...], estimate: Identification, dt: float
+) -> dict[str, Any]:
+    """The report's ``uncertainty``: how the stated std were found (identification.uncertainty).
+
+    Args:
+        dt: the processed grid's sample period [s].
+    """
+    rows = estimate.payload.rows if estimate.payload is not None else None
+    if rows is None and estimate.body is not None:
+        rows = estimate.body.limits.moving
+    moving = tuple(names[j] for j in rows) if rows is not None else ()
+    inflation = uncertainty.inflation[np.isfinite(uncertainty.inflation)]
+    return {
+        "method": "larger of the textbook covariance and a HAC sandwich (Bartlett window)",
+        "window_s": uncertainty.bandwidth * dt,
+        "residual_correlation_time_s": {
+            n: float(c * dt) for n, c in zip(moving, uncertainty.correlation_time, strict=False)
+        },
+        "std_over_textbook": {
+            "median": float(np.median(inflation)) if inflation.size else None,
+            "max": float(np.max(inflation)) if inflation.size else None,
+        },
+        "units": "s; std_over_textbook a ratio",
+    }
+
+
 def _payload_report(payload: PayloadIdentification) -> dict[str, Any]:
     std = payload.summary_std()
     out = _payload_values(payload, std)
-    if payload.residual_covariance is not None:
-        robust = payload.summary_std(payload.residual_covariance)
+    if payload.eps_r is not None:
         out["eps_r"] = payload.eps_r
-        out["mass_std_residual"] = float(robust["mass"][0])
-        out["com_std_residual"] = robust["com"].tolist()
+    if payload.fit.uncertainty is not None:
+        textbook = payload.summary_std(payload.fit.uncertainty.textbook[:10, :10])
+        out["mass_std_textbook"] = float(textbook["mass"][0])
+        out["com_std_textbook"] = textbook["com"].tolist()
         out["std_note"] = (
-            "mass_std/com_std: from the noise model; *_std_residual: from the fit's actual "
-            "residual in time blocks (larger when the residual is systematic)"
+            "mass_std/com_std: the larger of the textbook std (*_std_textbook, independent "
+            "residuals) and the std robust to a residual correlated in time (report's uncertainty)"
         )
     if payload.friction is not None:
         f = payload.friction

@@ -31,13 +31,17 @@ from excit_cli.dynamics.payload import PayloadFrame, PayloadPlan
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import SettingsError
 from excit_cli.identification.estimators import Held, data_limits, hold_still
-from excit_cli.identification.least_squares import Regression, lstsq, weighted_regression
+from excit_cli.identification.least_squares import (
+    Regression,
+    lstsq,
+    uncertainty_of,
+    weighted_regression,
+)
 from excit_cli.identification.payload_fit import (
     LOAD_STEPS,
     DifferenceTorques,
     FrictionDifference,
     OffsetDifference,
-    block_covariance,
     friction_columns,
     load_columns,
     offset_columns,
@@ -155,7 +159,7 @@ def calibrate_gains(
         payload = known.copy()
         payload[free] = x[r : r + len(free)]
         x, lin, eps, fitted_rows, cond = fit(payload)
-    cov = block_covariance(lin, x)
+    cov = uncertainty_of(lin, x).covariance
     std = np.sqrt(np.maximum(np.diag(cov), 0.0))
     # x holds 1 / c (the model is tau0 = g (Y phi + F f)): back to c, std to first order
     x = x.copy()
@@ -191,7 +195,7 @@ def _refined(
     (errors in variables); the refined fit minimises || d - g (Y phi + F f) || over
     (g = 1 / c, phi_free, f) by Gauss-Newton (scipy least_squares), rows weighted as the
     start's. Returns (g, phi_free, f), the regression of its Jacobian, whose observations
-    are its prediction plus the residual (for :func:`block_covariance`), eps_r = ||d - g
+    are its prediction plus the residual (for its stated covariance), eps_r = ||d - g
     (Y phi + F f)|| / ||d||, and the fitted difference g (Y phi + F f) row by row.
     """
     d = np.asarray(reg.a[:, :r].sum(axis=1))  # each row holds its joint's difference once
@@ -217,7 +221,7 @@ def _refined(
     x0 = np.concatenate([1.0 / start[:r], start[r:]])
     found = least_squares(residual, x0, jac=jacobian, method="lm", xtol=1e-12, ftol=1e-12)
     jac = jacobian(found.x) / w[:, None]
-    lin = Regression(jac, jac @ found.x - residual(found.x) / w, reg.row_joint, w)
+    lin = Regression(jac, jac @ found.x - residual(found.x) / w, reg.row_joint, w, reg.segments)
     eps = float(np.linalg.norm(residual(found.x) / w) / np.linalg.norm(d))
     p, g = parts(found.x)
     return np.asarray(found.x), lin, eps, np.asarray(g * p)

@@ -3,7 +3,9 @@
 Rows of every log and moving joint are stacked; each joint's rows are weighted by 1 / sigma_j,
 its torque error level: the period-to-period spread of averaged periodic logs, else (single
 runs) the OLS residual per joint (Gautier's weighting).
-The covariance of an estimate is the weighted residual's variance times (A_w^T A_w)^+.
+The covariance an estimate states is the larger of the textbook one (the weighted residual's
+variance times (A_w^T A_w)^+) and a sandwich that covers a residual correlated in time
+(:mod:`excit_cli.identification.uncertainty`).
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from numpy.typing import NDArray
 from excit_cli.arrays import FloatArray
 from excit_cli.excitation.criteria import condition_number
 from excit_cli.identification.preprocess import ProcessedData
+from excit_cli.identification.uncertainty import Uncertainty, residual_covariance
 
 
 @dataclass(frozen=True)
@@ -29,12 +32,20 @@ class Regression:
         y: (rows,) observations [N m or N].
         row_joint: (rows,) joint of each row.
         weights: (rows,) 1 / sigma of each row (ones for OLS).
+        segments: rows of each log, in order (() : one log); rows are sample-major, one per
+            moving joint and sample.
     """
 
     a: FloatArray
     y: FloatArray
     row_joint: NDArray[np.intp]
     weights: FloatArray
+    segments: tuple[int, ...] = ()
+
+    @property
+    def per_sample(self) -> int:
+        """Rows per sample (the moving joints)."""
+        return len(np.unique(self.row_joint))
 
     def weighted(self) -> tuple[FloatArray, FloatArray]:
         """(A_w, y_w): the rows scaled by their weights."""
@@ -48,7 +59,8 @@ class Fit:
     Attributes:
         names: (n,) parameter names.
         values: (n,) estimates.
-        covariance: (n, n) covariance of the estimates (from the weighted residual).
+        covariance: (n, n) covariance of the estimates: the larger of the textbook one and
+            the residual-correlation-robust one (``uncertainty`` says how they compare).
         residual_rms: (n_joints,) RMS torque residual per joint [N m or N] (NaN: no rows).
         estimator: 'ols', 'wls' or 'lmi'.
         solver_status: the SDP solver's status ('-' for ols/wls).
@@ -57,6 +69,7 @@ class Fit:
         cond: cond of the (unweighted) regressor the fit used, i.e. the data's H_b.
         iterations: the SDP solver's iterations (lmi; 0 otherwise).
         attempts: the SDP solves tried, in order (lmi; see identification.lmi.ATTEMPTS).
+        uncertainty: how ``covariance`` was found (None: a fit built elsewhere).
     """
 
     names: tuple[str, ...]
@@ -70,6 +83,7 @@ class Fit:
     cond: float
     iterations: int = 0
     attempts: tuple[dict[str, Any], ...] = ()
+    uncertainty: Uncertainty | None = None
 
     @property
     def rel_std_percent(self) -> FloatArray:
@@ -120,7 +134,7 @@ def _stack(
     y = np.concatenate(targets)
     row_joint = np.tile(plan_rows, len(y) // len(plan_rows))
     w = np.tile(weights, len(y) // len(plan_rows))
-    return Regression(a, y, row_joint, w)
+    return Regression(a, y, row_joint, w, tuple(len(t) for t in targets))
 
 
 def lstsq(a: FloatArray, y: FloatArray) -> FloatArray:
@@ -135,10 +149,10 @@ def _residual_rms(reg: Regression, x: FloatArray, n_joints: int) -> FloatArray:
     return out
 
 
-def _covariance(a_w: FloatArray, r_w: FloatArray) -> FloatArray:
-    dof = max(a_w.shape[0] - a_w.shape[1], 1)
-    sigma2 = float(r_w @ r_w) / dof
-    return np.asarray(sigma2 * np.linalg.pinv(a_w.T @ a_w), dtype=np.float64)
+def uncertainty_of(reg: Regression, values: FloatArray) -> Uncertainty:
+    """The stated covariance of ``values`` on ``reg`` (identification.uncertainty)."""
+    a_w, y_w = reg.weighted()
+    return residual_covariance(a_w, y_w - a_w @ values, reg.per_sample, reg.segments)
 
 
 def _resolve_weights(reg: Regression, x_ols: FloatArray, n_joints: int) -> Regression:
@@ -187,16 +201,16 @@ def make_fit(
     Args:
         solve: the SDP solver's (status, solve time [s]); ("-", 0) for ols/wls.
     """
-    a_w, y_w = reg.weighted()
-    r_w = y_w - a_w @ values
+    uncertainty = uncertainty_of(reg, values)
     return Fit(
         names,
         values,
-        _covariance(a_w, r_w),
+        uncertainty.covariance,
         _residual_rms(reg, values, n_joints),
         estimator,
         solve[0],
         solve[1],
         standard,
         condition_number(reg.a),
+        uncertainty=uncertainty,
     )

@@ -5,14 +5,14 @@ trajectory logged without the payload, paired by :mod:`excit_cli.identification.
 subtracted). The difference fit also carries, per moving joint, a viscous and a Coulomb
 friction difference (joint friction grows with the load a joint carries; docs/design.md,
 "Load-dependent friction") and a torque offset difference (a sensor offset that drifts between
-the two runs), reports eps_r of the difference torques, and a covariance from its actual
-residual in time blocks (:func:`block_covariance`), not only from the noise model.
+the two runs), and reports eps_r of the difference torques. Its covariance, as every fit's, is
+the larger of the textbook one and one robust to a residual correlated in time
+(:mod:`excit_cli.identification.uncertainty`).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import itertools
 from dataclasses import dataclass
 from typing import Any
 
@@ -43,7 +43,6 @@ from excit_cli.identification.least_squares import (
 from excit_cli.identification.lmi import consistent_least_squares
 from excit_cli.identification.preprocess import ProcessedData
 
-BLOCKS = 40  # time blocks of the residual-based covariance
 # Refits of the load-torque term, each with the payload torque of the fit before: the first
 # fit, blind to the load friction, misplaces the payload (5 % of its mass on a UR5 field log
 # with 20 % load friction), and so the column's shape; three refits bring it within noise.
@@ -119,8 +118,6 @@ class PayloadIdentification:
         eps_r: eps_r of the difference torques, ||dtau - Y x|| / ||dtau|| (difference only).
         difference: the difference torques and their fit, those ``eps_r`` scores (difference
             only; None otherwise).
-        residual_covariance: (10, 10) covariance of the 10 parameters from the fit's residual
-            in time blocks (difference only; None otherwise).
     """
 
     fit: Fit
@@ -131,7 +128,6 @@ class PayloadIdentification:
     held_value: FloatArray | None = None
     friction: FrictionDifference | None = None
     eps_r: float | None = None
-    residual_covariance: FloatArray | None = None
     offsets: OffsetDifference | None = None
     difference: DifferenceTorques | None = None
 
@@ -256,7 +252,7 @@ def identify_payload(
     if method == "model":
         return result
     assert unloaded is not None  # method 'difference'
-    robust = block_covariance(reg, values)
+    robust = full.covariance
     names_rows = tuple(robot.joint_names[j] for j in rows)
     r = len(rows)
     at = 10 + ((3 if load else 2) * r if friction else 0)  # where the offset differences start
@@ -267,7 +263,6 @@ def identify_payload(
         friction=_friction(names_rows, values, robust, load) if friction else None,
         eps_r=relative_error(difference.measured, difference.fitted)[0],
         difference=difference,
-        residual_covariance=robust[:10, :10],
         offsets=OffsetDifference(names_rows, values[at : at + r], std[at : at + r])
         if offset
         else None,
@@ -375,25 +370,6 @@ def _difference_torques(
     fitted = np.full_like(measured, np.nan)
     fitted[:, rows] = (reg.a @ values).reshape(-1, len(rows))
     return DifferenceTorques(measured, fitted)
-
-
-def block_covariance(reg: Regression, values: FloatArray, blocks: int = BLOCKS) -> FloatArray:
-    """Covariance of the estimate from its weighted residual, robust to correlation in time.
-
-    The rows are cut into ``blocks`` runs of consecutive samples; with g_b = A_b^T r_b, the
-    covariance is (A^T A)^+ (sum_b g_b g_b^T) (A^T A)^+ b / (b - 1) (cluster-robust): a
-    residual that is systematic (a model error, a misalignment) raises it, where the plain
-    covariance assumes independent noise.
-    """
-    a_w, y_w = reg.weighted()
-    r_w = y_w - a_w @ values
-    per_sample = len(np.unique(reg.row_joint))
-    samples = len(r_w) // per_sample
-    b = max(2, min(blocks, samples // 10))
-    edges = per_sample * np.linspace(0, samples, b + 1).astype(int)
-    grads = np.array([a_w[i:j].T @ r_w[i:j] for i, j in itertools.pairwise(edges)])
-    bread = np.linalg.pinv(a_w.T @ a_w)
-    return np.asarray(bread @ (grads.T @ grads) @ bread * b / (b - 1), dtype=np.float64)
 
 
 def _payload_targets(
