@@ -18,6 +18,7 @@ from excit_cli.excitation.problem import ExcitationSettings, build_problem, solv
 from excit_cli.excitation.tlbo import TLBOSettings
 from excit_cli.files.outputs import coefficients_yaml
 from excit_cli.identification.estimators import identify_body
+from excit_cli.identification.gates import model_error_warnings
 from excit_cli.identification.log_reader import JointLog
 from excit_cli.identification.preprocess import process_periodic
 from excit_cli.inputs import resolve_inputs
@@ -131,3 +132,29 @@ def test_the_cli_option_writes_the_coefficients_with_their_std(tmp_path):
     assert [k for k in docs[True] if k.startswith("fl")] == ["fl1", "fl2", "fl3", "fl4"]
     assert all(docs[True][f"fl{j}"]["std"] > 0 for j in (1, 2, 4))
     assert not any(k.startswith("fl") for k in docs[False])
+
+
+def _model_error_warnings(on: bool) -> list[str]:
+    robot, _, coeffs, _, sim = _log()
+    data = process_periodic(
+        JointLog(Path("sim"), robot.joint_names, sim.t, sim.q, sim.tau),
+        coeffs.period,
+        coeffs.harmonics,
+    )
+    body = _fits()[on]
+    predicted = body.predict(robot, data)
+    hint = None if on else "--friction-load"
+    return model_error_warnings(
+        robot.joint_names, data, data.tau - predicted, predicted, body.fit.uncertainty, hint
+    )
+
+
+def test_a_load_friction_the_fit_lacks_is_warned_about_and_named():
+    """Without the term: one warning naming joint1 as systematic and --friction-load."""
+    (warning,) = _model_error_warnings(False)
+    assert warning.startswith("the residual of joint1 (")
+    assert "follows its load torque: try --friction-load" in warning
+
+
+def test_with_the_load_term_the_residual_is_noise_and_nothing_is_warned():
+    assert _model_error_warnings(True) == []

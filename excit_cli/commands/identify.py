@@ -46,7 +46,12 @@ from excit_cli.identification.estimators import (
     identify_body,
 )
 from excit_cli.identification.friction import coulomb_width
-from excit_cli.identification.gates import eps_r_gate_failed, quality_warnings, units_warnings
+from excit_cli.identification.gates import (
+    eps_r_gate_failed,
+    model_error_warnings,
+    quality_warnings,
+    units_warnings,
+)
 from excit_cli.identification.payload_fit import PayloadIdentification
 from excit_cli.identification.preprocess import ProcessedData
 from excit_cli.identification.preprocess_options import row_counts
@@ -246,8 +251,26 @@ def _report(
         *payload_warnings(estimate.payload, inputs.gains, logs.alignments, names),
         *units_warnings(request.model, request.units, scores[0].eps_r, inputs, data),
         *_asymmetry_warnings(estimate.body, inputs.robot),
+        *_model_error_warnings(names, data[0], estimate),
     ]
     return report
+
+
+def _model_error_warnings(
+    names: tuple[str, ...], first: ProcessedData, estimate: Estimate
+) -> list[str]:
+    """gates.model_error_warnings on the first log's grid (a difference fit: the first pair's)."""
+    payload, rows = estimate.payload, len(first.t)
+    if payload is not None and payload.difference is not None:
+        predicted = payload.difference.fitted[:rows]
+        residual = payload.difference.measured[:rows] - predicted
+        load = payload.friction is not None and payload.friction.load is not None
+    else:
+        predicted = estimate.predict(first)
+        residual = first.tau - predicted
+        load = estimate.body is not None and estimate.body.load is not None
+    hint = None if load else "--friction-load"
+    return model_error_warnings(names, first, residual, predicted, estimate.fit.uncertainty, hint)
 
 
 def _asymmetry_warnings(body: BodyIdentification | None, robot: Robot) -> list[str]:

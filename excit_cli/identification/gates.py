@@ -5,6 +5,8 @@ Warnings (report.json's top-level ``warnings``, and ``warning: ...`` lines on th
 - eps_r of the fit or of the validation above :data:`EPS_R_WARNING` (10 %);
 - a joint whose eps_r is more than :data:`JOINT_OUTLIER` (5) times the median of the others';
 - cond of the data's regressor H_b above :data:`COND_WARNING` (1e3);
+- a residual that is systematic rather than noise (:func:`model_error_warnings`): a model
+  error; the stated std already cover the residual's correlation, not a bias it may bring;
 - a hint on ``--units`` when the fit is poor (eps_r above 10 %) and the same fit with the
   positions read in the other unit (a cheap unweighted refit) is far better (its eps_r below
   :data:`UNITS_BETTER` of ours).
@@ -23,17 +25,20 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from excit_cli.arrays import FloatArray
 from excit_cli.dynamics.drives import DriveValues
 from excit_cli.dynamics.regressor import DriveModel
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import ExcitError, SettingsError
 from excit_cli.identification.estimators import Held, identify_body, relative_error
 from excit_cli.identification.preprocess import ProcessedData
+from excit_cli.identification.uncertainty import Uncertainty, residual_structure
 
 EPS_R_WARNING = 0.10  # [-]
 JOINT_OUTLIER = 5.0  # [-] a joint's eps_r against the median of the others'
 COND_WARNING = 1e3  # [-]
 UNITS_BETTER = 1.0 / 3.0  # [-] the other unit's eps_r relative to ours, to hint at --units
+LOAD_SHARE = 0.1  # [-] a residual this much explained by |tau| sign(qd) names the load friction
 
 
 def _finite(value: Any) -> float | None:
@@ -189,3 +194,68 @@ def check_gate_options(prior_weight: float, max_eps_r: float | None) -> None:
         raise SettingsError(
             f"--max-eps-r must be a positive fraction (e.g. 0.05), got {max_eps_r:g}"
         )
+
+
+def model_error_warnings(
+    names: tuple[str, ...],
+    data: ProcessedData,
+    residual: FloatArray,
+    predicted: FloatArray,
+    uncertainty: Uncertainty | None,
+    load_hint: str | None,
+) -> list[str]:
+    """One warning if the residual of a joint is systematic (identification.uncertainty).
+
+    Args:
+        names: the robot's joints.
+        data: the first log, processed: its grid, cutoff and velocities.
+        residual, predicted: (M, n) on its grid, measured minus predicted torques and the
+            prediction [N m or N] (NaN columns: joints not fitted).
+        uncertainty: how the stated std were found (their widening is quoted).
+        load_hint: the option that would fit a load-dependent friction (None: it is fitted).
+    """
+    used = np.flatnonzero(np.all(np.isfinite(residual), axis=0))
+    if len(data.t) < 16 or used.size == 0:
+        return []
+    rate = 1.0 / float(np.median(np.diff(data.t)))
+    measured = residual[:, used] + predicted[:, used]
+    found = residual_structure(residual[:, used], measured, rate, data.cutoff)
+    hit = [k for k in range(len(used)) if found.structured[k]]
+    if not hit:
+        return []
+    joints = ", ".join(f"{names[used[k]]} ({found.ratio[k]:.0f}x)" for k in hit)
+    text = (
+        f"the residual of {joints} is systematic, not noise (its power below "
+        f"{found.band_hz:.2g} Hz, the motion's band, over its level above): a model error the "
+        "fit does not carry"
+    )
+    if uncertainty is not None and np.isfinite(uncertainty.inflation).any():
+        widest = float(np.nanmax(uncertainty.inflation))
+        text += f"; the std are widened for it (up to {widest:.1f}x) but a bias it brings is not"
+    share = [
+        _load_share(residual[:, used[k]], predicted[:, used[k]], data.qd[:, used[k]]) for k in hit
+    ]
+    best = int(np.argmax(share))
+    if load_hint is not None and share[best] > LOAD_SHARE:
+        text += (
+            f"; {100 * share[best]:.0f} % of {names[used[hit[best]]]}'s follows its load torque: "
+            f"try {load_hint}"
+        )
+    return [text]
+
+
+def _load_share(residual: FloatArray, predicted: FloatArray, qd: FloatArray) -> float:
+    """The fraction of a residual that |tau| sign(qd) explains beyond a constant and sign(qd)
+    (what the fit's offset and Coulomb columns already span)."""
+    sign = np.sign(qd)
+    base = np.column_stack([np.ones_like(qd), sign])
+    load = np.abs(predicted) * sign
+
+    def rest(y: FloatArray) -> FloatArray:
+        return np.asarray(y - base @ np.linalg.lstsq(base, y, rcond=None)[0])
+
+    r, x = rest(residual), rest(load)
+    total, column = float(r @ r), float(x @ x)
+    if total <= 0 or column <= 0:
+        return 0.0
+    return float((r @ x) ** 2 / (total * column))
