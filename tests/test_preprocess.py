@@ -114,7 +114,7 @@ def test_tau_harmonics_removes_torque_content_above_that_harmonic():
             {},
             "the log's clock runs at 1000 Hz (sample period 0.001 s fitted to its 30000 stamps): "
             "6000.5 samples per period of 6.0005 s, 0.5 from the nearest whole number 6000 "
-            "(tolerance 0.006; 6000 would need 999.916674 Hz); check the period (--period or "
+            "(tolerance 0.01; 6000 would need 999.916674 Hz); check the period (--period or "
             "the coefficients file), or identify the log as one pass with --non-periodic",
         ),
         (
@@ -290,3 +290,13 @@ def test_processed_data_rejects_mismatched_shapes():
             np.arange(4.0), z, z, np.zeros((4, 3)), z, "periodic", 2, np.zeros(2), z, np.arange(4)
         )
     assert str(error.value) == "ProcessedData.qdd: expected shape (M, n), got (4, 3)"
+
+
+def test_a_fitted_clock_a_few_ppm_off_folds_on_the_nearest_whole_period():
+    """125 Hz, 6 s, a step 1.5e-6 off (a jittered clock's line fit over 3,000 stamps): 0.0011
+    samples per period from 750, 0.005 of a sample of drift over the log: folded on P = 750."""
+    t = np.arange(3000) * 0.008 * (1 + 1.5e-6)
+    q = np.sin(2 * np.pi * t / 6.0)[:, None]
+    data = process_periodic(_log(t, q, np.cos(q)), 6.0, 4, settle_periods=0)
+    assert data.t.shape[0] == 750
+    assert data.periods == 4

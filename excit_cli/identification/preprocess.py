@@ -41,7 +41,7 @@ from excit_cli.identification.preprocess_options import (
     velocity_source,
     zero_phase_filter,
 )
-from excit_cli.trajectory.sampling import LOGGED_STEP_TOLERANCE, steps_per_period
+from excit_cli.trajectory.sampling import LOG_DRIFT, LOGGED_STEP_TOLERANCE, steps_per_period
 
 
 @dataclass(frozen=True)
@@ -254,7 +254,8 @@ def _samples_per_period(
     step of it, the line's slope, which the jitter does not bias).
     """
     dt = fit_clock(log.t).step
-    P = steps_per_period(period, dt, LOGGED_STEP_TOLERANCE)
+    tolerance = max(LOGGED_STEP_TOLERANCE, LOG_DRIFT / log.t.shape[0])  # relative
+    P = steps_per_period(period, dt, tolerance)
     if P is None:
         ratio = period / dt
         near = max(round(ratio), 1)
@@ -263,7 +264,7 @@ def _samples_per_period(
             f"the log's clock runs at {1 / dt:.9g} Hz (sample period {dt:.9g} s fitted to its "
             f"{log.t.shape[0]} stamps): {ratio:.9g} samples per period of {period:g} s, "
             f"{abs(ratio - near):.3g} from the nearest whole number {near} (tolerance "
-            f"{LOGGED_STEP_TOLERANCE * ratio:.2g}; {near} would need {near / period:.9g} Hz); "
+            f"{tolerance * ratio:.2g}; {near} would need {near / period:.9g} Hz); "
             "check the period (--period or the coefficients file), "
             "or identify the log as one pass with --non-periodic",
         )

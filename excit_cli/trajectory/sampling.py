@@ -17,6 +17,11 @@ from excit_cli.errors import SettingsError
 # (1e-6 s over 20 s is 5e-8 relative) would fail the tight tolerance on a good log.
 STEP_TOLERANCE = 1e-9
 LOGGED_STEP_TOLERANCE = 1e-6
+# A jittered clock's fitted step is only as exact as the line through its stamps (2 ms of
+# jitter on 8 ms over 3,000 stamps: 3e-6 relative). A log whose samples per period miss a
+# whole number by so little that its periods drift by under LOG_DRIFT of a sample over the
+# whole log is periodic in that whole number: folding it on it costs nothing.
+LOG_DRIFT = 0.05  # [samples]
 
 
 def steps_per_period(period: float, step: float, tolerance: float = STEP_TOLERANCE) -> int | None:
