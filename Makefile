@@ -9,7 +9,7 @@ HYPOTHESIS_PROFILE ?= dev
 # Test processes (pytest-xdist): one per core keeps `make test` a quick loop on 2 cores.
 TEST_WORKERS ?= auto
 
-.PHONY: demo test lint bench bench-real docs clean
+.PHONY: demo test lint bench bench-coverage bench-real docs clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -31,6 +31,13 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python -m excit_cli.devtools.speed
 	$(BIN)/python -m excit_cli.devtools.startup
+
+# Does the stated std cover the error? Simulated field logs with a known truth (tens of
+# minutes; docs/manual.md, "Uncertainty"). COVERAGE_SEEDS runs per scenario.
+COVERAGE_SEEDS ?= 60
+COVERAGE_OUT ?= coverage-out
+bench-coverage: $(STAMP)
+	$(BIN)/python -m excit_cli.devtools.coverage --seeds $(COVERAGE_SEEDS) --out $(COVERAGE_OUT)
 
 # Public real-robot data (docs/manual.md, "Real data"): DATA = local copies of the data sets'
 # repositories, or a folder of them; nothing is downloaded, and without DATA it only says so.
