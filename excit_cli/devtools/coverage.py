@@ -14,7 +14,8 @@ std gives 99.7 %). Scenarios (each run draws its own noise, jitter and payload f
   model lacks the load-dependent friction the logs have (a model error it must own up to).
 - ``payload-ur5``: the same without load-dependent friction (the fit's model holds).
 - ``calibrate-ur5-load``: the first scenario's logs with drive gains 0.7-1.3 (torque columns
-  tau / k), calibrated by ``excit calibrate`` from nominal gains 10 % off: the gains.
+  tau / k), calibrated by ``excit calibrate`` from nominal gains 10 % off: the gains it calls
+  determined (the others it leaves at nominal, and says so; counted apart).
 - ``body-co605``: co605's body trajectory (Table I) logged at 125 Hz with the defects above
   (no payload), from a robot whose links are 0.8-1.2x the URDF's (mass and inertia; the drives'
   friction 0.7-1.3x the drives file's), identified by ``excit identify`` (lmi, the shipped URDF
@@ -113,6 +114,7 @@ class Scenarios:
 
     def __init__(self, work: Path) -> None:
         self.work = work
+        self._pairs: dict[tuple[int, float, str | None], tuple[Path, Path, Any]] = {}
         limits = work / "ur5_payload.yaml"
         limits.write_text(UR5_PAYLOAD_LIMITS)
         self.ur5_coefficients = _optimize(
@@ -140,11 +142,17 @@ class Scenarios:
         return out
 
     def _pair(self, seed: int, load: float, gains: str | None = None) -> tuple[Path, Path, Any]:
+        key = (seed, load, gains)
+        if key not in self._pairs:  # two scenarios fit the same logs
+            self._pairs = {key: self._simulate_pair(seed, load, gains)}
+        return self._pairs[key]
+
+    def _simulate_pair(self, seed: int, load: float, gains: str | None) -> tuple[Path, Path, Any]:
         rng = np.random.default_rng(seed)
         mass, com, inertia = _payload(rng)
         common = {"coefficients": self.ur5_coefficients, "robot": "ur5"}
         common["drives"] = self.ur5_drives
-        d = self.work / f"ur5_{seed}"
+        d = self.work / f"ur5_{seed}_{load:g}_{gains is not None}"
         loaded = self._simulate(
             d / "loaded.csv",
             2 * seed,
@@ -176,7 +184,7 @@ class Scenarios:
             drives=self.ur5_drives,
             friction_load=friction_load,
             plots=False,
-            out=loaded.parent / "id",
+            out=loaded.parent / f"id_{friction_load}",
         )
         report = run_identify(request).report["payload"]
         truth = (mass, *com)
@@ -219,6 +227,7 @@ class Scenarios:
                     "std": std,
                     "textbook": None,
                     "truth": gains[j],
+                    "determined": bool(cal.determined[j]),
                 }
             )
         return rows
@@ -303,12 +312,23 @@ def _scaled_urdf(path: Path, scales: Any) -> str:
 
 def _table(rows: list[Row], scenario: str) -> str:
     mine = [r for r in rows if r["scenario"] == scenario and "error" in r]
+    undetermined = [r for r in mine if not r.get("determined", True)]
+    mine = [r for r in mine if r.get("determined", True)]
     failed = [r for r in rows if r["scenario"] == scenario and "failed" in r]
     names = list(dict.fromkeys(r["parameter"] for r in mine))
     seeds = len({r["seed"] for r in mine})
     lines = [
         f"### {scenario}: {seeds} runs, {len(failed)} refused or failed",
         "",
+        *(
+            [
+                f"{len(undetermined)} estimates not determined (std above the limit; kept at "
+                "nominal, as calibrate says): not scored.",
+                "",
+            ]
+            if undetermined
+            else []
+        ),
         "| parameter | truth (median) | bias | std stated (median) | std of error | "
         "coverage 3 std [%] | textbook coverage [%] |",
         "|---|---|---|---|---|---|---|",
