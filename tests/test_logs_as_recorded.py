@@ -120,7 +120,7 @@ def test_a_rate_that_does_not_fit_the_period_is_refused_with_the_figures(tmp_pat
     figures = re.fullmatch(
         r".*run\.csv: the log's clock runs at (\S+) Hz \(sample period (\S+) s fitted to its "
         r"9000 stamps\): (\S+) samples per period of 6\.0001 s, (\S+) from the nearest whole "
-        r"number 3000 \(tolerance 0\.003; 3000 would need (\S+) Hz\); check the period "
+        r"number 3000 \(tolerance 0\.017; 3000 would need (\S+) Hz\); check the period "
         r"\(--period or the coefficients file\), or identify the log as one pass with "
         r"--non-periodic",
         message,

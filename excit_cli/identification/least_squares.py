@@ -149,10 +149,18 @@ def _residual_rms(reg: Regression, x: FloatArray, n_joints: int) -> FloatArray:
     return out
 
 
-def uncertainty_of(reg: Regression, values: FloatArray) -> Uncertainty:
-    """The stated covariance of ``values`` on ``reg`` (identification.uncertainty)."""
+def uncertainty_of(
+    reg: Regression, values: FloatArray, jacobian: FloatArray | None = None
+) -> Uncertainty:
+    """The stated covariance of ``values`` on ``reg`` (identification.uncertainty).
+
+    Args:
+        jacobian: (rows, n) the unweighted derivative of the prediction by the parameters,
+            where columns of ``reg.a`` depend on the estimate (default: ``reg.a``).
+    """
     a_w, y_w = reg.weighted()
-    return residual_covariance(a_w, y_w - a_w @ values, reg.per_sample, reg.segments)
+    j_w = None if jacobian is None else jacobian * reg.weights[:, None]
+    return residual_covariance(a_w, y_w - a_w @ values, reg.per_sample, reg.segments, j_w)
 
 
 def _resolve_weights(reg: Regression, x_ols: FloatArray, n_joints: int) -> Regression:
@@ -195,13 +203,15 @@ def make_fit(
     estimator: str,
     solve: tuple[str, float] = ("-", 0.0),
     standard: FloatArray | None = None,
+    jacobian: FloatArray | None = None,
 ) -> Fit:
     """The Fit of ``values`` on a regression: covariance, residual per joint, cond.
 
     Args:
         solve: the SDP solver's (status, solve time [s]); ("-", 0) for ols/wls.
+        jacobian: see :func:`uncertainty_of`.
     """
-    uncertainty = uncertainty_of(reg, values)
+    uncertainty = uncertainty_of(reg, values, jacobian)
     return Fit(
         names,
         values,

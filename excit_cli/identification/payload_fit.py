@@ -243,7 +243,8 @@ def identify_payload(
             values, solve, standard, solver_run = _solve(reg, x_ols, estimator, (at, len(rows)))
     names = PAYLOAD_NAMES + (friction_names(robot, rows, load) if friction else ())
     names += tuple(f"fo_diff_{robot.joint_names[j]}" for j in rows) if offset else ()
-    full = make_fit(names, values, reg, robot.n_joints, estimator, solve, standard)
+    jacobian = _load_jacobian(reg, values, rows) if load else None
+    full = make_fit(names, values, reg, robot.n_joints, estimator, solve, standard, jacobian)
     fit = dataclasses.replace(
         full, names=PAYLOAD_NAMES, values=values[:10], covariance=full.covariance[:10, :10]
     )
@@ -284,6 +285,23 @@ def _solve(
         return sdp.x, (sdp.status, sdp.solve_time_s), sdp.x[:10], run
     values = lstsq(*reg.weighted()) if estimator == "wls" else x_ols
     return values, ("-", 0.0), None, {}
+
+
+def _load_jacobian(reg: Regression, values: FloatArray, rows: NDArray[np.intp]) -> FloatArray:
+    """(rows, n_x) the prediction's derivative by the parameters when the load columns
+    c_j |tau_P,j| sign(qd_j) follow the payload torque tau_P = Y x_P they were built from:
+    the payload block becomes Y (1 + c_j L / tau_P) row by row (L the row's load column), the
+    rest is the design (identification.uncertainty: the estimate is a fixed point).
+    """
+    r = len(rows)
+    at = 10 + 2 * r
+    joint = np.tile(np.arange(r), reg.a.shape[0] // r)
+    load = reg.a[np.arange(reg.a.shape[0]), at + joint]
+    tau = reg.a[:, :10] @ values[:10]
+    gain = np.divide(load, tau, out=np.zeros_like(load), where=np.abs(tau) > 0)
+    jac = reg.a.copy()
+    jac[:, :10] *= (1.0 + values[at + joint] * gain)[:, None]
+    return jac
 
 
 def friction_columns(data: ProcessedData, rows: NDArray[np.intp]) -> FloatArray:

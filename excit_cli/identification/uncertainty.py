@@ -69,7 +69,11 @@ def textbook_covariance(a_w: FloatArray, r_w: FloatArray) -> FloatArray:
 
 
 def residual_covariance(
-    a_w: FloatArray, r_w: FloatArray, per_sample: int, segments: tuple[int, ...] = ()
+    a_w: FloatArray,
+    r_w: FloatArray,
+    per_sample: int,
+    segments: tuple[int, ...] = (),
+    jacobian_w: FloatArray | None = None,
 ) -> Uncertainty:
     """The covariance of a weighted least-squares estimate from its residual (module docs).
 
@@ -78,9 +82,18 @@ def residual_covariance(
         r_w: (rows,) the weighted residual y_w - A_w x at the estimate.
         per_sample: rows per sample (the moving joints).
         segments: rows of each log, in order (default: one log).
+        jacobian_w: (rows, p) the weighted derivative J of the prediction by the parameters,
+            where columns of A are built from the estimate itself (a fixed point A(x)^T (y -
+            A(x) x) = 0, the load-friction columns): then dx = (A^T J)^+ A^T dy and the bread
+            is (A^T J)^+ (default: J = A).
     """
     rows, p = a_w.shape
-    textbook = textbook_covariance(a_w, r_w)
+    j_w = a_w if jacobian_w is None else jacobian_w
+    bread = np.linalg.pinv(a_w.T @ j_w)
+    dof = max(rows - p, 1)
+    textbook = np.asarray(
+        float(r_w @ r_w) / dof * (bread @ (a_w.T @ a_w) @ bread.T), dtype=np.float64
+    )
     segments = segments or (rows,)
     if sum(segments) != rows or any(s % per_sample for s in segments):
         raise ValueError(f"segments {segments} do not cut {rows} rows of {per_sample} per sample")
@@ -101,8 +114,7 @@ def residual_covariance(
         start += count
         scores = (a * r[:, None]).reshape(-1, per_sample, p).sum(axis=1)
         meat += _batch_means(scores, bandwidth)
-    bread = np.linalg.pinv(a_w.T @ a_w)
-    hac = bread @ meat @ bread
+    hac = bread @ meat @ bread.T
     covariance = loewner_max(textbook, (hac + hac.T) / 2)
     with np.errstate(invalid="ignore", divide="ignore"):
         inflation = np.sqrt(np.diag(covariance) / np.diag(textbook))
