@@ -80,3 +80,15 @@ def test_segments_that_do_not_cut_whole_samples_are_refused():
     a = np.ones((8, 1))
     with pytest.raises(ValueError, match=r"segments \(3, 5\) do not cut 8 rows of 2 per sample"):
         residual_covariance(a, np.zeros(8), 2, (3, 5))
+
+
+def test_a_prediction_twice_as_sensitive_as_the_design_halves_the_std():
+    """Columns built from the estimate (a fixed point): with J = 2 A, dx = (A^T J)^+ A^T dy is
+    half of the plain estimate's, and so are both std."""
+    rng = np.random.default_rng(5)
+    y = rng.standard_normal(SAMPLES)
+    x = np.linalg.lstsq(DESIGN, y, rcond=None)[0]
+    plain = residual_covariance(DESIGN, y - DESIGN @ x, 1)
+    fixed = residual_covariance(DESIGN, y - DESIGN @ x, 1, jacobian_w=2 * DESIGN)
+    np.testing.assert_allclose(fixed.covariance, plain.covariance / 4, rtol=1e-9)
+    np.testing.assert_allclose(fixed.textbook, plain.textbook / 4, rtol=1e-9)

@@ -352,7 +352,26 @@ def _table(rows: list[Row], scenario: str) -> str:
     every = np.array([abs(r["error"]) <= 3 * r["std"] for r in mine])
     if every.size:
         lines += ["", f"All parameters: {100 * every.mean():.1f} % within 3 stated std."]
+    if "mass" in names:
+        lines += ["", _payload_line(mine)]
     return "\n".join(lines) + "\n"
+
+
+def _payload_line(rows: list[Row]) -> str:
+    """How many runs have the mass within 0.5 % and 3 std, and the COM within 3 mm."""
+    by_seed: dict[int, dict[str, Row]] = {}
+    for r in rows:
+        by_seed.setdefault(r["seed"], {})[r["parameter"]] = r
+    runs = [g for g in by_seed.values() if all(k in g for k in SUMMARY)]
+    mass = sum(abs(g["mass"]["error"]) <= 0.005 * g["mass"]["truth"] for g in runs)
+    sigma = sum(abs(g["mass"]["error"]) <= 3 * g["mass"]["std"] for g in runs)
+    com = [float(np.linalg.norm([g[k]["error"] for k in SUMMARY[1:]])) for g in runs]
+    near = sum(c <= 3e-3 for c in com)
+    return (
+        f"Runs with the mass within 0.5 %: {mass} of {len(runs)}; within 3 stated std: {sigma}; "
+        f"COM within 3 mm: {near} (median COM error {1000 * statistics.median(com):.2f} mm, "
+        f"largest {1000 * max(com):.2f} mm)."
+    )
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -363,8 +382,15 @@ def main(argv: list[str] | None = None) -> None:
         default="payload-ur5-load,payload-ur5-model-error,payload-ur5,calibrate-ur5-load,body-co605",
     )
     parser.add_argument("--out", type=Path, default=Path("coverage-out"))
+    parser.add_argument(
+        "--tables-from", type=Path, help="a runs.jsonl of a study: only write its tables"
+    )
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
+    if args.tables_from is not None:
+        found = [json.loads(line) for line in args.tables_from.read_text().splitlines()]
+        _write_tables(found, list(dict.fromkeys(r["scenario"] for r in found)), args.out)
+        return
     rows: list[Row] = []
     with tempfile.TemporaryDirectory() as work, (args.out / "runs.jsonl").open("w") as lines:
         scenarios = Scenarios(Path(work))
@@ -388,8 +414,12 @@ def main(argv: list[str] | None = None) -> None:
                     lines.write(json.dumps(row) + "\n")
                 lines.flush()
                 rows += found
+    _write_tables(rows, names, args.out)
+
+
+def _write_tables(rows: list[Row], names: list[str], out: Path) -> None:
     text = "\n".join(_table(rows, name) for name in names)
-    (args.out / "coverage.md").write_text(text)
+    (out / "coverage.md").write_text(text)
     print(text)
 
 
