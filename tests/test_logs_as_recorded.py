@@ -12,6 +12,7 @@ from functools import cache
 from pathlib import Path
 
 import numpy as np
+import pytest
 from typer.testing import CliRunner
 
 from excit_cli.cli import app
@@ -278,3 +279,17 @@ def test_a_moving_joints_missing_column_is_still_refused_by_name(tmp_path):
     )
     message = _refused(log, "--coefficients", coefficients, "--out", tmp_path / "a")
     assert message.startswith(f"{log}: missing column(s) q_panda_joint3; the header has t, ")
+
+
+def test_stamps_jittered_by_up_to_a_third_of_a_step_are_counted_one_by_one():
+    """125 Hz, uniform jitter of +-0.3 steps (some neighbours 1.6 steps apart): every stamp's
+    index is its sample's, and the step is found to 1e-5 of it (its standard error: 4e-6)."""
+    from excit_cli.identification.log_clock import fit_clock
+
+    rng = np.random.default_rng(2)
+    h = 0.008
+    t = 3.0 + h * np.arange(3000) + rng.uniform(-0.3 * h, 0.3 * h, 3000)
+    assert np.max(np.diff(t)) > 1.5 * h  # a step a count of each step alone calls two
+    clock = fit_clock(t)
+    np.testing.assert_array_equal(clock.index, np.arange(3000))
+    assert clock.step == pytest.approx(h, rel=1e-5)

@@ -52,11 +52,21 @@ class Clock:
     index: IndexArray
 
 
+# A step within this of a half-integer number of median steps cannot be counted on its own:
+# two neighbours jittered in opposite directions by a quarter step each make 1.5 steps.
+AMBIGUOUS_STEP = 0.15
+PHASE_GAIN = 0.05  # how fast the tracked phase follows each stamp (tracking_index)
+
+
 def fit_clock(t: FloatArray) -> Clock:
     """The sample period of increasing stamps ``t`` (N,) [s], N >= 2: a line through them."""
     steps = np.diff(t)
     median = float(np.median(steps))
-    index = np.concatenate([[0], np.cumsum(np.maximum(np.rint(steps / median), 1))]).astype(np.intp)
+    ratio = steps / median
+    if np.any(np.abs(ratio - np.floor(ratio) - 0.5) < AMBIGUOUS_STEP):
+        index = tracking_index(t, median)
+    else:
+        index = np.concatenate([[0], np.cumsum(np.maximum(np.rint(ratio), 1))]).astype(np.intp)
     k = index - index.mean()
     centred = t - t.mean()
     kk = float(k @ k)
@@ -65,6 +75,27 @@ def fit_clock(t: FloatArray) -> Clock:
     dof = max(t.shape[0] - 2, 1)
     start = float(t.mean() - step * index.mean())
     return Clock(start, step, math.sqrt(float(residual @ residual) / dof / kk), index)
+
+
+def tracking_index(t: FloatArray, step: float) -> IndexArray:
+    """(N,) each stamp's sample index, counted against a tracked phase, not the last stamp.
+
+    Counting each step on its own (rounded to whole steps) miscounts a step of 1.5 (a stamp
+    late by a quarter step after one early by as much) as two, and every later index is then
+    one off: the line's slope was 0.045 % off on a 125 Hz log with 2 ms of jitter. Here the
+    nominal instant of the last sample is tracked, moved by a fraction PHASE_GAIN of each
+    stamp's deviation (so it averages the jitter out), and each stamp counts the whole steps
+    from it: right while the jitter stays below half a step.
+    """
+    index = np.zeros(t.shape[0], dtype=np.intp)
+    phase, k = float(t[0]), 0
+    for i in range(1, t.shape[0]):
+        count = max(round((float(t[i]) - phase) / step), 1)
+        k += count
+        phase += count * step
+        phase += PHASE_GAIN * (float(t[i]) - phase)
+        index[i] = k
+    return index
 
 
 def uniform(
