@@ -20,6 +20,10 @@ std gives 99.7 %). Scenarios (each run draws its own noise, jitter and payload f
   (no payload), from a robot whose links are 0.8-1.2x the URDF's (mass and inertia; the drives'
   friction 0.7-1.3x the drives file's), identified by ``excit identify`` (lmi, the shipped URDF
   and drives as prior): the base parameters.
+- ``body-scara4-load``: scara4's body trajectory at 125 Hz (1 % torque noise, 1e-4 rad position
+  noise) from the shipped model, whose revolute joints' Coulomb friction also grows by
+  c_j |tau_rigid,j| sign(qd_j), c_j 0.05-0.15 (a harmonic drive's): identified at the defaults,
+  whose body fit has no load-friction term (a model error; ``--friction-load`` would fit it).
 
     nice -n 10 python -m excit_cli.devtools.coverage --seeds 60 --out coverage-out
 
@@ -30,6 +34,7 @@ tables). Not part of the test suite: it takes tens of minutes (``make bench-cove
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import re
 import statistics
@@ -42,11 +47,20 @@ import numpy as np
 import yaml
 
 from excit_cli.commands.calibrate import CalibrateRequest, run_calibrate
-from excit_cli.commands.identify import IdentifyRequest, run_identify
-from excit_cli.commands.simulate import SimulateRequest, SimulationSettings, run_simulate
+from excit_cli.commands.identify import IdentifyOutcome, IdentifyRequest, run_identify
+from excit_cli.commands.simulate import (
+    SimulateRequest,
+    SimulationSettings,
+    robot_torques,
+    run_simulate,
+    simulate,
+    write_log_csv,
+)
 from excit_cli.commands.simulate_field import FieldSettings
-from excit_cli.dynamics.drives import load_drives
+from excit_cli.dynamics.drives import DriveValues, load_drives
 from excit_cli.dynamics.regressor import standard_parameters
+from excit_cli.dynamics.robot import Robot
+from excit_cli.files.outputs import read_coefficients
 from excit_cli.files.resources import data_dir
 from excit_cli.inputs import resolve_robot
 
@@ -124,6 +138,10 @@ class Scenarios:
         self.ur5_drives.write_text(
             _drives_yaml(UR5_JOINTS, UR5_VISCOUS, UR5_COULOMB, np.zeros(len(UR5_JOINTS)))
         )
+        self.scara4_coefficients = _optimize(
+            ["--robot", "scara4", "--limits", str(data_dir("configs") / "scara4_body.yaml")],
+            work / "scara4_opt",
+        )
         self.co605_coefficients = _optimize(
             ["--robot", "co605", "--limits", str(data_dir("configs") / "co605_body.yaml")],
             work / "co605_opt",
@@ -186,13 +204,14 @@ class Scenarios:
             plots=False,
             out=loaded.parent / f"id_{friction_load}",
         )
-        report = run_identify(request).report["payload"]
+        outcome = run_identify(request)
+        report, warned = outcome.report["payload"], _warned(outcome.report)
         truth = (mass, *com)
         values = (report["mass"], *report["com"])
         std = (report["mass_std"], *report["com_std"])
         textbook = (report["mass_std_textbook"], *report["com_std_textbook"])
         return [
-            {"parameter": n, "error": v - t, "std": s, "textbook": b, "truth": t}
+            {"parameter": n, "error": v - t, "std": s, "textbook": b, "truth": t, "warned": warned}
             for n, v, s, b, t in zip(SUMMARY, values, std, textbook, truth, strict=True)
         ]
 
@@ -232,6 +251,30 @@ class Scenarios:
             )
         return rows
 
+    def body_load(self, seed: int) -> list[Row]:
+        rng = np.random.default_rng(30_000 + seed)
+        robot, _ = resolve_robot("scara4", None)
+        drives = load_drives(data_dir("robots") / "scara4.drives.yaml", robot.joint_names)
+        coeffs = read_coefficients(self.scara4_coefficients, robot.joint_names)
+        sim = simulate(robot, coeffs, drives, SimulationSettings(RATE, PERIODS, 1e-4, 0.01, seed))
+        load = np.where(robot.is_prismatic(), 0.0, rng.uniform(0.05, 0.15, robot.n_joints))
+        zeros = DriveValues.zeros(robot.n_joints)
+        q, qd, qdd = sim.q_true, sim.qd_true, sim.qdd_true
+        rigid = robot_torques(robot, q, qd, qdd, zeros) + drives.armature * qdd
+        sim = dataclasses.replace(sim, tau=sim.tau + load * np.abs(rigid) * np.sign(qd))
+        d = self.work / f"scara4_{seed}"
+        d.mkdir(parents=True, exist_ok=True)
+        with (d / "log.csv").open("w") as f:
+            write_log_csv(f, sim, robot.joint_names)
+        request = IdentifyRequest(
+            (d / "log.csv",),
+            robot="scara4",
+            coefficients=self.scara4_coefficients,
+            plots=False,
+            out=d / "id",
+        )
+        return _base_rows(run_identify(request), robot, drives)
+
     def body(self, seed: int) -> list[Row]:
         rng = np.random.default_rng(20_000 + seed)
         robot, _ = resolve_robot("co605", None)
@@ -254,37 +297,36 @@ class Scenarios:
         request = IdentifyRequest(
             (log,), robot="co605", coefficients=self.co605_coefficients, plots=False, out=d / "id"
         )
-        outcome = run_identify(request)
-        body = outcome.body
-        assert body is not None and body.fit.uncertainty is not None
         true_robot, _ = resolve_robot(None, urdf)
         true_drives = load_drives(drives, robot.joint_names)
-        standard = standard_parameters(true_robot, body.drives, true_drives.as_standard())
-        truth = body.base.regroup @ standard
-        n = len(truth)
-        std = np.sqrt(np.diag(body.fit.covariance))[:n]
-        textbook = np.sqrt(np.diag(body.fit.uncertainty.textbook))[:n]
-        return [
-            {
-                "parameter": name,
-                "error": float(body.fit.values[i] - truth[i]),
-                "std": float(std[i]),
-                "textbook": float(textbook[i]),
-                "truth": float(truth[i]),
-            }
-            for i, name in enumerate(body.base.names)
-            if not name.startswith("fo")  # offsets: truth 0, as any parameter here
-        ] + [
-            {
-                "parameter": name,
-                "error": float(body.fit.values[i]),
-                "std": float(std[i]),
-                "textbook": float(textbook[i]),
-                "truth": 0.0,
-            }
-            for i, name in enumerate(body.base.names)
-            if name.startswith("fo")
-        ]
+        return _base_rows(run_identify(request), true_robot, true_drives)
+
+
+def _warned(report: dict[str, Any]) -> bool:
+    """Whether the run warned of a systematic residual (a model error)."""
+    return any("is systematic, not noise" in w for w in report["warnings"])
+
+
+def _base_rows(outcome: IdentifyOutcome, robot: Robot, drives: DriveValues) -> list[Row]:
+    """One row per base parameter: the fit's error against the truth's base values (the
+    truth's torque offsets are 0)."""
+    body, warned = outcome.body, _warned(outcome.report)
+    assert body is not None and body.fit.uncertainty is not None
+    truth = body.base.regroup @ standard_parameters(robot, body.drives, drives.as_standard())
+    n = len(truth)
+    std = np.sqrt(np.diag(body.fit.covariance))[:n]
+    textbook = np.sqrt(np.diag(body.fit.uncertainty.textbook))[:n]
+    return [
+        {
+            "parameter": name,
+            "error": float(body.fit.values[i] - truth[i]),
+            "std": float(std[i]),
+            "textbook": float(textbook[i]),
+            "truth": float(truth[i]),
+            "warned": warned,
+        }
+        for i, name in enumerate(body.base.names)
+    ]
 
 
 def _scaled_urdf(path: Path, scales: Any) -> str:
@@ -349,6 +391,9 @@ def _table(rows: list[Row], scenario: str) -> str:
             f"| {name} | {truth:.4g} | {err.mean():+.3g} | {np.median(std):.3g} | "
             f"{err.std(ddof=1) if len(err) > 1 else float('nan'):.3g} | {cover:.0f} | {tb} |"
         )
+    warned = {r["seed"]: r["warned"] for r in mine if "warned" in r}
+    if warned:
+        lines += ["", f"Model-error warning in {sum(warned.values())} of {len(warned)} runs."]
     every = np.array([abs(r["error"]) <= 3 * r["std"] for r in mine])
     if every.size:
         lines += ["", f"All parameters: {100 * every.mean():.1f} % within 3 stated std."]
@@ -379,7 +424,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seeds", type=int, default=60)
     parser.add_argument(
         "--scenarios",
-        default="payload-ur5-load,payload-ur5-model-error,payload-ur5,calibrate-ur5-load,body-co605",
+        default="payload-ur5-load,payload-ur5-model-error,payload-ur5,calibrate-ur5-load,body-co605,"
+        "body-scara4-load",
     )
     parser.add_argument("--out", type=Path, default=Path("coverage-out"))
     parser.add_argument(
@@ -400,6 +446,7 @@ def main(argv: list[str] | None = None) -> None:
             "payload-ur5": lambda s: scenarios.payload(s, 0.0),
             "calibrate-ur5-load": scenarios.calibrate,
             "body-co605": scenarios.body,
+            "body-scara4-load": scenarios.body_load,
         }
         names = args.scenarios.split(",")
         for seed in range(args.seeds):  # seeds outermost: a study cut short is balanced
