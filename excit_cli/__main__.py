@@ -9,14 +9,23 @@ from __future__ import annotations
 
 import sys
 
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports a run ended by Ctrl-C
+
 
 def main() -> None:
-    """Start the plot process a drawing command needs, then run the command line."""
-    from excit_cli.files.plot_process import start_early
+    """Start the plot process a drawing command needs, then run the command line.
 
-    start_early(sys.argv[1:])
-    from excit_cli.cli import main as command_line
+    A Ctrl-C during the imports (a second or so, before the command line's own handlers are
+    installed) ends in one line and exit 130, as one during the run does: nothing was written.
+    """
+    try:
+        from excit_cli.files.plot_process import start_early
 
+        start_early(sys.argv[1:])
+        from excit_cli.cli import main as command_line
+    except KeyboardInterrupt:
+        sys.stderr.write("excit: interrupted while starting; nothing was written\n")
+        sys.exit(EXIT_INTERRUPTED)
     command_line()
 
 

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from excit_cli.dynamics.drives import DriveValues, load_drives
-from excit_cli.dynamics.robot import Robot, load_robot
+from excit_cli.dynamics.robot import MAX_URDF_BYTES, Robot, load_robot
 from excit_cli.errors import ExcitError, SettingsError
 from excit_cli.files.cell_config import read_cell_config
 from excit_cli.files.limits import JointLimits, load_limits, parse_hold
@@ -258,7 +258,11 @@ def _changed_files(
         used.append(("limits file", shipped_file(out["limits"], "limits"), record.limits.sha256))
     notes = []
     for kind, path, sha in used:
-        if path is not None and Path(path).is_file() and file_sha256(Path(path)) != sha:
+        if path is None or not Path(path).is_file():
+            continue
+        if Path(path).stat().st_size > MAX_URDF_BYTES:
+            continue  # its reader refuses it (the larger limit, the URDF's), unread here
+        if file_sha256(Path(path)) != sha:
             notes.append(
                 f"{path}: this {kind} differs from the one {where} was optimised for "
                 f"(sha256 {sha[:12]}...); the trajectory may not fit this robot"

@@ -3,13 +3,18 @@
 Comma-separated lists (``--from-pose``, ``--payload-com``, ``--payload-inertia``,
 ``--torque-scale``, ``--hold`` and its values, ``--methods``) refuse empty items (a doubled
 or trailing comma is a typo, not a missing value) and values that are not finite numbers;
-every message names the option and the item. Seeds are checked here too.
+every message names the option and the item. Seeds are checked here too, and so are the
+physical magnitudes (:class:`Bound`): masses, lengths, inertias, noise, gains, rates, cutoffs
+are accepted within ranges no robot leaves, so that nothing derived from them overflows or
+degenerates (a payload of 1e300 kg looped inside LAPACK, one of 1e-300 kg broke the solver's
+start); docs/manual.md ("Bounds") lists them.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import NamedTuple
 
 from excit_cli.errors import SettingsError
 from excit_cli.files.yamlio import quote
@@ -85,3 +90,74 @@ def check_seed(seed: int, option: str = "--seed") -> int:
     if not 0 <= seed <= MAX_SEED:
         raise SettingsError(f"{option} must be in 0..{MAX_SEED} (2^32 - 1), got {seed}")
     return seed
+
+
+class Bound(NamedTuple):
+    """The closed range a physical magnitude is accepted in, SI units.
+
+    Attributes:
+        low, high: the range [low, high].
+        unit: its unit as messages show it ('kg', 'rad or m'; '' for a fraction or a count).
+        above_low: ``low`` itself is refused too (a distance of 0 [m] bounds nothing).
+    """
+
+    low: float
+    high: float
+    unit: str = ""
+    above_low: bool = False
+
+    def check(self, value: float, option: str, label: str | None = None) -> float:
+        """``value``, refused when outside the range or not finite.
+
+        Args:
+            label: the item of a list option ('x', a joint), named after the option.
+
+        Raises:
+            SettingsError: naming the option, the range with its unit, and the value.
+        """
+        low_ok = value > self.low if self.above_low else value >= self.low
+        if math.isfinite(value) and low_ok and value <= self.high:
+            return value
+        what = option if label is None else f"{option}: {label}"
+        unit = f" [{self.unit}]" if self.unit else ""
+        span = (
+            f"above {self.low:g} and at most {self.high:g}"
+            if self.above_low
+            else f"between {self.low:g} and {self.high:g}"
+        )
+        raise SettingsError(f"{what} must be {span}{unit}, got {value:g}")
+
+    def check_all(self, values: Sequence[float], option: str, names: Sequence[str]) -> None:
+        """Each of ``values`` (``names``: the items, for the message) within the range."""
+        for k, value in enumerate(values):
+            self.check(value, option, _label(k, names))
+
+
+# The bounds below hold every robot arm and its logs with room to spare; past them an input is
+# a typo or an attack, and the numbers derived from it (torques, squares in the regressor, the
+# solver's scaling) stop being finite or meaningful.
+# A payload: 1 g (below it a payload's torque is below any drive's resolution) to 10 t (the
+# largest arms carry 2.3 t); its com within 10 m of its frame (the longest arms reach 4 m); its
+# inertia entries up to 1e4 kg m^2 (10 t at 1 m).
+PAYLOAD_MASS = Bound(1e-3, 1e4, "kg")
+PAYLOAD_COM = Bound(-10.0, 10.0, "m")
+PAYLOAD_INERTIA = Bound(-1e4, 1e4, "kg m^2")
+COM_DISTANCE = Bound(0.0, 10.0, "m", above_low=True)
+# Drive gains (N m or N per logged unit): from a current logged in mA on a small drive to a
+# raw encoder-count scale, 1e-6 to 1e6.
+GAIN = Bound(1e-6, 1e6)
+# Simulated noise and field-log effects: a position noise std or resolution up to 1 rad (or
+# m) is already no sensor; torque noise up to 10 times the RMS torque and a load friction up to
+# 10 times the Coulomb friction bury any signal; logged velocities noisier than 100 rad/s
+# (or m/s) are faster than any joint.
+POSITION_NOISE = Bound(0.0, 1.0, "rad or m")
+TORQUE_NOISE = Bound(0.0, 10.0)
+VELOCITY_NOISE = Bound(0.0, 100.0, "rad/s or m/s")
+LOAD_FRICTION = Bound(0.0, 10.0)
+# Rates and filters: controllers log at 1 Hz to 100 kHz; a single run's low-pass cutoff at
+# least 0.01 Hz (the fundamental of a 100 s motion: below it the filter removes the motion and
+# the Butterworth design degenerates) and at most 1e5 Hz; a decimation up to 10 000 (100 kHz to
+# 10 Hz).
+RATE = Bound(1.0, 1e5, "Hz")
+CUTOFF = Bound(0.01, 1e5, "Hz")
+DECIMATION = Bound(1, 10_000)

@@ -478,7 +478,7 @@ CHECK = [
             "--payload-mass",
             "-1",
         ],
-        "error: the payload mass must be positive, got -1.0",
+        "error: --payload-mass must be between 0.001 and 10000 [kg], got -1",
     ),
     (
         "simulate-rate-not-dividing",

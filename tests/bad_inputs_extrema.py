@@ -74,8 +74,8 @@ EXTREMA_CASES = [
         "coefficients-harmonics-400-digits",
         {"c.yaml": _key("harmonics", "1" + "0" * 399)},
         CHECK_C,
-        f"error: {{tmp}}/c.yaml: the number of harmonics must be at most 100, got 100000... "
-        f"(400 digits) {CAP}",
+        "error: {tmp}/c.yaml: YAML refused at line 7, column 12: an integer of 400 digits is out "
+        "of range (numbers excit reads are at most 1.798e+308 in size)",
     ),
     (
         "coefficients-harmonics-not-whole",

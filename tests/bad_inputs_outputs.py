@@ -67,9 +67,9 @@ OUTPUTS_CASES = [
     (
         "simulate-rate-huge",
         {},
-        [*SIMULATE, "--rate", "1e9"],
-        "error: --rate 1e+09 Hz over 5 periods of 6 s gives 30000000000 rows of the log "
-        "(about 9.36 TB); the limit is 2000000 rows",
+        [*SIMULATE, "--rate", "100000"],
+        "error: --rate 100000 Hz over 5 periods of 6 s gives 3000000 rows of the log "
+        "(about 936 MB); the limit is 2000000 rows",
     ),
     (
         "simulate-periods-huge",

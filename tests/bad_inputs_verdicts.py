@@ -111,7 +111,8 @@ VERDICTS_CASES = [
         "coefficients-omega-huge-integer",
         {"c.yaml": _omega("1" * 400)},
         ["simulate", "--coefficients", "{tmp}/c.yaml", "--out", "{out}/s.csv", "--robot", "co605"],
-        "error: {tmp}/c.yaml: omega: expected a number [rad/s], got " + "1" * 40,
+        "error: {tmp}/c.yaml: YAML refused at line 6, column 8: an integer of 400 digits is out "
+        "of range (numbers excit reads are at most 1.798e+308 in size)",
     ),
     (
         "processes-5000",

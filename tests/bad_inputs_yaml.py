@@ -88,14 +88,14 @@ YAML_CASES: list[tuple[str, dict[str, str], list[str], str]] = [
         {"l.yaml": _joint6("fixed: " + "9" * 5000)},
         CHECK,
         "error: {tmp}/l.yaml: YAML refused at line 8, column 19: an integer of 5000 digits is "
-        "out of range",
+        "out of range (numbers excit reads are at most 1.798e+308 in size)",
     ),
     (
         "yaml-int-400-digits",
         {"l.yaml": _joint6(MOVING6.replace("230", "1" + "0" * 400))},
         CHECK,
-        "error: {tmp}/l.yaml: joints.joint6.velocity: 100000000000000000...0000000000000000000 "
-        "deg/s is outside the accepted range [5.72958e-05, 5.72958e+07] deg/s",
+        "error: {tmp}/l.yaml: YAML refused at line 8, column 35: an integer of 401 digits is "
+        "out of range (numbers excit reads are at most 1.798e+308 in size)",
     ),
     (
         "yaml-bound-1e308",
@@ -227,31 +227,31 @@ YAML_CASES: list[tuple[str, dict[str, str], list[str], str]] = [
         "simulate-torque-noise-nan",
         {},
         [*SIM, "--torque-noise", "nan"],
-        "error: --torque-noise must be a finite number of 0 or more, got nan",
+        "error: --torque-noise must be between 0 and 10, got nan",
     ),
     (
         "simulate-position-noise-nan",
         {},
         [*SIM, "--position-noise", "nan"],
-        "error: --position-noise must be a finite number of 0 or more, got nan",
+        "error: --position-noise must be between 0 and 1 [rad or m], got nan",
     ),
     (
         "simulate-position-noise-inf",
         {},
         [*SIM, "--position-noise", "inf"],
-        "error: --position-noise must be a finite number of 0 or more, got inf",
+        "error: --position-noise must be between 0 and 1 [rad or m], got inf",
     ),
     (
         "simulate-position-noise-negative",
         {},
         [*SIM, "--position-noise", "-1e-4"],
-        "error: --position-noise must be a finite number of 0 or more, got -0.0001",
+        "error: --position-noise must be between 0 and 1 [rad or m], got -0.0001",
     ),
     (
         "simulate-payload-mass-nan",
         {},
         [*SIM, "--payload-mass", "nan"],
-        "error: --payload-mass must be a finite number [kg], got nan",
+        "error: --payload-mass must be between 0.001 and 10000 [kg], got nan",
     ),
     (
         "simulate-payload-com-nan",

@@ -16,6 +16,7 @@ from excit_cli.excitation.tlbo import TLBOSettings
 from excit_cli.files.outputs import coefficients_yaml
 from excit_cli.inputs import resolve_inputs
 from tests.bad_inputs import CHECK, IDENTIFY, OPTIMIZE
+from tests.bad_inputs_bounds import BOUNDS_CASES
 from tests.bad_inputs_early import EARLY_CASES
 from tests.bad_inputs_extrema import EXTREMA_CASES
 from tests.bad_inputs_logs import LOGS_CASES
@@ -39,6 +40,7 @@ CASES = (
     + EARLY_CASES
     + VERDICTS_CASES
     + OVERWRITE_CASES
+    + BOUNDS_CASES
 )
 
 

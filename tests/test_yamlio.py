@@ -53,7 +53,8 @@ def test_numbers_follow_the_yaml_1_2_core_schema():
 def test_an_integer_past_1000_digits_is_refused_while_reading():
     """Python cannot read an integer of 5000 digits; the reader says it is out of range."""
     assert _refused("x: " + "7" * 1001) == (
-        "f: YAML refused at line 1, column 4: an integer of 1001 digits is out of range"
+        "f: YAML refused at line 1, column 4: an integer of 1001 digits is out of range (numbers "
+        "excit reads are at most 1.798e+308 in size)"
     )
 
 

@@ -43,7 +43,7 @@ from excit_cli.identification.payload_checks import (
     payload_check_warnings,
 )
 from excit_cli.identification.preprocess_options import row_counts
-from excit_cli.options import parse_numbers
+from excit_cli.options import COM_DISTANCE, PAYLOAD_COM, PAYLOAD_MASS, parse_numbers
 
 CALIBRATE_FILES = ("calibration.yaml", "report.json", "torques.png")
 CALIBRATE_REPORT_SCHEMA = "excit.calibrate-report/1"
@@ -100,16 +100,14 @@ def run_calibrate(request: CalibrateRequest, plotter: Plotter | None = None) -> 
     reading = dataclasses.replace(request.reading, model="payload")
     if len(reading.logs) != 1 or len(reading.unloaded_logs) != 1:
         raise SettingsError("give one loaded log and one --unloaded-log")
-    if not (np.isfinite(request.payload_mass) and request.payload_mass > 0):
-        raise SettingsError(
-            f"--payload-mass must be a positive number [kg], got {request.payload_mass:g}"
-        )
-    limit = request.max_com_distance
-    if limit is not None and not (np.isfinite(limit) and limit > 0):
-        raise SettingsError(f"--max-com-distance must be a positive distance [m], got {limit:g}")
+    PAYLOAD_MASS.check(request.payload_mass, "--payload-mass")
+    if request.max_com_distance is not None:
+        COM_DISTANCE.check(request.max_com_distance, "--max-com-distance")
     com = None
     if request.payload_com is not None:
-        com = np.array(parse_numbers(request.payload_com, "--payload-com", 3))
+        xyz = ("x", "y", "z")
+        com = np.array(parse_numbers(request.payload_com, "--payload-com", 3, xyz))
+        PAYLOAD_COM.check_all(list(com), "--payload-com", xyz)
     check_request(reading)
     inputs = load_inputs(reading)  # every input checked that can be before the logs are read
     with claim_output_dir(reading.out):  # a folder it cannot write fails now, not after the fit

@@ -34,7 +34,7 @@ from excit_cli.identification.preprocess_options import (
     check_slow_rows,
 )
 from excit_cli.inputs import resolve_drives, resolve_robot
-from excit_cli.options import parse_numbers
+from excit_cli.options import GAIN, parse_numbers
 from excit_cli.trajectory.fourier import check_harmonics_cap, check_period
 
 if TYPE_CHECKING:
@@ -167,6 +167,7 @@ def load_inputs(request: IdentifyRequest) -> Inputs:
         scale, gains = read_torque_scale(request.torque_scale, robot.joint_names), "calibration"
     elif request.torque_scale is not None:
         scale, gains = parse_numbers(request.torque_scale, "--torque-scale"), "list"
+        GAIN.check_all(scale, "--torque-scale", robot.joint_names)
     _check_before_reading(request, robot)
     unlogged = _unlogged_ok(request, robot, held)
     windows = {} if request.config is None else cell_windows(request.config)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
@@ -11,6 +12,7 @@ from excit_cli.arrays import FloatArray
 from excit_cli.commands.identify_inputs import Inputs, own_window, process_read, read_checked
 from excit_cli.dynamics.payload import payload_frame
 from excit_cli.dynamics.regressor import DriveModel, standard_parameters
+from excit_cli.errors import LogError
 from excit_cli.files.parameters import read_body_parameters
 from excit_cli.identification.alignment import Alignment, alignment_warnings, pair_runs
 from excit_cli.identification.estimators import (
@@ -103,11 +105,29 @@ def paired_data(
         empty = read_checked(other, request, inputs, request.unloaded_start, request.unloaded_end)
         # a loaded log's own window cut it as read; else --start/--end cut the pair
         cut = (None, None) if own_window(path, inputs)[1] else (request.start, request.end)
+        _check_distinct(path, other, loaded.tau, empty.tau)
         loaded, empty, alignment = pair_runs(loaded, empty, request.pair_tolerance, *cut)
         out.loaded.append(process_read(loaded, request, inputs))
         out.unloaded.append(process_read(empty, request, inputs))
         out.alignments.append(alignment)
     return out
+
+
+def _check_distinct(loaded: Path, unloaded: Path, tau: FloatArray, tau_unloaded: FloatArray) -> None:
+    """Refuse two runs whose torques, as read, are the same row for row: one run given twice
+    (the same file, a copy, the same window), whose zero difference no payload explains (the
+    fits divided by it: a traceback).
+
+    Raises:
+        LogError: naming both logs.
+    """
+    if tau.shape == tau_unloaded.shape and np.array_equal(tau, tau_unloaded):
+        raise LogError(
+            unloaded,
+            f"the unloaded log has the very torques of the loaded log {loaded}: it is the same "
+            "run given twice; --unloaded-log takes the run of the same trajectory without the "
+            "payload",
+        )
 
 
 BOUNDARY = 10  # min eigenvalue within this many times the LMI's margin: on the boundary

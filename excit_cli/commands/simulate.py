@@ -31,7 +31,16 @@ from excit_cli.errors import SettingsError
 from excit_cli.files.budgets import check_log_rows
 from excit_cli.files.outputs import read_coefficients
 from excit_cli.inputs import resolve_drives, resolve_robot
-from excit_cli.options import check_seed, parse_numbers
+from excit_cli.options import (
+    PAYLOAD_COM,
+    PAYLOAD_INERTIA,
+    PAYLOAD_MASS,
+    POSITION_NOISE,
+    RATE,
+    TORQUE_NOISE,
+    check_seed,
+    parse_numbers,
+)
 from excit_cli.trajectory.fourier import FourierCoefficients
 from excit_cli.trajectory.sampling import whole_count
 
@@ -54,14 +63,14 @@ class Payload:
 
     def __post_init__(self) -> None:
         inertia = np.asarray(self.inertia, dtype=float)
-        if not np.isfinite(self.mass):
-            raise SettingsError(f"--payload-mass must be a finite number [kg], got {self.mass}")
-        if not self.mass > 0:
-            raise SettingsError(f"the payload mass must be positive, got {self.mass}")
+        PAYLOAD_MASS.check(self.mass, "--payload-mass")
         if np.shape(self.com) != (3,) or inertia.shape != (3, 3):
             raise SettingsError("the payload needs a 3-vector com and a 3 x 3 inertia")
-        if not (np.all(np.isfinite(self.com)) and np.all(np.isfinite(inertia))):
-            raise SettingsError("the payload com and inertia must be finite numbers")
+        PAYLOAD_COM.check_all(list(self.com), "--payload-com", ("x", "y", "z"))
+        upper = [inertia[i, j] for i, j in ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))]
+        PAYLOAD_INERTIA.check_all(upper, "--payload-inertia", URDF_NAMES)
+        if not np.all(np.isfinite(inertia)):  # a matrix given whole (the library)
+            raise SettingsError("the payload inertia must be finite numbers")
         eig = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
         if eig[0] < 0 or eig[2] > eig[0] + eig[1] + 1e-12:
             raise SettingsError(
@@ -97,16 +106,11 @@ class SimulationSettings:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        if not self.rate > 0:
-            raise SettingsError(f"the sample rate must be positive, got {self.rate}")
+        RATE.check(self.rate, "--rate")
         if self.periods < 1:
             raise SettingsError(f"at least one period must be logged, got {self.periods}")
-        for option, value in (
-            ("--position-noise", self.position_noise),
-            ("--torque-noise", self.torque_noise),
-        ):
-            if not (np.isfinite(value) and value >= 0):
-                raise SettingsError(f"{option} must be a finite number of 0 or more, got {value}")
+        POSITION_NOISE.check(self.position_noise, "--position-noise")
+        TORQUE_NOISE.check(self.torque_noise, "--torque-noise")
         check_seed(self.seed)
 
 
@@ -198,6 +202,26 @@ def check_plain(settings: SimulationSettings, period: float, n_joints: int) -> i
     return per_period
 
 
+def check_finite(log: SimulatedLog, joint_names: tuple[str, ...]) -> None:
+    """Refuse a log whose numbers overflowed, before a line of it is written.
+
+    The options' bounds keep each input finite; their product (a heavy payload far out on a
+    fast trajectory, a drives file's large friction) can still overflow.
+
+    Raises:
+        SettingsError: naming the first column and time that is not finite.
+    """
+    for kind, values in (("q", log.q), ("tau", log.tau), ("qd", log.qd_true), ("qdd", log.qdd_true)):
+        bad = ~np.isfinite(values)
+        if np.any(bad):
+            row, k = (int(i[0]) for i in np.nonzero(bad))
+            raise SettingsError(
+                f"the simulated {kind}_{joint_names[k]} is not finite at t = {log.t[row]:g} s "
+                "(it overflows): the payload, drives or trajectory are too large for this robot; "
+                "nothing was written"
+            )
+
+
 def log_csv(log: SimulatedLog, joint_names: tuple[str, ...], derivatives: bool = False) -> str:
     """CSV as a controller records it: t, q_<joint>..., tau_<joint>... (qd/qdd if asked)."""
     buf = io.StringIO()
@@ -233,7 +257,9 @@ def simulate_log(
     """
     check_plain(settings, coeffs.period, robot.n_joints)
     with log_file(Path(out)) as f:
-        log = simulate(robot, coeffs, drives, settings, payload)
+        with np.errstate(all="ignore"):  # an overflow is refused just below
+            log = simulate(robot, coeffs, drives, settings, payload)
+        check_finite(log, robot.joint_names)
         write_log_csv(f, log, robot.joint_names, derivatives)
     return log
 
@@ -309,12 +335,16 @@ def run_simulate(
     else:
         check_plain(settings, coeffs.period, robot.n_joints)
     with log_file(request.out) as f:  # the folder: after the checks, before the work
+        with np.errstate(all="ignore"):  # an overflow is refused just below, in one line
+            if field_log.active:
+                log = simulate_field(robot, coeffs, drives, settings, field_log, payload)
+            else:
+                log = simulate(robot, coeffs, drives, settings, payload)
+        check_finite(log, robot.joint_names)
         if field_log.active:
-            log = simulate_field(robot, coeffs, drives, settings, field_log, payload)
             names, seed = robot.joint_names, settings.seed
             write_field_csv(f, log, names, field_log, seed, request.derivatives)
         else:
-            log = simulate(robot, coeffs, drives, settings, payload)
             write_log_csv(f, log, robot.joint_names, request.derivatives)
     floor = float(np.linalg.norm(log.tau - log.tau_true) / np.linalg.norm(log.tau))
     return SimulateOutcome(log, request.out, floor)

@@ -32,7 +32,7 @@ from excit_cli.arrays import FloatArray
 from excit_cli.dynamics.drives import DriveValues
 from excit_cli.errors import SettingsError
 from excit_cli.files.budgets import MAX_LOG_ROWS, check_rows, table_bytes
-from excit_cli.options import parse_numbers
+from excit_cli.options import GAIN, LOAD_FRICTION, POSITION_NOISE, VELOCITY_NOISE, parse_numbers
 from excit_cli.trajectory.fourier import FourierCoefficients
 from excit_cli.trajectory.sampling import whole_count
 
@@ -74,14 +74,14 @@ class FieldSettings:
     def __post_init__(self) -> None:
         for option, value in (
             ("--jitter", self.jitter),
-            ("--position-quantum", self.position_quantum),
-            ("--load-friction", self.load_friction),
             ("--lead-in", self.lead_in),
             ("--delay", self.delay),
-            ("--velocity-noise", self.velocity_noise),
-        ):
+        ):  # bounded by the log's rows (log_rows)
             if not (np.isfinite(value) and value >= 0):
                 raise SettingsError(f"{option} must be a finite number of 0 or more, got {value}")
+        POSITION_NOISE.check(self.position_quantum, "--position-quantum")
+        LOAD_FRICTION.check(self.load_friction, "--load-friction")
+        VELOCITY_NOISE.check(self.velocity_noise, "--velocity-noise")
         if self.damage_lines < 0:
             raise SettingsError(f"--damage-lines must be 0 or more, got {self.damage_lines}")
 
@@ -94,11 +94,9 @@ class FieldSettings:
         """(n,) the gains k_j (ones without ``--gains``); positive and finite."""
         if self.gains is None:
             return np.ones(len(joint_names))
-        gains = np.array(parse_numbers(self.gains, "--gains", len(joint_names), joint_names))
-        if not np.all(gains > 0):
-            k = int(np.flatnonzero(gains <= 0)[0])
-            raise SettingsError(f"--gains: {joint_names[k]} = {gains[k]:g} must be positive")
-        return gains
+        gains = parse_numbers(self.gains, "--gains", len(joint_names), joint_names)
+        GAIN.check_all(gains, "--gains", joint_names)
+        return np.array(gains)
 
 
 def check_field(

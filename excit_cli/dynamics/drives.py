@@ -28,6 +28,10 @@ from excit_cli.files.yamlio import read_yaml
 SCHEMA = "excit.drives/1"
 _KEYS = ("armature", "viscous", "coulomb", "coulomb_negative", "offset")
 _SIGNED = ("offset",)  # the keys that may be negative
+# As a log's torques (identification.log_reader.MAX_TORQUE): no drive's armature [kg m^2],
+# viscous [N m s/rad] or Coulomb friction and offset [N m] reaches 1e6; past it the simulated
+# torques overflow (1e300 wrote NaN).
+MAX_VALUE = 1e6
 
 
 @dataclass(frozen=True)
@@ -117,6 +121,12 @@ def load_drives(path: Path, joint_names: tuple[str, ...]) -> DriveValues:
             ):
                 wanted = "a finite number" if signed else "a number >= 0"
                 raise ConfigError(path, f"joints.{name}.{key}: expected {wanted}, got {value!r}")
+            if abs(value) > MAX_VALUE:
+                raise ConfigError(
+                    path,
+                    f"joints.{name}.{key}: {value:g} is beyond {MAX_VALUE:g} in size (SI units), "
+                    "far past any drive",
+                )
             values[key][joint_names.index(name)] = float(value)
             negative_given[joint_names.index(name)] |= key == "coulomb_negative"
     negative = np.where(negative_given, values["coulomb_negative"], values["coulomb"])

@@ -6,7 +6,6 @@ the URDF itself fixes are merged by pinocchio and are not joints here.
 
 from __future__ import annotations
 
-import hashlib
 import logging
 import warnings
 from dataclasses import dataclass, field
@@ -75,7 +74,9 @@ class Robot:
         return np.array([k == "prismatic" for k in self.kinds])
 
     def sha256(self) -> str:
-        return hashlib.sha256(self.path.read_bytes()).hexdigest()
+        from excit_cli.files.run_record import file_sha256  # files build on dynamics
+
+        return file_sha256(self.path)
 
     def pin_configuration(self, q: FloatArray) -> FloatArray:
         """Joint angles/positions to pinocchio's configuration vector.
@@ -102,6 +103,11 @@ class Robot:
         return out
 
 
+# URDFs of arms are tens of kilobytes and a humanoid's a few hundred (meshes are separate
+# files); the parsers hold the whole tree in memory, many times the file's size.
+MAX_URDF_BYTES = 32 * 2**20
+
+
 def load_robot(path: str | Path) -> Robot:
     """Parse a URDF for dynamics.
 
@@ -119,6 +125,13 @@ def load_robot(path: str | Path) -> Robot:
     path = Path(path)
     if not path.is_file():
         raise UrdfError(path, "no such URDF file")
+    size = path.stat().st_size
+    if size > MAX_URDF_BYTES:
+        raise UrdfError(
+            path,
+            f"the file is {size / 2**20:.0f} MiB, larger than {MAX_URDF_BYTES >> 20} MiB, the "
+            "limit of excit's URDF reader (a robot's URDF without meshes is kilobytes)",
+        )
     urdf = _parse_structure(path)
     notes = check_urdf(path, urdf.robot)
     snapped = snap_right_angles(path)

@@ -11,8 +11,9 @@ from typing import Any
 
 import yaml
 
-from excit_cli.errors import ConfigError
+from excit_cli.errors import ConfigError, SettingsError
 from excit_cli.files.yamlio import read_yaml
+from excit_cli.options import GAIN
 
 CALIBRATION_SCHEMA = "excit.calibration/1"
 CALIBRATION_UNITS = {
@@ -65,5 +66,8 @@ def read_torque_scale(path: str | Path, joint_names: tuple[str, ...]) -> list[fl
                 f"torque_scale of {name} is {shown}; every joint needs a positive gain "
                 f"(joints: {', '.join(joint_names)})",
             )
-        out.append(float(value))
+        try:
+            out.append(GAIN.check(float(value), f"torque_scale of {name}"))
+        except SettingsError as exc:
+            raise ConfigError(path, exc.message) from None
     return out

@@ -14,6 +14,7 @@ from excit_cli.arrays import FloatArray
 from excit_cli.dynamics.robot import Robot
 from excit_cli.files.outputs import finite_or_none
 from excit_cli.files.parameters import inertia_dict
+from excit_cli.files.run_record import hash_file
 from excit_cli.identification.alignment import Alignment
 from excit_cli.identification.estimators import BodyIdentification, Score
 from excit_cli.identification.lmi import pseudo_inertia
@@ -45,9 +46,7 @@ def _sha(path: Path) -> str:
     for item in files:
         if path.is_dir():
             digest.update(str(item.relative_to(path)).encode() + b"\0")
-        with item.open("rb") as f:  # in blocks: a log may be larger than the memory it may use
-            while block := f.read(1 << 20):
-                digest.update(block)
+        hash_file(digest, item)
     return digest.hexdigest()
 
 

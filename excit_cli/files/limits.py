@@ -21,7 +21,6 @@ bound of 1e-300 gave a cond of 1e303 and a bound of 1e308 an overflow.
 from __future__ import annotations
 
 import difflib
-import hashlib
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -100,7 +99,9 @@ class JointLimits:
         return base, f"{base}/s", f"{base}/s^2"
 
     def sha256(self) -> str | None:
-        return hashlib.sha256(self.path.read_bytes()).hexdigest() if self.path else None
+        from excit_cli.files.run_record import file_sha256  # it reads limits files itself
+
+        return file_sha256(self.path) if self.path else None
 
 
 def load_limits(

@@ -286,7 +286,28 @@ def read_coefficients(path: Path, joint_names: tuple[str, ...]) -> FourierCoeffi
                 f"joints.{name}: expected a, b ({harmonics} values each), q0, qd0, qdd0 "
                 f"or fixed ({type(exc).__name__}: {exc})",
             ) from exc
+    for key, values in (("a", a), ("b", b), ("q0", q0), ("qd0", qd0), ("qdd0", qdd0)):
+        _check_size(path, key, values, joint_names)
     return FourierCoefficients(a, b, q0, qd0, qdd0, period)
+
+
+# As a limits file's positions and bounds (files.limit_values): no joint is farther than 1e6
+# rad (or m) or faster than 1e6 rad/s; within it, q, qd, qdd and the torques of every
+# trajectory a period and harmonics allow stay finite (1e308 in ``a`` overflowed them).
+MAX_COEFFICIENT = 1e6
+
+
+def _check_size(path: Path, key: str, values: FloatArray, joint_names: tuple[str, ...]) -> None:
+    """Refuse a coefficient beyond MAX_COEFFICIENT in size (values: (n,) or (n, L))."""
+    big = np.abs(values) > MAX_COEFFICIENT
+    if np.any(big):
+        k = int(np.nonzero(big)[0][0])
+        value = float(values[big][0])
+        raise ConfigError(
+            path,
+            f"joints.{joint_names[k]}: {key} {value:g} is beyond +-{MAX_COEFFICIENT:g} (rad, "
+            "rad/s, rad/s^2, or m for a prismatic joint): no joint moves that far or fast",
+        )
 
 
 # omega is written as repr(2 pi / period), which reads back to the bit; the tolerance lets a

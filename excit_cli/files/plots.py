@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -15,6 +16,9 @@ from excit_cli.trajectory.fourier import FourierCoefficients
 
 
 def _pyplot() -> Any:
+    # excit only writes PNG files, with Agg: an MPLBACKEND of the user's shell names a backend
+    # for windows, and an unknown one failed matplotlib's import (a traceback)
+    os.environ["MPLBACKEND"] = "Agg"
     import matplotlib
 
     matplotlib.use("Agg")

@@ -76,9 +76,19 @@ class RunRecord:
     output_period: float | None = None
 
 
+def hash_file(digest: Any, path: Path) -> None:
+    """Feed a file's bytes to ``digest`` (a hashlib object) in blocks: a file may be larger
+    than the memory the process may use (a 6 GB --urdf was a MemoryError read whole)."""
+    with path.open("rb") as f:
+        while block := f.read(1 << 20):
+            digest.update(block)
+
+
 def file_sha256(path: Path) -> str:
     """The sha256 (hex) of a file's bytes."""
-    return hashlib.sha256(path.read_bytes()).hexdigest()
+    digest = hashlib.sha256()
+    hash_file(digest, path)
+    return digest.hexdigest()
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,8 @@ cause before anything formats or walks the data: at most :data:`MAX_BYTES` bytes
 most :data:`MAX_DEPTH` levels deep and at most :data:`MAX_NODES` nodes once aliases are
 expanded (a "billion laughs" bomb is refused while it is read). Numbers follow the YAML 1.2
 core schema (``2.3e2`` and ``1e-3`` are numbers, ``0o17`` and ``0x1f`` integers, ``012``
-is twelve), not PyYAML's YAML 1.1 rules. Merge keys (``<<: *base``) are supported: the
+is twelve), not PyYAML's YAML 1.1 rules; an integer past the float range (about 1.8e308)
+is refused as it is read. Merge keys (``<<: *base``) are supported: the
 mapping's own keys override the merged ones, and a key given twice is still an error.
 :func:`quote` is the one way a config error shows a value the user wrote.
 """
@@ -14,6 +15,7 @@ from __future__ import annotations
 
 import re
 import reprlib
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +29,9 @@ MAX_BYTES = 8 * 1024 * 1024
 MAX_DEPTH = 100
 MAX_NODES = 100_000
 MAX_INT_DIGITS = 1000  # Python refuses to read integers past 4300 digits; none is a bound
+# Every number excit reads ends up a float: an integer past the float range (309 digits) would
+# be an OverflowError wherever it is converted, so it is refused here, once, for every file.
+MAX_NUMBER = sys.float_info.max
 
 _INT_TAG = "tag:yaml.org,2002:int"
 _FLOAT_TAG = "tag:yaml.org,2002:float"
@@ -135,17 +140,26 @@ def _construct_mapping(loader: _StrictLoader, node: MappingNode, deep: bool = Fa
 def _construct_int(loader: _StrictLoader, node: ScalarNode) -> int:
     text = str(loader.construct_scalar(node))
     digits = text.lstrip("+-")
+    out_of_range = _BudgetError(
+        f"an integer of {len(digits)} digits is out of range (numbers excit reads are at most "
+        f"{MAX_NUMBER:.4g} in size)",
+        node,
+    )
     if len(digits) > MAX_INT_DIGITS:
-        raise _BudgetError(f"an integer of {len(digits)} digits is out of range", node)
+        raise out_of_range
     try:
         if digits.startswith(("0o", "0x")):
             sign = -1 if text.startswith("-") else 1  # only an explicit !!int carries one
-            return sign * int(digits[2:], 8 if digits[1] == "o" else 16)
-        return int(text, 10)
+            value = sign * int(digits[2:], 8 if digits[1] == "o" else 16)
+        else:
+            value = int(text, 10)
     except ValueError:
         raise ConstructorError(
             None, None, f"{quote(text)} is not an integer", node.start_mark
         ) from None
+    if abs(value) > MAX_NUMBER:  # int against float: compared exactly
+        raise out_of_range
+    return value
 
 
 def _construct_float(loader: _StrictLoader, node: ScalarNode) -> float:

@@ -37,15 +37,22 @@ START_TOLERANCE = 0.01  # [rad or m]
 LOOKAHEAD_RANGE = (0.03, 0.2)  # [s]
 GAIN_RANGE = (100.0, 2000.0)
 MAX_LINE = 100
-# A term whose coefficient is below this changes q by less than it: left out (a subnormal
-# would take hundreds of digits in plain decimal notation).
-NEGLIGIBLE = 1e-30
+# A number below this in size is written 0 (it moves a joint by less than 1e-12 rad or m,
+# far below any encoder), and a Fourier term with such a coefficient is left out: in plain
+# decimal notation a 1.2e-27 took 44 characters and pushed its line past MAX_LINE. Every
+# number is then at most 31 characters (1e-12 to the 1e6 a coefficients file or limits allow),
+# every line below MAX_LINE.
+NEGLIGIBLE = 1e-12
 _PROGRAM = "excit_trajectory"
 
 
 def number(value: float) -> str:
-    """A float in plain decimal notation that reads back as exactly this float."""
-    return np.format_float_positional(float(value), unique=True, trim="0")
+    """A float in plain decimal notation that reads back as exactly this float (0 below
+    NEGLIGIBLE in size)."""
+    value = float(value)
+    if abs(value) < NEGLIGIBLE:
+        return "0.0"
+    return np.format_float_positional(value, unique=True, trim="0")
 
 
 def check_servo(lookahead_time: float, gain: float) -> None:

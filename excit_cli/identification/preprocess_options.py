@@ -16,6 +16,7 @@ from excit_cli.arrays import FloatArray
 from excit_cli.errors import LogError, SettingsError, UnknownChoiceError
 from excit_cli.identification.log_reader import JointLog
 from excit_cli.identification.motion import moving_joints
+from excit_cli.options import CUTOFF, DECIMATION
 
 if TYPE_CHECKING:
     from excit_cli.identification.preprocess import ProcessedData
@@ -76,11 +77,16 @@ def default_text(rate: float) -> str:
 def check_single_run_options(
     non_periodic: bool, cutoff: float | None, decimation: int | None
 ) -> None:
-    """Refuse --cutoff / --decimate without --non-periodic (they would be ignored).
+    """Refuse --cutoff / --decimate without --non-periodic (they would be ignored) or outside
+    their bounds (:data:`~excit_cli.options.CUTOFF`, :data:`~excit_cli.options.DECIMATION`).
 
     Raises:
         SettingsError: naming the option given.
     """
+    if cutoff is not None:
+        CUTOFF.check(cutoff, "--cutoff")
+    if decimation is not None:
+        DECIMATION.check(decimation, "--decimate")
     given = [
         name for name, v in (("--cutoff", cutoff), ("--decimate", decimation)) if v is not None
     ]
@@ -164,6 +170,13 @@ def zero_phase_filter(
 
     if not (np.isfinite(cutoff) and cutoff > 0):
         raise SettingsError(f"the cutoff frequency must be positive [Hz], got {cutoff}")
+    if cutoff < CUTOFF.low:  # the rule's own, from a large --decimate
+        raise LogError(
+            log.path,
+            f"the cutoff {cutoff:g} Hz is below {CUTOFF.low:g} Hz, where the filter would "
+            f"remove the motion (without --cutoff it is 0.2 x the rate after decimation, "
+            f"{1 / log.dt:g} Hz / {decimation}); give a smaller --decimate or a --cutoff",
+        )
     if decimation < 1:
         raise SettingsError(f"the decimation must be 1 or more, got {decimation}")
     if order < 1:
