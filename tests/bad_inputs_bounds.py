@@ -1,6 +1,7 @@
-"""Bad inputs of issue 26 (items 9, 12, 13): physical magnitudes past their bounds, numbers
-past the float range, one run given as both runs. Each was a hang, a traceback or a log of
-NaN torques; each is now one line, exit 2 (same tuple format as tests/bad_inputs.py).
+"""Bad inputs of issue 26 (items 9, 12, 13, part of 14): physical magnitudes past their
+bounds, numbers past the float range, one run given as both runs, the paired run's window.
+Each was a hang, a traceback, a log of NaN torques, ignored or named wrongly; each is now one
+line, exit 2 (same tuple format as tests/bad_inputs.py).
 """
 
 from __future__ import annotations
@@ -208,5 +209,31 @@ BOUNDS_CASES = [
         {},
         [*IDENTIFY, "--model", "payload", "--unloaded-log", "{tmp}/log.csv@0:18"],
         "error: {tmp}/log.csv@0:18: " + TWICE,
+    ),
+    (
+        "torque-scale-a-folder",
+        {},
+        [*IDENTIFY, "--torque-scale", "{tmp}"],
+        "error: --torque-scale: {tmp} is a folder; give its calibration file "
+        "({tmp}/calibration.yaml) or the gains k1,k2,...",
+    ),
+    (
+        "paired-start-nan",
+        {},
+        [*CAL, "--payload-mass", "2", "--start", "nan"],
+        "error: --start must be a finite time in seconds, got nan",
+    ),
+    (
+        "paired-unloaded-start-inf",
+        {},
+        [*CAL, "--payload-mass", "2", "--unloaded-start", "inf"],
+        "error: --unloaded-start must be a finite time in seconds, got inf",
+    ),
+    (
+        "paired-unloaded-start-past-the-log-names-its-option",
+        {},
+        [*CAL, "--payload-mass", "2", "--unloaded-start", "100"],
+        "error: {tmp}/log.csv: the window 100 s to 17.996 s keeps 0 of the 4500 rows (the log "
+        "spans 0 s to 17.996 s); at least 3 are needed: widen --unloaded-start/--unloaded-end",
     ),
 ]

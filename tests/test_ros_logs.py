@@ -120,9 +120,8 @@ def test_a_bag_in_either_storage_identifies_as_the_csv_of_the_same_data(tmp_path
         _assert_same(got, want)
 
 
-def test_an_rtde_recorder_csv_is_read_by_its_header_names(tmp_path, simulated):
-    """Currents with --torque-scale, or target_moment without: the CSV's identification."""
-    sim, coefficients, want = simulated
+def _write_rtde(path: Path, sim, bom: str = "") -> None:
+    """An RTDE recorder CSV of the simulated run (``bom``: text before the header)."""
     header = ["timestamp"] + [
         f"{field}_{k}"
         for field in ("actual_q", "actual_qd", "actual_current", "target_moment")
@@ -130,9 +129,15 @@ def test_an_rtde_recorder_csv_is_read_by_its_header_names(tmp_path, simulated):
     ] + ["runtime_state"]  # fmt: skip
     columns = [1234.5 + sim.t[:, None], sim.q, sim.qd_true, sim.tau / np.array(GAINS), sim.tau]
     table = np.hstack([*columns, np.full((len(sim.t), 1), 2.0)])
-    with (tmp_path / "rtde.csv").open("w") as f:
-        f.write(" ".join(header) + "\n")
+    with path.open("w", encoding="utf-8") as f:
+        f.write(bom + " ".join(header) + "\n")
         np.savetxt(f, table, fmt="%.17g", delimiter=" ")
+
+
+def test_an_rtde_recorder_csv_is_read_by_its_header_names(tmp_path, simulated):
+    """Currents with --torque-scale, or target_moment without: the CSV's identification."""
+    sim, coefficients, want = simulated
+    _write_rtde(tmp_path / "rtde.csv", sim)
     scale = ",".join(map(str, GAINS))
     got = _identify(tmp_path / "rtde.csv", coefficients, tmp_path / "id-a", "--torque-scale", scale)
     _assert_same(got, want)
@@ -140,6 +145,17 @@ def test_an_rtde_recorder_csv_is_read_by_its_header_names(tmp_path, simulated):
     moments = read_log(tmp_path / "rtde.csv", names)  # no --torque-scale: target_moment
     np.testing.assert_array_equal(moments.tau, read_log(coefficients.parent / "log.csv", names).tau)
     np.testing.assert_array_equal(moments.qd, sim.qd_true)
+
+
+def test_an_rtde_csv_with_a_byte_order_mark_reads_as_one_without(tmp_path, simulated):
+    """A spreadsheet's UTF-8 BOM before "timestamp" hid the RTDE header ("missing column t")."""
+    sim = simulated[0]
+    _write_rtde(tmp_path / "plain.csv", sim)
+    _write_rtde(tmp_path / "bom.csv", sim, bom="\ufeff")
+    names = _trajectory()[0].joint_names
+    got, want = read_log(tmp_path / "bom.csv", names), read_log(tmp_path / "plain.csv", names)
+    np.testing.assert_array_equal(got.q, want.q)
+    np.testing.assert_array_equal(got.tau, want.tau)
 
 
 def _refused(args: list[str]) -> str:

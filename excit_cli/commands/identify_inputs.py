@@ -133,13 +133,17 @@ def _check_mode(request: IdentifyRequest) -> None:
 
 
 def _check_windows(request: IdentifyRequest) -> None:
-    """Refuse a ``--start`` not before its ``--end`` (an empty window) before any log is read."""
+    """Refuse a time that is not finite (a paired run's was ignored or named as ``--start``)
+    and a ``--start`` not before its ``--end`` (an empty window), before any log is read."""
     for (first, start), (last, end) in (
         (("--start", request.start), ("--end", request.end)),
         (("--unloaded-start", request.unloaded_start), ("--unloaded-end", request.unloaded_end)),
     ):
-        if start is None or end is None or not (np.isfinite(start) and np.isfinite(end)):
-            continue  # a time that is not finite: the log reader's message names it
+        for option, value in ((first, start), (last, end)):
+            if value is not None and not np.isfinite(value):
+                raise SettingsError(f"{option} must be a finite time in seconds, got {value}")
+        if start is None or end is None:
+            continue
         if not start < end:
             raise SettingsError(
                 f"{first} {start:g} s is not before {last} {end:g} s: the window would be empty"
@@ -163,6 +167,12 @@ def load_inputs(request: IdentifyRequest) -> Inputs:
     columns = parse_columns(request.columns) if request.columns else None
     # the count is checked against the joints actually read (log_reader)
     scale, gains = None, "none"
+    if request.torque_scale is not None and Path(request.torque_scale.strip()).is_dir():
+        folder = Path(request.torque_scale.strip())
+        raise SettingsError(
+            f"--torque-scale: {folder} is a folder; give its calibration file "
+            f"({folder / 'calibration.yaml'}) or the gains k1,k2,..."
+        )
     if request.torque_scale is not None and looks_like_file(request.torque_scale):
         scale, gains = read_torque_scale(request.torque_scale, robot.joint_names), "calibration"
     elif request.torque_scale is not None:
@@ -268,9 +278,10 @@ def read_checked(
     inputs: Inputs,
     start: float | None,
     end: float | None,
+    named: str = "--start/--end",
 ) -> JointLog:
     """One log read with the request's reading options: its own window (``own_window``), else
-    the window [start, end] [s]."""
+    the window [start, end] [s] of the options ``named`` (in messages)."""
     robot = inputs.robot
     file, window = own_window(path, inputs)
     if window is not None and not window.rows:
@@ -287,7 +298,7 @@ def read_checked(
         topic=request.topic,
         rows=window.row_bounds() if window is not None and window.rows else None,
         held=inputs.unlogged_ok,
-        named="--start/--end" if window is None else "the log's window",
+        named=named if window is None else "the log's window",
     )
     check_torques_vary(log)
     return log

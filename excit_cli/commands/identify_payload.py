@@ -102,7 +102,8 @@ def paired_data(
         told(f"reading {path.name}")
         loaded = read_checked(path, request, inputs, None, None)
         told(f"reading {other.name}")
-        empty = read_checked(other, request, inputs, request.unloaded_start, request.unloaded_end)
+        window = (request.unloaded_start, request.unloaded_end, "--unloaded-start/--unloaded-end")
+        empty = read_checked(other, request, inputs, *window)
         # a loaded log's own window cut it as read; else --start/--end cut the pair
         cut = (None, None) if own_window(path, inputs)[1] else (request.start, request.end)
         _check_distinct(path, other, loaded.tau, empty.tau)

@@ -28,7 +28,8 @@ def rtde_header(path: Path) -> list[str] | None:
     """The header fields if ``path`` is an RTDE recorder CSV (``timestamp``, ``actual_q_0``)."""
     try:
         with path.open("rb") as f:
-            head = f.read(_FIRST_BYTES).decode("utf-8", errors="replace")
+            # utf-8-sig: a byte-order mark (spreadsheet exports) is no part of "timestamp"
+            head = f.read(_FIRST_BYTES).decode("utf-8-sig", errors="replace")
     except OSError:
         return None  # the CSV reader reports it
     for line in head.splitlines():
