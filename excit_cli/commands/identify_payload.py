@@ -114,7 +114,9 @@ def paired_data(
     return out
 
 
-def _check_distinct(loaded: Path, unloaded: Path, tau: FloatArray, tau_unloaded: FloatArray) -> None:
+def _check_distinct(
+    loaded: Path, unloaded: Path, tau: FloatArray, tau_unloaded: FloatArray
+) -> None:
     """Refuse two runs whose torques, as read, are the same row for row: one run given twice
     (the same file, a copy, the same window), whose zero difference no payload explains (the
     fits divided by it: a traceback).

@@ -211,7 +211,12 @@ def check_finite(log: SimulatedLog, joint_names: tuple[str, ...]) -> None:
     Raises:
         SettingsError: naming the first column and time that is not finite.
     """
-    for kind, values in (("q", log.q), ("tau", log.tau), ("qd", log.qd_true), ("qdd", log.qdd_true)):
+    for kind, values in (
+        ("q", log.q),
+        ("tau", log.tau),
+        ("qd", log.qd_true),
+        ("qdd", log.qdd_true),
+    ):
         bad = ~np.isfinite(values)
         if np.any(bad):
             row, k = (int(i[0]) for i in np.nonzero(bad))
