@@ -141,11 +141,11 @@ SimulateCoefficients = Annotated[
 LogOut = Annotated[Path, typer.Option("--out", help="Log CSV to write.", dir_okay=False)]
 Rate = Annotated[float, typer.Option(help="Controller sample rate [Hz].")]
 Periods = Annotated[int, typer.Option(help="Whole periods logged.")]
-PositionNoise = Annotated[float, typer.Option(help="Position noise std [rad or m].")]
+PositionNoise = Annotated[float, typer.Option(help="Position noise std [rad or m] (0 to 1).")]
 TorqueNoise = Annotated[
-    float, typer.Option(help="Torque noise std, a fraction of each joint's RMS torque.")
+    float, typer.Option(help="Torque noise std, a fraction of each joint's RMS torque (0 to 10).")
 ]
-PayloadMass = Annotated[float | None, typer.Option(help="Payload mass [kg].")]
+PayloadMass = Annotated[float | None, typer.Option(help="Payload mass [kg] (0.001 to 10000).")]
 PayloadCom = Annotated[
     str | None, typer.Option(help="Payload centre of mass x,y,z [m] in its frame.")
 ]
@@ -205,14 +205,16 @@ NonPeriodic = Annotated[
 Cutoff = Annotated[
     float | None,
     typer.Option(
-        help="Low-pass cutoff for --non-periodic [Hz] (default min(10, 0.2 x processed rate))."
+        help="Low-pass cutoff for --non-periodic [Hz] (at least 0.01; default min(10, 0.2 x "
+        "processed rate))."
     ),
 ]
 Decimate = Annotated[
     int | None,
     typer.Option(
         "--decimate",
-        help="--non-periodic: keep every Nth sample (default: rate / (10 x cutoff), at least 1).",
+        help="--non-periodic: keep every Nth sample, 1 to 10000 (default: rate / (10 x cutoff), "
+        "at least 1).",
     ),
 ]
 SettlePeriods = Annotated[
@@ -324,7 +326,7 @@ LoadFriction = Annotated[
     ),
 ]
 PayloadMassKnown = Annotated[
-    float, typer.Option("--payload-mass", help="The known payload's mass [kg].")
+    float, typer.Option("--payload-mass", help="The known payload's mass [kg] (0.001 to 10000).")
 ]
 PayloadComKnown = Annotated[
     str | None, typer.Option("--payload-com", help="Its centre of mass x,y,z [m], if known.")

@@ -94,7 +94,7 @@ YAML_CASES: list[tuple[str, dict[str, str], list[str], str]] = [
         "yaml-int-400-digits",
         {"l.yaml": _joint6(MOVING6.replace("230", "1" + "0" * 400))},
         CHECK,
-        "error: {tmp}/l.yaml: YAML refused at line 8, column 35: an integer of 401 digits is "
+        "error: {tmp}/l.yaml: YAML refused at line 8, column 45: an integer of 401 digits is "
         "out of range (numbers excit reads are at most 1.798e+308 in size)",
     ),
     (

@@ -47,7 +47,7 @@ def test_help_mentions_limits_only_where_the_command_has_it(name):
 def test_the_period_help_reads_with_its_unit():
     """`optimize --help` says `Trajectory period T_f [s].`, the text rich markup used to eat."""
     assert "Trajectory period T_f [s]." in _help("optimize")
-    assert "Position noise std [rad or m]." in " ".join(_help("simulate").split())
+    assert "Position noise std [rad or m] (0 to 1)." in " ".join(_help("simulate").split())
 
 
 def test_the_command_list_shows_every_summary_whole_at_80_columns():
