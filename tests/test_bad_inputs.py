@@ -19,6 +19,7 @@ from tests.bad_inputs import CHECK, IDENTIFY, OPTIMIZE
 from tests.bad_inputs_bounds import BOUNDS_CASES
 from tests.bad_inputs_early import EARLY_CASES
 from tests.bad_inputs_extrema import EXTREMA_CASES
+from tests.bad_inputs_io import IO_CASES
 from tests.bad_inputs_logs import LOGS_CASES
 from tests.bad_inputs_outputs import OUTPUTS_CASES
 from tests.bad_inputs_overwrite import OVERWRITE_CASES
@@ -42,6 +43,7 @@ CASES = (
     + VERDICTS_CASES
     + OVERWRITE_CASES
     + RECORDS_CASES
+    + IO_CASES
     + BOUNDS_CASES
 )
 

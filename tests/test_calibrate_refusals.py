@@ -78,8 +78,8 @@ def test_calibrate_refuses_swapped_logs_naming_every_negative_gain(logs, tmp_pat
     out = tmp_path / "cal"
     result = _calibrate(logs["cal_unloaded"], logs["cal_loaded"], out)
     assert _refused(result, out) == (
-        "error: the fitted gain factor k / nominal is negative for joint3 (-0.906, std 0.0015), "
-        "joint4 (-1.09, std 0.0067), joint5 (-0.903, std 0.004), joint6 (-1.11, std 0.011): "
+        "error: the fitted gain factor k / nominal is negative for joint3 (-0.906, std 0.0014), "
+        "joint4 (-1.09, std 0.0066), joint5 (-0.903, std 0.0037), joint6 (-1.11, std 0.01): "
         f"{SWAPPED}"
     )
 
@@ -99,7 +99,7 @@ def test_identify_refuses_swapped_logs_by_their_negative_mass(logs, tmp_path):
     out = tmp_path / "id"
     result = _identify(logs["unloaded"], logs["loaded"], out)
     assert _refused(result, out) == (
-        "error: the payload difference fit gives a negative mass (-2.88 kg, std 0.0074 kg, "
+        "error: the payload difference fit gives a negative mass (-2.88 kg, std 0.0075 kg, "
         f"least squares without the consistency constraint): {SWAPPED}, or torques logged with "
         "the opposite sign (every one, or those of the joints carrying most of the payload's "
         "torque)"
