@@ -16,7 +16,7 @@ from excit_cli.dynamics.payload import payload_frame
 from excit_cli.dynamics.regressor import DriveModel
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import LogError, SettingsError, UnknownChoiceError
-from excit_cli.files.calibration import looks_like_file, read_torque_scale
+from excit_cli.files.calibration import torque_scale_option
 from excit_cli.files.cell_config import cell_windows
 from excit_cli.files.limits import load_limits, parse_hold
 from excit_cli.files.outputs import read_coefficients
@@ -35,7 +35,6 @@ from excit_cli.identification.preprocess_options import (
     check_slow_rows,
 )
 from excit_cli.inputs import resolve_drives, resolve_robot
-from excit_cli.options import parse_numbers
 from excit_cli.trajectory.fourier import check_harmonics_cap, check_period
 
 if TYPE_CHECKING:
@@ -144,13 +143,17 @@ def _check_mode(request: IdentifyRequest) -> None:
 
 
 def _check_windows(request: IdentifyRequest) -> None:
-    """Refuse a ``--start`` not before its ``--end`` (an empty window) before any log is read."""
+    """Refuse a time that is not finite (a paired run's was ignored or named as ``--start``)
+    and a ``--start`` not before its ``--end`` (an empty window), before any log is read."""
     for (first, start), (last, end) in (
         (("--start", request.start), ("--end", request.end)),
         (("--unloaded-start", request.unloaded_start), ("--unloaded-end", request.unloaded_end)),
     ):
-        if start is None or end is None or not (np.isfinite(start) and np.isfinite(end)):
-            continue  # a time that is not finite: the log reader's message names it
+        for option, value in ((first, start), (last, end)):
+            if value is not None and not np.isfinite(value):
+                raise SettingsError(f"{option} must be a finite time in seconds, got {value}")
+        if start is None or end is None:
+            continue
         if not start < end:
             raise SettingsError(
                 f"{first} {start:g} s is not before {last} {end:g} s: the window would be empty"
@@ -173,12 +176,7 @@ def load_inputs(request: IdentifyRequest) -> Inputs:
     drive_values, drives_path = resolve_drives(robot, request.drives, shipped_drives)
     columns = parse_columns(request.columns) if request.columns else None
     # the count is checked against the joints actually read (log_reader)
-    scale, gains = None, "none"
-    notes: list[str] = []  # the calibration file's warnings
-    if request.torque_scale is not None and looks_like_file(request.torque_scale):
-        (scale, notes), gains = read_torque_scale(request.torque_scale, robot), "calibration"
-    elif request.torque_scale is not None:
-        scale, gains = parse_numbers(request.torque_scale, "--torque-scale"), "list"
+    scale, notes, gains = torque_scale_option(request.torque_scale, robot)
     _check_before_reading(request, robot)
     unlogged = _unlogged_ok(request, robot, held)
     windows = {} if request.config is None else cell_windows(request.config)
@@ -280,9 +278,10 @@ def read_checked(
     inputs: Inputs,
     start: float | None,
     end: float | None,
+    named: str = "--start/--end",
 ) -> JointLog:
     """One log read with the request's reading options: its own window (``own_window``), else
-    the window [start, end] [s]."""
+    the window [start, end] [s] of the options ``named`` (in messages)."""
     robot = inputs.robot
     file, window = own_window(path, inputs)
     if window is not None and not window.rows:
@@ -299,7 +298,7 @@ def read_checked(
         topic=request.topic,
         rows=window.row_bounds() if window is not None and window.rows else None,
         held=inputs.unlogged_ok,
-        named="--start/--end" if window is None else "the log's window",
+        named=named if window is None else "the log's window",
     )
     check_torques_vary(log)
     return log
