@@ -181,7 +181,7 @@ def optimize(
         settings = _request(ExcitationSettings, options)
         search = search_settings(optimizer, population, iterations, evaluations, init_range)
         request = _request(OptimizeRequest, options, settings=settings, search=search)
-        label = views.optimizer_label(optimizer)
+        label = search.chosen.label
         with views.tlbo_progress(
             err_console, search.evaluations, criterion, label=label, shown=not json_out
         ) as advance:

@@ -18,11 +18,6 @@ from rich.table import Table
 from rich.text import Text
 
 
-def optimizer_label(optimizer: str) -> str:
-    """The progress bar's name of an optimiser: TLBO, CMA-ES."""
-    return optimizer.upper()
-
-
 @contextmanager
 def tlbo_progress(
     console: Console, total: int, criterion: str, *, label: str = "TLBO", shown: bool = True

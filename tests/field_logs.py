@@ -18,8 +18,8 @@ import numpy as np
 
 from excit_cli.commands.simulate import Payload, robot_torques
 from excit_cli.dynamics.drives import DriveValues, load_drives
-from excit_cli.excitation.problem import ExcitationSettings, build_problem, solve
-from excit_cli.excitation.tlbo import TLBOSettings
+from excit_cli.excitation.problem import ExcitationSettings, build_problem
+from excit_cli.excitation.tlbo import TLBOSettings, solve
 from excit_cli.files.outputs import coefficients_yaml
 from excit_cli.inputs import resolve_inputs
 from tests.conftest import ROOT

@@ -11,8 +11,8 @@ from typer.testing import CliRunner
 
 from excit_cli.cli import app
 from excit_cli.commands.simulate import SimulationSettings, simulate_log
-from excit_cli.excitation.problem import ExcitationSettings, build_problem, solve
-from excit_cli.excitation.tlbo import TLBOSettings
+from excit_cli.excitation.problem import ExcitationSettings, build_problem
+from excit_cli.excitation.tlbo import TLBOSettings, solve
 from excit_cli.files.outputs import coefficients_yaml
 from excit_cli.inputs import resolve_inputs
 from tests.bad_inputs import CHECK, IDENTIFY, OPTIMIZE

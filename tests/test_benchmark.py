@@ -24,8 +24,7 @@ from excit_cli.comparison.benchmark import (
 )
 from excit_cli.comparison.judge import SAMPLED_TOL, continuous_margins, worst_violation
 from excit_cli.comparison.paper import PAPER
-from excit_cli.excitation.problem import solve
-from excit_cli.excitation.tlbo import TLBOSettings
+from excit_cli.excitation.tlbo import TLBOSettings, solve
 from excit_cli.trajectory.constraints import margins
 
 runner = CliRunner()

@@ -16,7 +16,7 @@ from excit_cli.errors import SettingsError, UnknownChoiceError
 from excit_cli.excitation.cmaes import CMAESSettings, active_indices, cmaes, solve_cmaes
 from excit_cli.excitation.parallel import available_cores, can_fork
 from excit_cli.excitation.problem import ExcitationSettings, build_problem
-from excit_cli.excitation.search import search_settings
+from excit_cli.excitation.search import get_optimizer, search_settings
 from excit_cli.excitation.tlbo import TLBOSettings, tlbo
 from excit_cli.files.plots import ConvergenceCurve, plot_convergence
 
@@ -201,7 +201,8 @@ def test_the_progress_bar_names_the_optimizer():
     """CMA-ES's bar reads CMA-ES, its evaluations and best value."""
     buffer = io.StringIO()
     console = Console(file=buffer, force_terminal=True, width=100)
-    with views.tlbo_progress(console, 10, "cond", label=views.optimizer_label("cma-es")) as advance:
+    label = get_optimizer("cma-es").label
+    with views.tlbo_progress(console, 10, "cond", label=label) as advance:
         advance(4, 61.5)
     assert "CMA-ES" in buffer.getvalue() and "cond 61.5" in buffer.getvalue()
 

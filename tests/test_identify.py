@@ -15,8 +15,8 @@ from excit_cli.commands.simulate import Payload, SimulationSettings, simulate_lo
 from excit_cli.dynamics.drives import load_drives
 from excit_cli.dynamics.payload import payload_frame
 from excit_cli.dynamics.regressor import DriveModel, standard_parameters
-from excit_cli.excitation.problem import ExcitationSettings, build_problem, solve
-from excit_cli.excitation.tlbo import TLBOSettings
+from excit_cli.excitation.problem import ExcitationSettings, build_problem
+from excit_cli.excitation.tlbo import TLBOSettings, solve
 from excit_cli.files.outputs import coefficients_yaml
 from excit_cli.identification.estimators import identify_body, relative_error
 from excit_cli.identification.log_reader import read_log

@@ -15,8 +15,8 @@ from excit_cli.cli import app
 from excit_cli.commands.simulate import SimulationSettings, simulate_log
 from excit_cli.dynamics.drives import load_drives
 from excit_cli.dynamics.regressor import DriveModel, coulomb_sign, standard_parameters
-from excit_cli.excitation.problem import ExcitationSettings, build_problem, solve
-from excit_cli.excitation.tlbo import TLBOSettings
+from excit_cli.excitation.problem import ExcitationSettings, build_problem
+from excit_cli.excitation.tlbo import TLBOSettings, solve
 from excit_cli.files.outputs import coefficients_yaml
 from excit_cli.files.parameters import meaningful_rel_std, prior_set
 from excit_cli.identification.estimators import PRIOR_WEIGHT, identify_body, relative_error

@@ -15,8 +15,8 @@ import numpy as np
 from typer.testing import CliRunner
 
 from excit_cli.cli import app
-from excit_cli.excitation.problem import ExcitationSettings, build_problem, solve
-from excit_cli.excitation.tlbo import TLBOSettings
+from excit_cli.excitation.problem import ExcitationSettings, build_problem
+from excit_cli.excitation.tlbo import TLBOSettings, solve
 from excit_cli.files.outputs import coefficients_yaml
 from excit_cli.files.resources import find_robot
 from excit_cli.files.run_record import file_sha256

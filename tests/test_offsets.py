@@ -18,8 +18,8 @@ from excit_cli.commands.identify import IdentifyRequest, run_identify
 from excit_cli.commands.simulate import SimulationSettings, robot_torques, simulate_log
 from excit_cli.dynamics.drives import DriveValues, load_drives
 from excit_cli.errors import ConfigError
-from excit_cli.excitation.problem import ExcitationSettings, build_problem, solve
-from excit_cli.excitation.tlbo import TLBOSettings
+from excit_cli.excitation.problem import ExcitationSettings, build_problem
+from excit_cli.excitation.tlbo import TLBOSettings, solve
 from excit_cli.files.outputs import coefficients_yaml
 from excit_cli.inputs import resolve_inputs
 from tests.conftest import ROOT

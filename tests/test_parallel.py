@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 
 from excit_cli.errors import EXIT_INTERNAL, SettingsError, WorkerError
 from excit_cli.excitation.parallel import Pool, available_cores, can_fork
-from excit_cli.excitation.problem import ExcitationSettings, build_problem, solve
-from excit_cli.excitation.tlbo import TLBOSettings, _learner_groups, tlbo
+from excit_cli.excitation.problem import ExcitationSettings, build_problem
+from excit_cli.excitation.tlbo import TLBOSettings, _learner_groups, solve, tlbo
 
 needs_two = pytest.mark.skipif(
     not can_fork() or available_cores() < 2, reason="needs fork and two cores"

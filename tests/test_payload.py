@@ -235,8 +235,8 @@ def test_dry_run_is_the_same_path_slower_with_its_own_margins(tmp_path):
 def test_column_normalised_score_keeps_the_plain_cond_in_the_report(tmp_path):
     """--normalize-columns scores unit-norm columns; report's cond is plain cond(H_b)."""
     from excit_cli.excitation.criteria import condition_number
-    from excit_cli.excitation.problem import ExcitationSettings, build_problem, solve
-    from excit_cli.excitation.tlbo import TLBOSettings
+    from excit_cli.excitation.problem import ExcitationSettings, build_problem
+    from excit_cli.excitation.tlbo import TLBOSettings, solve
 
     robot, _ = robot_and_limits("co605")
     from excit_cli.inputs import resolve_inputs

@@ -17,8 +17,8 @@ from typer.testing import CliRunner
 
 from excit_cli.cli import app
 from excit_cli.commands.identify import IdentifyOutcome, IdentifyRequest, run_identify
-from excit_cli.excitation.problem import ExcitationSettings, build_problem, solve
-from excit_cli.excitation.tlbo import TLBOSettings
+from excit_cli.excitation.problem import ExcitationSettings, build_problem
+from excit_cli.excitation.tlbo import TLBOSettings, solve
 from excit_cli.files.outputs import coefficients_yaml
 from excit_cli.identification.estimators import relative_error
 from excit_cli.identification.log_reader import read_log

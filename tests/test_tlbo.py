@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from excit_cli.errors import SettingsError
-from excit_cli.excitation.problem import ExcitationSettings, build_problem, solve
-from excit_cli.excitation.tlbo import TLBOSettings, tlbo
+from excit_cli.excitation.problem import ExcitationSettings, build_problem
+from excit_cli.excitation.tlbo import TLBOSettings, solve, tlbo
 
 
 def _sphere(x: np.ndarray) -> float:

@@ -78,8 +78,8 @@ class OptimizeRequest:
         dry_run_scale: also write the trajectory slowed down by this factor (>= 1).
         plots: write trajectory.png and convergence.png (False: ``--no-plots``).
         processes: processes evaluating candidates, or None for the default of
-            :func:`excit_cli.excitation.problem.solve`; without a time budget the result is the
-            same for any number.
+            :class:`excit_cli.excitation.optimizer.RunControls`; without a time budget the
+            result is the same for any number.
     """
 
     robot: str | None = None
@@ -191,16 +191,9 @@ def _checked_output_period(request: OptimizeRequest, limits: JointLimits) -> flo
         request.dry_run_scale,
         output_period,
         (len(limits.moving), len(limits.joint_names)),
-        (request.search.evaluations, _budget_cause(request.search)),
+        (request.search.evaluations, request.search.budget_cause),
     )
     return output_period
-
-
-def _budget_cause(search: optimisers.SearchSettings) -> str:
-    """The options that set a search's evaluations, with their values."""
-    if search.cmaes is not None or search.tlbo.budget is not None:
-        return f"--evaluations {search.evaluations}"
-    return f"--population {search.tlbo.population} and --iterations {search.tlbo.iterations}"
 
 
 def _optimize_into(

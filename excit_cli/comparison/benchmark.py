@@ -38,7 +38,6 @@ from excit_cli.comparison.runs import (
     run_all,
 )
 from excit_cli.errors import SettingsError, UnknownChoiceError
-from excit_cli.excitation.cmaes import CMA_ES
 from excit_cli.excitation.problem import ExcitationProblem, ExcitationSettings, build_problem
 from excit_cli.files.limits import JointLimits
 from excit_cli.files.outfolder import atomic_outputs
@@ -47,7 +46,11 @@ from excit_cli.files.plots import plot_conds
 from excit_cli.options import empty_item
 from excit_cli.trajectory.constraints import Margins
 
-ALL_METHODS = ("ours", CMA_ES, *METHODS)
+# Every method --methods takes: each registered optimiser ('ours' is the default one) and
+# the baselines of the paper.
+ALL_METHODS = (*OPTIMIZER_OF, *METHODS)
+# The comparison run when no method is named: the paper's, and CMA-ES (issue 15).
+DEFAULT_METHODS = ("ours", "cma-es", *METHODS)
 
 
 @dataclass(frozen=True)
@@ -210,7 +213,7 @@ def benchmark_scenario(name: str, runs: int, methods: tuple[str, ...]) -> Scenar
 def run_benchmark(
     name: str,
     runs: int,
-    methods: tuple[str, ...] = ALL_METHODS,
+    methods: tuple[str, ...] = DEFAULT_METHODS,
     on_run: Callable[[str, int, bool, float], None] | None = None,
     processes: int = 1,
 ) -> BenchmarkResult:

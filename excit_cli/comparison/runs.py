@@ -29,8 +29,13 @@ from excit_cli.comparison.judge import (
 from excit_cli.excitation.blas import one_blas_thread
 from excit_cli.excitation.parallel import can_fork
 from excit_cli.excitation.problem import ExcitationProblem
-from excit_cli.excitation.search import CMA_ES, TLBO, run_search, search_settings
-from excit_cli.excitation.tlbo import TLBOSettings
+from excit_cli.excitation.search import (
+    DEFAULT_OPTIMIZER,
+    OPTIMIZERS,
+    SearchSettings,
+    run_search,
+    search_settings,
+)
 from excit_cli.files.budgets import check_processes as check_budget_processes
 from excit_cli.trajectory.constraints import Margins
 
@@ -38,8 +43,11 @@ from excit_cli.trajectory.constraints import Margins
 OneRun = Callable[[ExcitationProblem, str, int], tuple[Trajectory, float, int, float]]
 
 
-# The benchmark's methods that are ``excit optimize --optimizer`` runs, and their optimiser.
-OPTIMIZER_OF = {"ours": TLBO, CMA_ES: CMA_ES}
+# The benchmark's methods that are ``excit optimize --optimizer`` runs, and their optimiser:
+# 'ours' is the default (the paper's TLBO), every other registered one goes by its name.
+OPTIMIZER_OF = {"ours": DEFAULT_OPTIMIZER} | {
+    name: name for name in OPTIMIZERS if name != DEFAULT_OPTIMIZER
+}
 
 
 class OursBudget(Protocol):
@@ -56,21 +64,19 @@ class OursBudget(Protocol):
 def optimizer_run(
     problem: ExcitationProblem, method: str, scenario: OursBudget, seed: int
 ) -> tuple[Trajectory, float, int, float]:
-    """'ours' (TLBO) or 'cma-es' as ``excit optimize --optimizer`` runs it, on one core.
+    """'ours' (TLBO) or another optimiser as ``excit optimize --optimizer`` runs it, on one core.
 
-    Its settings are those ``search_settings`` makes of the scenario: TLBO at its N_pop and
-    N_iter; CMA-ES at their budget N_pop (1 + 2 N_iter) with its default population and sigma0.
-    With a time budget the run stops there.
+    Its settings are those ``search_settings`` makes of the scenario: ours at its N_pop and
+    N_iter; any other at ours' budget, N_pop (1 + 2 N_iter), with its own defaults otherwise
+    (CMA-ES: its population and sigma0). With a time budget the run stops there.
 
     Returns:
         The trajectory, its cond(H_b), the evaluations made and the cost [s].
     """
-    init_range = TLBOSettings().init_range  # optimize's default --init-range
-    if OPTIMIZER_OF[method] == TLBO:
-        search = search_settings(TLBO, scenario.population, scenario.iterations, None, init_range)
-    else:
-        budget = TLBOSettings(scenario.population, scenario.iterations).evaluations
-        search = search_settings(CMA_ES, None, None, budget, init_range)
+    ours = search_settings(DEFAULT_OPTIMIZER, scenario.population, scenario.iterations, None)
+    search: SearchSettings = ours
+    if OPTIMIZER_OF[method] != DEFAULT_OPTIMIZER:
+        search = search_settings(OPTIMIZER_OF[method], None, None, ours.evaluations)
     # One core, like every baseline.
     run = run_search(problem, search, seed, scenario.time_budget, processes=1)
     return run.coefficients, run.cond, run.evaluations, run.wall_time_s

@@ -26,9 +26,15 @@ import numpy as np
 from excit_cli.dynamics.payload import PayloadPlan
 from excit_cli.dynamics.regressor import body_regressor, inertial_regressor
 from excit_cli.excitation.criteria import condition_number_qr
-from excit_cli.excitation.problem import ExcitationProblem, ExcitationSettings, build_problem, solve
-from excit_cli.excitation.search import OPTIMIZERS, describe, run_search, search_settings
-from excit_cli.excitation.tlbo import TLBOSettings
+from excit_cli.excitation.problem import ExcitationProblem, ExcitationSettings, build_problem
+from excit_cli.excitation.search import (
+    DEFAULT_OPTIMIZER,
+    OPTIMIZERS,
+    describe,
+    run_search,
+    search_settings,
+)
+from excit_cli.excitation.tlbo import TLBOSettings, solve
 from excit_cli.trajectory.constraints import margins
 
 
@@ -236,7 +242,7 @@ def study(
 
 
 def compare(evaluations: int, seed: int, model: str, out: str) -> None:
-    """TLBO and CMA-ES at one budget and seed, their convergence on one plot (``out``)."""
+    """Every optimiser at one budget and seed, their convergence on one plot (``out``)."""
     from pathlib import Path
 
     from excit_cli.excitation.search import convergence_curve
@@ -269,12 +275,12 @@ def main(argv: list[str]) -> None:
     study_args = sub.add_parser("study", help="seeded runs: feasibility and cond statistics")
     study_args.add_argument("--runs", type=int, default=20)
     study_args.add_argument("--model", choices=("body", "payload"), default="body")
-    study_args.add_argument("--optimizer", choices=OPTIMIZERS, default="tlbo")
+    study_args.add_argument("--optimizer", choices=OPTIMIZERS, default=DEFAULT_OPTIMIZER)
     study_args.add_argument("--population", type=int)
     study_args.add_argument("--iterations", type=int)
     study_args.add_argument("--evaluations", type=int)
     study_args.add_argument("--sigma0", type=float)
-    compare_args = sub.add_parser("compare", help="TLBO and CMA-ES convergence on one plot")
+    compare_args = sub.add_parser("compare", help="every optimiser's convergence on one plot")
     compare_args.add_argument("--evaluations", type=int, default=315)
     compare_args.add_argument("--seed", type=int, default=0)
     compare_args.add_argument("--model", choices=("body", "payload"), default="body")
@@ -285,10 +291,11 @@ def main(argv: list[str]) -> None:
     elif args.command == "study":
         paper = (15, 10) if args.model == "body" else (6, 2)
         population, iterations = args.population, args.iterations
-        if args.evaluations is None and args.optimizer == "tlbo":
+        # the paper's run for its optimiser, every other one at its budget (315 or 30)
+        if args.evaluations is None and args.optimizer == DEFAULT_OPTIMIZER:
             population, iterations = population or paper[0], iterations or paper[1]
         elif args.evaluations is None:
-            args.evaluations = 315 if args.model == "body" else 30
+            args.evaluations = search_settings(DEFAULT_OPTIMIZER, *paper, None).evaluations
         study(
             args.runs,
             population,

@@ -8,6 +8,7 @@ evaluated as one batch (on the run's processes: the same results for any number)
 is honoured exactly: the last generation is cut to the evaluations left (and not told to
 CMA-ES, which needs whole generations). CMA-ES's own stopping tests are switched off; should
 one still end a run early (a degenerate covariance), it restarts from the best point so far.
+:data:`OPTIMIZER` is ``--optimizer cma-es``.
 """
 
 from __future__ import annotations
@@ -26,8 +27,15 @@ import numpy as np
 from excit_cli.arrays import FloatArray
 from excit_cli.errors import SettingsError
 from excit_cli.excitation.bookkeeping import BatchEvaluator, SearchOutcome, SearchRun, Stop
+from excit_cli.excitation.optimizer import (
+    DEFAULT_EVALUATIONS,
+    Optimizer,
+    RunControls,
+    SearchOptions,
+    solve_with,
+)
 from excit_cli.excitation.parallel import Pool
-from excit_cli.excitation.problem import ExcitationProblem, ExcitationResult, solve_with
+from excit_cli.excitation.problem import ExcitationProblem, ExcitationResult
 
 CMA_ES = "cma-es"
 
@@ -54,7 +62,7 @@ class CMAESSettings:
         init_range: the start point is uniform in [-init_range, init_range].
     """
 
-    evaluations: int = 315
+    evaluations: int = DEFAULT_EVALUATIONS
     population: int | None = None
     sigma0: float | None = None
     init_range: float = 3.0
@@ -80,6 +88,23 @@ class CMAESSettings:
     def step(self) -> float:
         """sigma0 [units of the decision variables]."""
         return SIGMA0_FRACTION * self.init_range if self.sigma0 is None else self.sigma0
+
+    @property
+    def batch_size(self) -> int:
+        """lambda as given, or 0 when it comes from the budget (then at most cma's default
+        4 + 3 ln n, a few tens)."""
+        return self.population or 0
+
+    def budget_cause(self) -> str:
+        """The option that set the budget, with its value."""
+        return f"--evaluations {self.evaluations}"
+
+    def describe(self) -> str:
+        """One line naming CMA-ES and its settings."""
+        population = "from the budget" if self.population is None else str(self.population)
+        return (
+            f"CMA-ES population {population} sigma0 {self.step:g}, {self.evaluations} evaluations"
+        )
 
 
 def active_indices(n_moving: int, harmonics: int) -> np.ndarray:
@@ -237,12 +262,13 @@ def solve_cmaes(
     on_evaluation: Callable[[int, float], None] | None = None,
     processes: int | None = None,
 ) -> ExcitationResult:
-    """Run CMA-ES with Algorithm 1 on a problem (the counterpart of ``problem.solve``).
+    """Run CMA-ES with Algorithm 1 on a problem (the counterpart of ``tlbo.solve``).
 
     Args:
         time_budget: stop after this many seconds [s], polled after every generation, with
             the best trajectory so far; None spends the whole budget.
-        processes: as for ``problem.solve``: None uses two for a run of 100 evaluations or
+        on_evaluation: told (evaluations so far, best value so far).
+        processes: as for ``tlbo.solve``: None uses two for a run of 100 evaluations or
             more where two cores are free. Without a time budget the result is the same for
             any number (a generation is one batch, each result independent of the others).
     """
@@ -252,4 +278,51 @@ def solve_cmaes(
     def search(pool: Pool, rng: np.random.Generator, should_stop: Stop) -> SearchOutcome:
         return cmaes(pool, problem.n_vars, active, settings, rng, should_stop, on_evaluation)
 
-    return solve_with(problem, search, settings.evaluations, seed, time_budget, processes, CMA_ES)
+    controls = RunControls(time_budget, processes, on_evaluation)
+    return solve_with(problem, search, settings.evaluations, seed, controls, CMA_ES)
+
+
+class _CMAES:
+    """``--optimizer cma-es``."""
+
+    name = CMA_ES
+    label = "CMA-ES"
+    settings_type = CMAESSettings
+
+    def settings(self, options: SearchOptions) -> CMAESSettings:
+        """lambda from ``--population`` (default: from the budget), the budget from
+        ``--evaluations`` (default 315, TLBO's at the paper's 15 x 10).
+
+        Raises:
+            SettingsError: --iterations (TLBO's); a bad number.
+        """
+        if options.iterations is not None:
+            raise SettingsError("--iterations is TLBO's; give CMA-ES its budget with --evaluations")
+        budget = DEFAULT_EVALUATIONS if options.evaluations is None else options.evaluations
+        return CMAESSettings(budget, options.population, options.sigma0, options.init_range)
+
+    def run(
+        self,
+        problem: ExcitationProblem,
+        settings: CMAESSettings,
+        seed: int,
+        controls: RunControls,
+    ) -> ExcitationResult:
+        """:func:`solve_cmaes` under the run's controls."""
+        args = (controls.time_budget, controls.on_evaluation, controls.processes)
+        return solve_cmaes(problem, settings, seed, *args)
+
+    def report(self, settings: CMAESSettings, problem: ExcitationProblem) -> dict[str, Any]:
+        """lambda as the run chose it, sigma0, the start range, the budget and what it searched."""
+        n_dims = 2 * problem.settings.harmonics * problem.n_moving
+        return {
+            "name": CMA_ES,
+            "population": settings.population_for(n_dims),
+            "sigma0": settings.step,
+            "init_range": settings.init_range,
+            "budget": settings.evaluations,
+            "searched": f"a_1..a_L, b_1..b_L of each moving joint ({n_dims} values)",
+        }
+
+
+OPTIMIZER: Optimizer[CMAESSettings] = _CMAES()

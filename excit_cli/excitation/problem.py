@@ -2,13 +2,12 @@
 
 A problem fixes the robot, the limits (with fixed joints), the trajectory settings, the
 sample times and the base-parameter set; its ``objective`` maps a corrected decision vector
-to the criterion of the observation matrix H_b (eq. 3). :func:`solve` runs TLBO on it.
+to the criterion of the observation matrix H_b (eq. 3). The optimisers
+(:mod:`excit_cli.excitation.search`) minimise it and return an :class:`ExcitationResult`.
 """
 
 from __future__ import annotations
 
-import time
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -25,12 +24,9 @@ from excit_cli.dynamics.regressor import DriveModel
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import SettingsError, UnknownChoiceError
 from excit_cli.excitation.blas import one_blas_thread
-from excit_cli.excitation.bookkeeping import SearchOutcome, Stop, deadline, process_count
-from excit_cli.excitation.criteria import condition_number, get_criterion, gram_condition
-from excit_cli.excitation.parallel import Pool
-from excit_cli.excitation.tlbo import TLBOSettings, tlbo
+from excit_cli.excitation.criteria import get_criterion, gram_condition
 from excit_cli.files.limits import JointLimits
-from excit_cli.trajectory.constraints import Margins, MovingBounds, apply_algorithm1, margins
+from excit_cli.trajectory.constraints import Margins, MovingBounds, apply_algorithm1
 from excit_cli.trajectory.fourier import (
     FourierCoefficients,
     SampleBasis,
@@ -281,7 +277,7 @@ class ExcitationResult:
         stopped_early: the run ended before its iterations (time budget).
         processes: processes that evaluated candidates (1: this one only).
         history_evaluations: (len(history),) evaluations made at each ``history`` entry.
-        optimizer: 'tlbo' or 'cma-es'.
+        optimizer: the ``--optimizer`` name of the optimiser that found it.
     """
 
     coefficients: FourierCoefficients
@@ -303,90 +299,3 @@ class ExcitationResult:
     @property
     def feasible(self) -> bool:
         return self.margins.feasible
-
-
-def solve(
-    problem: ExcitationProblem,
-    tlbo_settings: TLBOSettings,
-    seed: int,
-    time_budget: float | None = None,
-    on_evaluation: Callable[[int, float], None] | None = None,
-    processes: int | None = None,
-) -> ExcitationResult:
-    """Run TLBO with Algorithm 1 on a problem.
-
-    Args:
-        time_budget: stop after this many seconds [s] with the best member so far (every
-            member is feasible, so any stop is a valid answer); None runs every iteration.
-        processes: processes evaluating candidates, this one included; None uses two where
-            this process may run on two cores (its CPU affinity) and the run has at least
-            bookkeeping.PARALLEL_MIN_EVALUATIONS evaluations. Without a time budget the result
-            is the same for any number (tlbo batches only candidates that do not depend on
-            each other); a budget is polled after each batch.
-    """
-
-    def search(pool: Pool, rng: np.random.Generator, should_stop: Stop) -> SearchOutcome:
-        # One process batches too (Algorithm 1 in one pass per batch), except under a time
-        # budget, which is then polled after every single evaluation.
-        batch = pool if pool.processes > 1 or time_budget is None else None
-        args = (problem.objective, problem.correct, problem.n_vars, tlbo_settings, rng)
-        return tlbo(*args, should_stop, on_evaluation, batch)
-
-    return solve_with(problem, search, tlbo_settings.evaluations, seed, time_budget, processes)
-
-
-# A search: (the run's pool, its generator, its stop) -> its outcome.
-Search = Callable[[Pool, np.random.Generator, Stop], SearchOutcome]
-
-
-def solve_with(
-    problem: ExcitationProblem,
-    search: Search,
-    evaluations: int,
-    seed: int,
-    time_budget: float | None,
-    processes: int | None,
-    optimizer: str = "tlbo",
-) -> ExcitationResult:
-    """Run a search of ``evaluations`` on the run's pool, timed, with one BLAS thread.
-
-    The one home of what TLBO and CMA-ES runs share: the generator of the seed, the clock and
-    its deadline, the processes (:func:`process_count`) and the result (:func:`search_result`).
-    """
-    rng = np.random.default_rng(seed)
-    start = time.perf_counter()
-    should_stop = deadline(start, time_budget)
-    processes = process_count(processes, evaluations)
-    with one_blas_thread(), Pool(problem.evaluate_many, processes) as pool:
-        run = search(pool, rng, should_stop)
-    wall = time.perf_counter() - start
-    return search_result(problem, run, seed, wall, pool.processes, optimizer)
-
-
-def search_result(
-    problem: ExcitationProblem,
-    run: SearchOutcome,
-    seed: int,
-    wall: float,
-    processes: int,
-    optimizer: str = "tlbo",
-) -> ExcitationResult:
-    """The excitation result of a search run: decoded coefficients, cond and margins."""
-    coeffs = problem.decode(run.x)
-    plain = problem.settings.criterion == "cond" and not problem.settings.normalize_columns
-    cond = run.f if plain else condition_number(problem.observation_matrix(coeffs))
-    return ExcitationResult(
-        coefficients=coeffs,
-        criterion=problem.settings.criterion,
-        value=run.f,
-        cond=cond,
-        history=run.history,
-        evaluations=run.evaluations,
-        wall_time_s=wall,
-        seed=seed,
-        margins=margins(coeffs, problem.limits),
-        stopped_early=run.stopped_early,
-        processes=processes,
-        history_evaluations=run.history_evaluations,
-        optimizer=optimizer,
-    )

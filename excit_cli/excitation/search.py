@@ -1,9 +1,14 @@
-"""The optimiser of a run: TLBO (the paper's, the default) or CMA-ES, and one evaluation budget.
+"""The optimisers ``--optimizer`` chooses from, and the search settings of a run.
 
-``--evaluations N`` is honoured exactly by both: TLBO runs N_iter = ceil((N - N_pop) /
-(2 N_pop)) iterations and stops after its N-th evaluation (:meth:`TLBOSettings.for_budget`);
-CMA-ES cuts its last generation. Without it the budget is TLBO's N_pop (1 + 2 N_iter), 315 at
-the paper's 15 x 10, for CMA-ES too, so the two compare at the same cost.
+:data:`OPTIMIZERS` is filled by :func:`register`, one line per optimiser at the end of this
+module; everything else (``excit optimize``, its report, the benchmark, ``devtools.speed``)
+asks it and never names an optimiser (the protocol: :mod:`excit_cli.excitation.optimizer`).
+
+``--evaluations N`` is honoured exactly by every optimiser: TLBO runs N_iter = ceil((N -
+N_pop) / (2 N_pop)) iterations and stops after its N-th evaluation
+(:meth:`~excit_cli.excitation.tlbo.TLBOSettings.for_budget`); CMA-ES cuts its last generation.
+Without it the budget is TLBO's N_pop (1 + 2 N_iter), 315 at the paper's 15 x 10, for every
+optimiser, so they compare at the same cost.
 """
 
 from __future__ import annotations
@@ -12,16 +17,44 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-from excit_cli.errors import SettingsError, UnknownChoiceError
-from excit_cli.excitation.cmaes import CMA_ES, CMAESSettings, solve_cmaes
-from excit_cli.excitation.problem import ExcitationProblem, ExcitationResult, solve
-from excit_cli.excitation.tlbo import TLBOSettings
+from excit_cli.errors import UnknownChoiceError
+from excit_cli.excitation import cmaes, tlbo
+from excit_cli.excitation.optimizer import (
+    DEFAULT_INIT_RANGE,
+    Optimizer,
+    OptimizerSettings,
+    RunControls,
+    SearchOptions,
+)
+from excit_cli.excitation.problem import ExcitationProblem, ExcitationResult
 from excit_cli.files.plots import ConvergenceCurve
 
-TLBO = "tlbo"
-OPTIMIZERS = (TLBO, CMA_ES)
-# The paper's multistep run (Sec. V-A-2), TLBO's defaults.
-DEFAULT_POPULATION, DEFAULT_ITERATIONS = 15, 10
+# Every registered optimiser by its --optimizer name, in the order of registration.
+OPTIMIZERS: dict[str, Optimizer[Any]] = {}
+# The paper's, the default of ``excit optimize`` and ``ours`` in the benchmark.
+DEFAULT_OPTIMIZER = tlbo.TLBO
+
+
+def register(optimizer: Optimizer[Any]) -> None:
+    """Make ``optimizer`` a choice of ``--optimizer`` under its name."""
+    if optimizer.name in OPTIMIZERS:
+        raise ValueError(f"an optimizer named {optimizer.name!r} is already registered")
+    OPTIMIZERS[optimizer.name] = optimizer
+
+
+def get_optimizer(name: str) -> Optimizer[Any]:
+    """The registered optimiser of that name.
+
+    Raises:
+        UnknownChoiceError: no optimiser has that name (the message lists those there are).
+    """
+    if name not in OPTIMIZERS:
+        raise UnknownChoiceError("optimizer", name, OPTIMIZERS)
+    return OPTIMIZERS[name]
+
+
+def _default_settings() -> OptimizerSettings:
+    return get_optimizer(DEFAULT_OPTIMIZER).settings(SearchOptions())
 
 
 @dataclass(frozen=True)
@@ -29,31 +62,41 @@ class SearchSettings:
     """The optimiser of a run and its settings.
 
     Attributes:
-        optimizer: 'tlbo' or 'cma-es'.
-        tlbo: TLBO's settings (the budget included); the paper's defaults under CMA-ES.
-        cmaes: CMA-ES's settings, None under TLBO.
+        optimizer: its ``--optimizer`` name, a key of :data:`OPTIMIZERS`.
+        settings: its settings, of its ``settings_type``.
     """
 
-    optimizer: str = TLBO
-    tlbo: TLBOSettings = field(default_factory=TLBOSettings)
-    cmaes: CMAESSettings | None = None
+    optimizer: str = DEFAULT_OPTIMIZER
+    settings: OptimizerSettings = field(default_factory=_default_settings)
+
+    def __post_init__(self) -> None:
+        expected = get_optimizer(self.optimizer).settings_type
+        if not isinstance(self.settings, expected):
+            raise TypeError(f"{self.optimizer} takes {expected.__name__}, got {self.settings!r}")
+
+    @property
+    def chosen(self) -> Optimizer[Any]:
+        """The registered optimiser."""
+        return get_optimizer(self.optimizer)
 
     def as_dict(self) -> dict[str, Any]:
         """The settings of the optimiser in use, by field name (report.json's ``settings``)."""
-        return asdict(self.tlbo if self.cmaes is None else self.cmaes)
+        return asdict(self.settings)
 
     @property
     def evaluations(self) -> int:
         """The budget: evaluations of a run that is not stopped early."""
-        return self.tlbo.evaluations if self.cmaes is None else self.cmaes.evaluations
+        return self.settings.evaluations
 
     @property
     def population(self) -> int:
-        """Candidates evaluated together: TLBO's class; CMA-ES's ``--population``, or 0 when
-        lambda comes from the budget (then at most cma's default 4 + 3 ln n, a few tens)."""
-        if self.cmaes is None:
-            return self.tlbo.population
-        return self.cmaes.population or 0
+        """Candidates evaluated together (0: chosen by the run), for the size checks."""
+        return self.settings.batch_size
+
+    @property
+    def budget_cause(self) -> str:
+        """The options that set the budget, with their values."""
+        return self.settings.budget_cause()
 
 
 def search_settings(
@@ -61,42 +104,22 @@ def search_settings(
     population: int | None,
     iterations: int | None,
     evaluations: int | None,
-    init_range: float,
+    init_range: float = DEFAULT_INIT_RANGE,
     sigma0: float | None = None,
 ) -> SearchSettings:
     """The settings of ``--optimizer``, ``--population``, ``--iterations``, ``--evaluations``.
 
-    TLBO: ``--evaluations`` sizes the iterations to it (with ``--iterations`` too is refused:
-    they would contradict). CMA-ES: ``--population`` is lambda (default: from the budget),
-    the budget is ``--evaluations`` (default 315); ``--iterations`` is TLBO's and refused.
+    Each optimiser reads the options it takes and refuses the others (TLBO: ``--evaluations``
+    sizes its iterations, so both is refused; CMA-ES: ``--population`` is lambda, and
+    ``--iterations`` is refused).
 
     Raises:
         UnknownChoiceError: an unknown optimiser.
-        SettingsError: --iterations with --evaluations or with cma-es; a bad number.
+        SettingsError: an option the optimiser does not take, or a bad number.
     """
-    if optimizer not in OPTIMIZERS:
-        raise UnknownChoiceError("optimizer", optimizer, OPTIMIZERS)
-    if optimizer == CMA_ES:
-        if iterations is not None:
-            raise SettingsError("--iterations is TLBO's; give CMA-ES its budget with --evaluations")
-        budget = evaluations
-        if budget is None:
-            budget = TLBOSettings(DEFAULT_POPULATION, DEFAULT_ITERATIONS).evaluations
-        return SearchSettings(
-            CMA_ES, TLBOSettings(), CMAESSettings(budget, population, sigma0, init_range)
-        )
-    if sigma0 is not None:
-        raise SettingsError("sigma0 is CMA-ES's; TLBO has none")
-    population = DEFAULT_POPULATION if population is None else population
-    if evaluations is None:
-        iterations = DEFAULT_ITERATIONS if iterations is None else iterations
-        return SearchSettings(TLBO, TLBOSettings(population, iterations, init_range))
-    if iterations is not None:
-        raise SettingsError(
-            "give --iterations or --evaluations, not both (TLBO sizes its iterations to "
-            "--evaluations)"
-        )
-    return SearchSettings(TLBO, TLBOSettings.for_budget(evaluations, population, init_range))
+    chosen = get_optimizer(optimizer)
+    options = SearchOptions(population, iterations, evaluations, init_range, sigma0)
+    return SearchSettings(optimizer, chosen.settings(options))
 
 
 def run_search(
@@ -107,38 +130,26 @@ def run_search(
     on_evaluation: Callable[[int, float], None] | None = None,
     processes: int | None = None,
 ) -> ExcitationResult:
-    """Run the search's optimiser on a problem (``problem.solve`` or ``cmaes.solve_cmaes``)."""
-    if search.cmaes is not None:
-        return solve_cmaes(problem, search.cmaes, seed, time_budget, on_evaluation, processes)
-    return solve(problem, search.tlbo, seed, time_budget, on_evaluation, processes)
+    """Run the search's optimiser on a problem."""
+    controls = RunControls(time_budget, processes, on_evaluation)
+    return search.chosen.run(problem, search.settings, seed, controls)
 
 
 def report_entry(search: SearchSettings, problem: ExcitationProblem) -> dict[str, Any]:
     """report.json's ``optimizer``: its name, settings and budget."""
-    if search.cmaes is None:
-        return {"name": TLBO, **asdict(search.tlbo), "budget": search.evaluations}
-    cma = search.cmaes
-    n_dims = 2 * problem.settings.harmonics * problem.n_moving
-    return {
-        "name": CMA_ES,
-        "population": cma.population_for(n_dims),
-        "sigma0": cma.step,
-        "init_range": cma.init_range,
-        "budget": cma.evaluations,
-        "searched": f"a_1..a_L, b_1..b_L of each moving joint ({n_dims} values)",
-    }
+    return search.chosen.report(search.settings, problem)
 
 
 def describe(search: SearchSettings) -> str:
     """One line naming the optimiser and its settings."""
-    if search.cmaes is None:
-        t = search.tlbo
-        return f"TLBO N_pop {t.population} N_iter {t.iterations}, {t.evaluations} evaluations"
-    c = search.cmaes
-    population = "from the budget" if c.population is None else str(c.population)
-    return f"CMA-ES population {population} sigma0 {c.step:g}, {c.evaluations} evaluations"
+    return search.settings.describe()
 
 
 def convergence_curve(result: ExcitationResult) -> ConvergenceCurve:
-    """A run's convergence.png curve: best criterion against evaluations, named 'TLBO'/'CMA-ES'."""
-    return ConvergenceCurve(result.optimizer.upper(), result.history_evaluations, result.history)
+    """A run's convergence.png curve: best criterion against evaluations, under its label."""
+    label = get_optimizer(result.optimizer).label
+    return ConvergenceCurve(label, result.history_evaluations, result.history)
+
+
+register(tlbo.OPTIMIZER)
+register(cmaes.OPTIMIZER)

@@ -4,19 +4,33 @@ Every candidate is passed through ``correct`` (Algorithm 1 for excitation) befor
 evaluated, and the population stores the corrected vector, as the paper's "still following
 the notation X_d" says. In each teacher phase one r (eq. 34) and one teaching factor T_F in
 {1, 2} are drawn for the whole class; in the learner phase each member draws its own partner
-and r_d (eq. 37). Acceptance is greedy (eq. 36).
+and r_d (eq. 37). Acceptance is greedy (eq. 36). :func:`solve` runs it on an excitation
+problem; :data:`OPTIMIZER` is ``--optimizer tlbo``, the default.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
 
 from excit_cli.arrays import FloatArray
 from excit_cli.errors import SettingsError
 from excit_cli.excitation.bookkeeping import BatchEvaluator, SearchOutcome, SearchRun, Stop
+from excit_cli.excitation.optimizer import (
+    PAPER_ITERATIONS,
+    PAPER_POPULATION,
+    Optimizer,
+    RunControls,
+    SearchOptions,
+    solve_with,
+)
+from excit_cli.excitation.parallel import Pool
+from excit_cli.excitation.problem import ExcitationProblem, ExcitationResult
+
+TLBO = "tlbo"
 
 
 @dataclass(frozen=True)
@@ -32,8 +46,8 @@ class TLBOSettings:
             if need be (see :meth:`for_budget`).
     """
 
-    population: int = 15
-    iterations: int = 10
+    population: int = PAPER_POPULATION
+    iterations: int = PAPER_ITERATIONS
     init_range: float = 3.0
     budget: int | None = None
 
@@ -72,6 +86,23 @@ class TLBOSettings:
         or the budget if that is smaller."""
         full = self.population * (1 + 2 * self.iterations)
         return full if self.budget is None else min(full, self.budget)
+
+    @property
+    def batch_size(self) -> int:
+        """N_pop: a class is evaluated together."""
+        return self.population
+
+    def budget_cause(self) -> str:
+        """The options that set the budget, with their values."""
+        if self.budget is not None:
+            return f"--evaluations {self.evaluations}"
+        return f"--population {self.population} and --iterations {self.iterations}"
+
+    def describe(self) -> str:
+        """One line naming TLBO and its settings."""
+        return (
+            f"TLBO N_pop {self.population} N_iter {self.iterations}, {self.evaluations} evaluations"
+        )
 
 
 def tlbo(
@@ -235,3 +266,80 @@ def _learner_groups(partners: list[int], size: int) -> list[list[int]]:
         else:
             groups.append([d])
     return groups
+
+
+def solve(
+    problem: ExcitationProblem,
+    settings: TLBOSettings,
+    seed: int,
+    time_budget: float | None = None,
+    on_evaluation: Callable[[int, float], None] | None = None,
+    processes: int | None = None,
+) -> ExcitationResult:
+    """Run TLBO with Algorithm 1 on a problem.
+
+    Args:
+        time_budget: stop after this many seconds [s] with the best member so far (every
+            member is feasible, so any stop is a valid answer); None runs every iteration.
+        on_evaluation: told (evaluations so far, best value so far).
+        processes: processes evaluating candidates, this one included; None uses two where
+            this process may run on two cores (its CPU affinity) and the run has at least
+            bookkeeping.PARALLEL_MIN_EVALUATIONS evaluations. Without a time budget the result
+            is the same for any number (tlbo batches only candidates that do not depend on
+            each other); a budget is polled after each batch.
+    """
+
+    def search(pool: Pool, rng: np.random.Generator, should_stop: Stop) -> SearchOutcome:
+        # One process batches too (Algorithm 1 in one pass per batch), except under a time
+        # budget, which is then polled after every single evaluation.
+        batch = pool if pool.processes > 1 or time_budget is None else None
+        args = (problem.objective, problem.correct, problem.n_vars, settings, rng)
+        return tlbo(*args, should_stop, on_evaluation, batch)
+
+    controls = RunControls(time_budget, processes, on_evaluation)
+    return solve_with(problem, search, settings.evaluations, seed, controls, TLBO)
+
+
+class _TLBO:
+    """``--optimizer tlbo``: the paper's, the default."""
+
+    name = TLBO
+    label = "TLBO"
+    settings_type = TLBOSettings
+
+    def settings(self, options: SearchOptions) -> TLBOSettings:
+        """N_pop and N_iter, or N_pop and a budget that sizes N_iter (``for_budget``).
+
+        Raises:
+            SettingsError: sigma0 (CMA-ES's); --iterations with --evaluations; a bad number.
+        """
+        if options.sigma0 is not None:
+            raise SettingsError("sigma0 is CMA-ES's; TLBO has none")
+        population = PAPER_POPULATION if options.population is None else options.population
+        if options.evaluations is None:
+            iterations = PAPER_ITERATIONS if options.iterations is None else options.iterations
+            return TLBOSettings(population, iterations, options.init_range)
+        if options.iterations is not None:
+            raise SettingsError(
+                "give --iterations or --evaluations, not both (TLBO sizes its iterations to "
+                "--evaluations)"
+            )
+        return TLBOSettings.for_budget(options.evaluations, population, options.init_range)
+
+    def run(
+        self,
+        problem: ExcitationProblem,
+        settings: TLBOSettings,
+        seed: int,
+        controls: RunControls,
+    ) -> ExcitationResult:
+        """:func:`solve` under the run's controls."""
+        args = (controls.time_budget, controls.on_evaluation, controls.processes)
+        return solve(problem, settings, seed, *args)
+
+    def report(self, settings: TLBOSettings, problem: ExcitationProblem) -> dict[str, Any]:
+        """Its settings by field name, ``budget`` the run's (also when N_iter gave it)."""
+        return {"name": TLBO, **asdict(settings), "budget": settings.evaluations}
+
+
+OPTIMIZER: Optimizer[TLBOSettings] = _TLBO()
