@@ -93,11 +93,16 @@ Iterations = Annotated[
     int | None,
     typer.Option(help="TLBO iterations N_iter (default 10; not with --evaluations)."),
 ]
-Optimizer = Annotated[str, typer.Option(help="tlbo (the paper's) | cma-es.")]
+Optimizer = Annotated[
+    str,
+    typer.Option(
+        help="A registered optimiser: tlbo (the paper's), cma-es, ... (a wrong name lists them)."
+    ),
+]
 Evaluations = Annotated[
     int | None,
     typer.Option(
-        help="Evaluation budget, honoured exactly by both optimisers (default: TLBO's "
+        help="Evaluation budget, honoured exactly by every optimiser (default: TLBO's "
         "N_pop (1 + 2 N_iter), 315)."
     ),
 ]
