@@ -62,7 +62,13 @@ OPTIMIZE = [
         "unknown-optimizer",
         {},
         ["optimize", "--optimizer", "cmaes"],
-        "error: unknown optimizer 'cmaes' (did you mean 'cma-es'?); valid: cma-es, tlbo",
+        "error: unknown optimizer 'cmaes' (did you mean 'cma-es'?); valid: cma-es, random, tlbo",
+    ),
+    (
+        "random-iterations",
+        {},
+        ["optimize", "--optimizer", "random", "--iterations", "3"],
+        "error: --iterations is TLBO's; give random search its budget with --evaluations",
     ),
     (
         "evaluations-below-population",

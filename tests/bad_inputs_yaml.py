@@ -208,7 +208,7 @@ YAML_CASES: list[tuple[str, dict[str, str], list[str], str]] = [
         "benchmark-methods-empty",
         {},
         ["benchmark", "--methods", "", "--out", "{out}"],
-        "error: --methods: expected one or more of ours, cma-es, A1, A2, B1, B2, C1, C2, "
+        "error: --methods: expected one or more of ours, cma-es, random, A1, A2, B1, B2, C1, C2, "
         "separated by commas",
     ),
     (

@@ -157,7 +157,7 @@ def test_an_unknown_optimizer_lists_the_valid_ones():
     with pytest.raises(UnknownChoiceError) as caught:
         search_settings("cmaes", None, None, None, 3.0)
     assert str(caught.value) == (
-        "unknown optimizer 'cmaes' (did you mean 'cma-es'?); valid: cma-es, tlbo"
+        "unknown optimizer 'cmaes' (did you mean 'cma-es'?); valid: cma-es, random, tlbo"
     )
 
 

@@ -18,7 +18,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from excit_cli.errors import UnknownChoiceError
-from excit_cli.excitation import cmaes, tlbo
+from excit_cli.excitation import cmaes, random_search, tlbo
 from excit_cli.excitation.optimizer import (
     DEFAULT_INIT_RANGE,
     Optimizer,
@@ -153,3 +153,4 @@ def convergence_curve(result: ExcitationResult) -> ConvergenceCurve:
 
 register(tlbo.OPTIMIZER)
 register(cmaes.OPTIMIZER)
+register(random_search.OPTIMIZER)
