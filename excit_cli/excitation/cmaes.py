@@ -254,34 +254,6 @@ def _full(z: FloatArray, n_vars: int, active: np.ndarray) -> FloatArray:
     return x
 
 
-def solve_cmaes(
-    problem: ExcitationProblem,
-    settings: CMAESSettings,
-    seed: int,
-    time_budget: float | None = None,
-    on_evaluation: Callable[[int, float], None] | None = None,
-    processes: int | None = None,
-) -> ExcitationResult:
-    """Run CMA-ES with Algorithm 1 on a problem (the counterpart of ``tlbo.solve``).
-
-    Args:
-        time_budget: stop after this many seconds [s], polled after every generation, with
-            the best trajectory so far; None spends the whole budget.
-        on_evaluation: told (evaluations so far, best value so far).
-        processes: as for ``tlbo.solve``: None uses two for a run of 100 evaluations or
-            more where two cores are free. Without a time budget the result is the same for
-            any number (a generation is one batch, each result independent of the others).
-    """
-    import_cma()  # before the clock starts, as the problem is built before it
-    active = active_indices(problem.n_moving, problem.settings.harmonics)
-
-    def search(pool: Pool, rng: np.random.Generator, should_stop: Stop) -> SearchOutcome:
-        return cmaes(pool, problem.n_vars, active, settings, rng, should_stop, on_evaluation)
-
-    controls = RunControls(time_budget, processes, on_evaluation)
-    return solve_with(problem, search, settings.evaluations, seed, controls, CMA_ES)
-
-
 class _CMAES:
     """``--optimizer cma-es``."""
 
@@ -308,9 +280,15 @@ class _CMAES:
         seed: int,
         controls: RunControls,
     ) -> ExcitationResult:
-        """:func:`solve_cmaes` under the run's controls."""
-        args = (controls.time_budget, controls.on_evaluation, controls.processes)
-        return solve_cmaes(problem, settings, seed, *args)
+        """CMA-ES with Algorithm 1 on a problem; a time budget is polled after each generation."""
+        import_cma()  # before the clock starts, as the problem is built before it
+        active = active_indices(problem.n_moving, problem.settings.harmonics)
+
+        def search(pool: Pool, rng: np.random.Generator, should_stop: Stop) -> SearchOutcome:
+            args = (pool, problem.n_vars, active, settings, rng, should_stop)
+            return cmaes(*args, controls.on_evaluation)
+
+        return solve_with(problem, search, settings.evaluations, seed, controls, CMA_ES)
 
     def report(self, settings: CMAESSettings, problem: ExcitationProblem) -> dict[str, Any]:
         """lambda as the run chose it, sigma0, the start range, the budget and what it searched."""
@@ -326,3 +304,26 @@ class _CMAES:
 
 
 OPTIMIZER: Optimizer[CMAESSettings] = _CMAES()
+
+
+def solve_cmaes(
+    problem: ExcitationProblem,
+    settings: CMAESSettings,
+    seed: int,
+    time_budget: float | None = None,
+    on_evaluation: Callable[[int, float], None] | None = None,
+    processes: int | None = None,
+) -> ExcitationResult:
+    """Run CMA-ES with Algorithm 1 on a problem (the counterpart of ``tlbo.solve``).
+
+    Args:
+        time_budget: stop after this many seconds [s], polled after every generation, with
+            the best trajectory so far; None spends the whole budget.
+        on_evaluation: told (evaluations so far, best value so far).
+        processes: as for ``tlbo.solve``: None uses two for a run of 100 evaluations or
+            more where two cores are free. Without a time budget the result is the same for
+            any number (a generation is one batch, each result independent of the others).
+    """
+    return OPTIMIZER.run(
+        problem, settings, seed, RunControls(time_budget, processes, on_evaluation)
+    )

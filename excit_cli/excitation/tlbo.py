@@ -268,38 +268,6 @@ def _learner_groups(partners: list[int], size: int) -> list[list[int]]:
     return groups
 
 
-def solve(
-    problem: ExcitationProblem,
-    settings: TLBOSettings,
-    seed: int,
-    time_budget: float | None = None,
-    on_evaluation: Callable[[int, float], None] | None = None,
-    processes: int | None = None,
-) -> ExcitationResult:
-    """Run TLBO with Algorithm 1 on a problem.
-
-    Args:
-        time_budget: stop after this many seconds [s] with the best member so far (every
-            member is feasible, so any stop is a valid answer); None runs every iteration.
-        on_evaluation: told (evaluations so far, best value so far).
-        processes: processes evaluating candidates, this one included; None uses two where
-            this process may run on two cores (its CPU affinity) and the run has at least
-            bookkeeping.PARALLEL_MIN_EVALUATIONS evaluations. Without a time budget the result
-            is the same for any number (tlbo batches only candidates that do not depend on
-            each other); a budget is polled after each batch.
-    """
-
-    def search(pool: Pool, rng: np.random.Generator, should_stop: Stop) -> SearchOutcome:
-        # One process batches too (Algorithm 1 in one pass per batch), except under a time
-        # budget, which is then polled after every single evaluation.
-        batch = pool if pool.processes > 1 or time_budget is None else None
-        args = (problem.objective, problem.correct, problem.n_vars, settings, rng)
-        return tlbo(*args, should_stop, on_evaluation, batch)
-
-    controls = RunControls(time_budget, processes, on_evaluation)
-    return solve_with(problem, search, settings.evaluations, seed, controls, TLBO)
-
-
 class _TLBO:
     """``--optimizer tlbo``: the paper's, the default."""
 
@@ -333,9 +301,16 @@ class _TLBO:
         seed: int,
         controls: RunControls,
     ) -> ExcitationResult:
-        """:func:`solve` under the run's controls."""
-        args = (controls.time_budget, controls.on_evaluation, controls.processes)
-        return solve(problem, settings, seed, *args)
+        """TLBO with Algorithm 1 on a problem; a time budget is polled after each batch."""
+
+        def search(pool: Pool, rng: np.random.Generator, should_stop: Stop) -> SearchOutcome:
+            # One process batches too (Algorithm 1 in one pass per batch), except under a time
+            # budget, which is then polled after every single evaluation.
+            batch = pool if pool.processes > 1 or controls.time_budget is None else None
+            args = (problem.objective, problem.correct, problem.n_vars, settings, rng)
+            return tlbo(*args, should_stop, controls.on_evaluation, batch)
+
+        return solve_with(problem, search, settings.evaluations, seed, controls, TLBO)
 
     def report(self, settings: TLBOSettings, problem: ExcitationProblem) -> dict[str, Any]:
         """Its settings by field name, ``budget`` the run's (also when N_iter gave it)."""
@@ -343,3 +318,29 @@ class _TLBO:
 
 
 OPTIMIZER: Optimizer[TLBOSettings] = _TLBO()
+
+
+def solve(
+    problem: ExcitationProblem,
+    settings: TLBOSettings,
+    seed: int,
+    time_budget: float | None = None,
+    on_evaluation: Callable[[int, float], None] | None = None,
+    processes: int | None = None,
+) -> ExcitationResult:
+    """Run TLBO with Algorithm 1 on a problem.
+
+    Args:
+        time_budget: stop after this many seconds [s] with the best member so far (every
+            member is feasible, so any stop is a valid answer); None runs every iteration.
+        on_evaluation: told (evaluations so far, best value so far).
+        processes: processes evaluating candidates, this one included; None uses two where
+            this process may run on two cores (its CPU affinity) and the run has at least
+            bookkeeping.PARALLEL_MIN_EVALUATIONS evaluations. Without a time budget the result
+            is the same for any number (tlbo batches only candidates that do not depend on
+            each other); a budget is polled after each batch.
+    """
+
+    return OPTIMIZER.run(
+        problem, settings, seed, RunControls(time_budget, processes, on_evaluation)
+    )
