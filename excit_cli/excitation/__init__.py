@@ -1,1 +1,1 @@
-"""Excitation optimisation: the problem (build / solve), criteria, TLBO and its worker processes."""
+"""Excitation optimisation: the problem, criteria, the registered optimisers, worker processes."""

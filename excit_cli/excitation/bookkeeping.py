@@ -1,10 +1,10 @@
-"""The bookkeeping of a search run, one for TLBO and CMA-ES: what it may spend and what it found.
+"""The bookkeeping of a search run, one for every optimiser: what it may spend and what it found.
 
-Every candidate of either optimiser goes through one :class:`SearchRun`: it cuts a batch to the
+Every candidate of any optimiser goes through one :class:`SearchRun`: it cuts a batch to the
 budget, counts the evaluations, keeps the best value (with its raw and corrected vector),
 reports progress, polls the time budget and records the history; :meth:`SearchRun.outcome`
 assembles the run's :class:`SearchOutcome`. :func:`deadline` is a run's time budget and
-:func:`process_count` its processes (``problem.solve_with`` runs either optimiser with them).
+:func:`process_count` its processes (``optimizer.solve_with`` runs every optimiser with them).
 """
 
 from __future__ import annotations
@@ -33,13 +33,13 @@ PARALLEL_MIN_EVALUATIONS = 100
 
 @dataclass(frozen=True)
 class SearchOutcome:
-    """Outcome of a search run (TLBO or CMA-ES).
+    """Outcome of a search run (of any optimiser).
 
     Attributes:
         x: (n_vars,) best corrected decision vector.
         f: its objective value.
-        history: (entries,) best value after TLBO's initialisation and each iteration, or
-            after each CMA-ES generation.
+        history: (entries,) best value at each step of the optimiser: after TLBO's
+            initialisation and each iteration, each CMA-ES generation, each random batch.
         evaluations: objective evaluations made.
         stopped_early: True if ``should_stop`` ended the run before its budget.
         history_evaluations: (len(history),) evaluations made at each ``history`` entry.
