@@ -18,6 +18,7 @@ from excit_cli.excitation.problem import ExcitationSettings, build_problem
 from excit_cli.excitation.tlbo import TLBOSettings, solve
 from excit_cli.files.outputs import coefficients_yaml
 from excit_cli.identification.estimators import identify_body
+from excit_cli.identification.gates import model_error_warnings
 from excit_cli.identification.log_reader import JointLog
 from excit_cli.identification.preprocess import process_periodic
 from excit_cli.inputs import resolve_inputs
@@ -66,18 +67,32 @@ def test_the_load_coefficients_of_the_revolute_joints_are_recovered_within_3_std
 
 def test_the_load_term_lowers_the_residual_and_unbiases_the_coulomb_friction():
     """Joints 1, 2: residual rms down by more than half; fc within 3 std of the drives file's
-    with the term, more than 10 std above it without (the load friction it absorbed)."""
+    with the term, more than 10 textbook std above it without (the load friction it absorbed)."""
     fits = _fits()
     off, on = (fits[k].fit.residual_rms for k in (False, True))
     assert np.all(on[:2] < 0.5 * off[:2])
     shipped = _log()[3].coulomb
-    for on, within in ((True, 3.0), (False, -10.0)):
-        fit = fits[on].fit
-        std = np.sqrt(np.diag(fit.covariance))
-        for j in (0, 1):
-            i = fit.names.index(f"fc{j + 1}")
-            error = (fit.values[i] - shipped[j]) / std[i]
-            assert abs(error) < within if on else error > -within
+    with_term, without = fits[True].fit, fits[False].fit
+    assert without.uncertainty is not None
+    for j in (0, 1):
+        i = with_term.names.index(f"fc{j + 1}")
+        std = np.sqrt(with_term.covariance[i, i])
+        assert abs(with_term.values[i] - shipped[j]) < 3.0 * std
+        k = without.names.index(f"fc{j + 1}")
+        assert without.values[k] - shipped[j] > 10.0 * np.sqrt(without.uncertainty.textbook[k, k])
+
+
+def test_without_the_load_term_the_stated_std_widens_to_cover_the_friction_it_absorbed():
+    """The load friction the fit does not carry leaves a residual correlated over many samples:
+    joint 1's and 2's stated std of fc are over 3x the textbook one, and cover the bias in 3 std
+    (identification.uncertainty)."""
+    fit, shipped = _fits()[False].fit, _log()[3].coulomb
+    assert fit.uncertainty is not None
+    for j in (0, 1):
+        i = fit.names.index(f"fc{j + 1}")
+        std = np.sqrt(fit.covariance[i, i])
+        assert std > 3.0 * np.sqrt(fit.uncertainty.textbook[i, i])
+        assert abs(fit.values[i] - shipped[j]) < 3.0 * std
 
 
 def test_a_joint_under_constant_gravity_leaves_its_load_term_unidentified():
@@ -117,3 +132,29 @@ def test_the_cli_option_writes_the_coefficients_with_their_std(tmp_path):
     assert [k for k in docs[True] if k.startswith("fl")] == ["fl1", "fl2", "fl3", "fl4"]
     assert all(docs[True][f"fl{j}"]["std"] > 0 for j in (1, 2, 4))
     assert not any(k.startswith("fl") for k in docs[False])
+
+
+def _model_error_warnings(on: bool) -> list[str]:
+    robot, _, coeffs, _, sim = _log()
+    data = process_periodic(
+        JointLog(Path("sim"), robot.joint_names, sim.t, sim.q, sim.tau),
+        coeffs.period,
+        coeffs.harmonics,
+    )
+    body = _fits()[on]
+    predicted = body.predict(robot, data)
+    hint = None if on else "--friction-load"
+    return model_error_warnings(
+        robot.joint_names, data, data.tau - predicted, predicted, body.fit.uncertainty, hint
+    )
+
+
+def test_a_load_friction_the_fit_lacks_is_warned_about_and_named():
+    """Without the term: one warning naming joint1 as systematic and --friction-load."""
+    (warning,) = _model_error_warnings(False)
+    assert warning.startswith("the residual of joint1 (")
+    assert "follows its load torque: try --friction-load" in warning
+
+
+def test_with_the_load_term_the_residual_is_noise_and_nothing_is_warned():
+    assert _model_error_warnings(True) == []
