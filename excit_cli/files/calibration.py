@@ -14,8 +14,9 @@ from typing import TYPE_CHECKING, Any
 
 import yaml
 
-from excit_cli.errors import ConfigError
+from excit_cli.errors import ConfigError, SettingsError
 from excit_cli.files.yamlio import read_yaml
+from excit_cli.options import GAIN, parse_numbers
 
 if TYPE_CHECKING:
     from excit_cli.dynamics.robot import Robot
@@ -49,6 +50,32 @@ def calibration_yaml(doc: dict[str, Any]) -> str:
     """The file's text: ``doc`` (see :func:`excit_cli.commands.calibrate`) after schema/units."""
     full = {"schema": CALIBRATION_SCHEMA, "units": CALIBRATION_UNITS} | doc
     return str(yaml.safe_dump(full, sort_keys=False, default_flow_style=None))
+
+
+def torque_scale_option(
+    text: str | None, robot: Robot
+) -> tuple[list[float] | None, list[str], str]:
+    """``--torque-scale``: (its gains, a calibration file's warnings, where they come from:
+    'none', 'list' or 'calibration').
+
+    Raises:
+        SettingsError: a folder (its calibration.yaml is meant), or a gain of the list that is
+            not a number within :data:`~excit_cli.options.GAIN`.
+        ConfigError: a calibration file refused by :func:`read_torque_scale`.
+    """
+    if text is None:
+        return None, [], "none"
+    if Path(text.strip()).is_dir():
+        folder = Path(text.strip())
+        raise SettingsError(
+            f"--torque-scale: {folder} is a folder; give its calibration file "
+            f"({folder / 'calibration.yaml'}) or the gains k1,k2,..."
+        )
+    if looks_like_file(text):
+        return (*read_torque_scale(text, robot), "calibration")
+    gains = parse_numbers(text, "--torque-scale")  # their count: against the joints read
+    GAIN.check_all(gains, "--torque-scale", robot.joint_names)
+    return gains, [], "list"
 
 
 def read_torque_scale(path: str | Path, robot: Robot) -> tuple[list[float], list[str]]:
@@ -92,7 +119,10 @@ def read_torque_scale(path: str | Path, robot: Robot) -> tuple[list[float], list
                 f"torque_scale of {name} is {shown}; every joint needs a positive gain "
                 f"(joints: {', '.join(joint_names)})",
             )
-        out.append(float(value))
+        try:
+            out.append(GAIN.check(float(value), f"torque_scale of {name}"))
+        except SettingsError as exc:
+            raise ConfigError(path, exc.message) from None
     return out, warnings
 
 
