@@ -3,6 +3,13 @@
 from __future__ import annotations
 
 import os
+
+# One BLAS thread per test process, set before numpy loads OpenBLAS (it reads this only then):
+# make test runs one process per core, and OpenBLAS's threads on top of them only spin-wait
+# for each other (measured on 2 cores: test_criteria's cond tests 9x the CPU time with them).
+# Subprocesses the tests start inherit it. Set it yourself to test with more threads.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 from pathlib import Path
 
 import numpy as np
