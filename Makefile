@@ -8,6 +8,8 @@ DEMO_OUT ?= demo-out
 HYPOTHESIS_PROFILE ?= dev
 # Test processes (pytest-xdist): one per core keeps `make test` a quick loop on 2 cores.
 TEST_WORKERS ?= auto
+# Tests marked slow (end-to-end studies, large property runs) run in the ci profile only.
+TEST_SELECT ?= $(if $(filter ci,$(HYPOTHESIS_PROFILE)),,-m "not slow")
 
 .PHONY: demo test lint bench bench-real docs clean
 
@@ -21,7 +23,7 @@ demo: $(STAMP)
 	$(BIN)/excit optimize --out $(DEMO_OUT)
 
 test: $(STAMP)
-	EXCIT_HYPOTHESIS_PROFILE=$(HYPOTHESIS_PROFILE) $(BIN)/python -m pytest -n $(TEST_WORKERS)
+	EXCIT_HYPOTHESIS_PROFILE=$(HYPOTHESIS_PROFILE) $(BIN)/python -m pytest -n $(TEST_WORKERS) $(TEST_SELECT)
 
 lint: $(STAMP)
 	$(BIN)/ruff check excit_cli tests

@@ -65,7 +65,9 @@ def _processed(robot, path, coeffs):
 
 def test_ols_recovers_the_base_parameters_exactly_without_noise(tmp_path):
     """Noise-free log: OLS base parameters equal K x_true to 1e-6 relative."""
-    robot, path, _, coeffs = _log(tmp_path, "clean", "body", 0, SimulationSettings(periods=3))
+    robot, path, _, coeffs = _log(
+        tmp_path, "clean", "body", 0, SimulationSettings(rate=250.0, periods=3)
+    )
     data = _processed(robot, path, coeffs)
     result = identify_body(robot, [data], "ols")
     drives = DriveModel()
@@ -79,7 +81,7 @@ def test_ols_recovers_the_base_parameters_exactly_without_noise(tmp_path):
 
 def test_lmi_estimate_is_consistent_with_positive_definite_pseudo_inertias(tmp_path):
     """Noisy log: every link's pseudo-inertia is positive definite, masses plausible."""
-    settings = SimulationSettings(periods=5, position_noise=1e-4, torque_noise=0.01, seed=1)
+    settings = SimulationSettings(250.0, 5, position_noise=1e-4, torque_noise=0.01, seed=1)
     robot, path, _, coeffs = _log(tmp_path, "noisy", "body", 0, settings)
     result = identify_body(
         robot, [_processed(robot, path, coeffs)], "lmi", load_drives(DRIVES, robot.joint_names)
@@ -93,7 +95,7 @@ def test_lmi_estimate_is_consistent_with_positive_definite_pseudo_inertias(tmp_p
 
 def test_payload_mass_is_identified_within_half_a_percent_under_noise(tmp_path):
     """Table XIII task, 3.04 kg payload with an offset com: mass within 0.5 %, com 2 mm."""
-    settings = SimulationSettings(periods=5, position_noise=1e-4, torque_noise=0.01, seed=2)
+    settings = SimulationSettings(250.0, 5, position_noise=1e-4, torque_noise=0.01, seed=2)
     robot, path, _, coeffs = _log(tmp_path, "loaded", "payload", 0, settings, PAYLOAD)
     data = _processed(robot, path, coeffs)
     drives = DriveModel()
@@ -133,6 +135,8 @@ def test_simulate_and_identify_through_the_cli(tmp_path):
                 "1e-4",
                 "--seed",
                 "3",
+                "--rate",
+                "250",
             ],
         )
         assert result.exit_code == 0, result.stderr
@@ -202,7 +206,7 @@ def test_lmi_is_physically_consistent_where_ols_is_not():
         robot,
         coeffs,
         drives,
-        SimulationSettings(periods=3, torque_noise=0.05, position_noise=1e-4, seed=0),
+        SimulationSettings(250.0, 3, torque_noise=0.05, position_noise=1e-4, seed=0),
     )
     data = process_periodic(
         JointLog(Path("sim"), robot.joint_names, sim.t, sim.q, sim.tau),
@@ -216,7 +220,7 @@ def test_lmi_is_physically_consistent_where_ols_is_not():
 
 def test_payload_prediction_covers_the_held_joints_too(tmp_path):
     """Joints 1 and 2 are held but carry the payload: eps_r there is at the noise level."""
-    settings = SimulationSettings(periods=5, torque_noise=0.01, seed=4)
+    settings = SimulationSettings(250.0, 5, torque_noise=0.01, seed=4)
     _, path, _, _ = _log(tmp_path, "held", "payload", 0, settings, PAYLOAD)
     (tmp_path / "c.yaml").write_text((tmp_path / "held.coefficients.yaml").read_text())
     result = runner.invoke(
@@ -231,6 +235,7 @@ def test_payload_prediction_covers_the_held_joints_too(tmp_path):
             "--out",
             str(tmp_path / "o"),
             "--json",
+            "--no-plots",
         ],
     )
     assert result.exit_code == 0, result.stderr
@@ -241,11 +246,12 @@ def test_payload_prediction_covers_the_held_joints_too(tmp_path):
 
 def test_non_periodic_and_period_only_identification_through_the_cli(tmp_path):
     """--non-periodic (Butterworth + differences) and --period T both give consistent fits."""
-    settings = SimulationSettings(periods=3, torque_noise=0.01, seed=5)
+    settings = SimulationSettings(250.0, 3, torque_noise=0.01, seed=5)
     _, path, _, _ = _log(tmp_path, "np", "body", 0, settings)
     for mode in (["--non-periodic", "--cutoff", "5"], ["--period", "6", "--estimator", "wls"]):
         out = tmp_path / mode[0].strip("-")
-        result = runner.invoke(app, ["identify", str(path), *mode, "--out", str(out), "--json"])
+        args = ["identify", str(path), *mode, "--out", str(out), "--json", "--no-plots"]
+        result = runner.invoke(app, args)
         assert result.exit_code == 0, result.stderr
         report = json.loads(result.stdout)
         assert report["physically_consistent"] is True
