@@ -208,6 +208,7 @@ def test_paper_flag_prints_the_table_with_its_caption(tmp_path):
     assert "cond: over the runs that pass the sampled judge." in words
 
 
+@pytest.mark.slow  # the quick benchmark twice over, end to end: CI's profile
 def test_two_processes_give_the_same_results_as_one_on_the_quick_scenario():
     """--processes 2: conds, verdicts, evaluations and violations equal those of one process."""
     one, two = (run_benchmark("quick", 2, processes=n) for n in (1, 2))

@@ -127,6 +127,7 @@ def _identify(logs, unloaded: str, scale: str, out: Path) -> dict:
         torque_scale=scale,
         decimation=1,
         out=out,
+        plots=False,
         **READING,
     )
     return run_identify(request).report
@@ -316,7 +317,7 @@ def test_the_cli_refuses_an_unloaded_run_of_another_trajectory_with_exit_2(logs,
 def test_the_cli_calibrates_and_identify_reads_the_file(logs, tmp_path):
     """excit calibrate then identify --torque-scale calibration.yaml: exit 0, mass within 1 %."""
     cal = tmp_path / "cal"
-    common = ["--robot", "co605", "--non-periodic", "--cutoff", "4"]
+    common = ["--robot", "co605", "--non-periodic", "--cutoff", "4", "--no-plots"]
     result = runner.invoke(
         app,
         [

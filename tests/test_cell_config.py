@@ -14,7 +14,7 @@ from excit_cli.inputs import settle
 
 runner = CliRunner()
 ROOT = Path(__file__).resolve().parents[1]
-SMALL = ["--population", "2", "--iterations", "1"]
+SMALL = ["--population", "2", "--iterations", "1", "--no-plots"]
 
 
 def _cell(folder: Path, text: str) -> Path:

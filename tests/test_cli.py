@@ -18,7 +18,7 @@ from excit_cli.commands.optimize import OUTPUT_FILES
 from tests.conftest import ROOT
 
 runner = CliRunner()
-SMALL = ["--population", "2", "--iterations", "1"]
+SMALL = ["--population", "2", "--iterations", "1", "--no-plots"]
 
 
 def _margins_non_negative(path: Path) -> None:
@@ -31,6 +31,7 @@ def _margins_non_negative(path: Path) -> None:
         assert float(row["LM"]) >= -1e-9 * bound, row
 
 
+@pytest.mark.slow  # the paper's full default run (315 evaluations): CI's profile
 def test_default_run_as_a_subprocess_writes_every_file_with_non_negative_margins(tmp_path):
     """`python -m excit_cli optimize` (co605, paper defaults) writes all six files, feasible."""
     out = tmp_path / "run"
@@ -228,6 +229,7 @@ def test_same_seed_gives_byte_identical_files_and_reports_equal_but_for_timing(t
                 "2",
                 "--seed",
                 "7",
+                "--no-plots",
                 "--out",
                 str(tmp_path / run),
             ],

@@ -206,6 +206,7 @@ def _full_coefficients(
     return FourierCoefficients(*full, PERIOD)
 
 
+@pytest.mark.slow  # a whole 70-harmonic run checked on 2^21 points: CI's profile
 def test_issue_11_run_with_70_harmonics_is_feasible_on_two_million_points(tmp_path, co605):
     """optimize --harmonics 70 (population 2, one iteration, seed 0): feasible at 2^21 points."""
     _, limits = co605

@@ -306,7 +306,8 @@ def test_body_identification_on_one_100_hz_field_run_fits_its_rows_within_the_no
     floor = float(said.rsplit("= ", 1)[1])
     scale = ["--torque-scale", ",".join(map(str, GAINS))]
     args = ["identify", str(run), "--non-periodic", "--validate", str(check), *scale]
-    result = runner.invoke(app, [*args, "--estimator", "wls", "--out", str(tmp_path / "id")])
+    args += ["--estimator", "wls", "--no-plots"]
+    result = runner.invoke(app, [*args, "--out", str(tmp_path / "id")])
     assert result.exit_code == 0, result.stderr
     report = json.loads((tmp_path / "id" / "report.json").read_text())
     assert report["preprocessing"]["cutoff_hz"] == [10.0]
@@ -330,7 +331,7 @@ def test_two_periods_after_a_delay_identify_with_settle_periods_0_and_start(tmp_
     """A 100 Hz log of 2 periods after 1 s at rest: refused with 1 settling period, fits with 0."""
     run, _ = _simulate(tmp_path, "p.csv", "--rate", "100", "--periods", "2", "--delay", "1")
     base = ["identify", str(run), "--coefficients", str(_coefficients(tmp_path)), "--start", "1"]
-    base += ["--estimator", "wls", "--out", str(tmp_path / "id")]
+    base += ["--estimator", "wls", "--no-plots", "--out", str(tmp_path / "id")]
     refused = runner.invoke(app, base)
     assert refused.exit_code == 2 and "give --settle-periods 0 (settling periods" in refused.stderr
     result = runner.invoke(app, [*base, "--settle-periods", "0"])

@@ -269,7 +269,9 @@ def test_identify_shows_std_marks_prior_values_and_draws_its_plots(co605_logs):
 
 def test_wrong_units_warn_naming_units_and_fail_the_eps_r_gate_with_exit_3(co605_logs):
     """A rad log read with --units deg: exit 0 with a --units warning; --max-eps-r 0.1: exit 3."""
-    code, _, err = _identify(co605_logs, "--units", "deg", "--estimator", "wls", "--json")
+    code, _, err = _identify(
+        co605_logs, "--units", "deg", "--estimator", "wls", "--json", "--no-plots"
+    )
     assert code == 0
     report = json.loads((co605_logs / "cli" / "report.json").read_text())
     hint = report["warnings"][0]
@@ -277,7 +279,7 @@ def test_wrong_units_warn_naming_units_and_fail_the_eps_r_gate_with_exit_3(co605
     assert hint.endswith("; try --units rad")
     assert f"warning: {hint}" in " ".join(err.split())
     code, _, err = _identify(
-        co605_logs, "--units", "deg", "--estimator", "wls", "--max-eps-r", "0.1"
+        co605_logs, "--units", "deg", "--estimator", "wls", "--max-eps-r", "0.1", "--no-plots"
     )
     assert code == 3
     assert "is above --max-eps-r 0.1 (files written to" in " ".join(err.split())

@@ -21,7 +21,14 @@ from excit_cli.identification.preprocess import process_nonperiodic
 from tests.conftest import ROOT
 
 runner = CliRunner()
-SHORT = ("--population", "2", "--iterations", "1", "--json")  # the paper's single-step run
+SHORT = (
+    "--population",
+    "2",
+    "--iterations",
+    "1",
+    "--json",
+    "--no-plots",
+)  # the paper's single-step run
 SHARE = _package_share("example-robot-data")
 assert SHARE is not None, "the tests need example-robot-data (pip install -e '.[dev]')"
 UR10 = SHARE / "robots" / "ur_description" / "urdf" / "ur10_robot.urdf"
@@ -97,6 +104,7 @@ def _identify(
             "--out",
             out,
             "--json",
+            "--no-plots",
             *extra,
         ]
     )

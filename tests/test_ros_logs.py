@@ -96,7 +96,7 @@ def _identify(log: Path, coefficients: Path, out: Path, *extra: str) -> dict:
     result = runner.invoke(
         app,
         ["identify", str(log), "--coefficients", str(coefficients), "--out", str(out),
-         "--estimator", "ols", *extra],
+         "--estimator", "ols", "--no-plots", *extra],
     )  # fmt: skip
     assert result.exit_code == 0, result.stderr
     base = yaml.safe_load((out / "parameters.yaml").read_text())["base"]

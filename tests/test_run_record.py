@@ -13,7 +13,7 @@ from excit_cli.cli import app
 from excit_cli.files.resources import find_robot
 
 runner = CliRunner()
-SMALL = ["--population", "2", "--iterations", "1"]
+SMALL = ["--population", "2", "--iterations", "1", "--no-plots"]
 Z1 = Path(str(find_robot("ur5").urdf)).parents[2] / "z1_description/urdf/z1.urdf"
 # Z1 arm bounds [deg, deg/s, deg/s^2] strictly inside its URDF; the gripper is left out.
 Z1_LIMITS = """schema: excit.limits/1
@@ -93,7 +93,7 @@ def test_simulate_and_identify_report_in_the_recorded_payload_frame(z1_run):
     args = ["simulate", "--coefficients", coefficients, "--out", log, "--rate", "250", *payload]
     assert runner.invoke(app, [*args, "--periods", "3"]).exit_code == 0
     args = ["identify", log, "--coefficients", coefficients, "--out", str(z1_run / "id")]
-    result = runner.invoke(app, [*args, "--json"])
+    result = runner.invoke(app, [*args, "--json", "--no-plots"])
     assert result.exit_code == 0, result.output
     assert "model payload, payload frame gripperMover" in result.stderr
     found = yaml.safe_load((z1_run / "id" / "parameters.yaml").read_text())
@@ -165,7 +165,7 @@ POSE = "10,-80,100,-20,30,5"  # co605 limits are in deg
 def margin_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A co605 run optimised with --margin 0.05 --from-pose: its coefficients.yaml."""
     out = tmp_path_factory.mktemp("margin") / "out"
-    args = ["optimize", *SMALL, "--margin", "0.05", "--from-pose", POSE, "--no-plots"]
+    args = ["optimize", *SMALL, "--margin", "0.05", "--from-pose", POSE]
     result = runner.invoke(app, [*args, "--out", str(out)])
     assert result.exit_code == 0, result.output
     return out / "coefficients.yaml"

@@ -53,7 +53,7 @@ def _cell(folder: Path, text: str) -> Path:
 def _calibrate(z1: Path, out: Path, *extra: str) -> tuple[str, dict]:
     """calibrate loaded.csv against unloaded.csv on 0.5 kg: its stderr and report."""
     args = ["calibrate", str(z1 / "loaded.csv"), "--unloaded-log", str(z1 / "unloaded.csv")]
-    args += ["--payload-mass", "0.5", "--out", str(out), "--json", *extra]
+    args += ["--payload-mass", "0.5", "--out", str(out), "--json", "--no-plots", *extra]
     result = runner.invoke(app, args)
     assert result.exit_code == 0, result.output
     return result.stderr, json.loads(result.stdout)

@@ -12,7 +12,7 @@ from excit_cli.cli import app
 from excit_cli.files.resources import find_robot
 
 runner = CliRunner()
-SMALL = ["--population", "2", "--iterations", "1"]
+SMALL = ["--population", "2", "--iterations", "1", "--no-plots"]
 SHARE = Path(str(find_robot("ur5").urdf)).parents[2]
 
 # Bounds strictly inside each URDF's limits [deg, deg/s, deg/s^2].
