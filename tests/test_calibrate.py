@@ -394,6 +394,7 @@ def test_the_unloaded_logs_own_window_cuts_it_in_its_clock(calibrated, second, l
         decimation=1,
         unloaded_start=8.0,
         unloaded_end=32.0,
+        plots=False,
         out=tmp_path / "id",
         **READING,
     )

@@ -107,6 +107,7 @@ def test_simulate_refuses_a_bad_input_before_computing_any_torque(folder, monkey
 
 
 CAL = ["calibrate", "{f}/loaded.csv", "--payload-mass", "2", "--coefficients", "{f}/c.yaml"]
+CAL += ["--no-plots"]
 ID = ["identify", "{f}/log.csv", "--coefficients", "{f}/c.yaml", *SOLVE]
 PAYLOAD = ["identify", "{f}/loaded.csv", "--model", "payload", "--unloaded-log", "{f}/unloaded.csv"]
 PAYLOAD += ["--coefficients", "{f}/c.yaml", *SOLVE]

@@ -174,6 +174,7 @@ def test_hold_gives_a_log_without_coefficients_the_held_joint_and_its_value(tmp_
             out=tmp_path / "id",
             hold="jointGripper=0",
             offsets=False,
+            plots=False,
         )
     )
     assert outcome.body is not None

@@ -42,6 +42,7 @@ def reports(tmp_path_factory):
             torque_scale=",".join(f"{k:.17g}" for k in GAINS),
             load_friction=on,
             offsets=False,  # the friction columns' effect alone (the runs have no offset drift)
+            plots=False,
             out=d / f"out_{on}",
         )
         out[on] = run_identify(request).report

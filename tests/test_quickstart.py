@@ -5,6 +5,7 @@ from __future__ import annotations
 import shlex
 from pathlib import Path
 
+import pytest
 import yaml
 from typer.testing import CliRunner
 
@@ -31,6 +32,7 @@ def test_the_quick_start_block_is_only_excit_commands():
     assert all(argv[0] == "excit" for argv in commands)
 
 
+@pytest.mark.slow  # every command of the quick start, end to end: CI's profile
 def test_the_readme_quick_start_runs_in_order_and_identifies_the_payload(tmp_path, monkeypatch):
     """Each command exits 0 in an empty folder; the payload is found: 2 kg and com z 50 mm, each
     within 3 of its std, the std below 2 % and 5 mm (the difference fit's offset-difference
