@@ -93,11 +93,16 @@ Iterations = Annotated[
     int | None,
     typer.Option(help="TLBO iterations N_iter (default 10; not with --evaluations)."),
 ]
-Optimizer = Annotated[str, typer.Option(help="tlbo (the paper's) | cma-es.")]
+Optimizer = Annotated[
+    str,
+    typer.Option(
+        help="A registered optimiser: tlbo (the paper's), cma-es, ... (a wrong name lists them)."
+    ),
+]
 Evaluations = Annotated[
     int | None,
     typer.Option(
-        help="Evaluation budget, honoured exactly by both optimisers (default: TLBO's "
+        help="Evaluation budget, honoured exactly by every optimiser (default: TLBO's "
         "N_pop (1 + 2 N_iter), 315)."
     ),
 ]
@@ -141,11 +146,11 @@ SimulateCoefficients = Annotated[
 LogOut = Annotated[Path, typer.Option("--out", help="Log CSV to write.", dir_okay=False)]
 Rate = Annotated[float, typer.Option(help="Controller sample rate [Hz].")]
 Periods = Annotated[int, typer.Option(help="Whole periods logged.")]
-PositionNoise = Annotated[float, typer.Option(help="Position noise std [rad or m].")]
+PositionNoise = Annotated[float, typer.Option(help="Position noise std [rad or m] (0 to 1).")]
 TorqueNoise = Annotated[
-    float, typer.Option(help="Torque noise std, a fraction of each joint's RMS torque.")
+    float, typer.Option(help="Torque noise std, a fraction of each joint's RMS torque (0 to 10).")
 ]
-PayloadMass = Annotated[float | None, typer.Option(help="Payload mass [kg].")]
+PayloadMass = Annotated[float | None, typer.Option(help="Payload mass [kg] (0.001 to 10000).")]
 PayloadCom = Annotated[
     str | None, typer.Option(help="Payload centre of mass x,y,z [m] in its frame.")
 ]
@@ -205,14 +210,16 @@ NonPeriodic = Annotated[
 Cutoff = Annotated[
     float | None,
     typer.Option(
-        help="Low-pass cutoff for --non-periodic [Hz] (default min(10, 0.2 x processed rate))."
+        help="Low-pass cutoff for --non-periodic [Hz] (at least 0.01; default min(10, 0.2 x "
+        "processed rate))."
     ),
 ]
 Decimate = Annotated[
     int | None,
     typer.Option(
         "--decimate",
-        help="--non-periodic: keep every Nth sample (default: rate / (10 x cutoff), at least 1).",
+        help="--non-periodic: keep every Nth sample, 1 to 10000 (default: rate / (10 x cutoff), "
+        "at least 1).",
     ),
 ]
 SettlePeriods = Annotated[
@@ -298,6 +305,14 @@ Runs = Annotated[int, typer.Option(help="Seeded runs per method.")]
 Methods = Annotated[str, typer.Option(help="Comma-separated: ours,cma-es,A1,A2,B1,B2,C1,C2.")]
 Quick = Annotated[bool, typer.Option(help="A tiny payload scenario that still runs every method.")]
 Paper = Annotated[bool, typer.Option(help="Show the paper's figures beside ours: 'ours / paper'.")]
+HoldTolerance = Annotated[
+    float | None,
+    typer.Option(
+        help="How far a held joint may be logged from its hold (--units; m if prismatic) "
+        "[default: 0.01 rad, 0.01 m].",
+        show_default=False,
+    ),
+]
 PairTolerance = Annotated[
     float,
     typer.Option(help="Paired runs' RMS position mismatch allowed, a fraction of each range."),
@@ -316,7 +331,7 @@ LoadFriction = Annotated[
     ),
 ]
 PayloadMassKnown = Annotated[
-    float, typer.Option("--payload-mass", help="The known payload's mass [kg].")
+    float, typer.Option("--payload-mass", help="The known payload's mass [kg] (0.001 to 10000).")
 ]
 PayloadComKnown = Annotated[
     str | None, typer.Option("--payload-com", help="Its centre of mass x,y,z [m], if known.")

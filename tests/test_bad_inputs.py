@@ -11,16 +11,19 @@ from typer.testing import CliRunner
 
 from excit_cli.cli import app
 from excit_cli.commands.simulate import SimulationSettings, simulate_log
-from excit_cli.excitation.problem import ExcitationSettings, build_problem, solve
-from excit_cli.excitation.tlbo import TLBOSettings
+from excit_cli.excitation.problem import ExcitationSettings, build_problem
+from excit_cli.excitation.tlbo import TLBOSettings, solve
 from excit_cli.files.outputs import coefficients_yaml
 from excit_cli.inputs import resolve_inputs
 from tests.bad_inputs import CHECK, IDENTIFY, OPTIMIZE
+from tests.bad_inputs_bounds import BOUNDS_CASES
 from tests.bad_inputs_early import EARLY_CASES
 from tests.bad_inputs_extrema import EXTREMA_CASES
+from tests.bad_inputs_io import IO_CASES
 from tests.bad_inputs_logs import LOGS_CASES
 from tests.bad_inputs_outputs import OUTPUTS_CASES
 from tests.bad_inputs_overwrite import OVERWRITE_CASES
+from tests.bad_inputs_records import RECORDS_CASES
 from tests.bad_inputs_urdf import URDF_CASES
 from tests.bad_inputs_verdicts import VERDICTS_CASES
 from tests.bad_inputs_yaml import YAML_CASES
@@ -39,6 +42,9 @@ CASES = (
     + EARLY_CASES
     + VERDICTS_CASES
     + OVERWRITE_CASES
+    + RECORDS_CASES
+    + IO_CASES
+    + BOUNDS_CASES
 )
 
 

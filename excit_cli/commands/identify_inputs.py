@@ -16,13 +16,14 @@ from excit_cli.dynamics.payload import payload_frame
 from excit_cli.dynamics.regressor import DriveModel
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import LogError, SettingsError, UnknownChoiceError
-from excit_cli.files.calibration import looks_like_file, read_torque_scale
+from excit_cli.files.calibration import torque_scale_option
 from excit_cli.files.cell_config import cell_windows
 from excit_cli.files.limits import load_limits, parse_hold
 from excit_cli.files.outputs import read_coefficients
 from excit_cli.files.parameters import read_body_parameters
 from excit_cli.files.resources import DEFAULT_ROBOT, find_robot
-from excit_cli.identification.estimators import Held
+from excit_cli.formats.ros2_bag import check_topic
+from excit_cli.identification.estimators import HOLD_TOLERANCE, Held
 from excit_cli.identification.friction import coulomb_smoothing
 from excit_cli.identification.gates import check_gate_options
 from excit_cli.identification.log_reader import JointLog, parse_columns, read_log
@@ -34,7 +35,6 @@ from excit_cli.identification.preprocess_options import (
     check_slow_rows,
 )
 from excit_cli.inputs import resolve_drives, resolve_robot
-from excit_cli.options import parse_numbers
 from excit_cli.trajectory.fourier import check_harmonics_cap, check_period
 
 if TYPE_CHECKING:
@@ -63,6 +63,8 @@ class Inputs:
             those ``held`` holds, else (no coefficients, no ``--hold``) those the robot's
             shipped limits file fixes.
         windows: the cell config's log windows, by resolved file path.
+        warnings: the inputs' own warnings (a calibration file recording no robot, or
+            another URDF of it), for the report.
     """
 
     robot: Robot
@@ -77,6 +79,7 @@ class Inputs:
     gains: str = "none"
     unlogged_ok: dict[str, float] = field(default_factory=dict)
     windows: dict[Path, LogWindow] = field(default_factory=dict)
+    warnings: tuple[str, ...] = ()
 
 
 def check_request(request: IdentifyRequest) -> None:
@@ -94,6 +97,7 @@ def check_request(request: IdentifyRequest) -> None:
         )
     if not request.logs:
         raise SettingsError("give at least one log file")
+    check_topic(request.topic)
     _check_mode(request)
     check_single_run_options(request.non_periodic, request.cutoff, request.decimation)
     check_slow_rows(request.slow_rows, request.non_periodic, bool(request.unloaded_logs))
@@ -108,6 +112,12 @@ def check_request(request: IdentifyRequest) -> None:
     check_gate_options(request.prior_weight, request.max_eps_r)
     if request.unloaded_logs and len(request.unloaded_logs) != len(request.logs):
         raise SettingsError("give one --unloaded-log per loaded log, in the same order")
+    tolerance = request.hold_tolerance
+    if tolerance is not None and not (np.isfinite(tolerance) and tolerance > 0):
+        raise SettingsError(
+            f"--hold-tolerance must be a positive distance (--units; m for a prismatic joint), "
+            f"got {tolerance:g}"
+        )
     if not (np.isfinite(request.pair_tolerance) and request.pair_tolerance > 0):
         raise SettingsError(
             f"--pair-tolerance must be a positive fraction of each joint's range, got "
@@ -133,13 +143,17 @@ def _check_mode(request: IdentifyRequest) -> None:
 
 
 def _check_windows(request: IdentifyRequest) -> None:
-    """Refuse a ``--start`` not before its ``--end`` (an empty window) before any log is read."""
+    """Refuse a time that is not finite (a paired run's was ignored or named as ``--start``)
+    and a ``--start`` not before its ``--end`` (an empty window), before any log is read."""
     for (first, start), (last, end) in (
         (("--start", request.start), ("--end", request.end)),
         (("--unloaded-start", request.unloaded_start), ("--unloaded-end", request.unloaded_end)),
     ):
-        if start is None or end is None or not (np.isfinite(start) and np.isfinite(end)):
-            continue  # a time that is not finite: the log reader's message names it
+        for option, value in ((first, start), (last, end)):
+            if value is not None and not np.isfinite(value):
+                raise SettingsError(f"{option} must be a finite time in seconds, got {value}")
+        if start is None or end is None:
+            continue
         if not start < end:
             raise SettingsError(
                 f"{first} {start:g} s is not before {last} {end:g} s: the window would be empty"
@@ -162,11 +176,7 @@ def load_inputs(request: IdentifyRequest) -> Inputs:
     drive_values, drives_path = resolve_drives(robot, request.drives, shipped_drives)
     columns = parse_columns(request.columns) if request.columns else None
     # the count is checked against the joints actually read (log_reader)
-    scale, gains = None, "none"
-    if request.torque_scale is not None and looks_like_file(request.torque_scale):
-        scale, gains = read_torque_scale(request.torque_scale, robot.joint_names), "calibration"
-    elif request.torque_scale is not None:
-        scale, gains = parse_numbers(request.torque_scale, "--torque-scale"), "list"
+    scale, notes, gains = torque_scale_option(request.torque_scale, robot)
     _check_before_reading(request, robot)
     unlogged = _unlogged_ok(request, robot, held)
     windows = {} if request.config is None else cell_windows(request.config)
@@ -187,6 +197,7 @@ def load_inputs(request: IdentifyRequest) -> Inputs:
         gains,
         unlogged,
         windows,
+        tuple(notes),
     )
 
 
@@ -267,9 +278,10 @@ def read_checked(
     inputs: Inputs,
     start: float | None,
     end: float | None,
+    named: str = "--start/--end",
 ) -> JointLog:
     """One log read with the request's reading options: its own window (``own_window``), else
-    the window [start, end] [s]."""
+    the window [start, end] [s] of the options ``named`` (in messages)."""
     robot = inputs.robot
     file, window = own_window(path, inputs)
     if window is not None and not window.rows:
@@ -286,7 +298,7 @@ def read_checked(
         topic=request.topic,
         rows=window.row_bounds() if window is not None and window.rows else None,
         held=inputs.unlogged_ok,
-        named="--start/--end" if window is None else "the log's window",
+        named=named if window is None else "the log's window",
     )
     check_torques_vary(log)
     return log
@@ -311,6 +323,9 @@ def process_read(log: JointLog, request: IdentifyRequest, inputs: Inputs) -> Pro
         check_repeats(log, data, inputs.period, request.settle_periods)
     if inputs.held is not None:
         check_moves(log.path, inputs.robot.joint_names, data, inputs.held.joints)
+        source = "the coefficients file" if request.hold is None else "--hold"
+        limit = hold_tolerance(inputs.robot, request.hold_tolerance, request.units)
+        check_holds(log.path, inputs.robot, data, inputs.held, (limit, source))
     return data
 
 
@@ -348,6 +363,47 @@ def check_torques_vary(log: JointLog) -> None:
             f"{log.tau[0, 0]:g} throughout); a log whose torques are all zero or constant "
             "carries no information: check that the drives' torques were logged, or map "
             "their columns with --columns",
+        )
+
+
+def hold_tolerance(robot: Robot, given: float | None, units: str) -> FloatArray:
+    """(n,) the distance [rad or m] a held joint may be logged from its hold: ``given`` in the
+    logs' --units (m for a prismatic joint), as --hold; None: :data:`HOLD_TOLERANCE`."""
+    prismatic = robot.is_prismatic()
+    if given is None:
+        return np.full(robot.n_joints, HOLD_TOLERANCE)
+    return np.where(~prismatic & (units == "deg"), np.radians(given), given)
+
+
+def check_holds(
+    path: Path, robot: Robot, data: ProcessedData, held: Held, tolerance: tuple[FloatArray, str]
+) -> None:
+    """Refuse a log whose held joint is farther from its declared hold than the tolerance.
+
+    The fit puts every held joint at its declared value (estimators.hold_still): a log recorded
+    at another pose would give a payload fitted at the wrong pose, silently. Compared on the
+    processed positions (one period averaged, or low-passed), so a jitter or a spike of one
+    sample does not count; joints the log has no column for are at their hold by definition.
+
+    Args:
+        tolerance: ((n,) the largest distance allowed [rad or m], where the holds come from).
+    """
+    limit, source = tolerance
+    names, prismatic = robot.joint_names, robot.is_prismatic()
+    for k in map(int, np.flatnonzero(held.joints)):
+        away = float(np.max(np.abs(data.q[:, k] - held.value[k])))
+        if names[k] in data.unlogged or away <= limit[k]:
+            continue
+
+        def shown(x: float, k: int = k) -> str:
+            return f"{1000 * x:.3g} mm" if prismatic[k] else f"{np.degrees(x):.3g} deg"
+
+        raise LogError(
+            path,
+            f"{names[k]} is held at {shown(float(held.value[k]))} by {source} but logged up to "
+            f"{shown(away)} from there, beyond the {shown(float(limit[k]))} --hold-tolerance "
+            "allows: was the log recorded at that hold? a payload fitted at the declared pose "
+            "would be wrong",
         )
 
 

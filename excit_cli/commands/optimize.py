@@ -33,8 +33,8 @@ from excit_cli.files.outfolder import atomic_outputs, claim_output_dir
 from excit_cli.files.outputs import (
     coefficients_yaml,
     margins_csv,
-    motion_csv,
     report_json,
+    write_move_csv,
     write_trajectory_csv,
 )
 from excit_cli.files.plot_process import PlotJob, Plotter, draw_here, drawing
@@ -78,8 +78,8 @@ class OptimizeRequest:
         dry_run_scale: also write the trajectory slowed down by this factor (>= 1).
         plots: write trajectory.png and convergence.png (False: ``--no-plots``).
         processes: processes evaluating candidates, or None for the default of
-            :func:`excit_cli.excitation.problem.solve`; without a time budget the result is the
-            same for any number.
+            :class:`excit_cli.excitation.optimizer.RunControls`; without a time budget the
+            result is the same for any number.
     """
 
     robot: str | None = None
@@ -191,16 +191,9 @@ def _checked_output_period(request: OptimizeRequest, limits: JointLimits) -> flo
         request.dry_run_scale,
         output_period,
         (len(limits.moving), len(limits.joint_names)),
-        (request.search.evaluations, _budget_cause(request.search)),
+        (request.search.evaluations, request.search.budget_cause),
     )
     return output_period
-
-
-def _budget_cause(search: optimisers.SearchSettings) -> str:
-    """The options that set a search's evaluations, with their values."""
-    if search.cmaes is not None or search.tlbo.budget is not None:
-        return f"--evaluations {search.evaluations}"
-    return f"--population {search.tlbo.population} and --iterations {search.tlbo.iterations}"
 
 
 def _optimize_into(
@@ -324,9 +317,8 @@ def _write_moves(
         MAX_OUTPUT_ROWS,
     )
     for name, move in (("approach.csv", approach), ("retreat.csv", retreat)):
-        (stage / name).write_text(
-            motion_csv(*move.samples(output_period), inputs.robot.joint_names, output_period)
-        )
+        with (stage / name).open("w") as f:  # in blocks of rows: a long move is never whole
+            write_move_csv(f, move, inputs.robot.joint_names, output_period)
     return {"duration_s": approach.duration, "from_pose": list(from_pose)}
 
 

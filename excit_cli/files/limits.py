@@ -21,7 +21,6 @@ bound of 1e-300 gave a cond of 1e303 and a bound of 1e308 an overflow.
 from __future__ import annotations
 
 import difflib
-import hashlib
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -100,7 +99,9 @@ class JointLimits:
         return base, f"{base}/s", f"{base}/s^2"
 
     def sha256(self) -> str | None:
-        return hashlib.sha256(self.path.read_bytes()).hexdigest() if self.path else None
+        from excit_cli.files.run_record import file_sha256  # it reads limits files itself
+
+        return file_sha256(self.path) if self.path else None
 
 
 def load_limits(
@@ -205,7 +206,13 @@ def _with_hold(where: Any, data: dict[Any, Any], hold: dict[str, float] | None) 
 
 
 def _document(where: Any, data: dict[Any, Any]) -> tuple[str, dict[Any, Any]]:
-    """The units and the joints mapping of a document whose top level is checked."""
+    """The units and the joints mapping of a document whose top level is checked.
+
+    A mapping with none of the keys is another kind of file: said without quoting it (a
+    --limits naming some other file must not print its contents).
+    """
+    if not any(key in data for key in _TOP_KEYS):
+        raise ConfigError(where, f"not a limits file (expected keys {', '.join(_TOP_KEYS)})")
     reject_unknown(where, data, _TOP_KEYS, "top-level key")
     schema = data.get("schema", SCHEMA)
     if schema != SCHEMA:

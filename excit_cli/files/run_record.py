@@ -23,6 +23,7 @@ from excit_cli.errors import ConfigError
 from excit_cli.files.limits import parse_hold
 from excit_cli.files.resources import DEFAULT_ROBOT
 from excit_cli.files.yamlio import quote, read_yaml
+from excit_cli.options import option_name
 
 RUN_KEYS = (
     "robot",
@@ -76,9 +77,19 @@ class RunRecord:
     output_period: float | None = None
 
 
+def hash_file(digest: Any, path: Path) -> None:
+    """Feed a file's bytes to ``digest`` (a hashlib object) in blocks: a file may be larger
+    than the memory the process may use (a 6 GB --urdf was a MemoryError read whole)."""
+    with path.open("rb") as f:
+        while block := f.read(1 << 20):
+            digest.update(block)
+
+
 def file_sha256(path: Path) -> str:
     """The sha256 (hex) of a file's bytes."""
-    return hashlib.sha256(path.read_bytes()).hexdigest()
+    digest = hashlib.sha256()
+    hash_file(digest, path)
+    return digest.hexdigest()
 
 
 @dataclass(frozen=True)
@@ -229,4 +240,8 @@ def _hold(path: Path, value: Any) -> dict[str, float]:
     )
     if not ok:
         raise ConfigError(path, f"run.hold: expected joint: value pairs, got {quote(value)}")
+    for joint in value:  # the holds go back into --hold text (excit_cli.inputs.settle)
+        problem = option_name(joint)
+        if problem:
+            raise ConfigError(path, f"run.hold: {quote(joint)} is not a joint name ({problem})")
     return {str(k): float(v) for k, v in value.items()}
