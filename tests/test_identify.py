@@ -158,7 +158,9 @@ def test_simulate_and_identify_through_the_cli(tmp_path):
     assert result.exit_code == 0, result.stderr
     report = json.loads(result.stdout)
     assert report["physically_consistent"] is True
-    assert report["solver"]["solve_time_s"] < 5.0
+    # its speed is measured by make bench, not here: the solve is reported, and optimal
+    assert report["solver"]["status"] == "optimal"
+    assert report["solver"]["solve_time_s"] > 0.0
     assert 0.0 < report["validation"]["eps_r"] < 0.05
     assert {p.name for p in out.iterdir()} == {
         "parameters.yaml",
