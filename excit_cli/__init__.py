@@ -1,11 +1,131 @@
-"""excit: feasible-by-construction excitation trajectories and robot dynamic identification."""
+"""excit: feasible-by-construction excitation trajectories and robot dynamic identification.
+
+The library API (docs/manual.md, "Python API"): one function per command, each taking a
+typed request and returning a typed outcome, as the ``excit`` command line calls them::
+
+    import excit_cli as e
+
+    outcome = e.optimize(e.OptimizeRequest(robot="scara4", out=Path("runs/scara")))
+
+======================  =======================  =======================
+function                request                  outcome
+======================  =======================  =======================
+:func:`optimize`        :class:`OptimizeRequest`   :class:`OptimizeOutcome`
+:func:`simulate`        :class:`SimulateRequest`   :class:`SimulateOutcome`
+:func:`identify`        :class:`IdentifyRequest`   :class:`IdentifyOutcome`
+:func:`calibrate`       :class:`CalibrateRequest`  :class:`CalibrateOutcome`
+:func:`check`           :class:`CheckRequest`      :class:`CheckOutcome`
+:func:`export`          :class:`ExportRequest`     :class:`ExportOutcome`
+:func:`benchmark`       :class:`BenchmarkRequest`  :class:`BenchmarkOutcome`
+======================  =======================  =======================
+
+A call writes the command's files into the request's ``out`` (all or nothing, as the command
+line does) before it returns; ``check`` writes nothing. Bad input raises an :class:`ExcitError`
+(its ``exit_code`` is the command line's) before anything is written.
+
+The names load on first use (module ``__getattr__``): ``import excit_cli`` stays as cheap as
+the command line's start-up needs (``excit --help`` imports neither numpy nor pinocchio).
+"""
 
 from __future__ import annotations
 
 import functools
-from typing import Any
+import importlib
+from typing import TYPE_CHECKING, Any
 
-__all__ = ["__version__"]
+if TYPE_CHECKING:  # the names below, for type checkers; at run time they load on first use
+    __version__: str
+    from excit_cli.commands.benchmark import BenchmarkOutcome as BenchmarkOutcome
+    from excit_cli.commands.benchmark import BenchmarkRequest as BenchmarkRequest
+    from excit_cli.commands.benchmark import run_benchmark as benchmark
+    from excit_cli.commands.calibrate import CalibrateOutcome as CalibrateOutcome
+    from excit_cli.commands.calibrate import CalibrateRequest as CalibrateRequest
+    from excit_cli.commands.calibrate import run_calibrate as calibrate
+    from excit_cli.commands.check import CheckOutcome as CheckOutcome
+    from excit_cli.commands.check import CheckRequest as CheckRequest
+    from excit_cli.commands.check import run_check as check
+    from excit_cli.commands.export import ExportOutcome as ExportOutcome
+    from excit_cli.commands.export import ExportRequest as ExportRequest
+    from excit_cli.commands.export import run_export as export
+    from excit_cli.commands.identify import IdentifyOutcome as IdentifyOutcome
+    from excit_cli.commands.identify import IdentifyRequest as IdentifyRequest
+    from excit_cli.commands.identify import run_identify as identify
+    from excit_cli.commands.optimize import OptimizeOutcome as OptimizeOutcome
+    from excit_cli.commands.optimize import OptimizeRequest as OptimizeRequest
+    from excit_cli.commands.optimize import run_optimize as optimize
+    from excit_cli.commands.simulate import SimulateOutcome as SimulateOutcome
+    from excit_cli.commands.simulate import SimulateRequest as SimulateRequest
+    from excit_cli.commands.simulate import SimulationSettings as SimulationSettings
+    from excit_cli.commands.simulate import run_simulate as simulate
+    from excit_cli.commands.simulate_field import FieldSettings as FieldSettings
+    from excit_cli.errors import ExcitError as ExcitError
+    from excit_cli.excitation.problem import ExcitationSettings as ExcitationSettings
+    from excit_cli.excitation.search import SearchSettings as SearchSettings
+    from excit_cli.excitation.search import search_settings as search_settings
+
+
+# public name -> (module, name in it)
+_API = {
+    "optimize": ("excit_cli.commands.optimize", "run_optimize"),
+    "OptimizeRequest": ("excit_cli.commands.optimize", "OptimizeRequest"),
+    "OptimizeOutcome": ("excit_cli.commands.optimize", "OptimizeOutcome"),
+    "ExcitationSettings": ("excit_cli.excitation.problem", "ExcitationSettings"),
+    "SearchSettings": ("excit_cli.excitation.search", "SearchSettings"),
+    "search_settings": ("excit_cli.excitation.search", "search_settings"),
+    "simulate": ("excit_cli.commands.simulate", "run_simulate"),
+    "SimulateRequest": ("excit_cli.commands.simulate", "SimulateRequest"),
+    "SimulateOutcome": ("excit_cli.commands.simulate", "SimulateOutcome"),
+    "SimulationSettings": ("excit_cli.commands.simulate", "SimulationSettings"),
+    "FieldSettings": ("excit_cli.commands.simulate_field", "FieldSettings"),
+    "identify": ("excit_cli.commands.identify", "run_identify"),
+    "IdentifyRequest": ("excit_cli.commands.identify", "IdentifyRequest"),
+    "IdentifyOutcome": ("excit_cli.commands.identify", "IdentifyOutcome"),
+    "calibrate": ("excit_cli.commands.calibrate", "run_calibrate"),
+    "CalibrateRequest": ("excit_cli.commands.calibrate", "CalibrateRequest"),
+    "CalibrateOutcome": ("excit_cli.commands.calibrate", "CalibrateOutcome"),
+    "check": ("excit_cli.commands.check", "run_check"),
+    "CheckRequest": ("excit_cli.commands.check", "CheckRequest"),
+    "CheckOutcome": ("excit_cli.commands.check", "CheckOutcome"),
+    "export": ("excit_cli.commands.export", "run_export"),
+    "ExportRequest": ("excit_cli.commands.export", "ExportRequest"),
+    "ExportOutcome": ("excit_cli.commands.export", "ExportOutcome"),
+    "benchmark": ("excit_cli.commands.benchmark", "run_benchmark"),
+    "BenchmarkRequest": ("excit_cli.commands.benchmark", "BenchmarkRequest"),
+    "BenchmarkOutcome": ("excit_cli.commands.benchmark", "BenchmarkOutcome"),
+    "ExcitError": ("excit_cli.errors", "ExcitError"),
+}
+
+# literal, for type checkers (every name of _API, and the version)
+__all__ = [
+    "BenchmarkOutcome",
+    "BenchmarkRequest",
+    "CalibrateOutcome",
+    "CalibrateRequest",
+    "CheckOutcome",
+    "CheckRequest",
+    "ExcitError",
+    "ExcitationSettings",
+    "ExportOutcome",
+    "ExportRequest",
+    "FieldSettings",
+    "IdentifyOutcome",
+    "IdentifyRequest",
+    "OptimizeOutcome",
+    "OptimizeRequest",
+    "SearchSettings",
+    "SimulateOutcome",
+    "SimulateRequest",
+    "SimulationSettings",
+    "__version__",
+    "benchmark",
+    "calibrate",
+    "check",
+    "export",
+    "identify",
+    "optimize",
+    "search_settings",
+    "simulate",
+]
 
 
 @functools.cache
@@ -19,7 +139,18 @@ def _version() -> str:
         return "0.0.0+unknown"
 
 
-def __getattr__(name: str) -> Any:
-    if name == "__version__":
-        return _version()
-    raise AttributeError(f"module 'excit_cli' has no attribute {name!r}")
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})
+
+
+if not TYPE_CHECKING:  # hidden from type checkers: a misspelt name stays an error there
+
+    def __getattr__(name: str) -> Any:
+        if name == "__version__":
+            return _version()
+        if name in _API:
+            module, attribute = _API[name]
+            value = getattr(importlib.import_module(module), attribute)
+            globals()[name] = value  # loaded once: later look-ups do not come here
+            return value
+        raise AttributeError(f"module 'excit_cli' has no attribute {name!r}")

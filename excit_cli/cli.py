@@ -6,14 +6,13 @@ Exit codes (docs/manual.md): 0 done; 1 internal error (a bug); 2 bad input (noth
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import sys
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any, NoReturn, TypeVar
+from typing import Annotated, Any, NoReturn
 
 import typer
 from rich.console import Console
@@ -25,11 +24,6 @@ from excit_cli.cli_calibrate import calibrate
 from excit_cli.cli_tools import benchmark, export, robots
 from excit_cli.errors import EXIT_INTERNAL, EXIT_QUALITY_GATE, ExcitError
 from excit_cli.views import margins_table as _margins_table
-
-if TYPE_CHECKING:
-    from _typeshed import DataclassInstance
-
-T = TypeVar("T", bound="DataclassInstance")
 
 app = typer.Typer(
     name="excit",
@@ -97,7 +91,6 @@ def _print_json(doc: Any) -> None:
 # Settings the commands take from --config and the run record (inputs.settle).
 _ROBOT = ("robot", "urdf")
 _LOG_FORMAT = ("columns", "units", "torque_scale", "calibration")
-_CHECK_ARGS = ("robot", "urdf", "limits", "model", "hold")
 
 
 def _settled(
@@ -121,16 +114,6 @@ def _settled(
 
     check_outputs(ctx.info_name or "", settled.options, ctx.command.params)
     return settled.options
-
-
-def _request(cls: type[T], options: dict[str, Any], **given: Any) -> T:
-    """``cls`` (a request or settings dataclass) from the command's options of its fields' names.
-
-    ``options`` is the command function's ``locals()`` on entry: its parameters, parsed by
-    Typer. ``given`` holds the fields whose values are not an option's as such.
-    """
-    names = {f.name for f in dataclasses.fields(cls)} - given.keys()
-    return cls(**{k: v for k, v in options.items() if k in names}, **given)
 
 
 @app.command(short_help="Optimise an excitation trajectory (body or payload model).")
@@ -177,10 +160,35 @@ def optimize(
         from excit_cli.excitation.problem import ExcitationSettings
         from excit_cli.excitation.search import search_settings
 
-        options = _settled(ctx, options, (*_ROBOT, "limits", "hold", "payload_frame"))
-        settings = _request(ExcitationSettings, options)
+        got = _settled(ctx, options, (*_ROBOT, "limits", "hold", "payload_frame"))
         search = search_settings(optimizer, population, iterations, evaluations, init_range)
-        request = _request(OptimizeRequest, options, settings=settings, search=search)
+        request = OptimizeRequest(
+            robot=got["robot"],
+            urdf=got["urdf"],
+            limits=got["limits"],
+            hold=got["hold"],
+            out=out,
+            seed=seed,
+            settings=ExcitationSettings(
+                harmonics=harmonics,
+                period=period,
+                sample_period=sample_period,
+                criterion=criterion,
+                margin=margin,
+                model=model,
+                payload_frame=got["payload_frame"],
+                normalize_columns=normalize_columns,
+            ),
+            search=search,
+            output_period=output_period,
+            cycles=cycles,
+            max_cond=max_cond,
+            time_budget=time_budget,
+            from_pose=from_pose,
+            dry_run_scale=dry_run_scale,
+            processes=processes,
+            plots=plots,
+        )
         label = views.optimizer_label(optimizer)
         with views.tlbo_progress(
             err_console, search.evaluations, criterion, label=label, shown=not json_out
@@ -241,11 +249,39 @@ def simulate(
     from excit_cli.commands.simulate_field import FieldSettings
 
     with _reported():
-        wanted = (*_ROBOT, "drives", "payload_frame")
-        options = _settled(ctx, options, wanted, coefficients)
-        settings = _request(SimulationSettings, options)
-        field_log = _request(FieldSettings, options)
-        request = _request(SimulateRequest, options, settings=settings, field_log=field_log)
+        got = _settled(ctx, options, (*_ROBOT, "drives", "payload_frame"), coefficients)
+        settings = SimulationSettings(
+            rate=rate,
+            periods=periods,
+            position_noise=position_noise,
+            torque_noise=torque_noise,
+            seed=seed,
+        )
+        field_log = FieldSettings(
+            jitter=jitter,
+            position_quantum=position_quantum,
+            gains=gains,
+            load_friction=load_friction,
+            lead_in=lead_in,
+            delay=delay,
+            single_pass=single_pass,
+            damage_lines=damage_lines,
+            velocity_noise=velocity_noise,
+        )
+        request = SimulateRequest(
+            coefficients=coefficients,
+            out=out,
+            robot=got["robot"],
+            urdf=got["urdf"],
+            drives=got["drives"],
+            settings=settings,
+            payload_mass=payload_mass,
+            payload_com=payload_com,
+            payload_inertia=payload_inertia,
+            payload_frame=got["payload_frame"],
+            derivatives=derivatives,
+            field_log=field_log,
+        )
         outcome = run_simulate(request, _warn)
     log = outcome.log
     err_console.print(
@@ -309,8 +345,47 @@ def identify(
         from excit_cli.commands.identify import IdentifyRequest, run_identify
 
         wanted = (*_ROBOT, "model", "drives", "payload_frame", *_LOG_FORMAT)
-        options = _settled(ctx, options, wanted, coefficients)
-        request = _request(IdentifyRequest, options, logs=tuple(logs), unloaded_logs=unloaded)
+        got = _settled(ctx, options, wanted, coefficients)
+        request = IdentifyRequest(
+            logs=tuple(logs),
+            robot=got["robot"],
+            urdf=got["urdf"],
+            model=got["model"],
+            coefficients=coefficients,
+            period=period,
+            harmonics=harmonics,
+            non_periodic=non_periodic,
+            cutoff=cutoff,
+            decimation=decimation,
+            settle_periods=settle_periods,
+            velocities=velocities,
+            slow_rows=slow_rows,
+            validate=validate,
+            unloaded_logs=unloaded,
+            body_parameters=body_parameters,
+            drives=got["drives"],
+            payload_frame=got["payload_frame"],
+            estimator=estimator,
+            offsets=offsets,
+            friction=friction,
+            friction_load=friction_load,
+            out=out,
+            units=got["units"],
+            columns=got["columns"],
+            torque_scale=got["torque_scale"],
+            start=start,
+            end=end,
+            hold=hold,
+            pair_tolerance=pair_tolerance,
+            unloaded_start=unloaded_start,
+            unloaded_end=unloaded_end,
+            load_friction=load_friction,
+            prior_weight=prior_weight,
+            max_eps_r=max_eps_r,
+            topic=topic,
+            plots=plots,
+            config=config,
+        )
         steps = len(logs) + len(unloaded) + (validate is not None) + 2  # reading each, solve, write
         with views.stage_progress(err_console, steps, not json_out) as stage:
             outcome = run_identify(request, stage, plotter)
@@ -353,14 +428,24 @@ def check(
     json_out: opt.Json = False,
 ) -> None:
     """Check a trajectory's margins against a limits file (exit 3 on any violation)."""
-    from excit_cli.commands.check import check_document, run_check
+    options = dict(locals())
+    from excit_cli.commands.check import CheckRequest, run_check
 
     with _reported():
         record = trajectory if trajectory.suffix.lower() in (".yaml", ".yml") else None
-        got = _settled(ctx, dict(locals()), (*_ROBOT, "limits", "hold", "model"), record)
-        result, joint_limits = run_check(trajectory, *(got.get(k) for k in _CHECK_ARGS))
+        got = _settled(ctx, options, (*_ROBOT, "limits", "hold", "model"), record)
+        request = CheckRequest(
+            trajectory=trajectory,
+            robot=got["robot"],
+            urdf=got["urdf"],
+            limits=got["limits"],
+            model=got.get("model") or "body",  # not an option: a run record's, if any
+            hold=got["hold"],
+        )
+        outcome = run_check(request)
+    result, joint_limits = outcome.result, outcome.limits
     if json_out:
-        _print_json(check_document(result, trajectory, joint_limits))
+        _print_json(outcome.document())
     else:
         how = "continuous time" if result.continuous else "at the file's samples only"
         title = f"Margins of {trajectory.name} ({how})"

@@ -53,21 +53,48 @@ def calibrate(
     """Estimate each drive's gain k (tau = k x logged value) from a payload of known mass."""
     options = dict(locals())
     from excit_cli import views
-    from excit_cli.cli import _print_json, _reported, _request, _settled, _warn, out_console
+    from excit_cli.cli import _print_json, _reported, _settled, _warn, out_console
     from excit_cli.commands.calibrate import CalibrateRequest, run_calibrate
     from excit_cli.commands.identify import IdentifyRequest
     from excit_cli.files.plot_process import plotter as plot_process
 
     with plot_process(plots, "excit_cli.files.identify_plots") as plotter, _reported():
-        options = _settled(ctx, options, _CALIBRATE_SETTINGS, coefficients)
-        reading = _request(
-            IdentifyRequest,
-            options,
+        got = _settled(ctx, options, _CALIBRATE_SETTINGS, coefficients)
+        reading = IdentifyRequest(
             logs=(loaded,),
-            unloaded_logs=(unloaded_log,),
+            robot=got["robot"],
+            urdf=got["urdf"],
             model="payload",
+            coefficients=coefficients,
+            period=period,
+            harmonics=harmonics,
+            non_periodic=non_periodic,
+            cutoff=cutoff,
+            unloaded_logs=(unloaded_log,),
+            payload_frame=got["payload_frame"],
+            offsets=offsets,
+            friction_load=friction_load,
+            out=out,
+            units=got["units"],
+            columns=got["columns"],
+            torque_scale=got["torque_scale"],
+            start=start,
+            end=end,
+            hold=hold,
+            pair_tolerance=pair_tolerance,
+            unloaded_start=unloaded_start,
+            unloaded_end=unloaded_end,
+            load_friction=load_friction,
+            plots=plots,
+            config=config,
         )
-        request = CalibrateRequest(reading, payload_mass, payload_com, offsets, max_com_distance)
+        request = CalibrateRequest(
+            reading=reading,
+            payload_mass=payload_mass,
+            payload_com=payload_com,
+            offsets=offsets,
+            max_com_distance=max_com_distance,
+        )
         outcome = run_calibrate(request, plotter)
     for note in outcome.report["warnings"]:
         _warn(note)

@@ -5,7 +5,6 @@ the library, print."""
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import typer
@@ -49,12 +48,30 @@ def export(
 ) -> None:
     """Write a coefficients.yaml as a JointTrajectory (YAML or bag) or a URScript program."""
     options = dict(locals())
-    from excit_cli.cli import _reported, _request, _settled, out_console
+    from excit_cli.cli import _reported, _settled, out_console
     from excit_cli.commands.export import ExportRequest, run_export
 
     with _reported():
-        options = _settled(ctx, options, _EXPORT_SETTINGS, coefficients)
-        outcome = run_export(_request(ExportRequest, options))
+        got = _settled(ctx, options, _EXPORT_SETTINGS, coefficients)
+        request = ExportRequest(
+            coefficients=coefficients,
+            format=format,
+            out=out,
+            robot=got["robot"],
+            urdf=got["urdf"],
+            limits=got["limits"],
+            model=got["model"],
+            hold=got["hold"],
+            from_pose=got["from_pose"],
+            margin=got["margin"],
+            output_period=got["output_period"],
+            cycles=got["cycles"],
+            topic=topic,
+            storage=storage,
+            lookahead_time=lookahead_time,
+            gain=gain,
+        )
+        outcome = run_export(request)
     out_console.print(outcome.summary(), highlight=False, soft_wrap=True, markup=False)
 
 
@@ -70,41 +87,31 @@ def benchmark(
 ) -> None:
     """Reproduce the paper's comparison (Tables III, XI, XIV) on this machine."""
     from excit_cli import views
-    from excit_cli.cli import _reported, err_console, out_console
-    from excit_cli.comparison.benchmark import (
-        benchmark_scenario,
-        parse_methods,
-        run_benchmark,
-        table_rows,
-        write_benchmark,
-    )
-    from excit_cli.comparison.runs import check_processes
-    from excit_cli.files.outfolder import claim_output_dir
+    from excit_cli.cli import _print_json, _reported, err_console, out_console
+    from excit_cli.commands.benchmark import BenchmarkRequest, run_benchmark
+    from excit_cli.comparison.benchmark import parse_methods, table_rows
+
+    def progress(method: str, seed: int, feasible: bool, cond: float) -> None:
+        if not json_out:
+            err_console.print(
+                f"{method} seed {seed}: feasible {feasible}, cond {cond:.4g}", highlight=False
+            )
 
     with _reported():
-        chosen = parse_methods(methods)
-        prepare = "quick" if quick else scenario
-        benchmark_scenario(prepare, runs, chosen)
-        check_processes(processes)
-
-        def progress(method: str, seed: int, feasible: bool, cond: float) -> None:
-            if not json_out:
-                err_console.print(
-                    f"{method} seed {seed}: feasible {feasible}, cond {cond:.4g}", highlight=False
-                )
-
-        with claim_output_dir(out):  # a folder it cannot write fails now, not after the run
-            result = run_benchmark(
-                prepare, 2 if quick and runs == 20 else runs, chosen, progress, processes
-            )
-            files = write_benchmark(result, out)
-            # read while the folder is still this run's: another run may switch in after it
-            document = (out / "benchmark.json").read_text() if json_out else ""
+        request = BenchmarkRequest(
+            scenario="quick" if quick else scenario,
+            runs=2 if quick and runs == 20 else runs,  # --quick's own default: 2 runs
+            methods=parse_methods(methods),
+            processes=processes,
+            out=out,
+        )
+        outcome = run_benchmark(request, progress)
     if json_out:
-        sys.stdout.write(document)
+        _print_json(outcome.report)
         return
+    result = outcome.result
     out_console.print(views.benchmark_table(result, table_rows(result, paper), paper))
-    out_console.print(f"written to {files[0].parent} ({result.wall_time_s:.1f} s)")
+    out_console.print(f"written to {outcome.files[0].parent} ({result.wall_time_s:.1f} s)")
 
 
 def robots(json_out: opt.Json = False) -> None:

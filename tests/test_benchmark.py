@@ -19,7 +19,7 @@ from excit_cli.comparison.baselines import (
 from excit_cli.comparison.benchmark import (
     QUICK,
     _problem,
-    run_benchmark,
+    compare_methods,
     table_rows,
 )
 from excit_cli.comparison.judge import SAMPLED_TOL, continuous_margins, worst_violation
@@ -113,7 +113,7 @@ def test_unknown_scenario_and_method_are_refused():
 
 def test_run_benchmark_reports_the_real_evaluation_counts():
     """Our evaluations are N_pop (1 + 2 N_iter); baselines report what they really used."""
-    result = run_benchmark("quick", 1, ("ours", "B1"))
+    result = compare_methods("quick", 1, ("ours", "B1"))
     ours, b1 = result.methods
     assert ours.evaluations.tolist() == [QUICK.population * (1 + 2 * QUICK.iterations)]
     assert b1.evaluations[0] > QUICK.evaluations
@@ -180,7 +180,7 @@ def test_benchmark_json_tells_where_every_failing_run_fails(tmp_path):
 
 def test_every_paper_figure_sits_in_a_row_of_our_table():
     """PAPER's row names are our table's, so no figure is silently dropped."""
-    result = run_benchmark("quick", 1, ("ours",))
+    result = compare_methods("quick", 1, ("ours",))
     ours_rows = {name for name, _ in table_rows(result, paper=True)}
     for figures in PAPER.values():
         assert set(figures.rows) <= ours_rows
@@ -189,7 +189,7 @@ def test_every_paper_figure_sits_in_a_row_of_our_table():
 
 def test_paper_cells_read_ours_then_the_paper():
     """--paper: B2 on Table XI reads "0 / 55"; rows the paper lacks show ours alone."""
-    result = dataclasses.replace(run_benchmark("quick", 1, ("ours", "B2")), scenario="multistep")
+    result = dataclasses.replace(compare_methods("quick", 1, ("ours", "B2")), scenario="multistep")
     rows = dict(table_rows(result, paper=True))
     assert rows["succ.rate (sampled) [%]"] == ["100 / 100", "0 / 55"]
     assert rows["succ.rate (continuous) [%]"] == ["100", "0"]
@@ -210,7 +210,7 @@ def test_paper_flag_prints_the_table_with_its_caption(tmp_path):
 
 def test_two_processes_give_the_same_results_as_one_on_the_quick_scenario():
     """--processes 2: conds, verdicts, evaluations and violations equal those of one process."""
-    one, two = (run_benchmark("quick", 2, processes=n) for n in (1, 2))
+    one, two = (compare_methods("quick", 2, processes=n) for n in (1, 2))
     for a, b in zip(one.methods, two.methods, strict=True):
         assert a.method == b.method
         assert a.conds.tolist() == b.conds.tolist()

@@ -199,35 +199,70 @@ TOLERANCES = {
 CHECK_SCHEMA = "excit.check/1"
 
 
-def run_check(
-    trajectory: Path,
-    robot: str | None,
-    urdf: Path | None,
-    limits: Path | None,
-    model: str | None = None,
-    hold: str | None = None,
-) -> tuple[CheckResult, JointLimits]:
-    """Load the robot and limits (``--robot``, ``--urdf``, ``--limits``...) and check a file.
+@dataclass(frozen=True)
+class CheckRequest:
+    """Everything ``excit check`` is asked to do.
+
+    Attributes:
+        trajectory: a coefficients.yaml (checked in continuous time) or a trajectory CSV
+            (checked at its rows and between them).
+        robot: a shipped robot's name (ignored when ``urdf`` is given; default co605).
+        urdf: a URDF path; needs ``limits``.
+        limits: a limits YAML; defaults to the robot's config for ``model``.
+        model: 'body' or 'payload': which shipped limits are the default.
+        hold: ``joint=value,...`` for joints the limits leave out (limits file units).
+    """
+
+    trajectory: Path
+    robot: str | None = None
+    urdf: Path | None = None
+    limits: Path | None = None
+    model: str = "body"
+    hold: str | None = None
+
+
+@dataclass(frozen=True)
+class CheckOutcome:
+    """A checked trajectory file; nothing is written.
+
+    Attributes:
+        result: its margins and the held joints that move.
+        limits: the joint limits it was checked against.
+        trajectory: the file checked.
+    """
+
+    result: CheckResult
+    limits: JointLimits
+    trajectory: Path
+
+    @property
+    def ok(self) -> bool:
+        """Every margin is non-negative and every held joint held (else ``excit check`` exits 3)."""
+        return self.result.ok
+
+    def document(self) -> dict[str, Any]:
+        """The ``excit check --json`` document (schema excit.check/1)."""
+        return {
+            "schema": CHECK_SCHEMA,
+            "file": str(self.trajectory),
+            "limits": str(self.limits.path),
+            "continuous_time": self.result.continuous,
+            "ok": self.result.ok,
+            "tolerances": TOLERANCES,
+            "violations": self.result.violations(),
+            "margins": margins_table(self.result.margins, self.limits),
+        }
+
+
+def run_check(request: CheckRequest) -> CheckOutcome:
+    """Load the robot and limits and check the trajectory file against them.
 
     Raises:
         ExcitError: a bad robot, limits or trajectory file (robot errors name the default).
     """
     from excit_cli.inputs import default_named, resolve_inputs
 
-    _, joint_limits = resolve_inputs(robot, urdf, limits, model or "body", hold)
+    robot, urdf = request.robot, request.urdf
+    _, limits = resolve_inputs(robot, urdf, request.limits, request.model, request.hold)
     with default_named(robot, urdf):
-        return check_file(trajectory, joint_limits), joint_limits
-
-
-def check_document(result: CheckResult, trajectory: Path, limits: JointLimits) -> dict[str, Any]:
-    """The ``excit check --json`` document (schema excit.check/1) of a checked file."""
-    return {
-        "schema": CHECK_SCHEMA,
-        "file": str(trajectory),
-        "limits": str(limits.path),
-        "continuous_time": result.continuous,
-        "ok": result.ok,
-        "tolerances": TOLERANCES,
-        "violations": result.violations(),
-        "margins": margins_table(result.margins, limits),
-    }
+        return CheckOutcome(check_file(request.trajectory, limits), limits, request.trajectory)

@@ -145,7 +145,7 @@ class MethodRuns:
 
 @dataclass(frozen=True)
 class BenchmarkResult:
-    """Everything a benchmark measured (see :func:`run_benchmark`)."""
+    """Everything a benchmark measured (see :func:`compare_methods`)."""
 
     scenario: str
     settings: Scenario
@@ -167,7 +167,7 @@ def _problem(scenario: Scenario) -> ExcitationProblem:
 
 
 def parse_methods(text: str) -> tuple[str, ...]:
-    """``--methods ours,A1,...`` to method names, each once (see :func:`run_benchmark`).
+    """``--methods ours,A1,...`` to method names, each once (see :func:`compare_methods`).
 
     Raises:
         SettingsError: no method, an empty item, or a method given twice.
@@ -207,7 +207,7 @@ def benchmark_scenario(name: str, runs: int, methods: tuple[str, ...]) -> Scenar
     return QUICK if name == "quick" else SCENARIOS[name]
 
 
-def run_benchmark(
+def compare_methods(
     name: str,
     runs: int,
     methods: tuple[str, ...] = ALL_METHODS,
@@ -358,25 +358,30 @@ BENCHMARK_FILES = (
 )
 
 
+def benchmark_document(result: BenchmarkResult) -> dict[str, Any]:
+    """The contents of benchmark.json (schema excit.benchmark/1, docs/manual.md)."""
+    return {
+        "schema": "excit.benchmark/1",
+        "excit_version": __version__,
+        "scenario": result.scenario,
+        "settings": result.settings.__dict__,
+        "seeds": list(range(len(result.methods[0].conds))),
+        "wall_time_s": result.wall_time_s,
+        "processes": result.processes,
+        "criteria": CRITERIA,
+        "methods": [m.row() | {"runs_detail": m.run_records()} for m in result.methods],
+        "paper": PAPER[result.scenario].__dict__ if result.scenario in PAPER else None,
+    }
+
+
 def write_benchmark(result: BenchmarkResult, out: Path) -> list[Path]:
     """benchmark.md, benchmark.csv, benchmark.json, benchmark.png, margins_<method>.csv."""
     names = ["benchmark.md", "benchmark.csv", "benchmark.json", "benchmark.png"]
     with atomic_outputs(out, BENCHMARK_FILES) as stage:
         (stage / "benchmark.md").write_text(markdown(result))
         (stage / "benchmark.csv").write_text(csv_text(result))
-        doc = {
-            "schema": "excit.benchmark/1",
-            "excit_version": __version__,
-            "scenario": result.scenario,
-            "settings": result.settings.__dict__,
-            "seeds": list(range(len(result.methods[0].conds))),
-            "wall_time_s": result.wall_time_s,
-            "processes": result.processes,
-            "criteria": CRITERIA,
-            "methods": [m.row() | {"runs_detail": m.run_records()} for m in result.methods],
-            "paper": PAPER[result.scenario].__dict__ if result.scenario in PAPER else None,
-        }
-        (stage / "benchmark.json").write_text(json.dumps(doc, indent=2) + "\n")
+        document = json.dumps(benchmark_document(result), indent=2)
+        (stage / "benchmark.json").write_text(document + "\n")
         plot_conds(
             [m.method for m in result.methods],
             [m.conds for m in result.methods],

@@ -1,0 +1,85 @@
+"""``excit benchmark`` as a library call: the paper's comparison run, judged and written.
+
+The computation is :func:`excit_cli.comparison.benchmark.compare_methods`; this module gives it
+the shape of every command: a request in, an outcome out, its files written (all or nothing).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from excit_cli.comparison.benchmark import (
+    ALL_METHODS,
+    BenchmarkResult,
+    benchmark_document,
+    benchmark_scenario,
+    compare_methods,
+    write_benchmark,
+)
+from excit_cli.comparison.runs import check_processes
+from excit_cli.files.outfolder import claim_output_dir
+
+
+@dataclass(frozen=True)
+class BenchmarkRequest:
+    """Everything ``excit benchmark`` is asked to do.
+
+    Attributes:
+        scenario: one of :data:`excit_cli.comparison.benchmark.SCENARIOS`, or 'quick' (every
+            method on a small problem, for a first look).
+        runs: runs per method, from seeds 0..runs-1.
+        methods: the methods compared (:data:`excit_cli.comparison.benchmark.ALL_METHODS`),
+            each once.
+        processes: runs at a time; the results do not depend on it, except where a time
+            budget stops a run.
+        out: output directory (benchmark.md, .csv, .json, .png, margins_<method>.csv).
+    """
+
+    scenario: str = "single-step"
+    runs: int = 20
+    methods: tuple[str, ...] = ALL_METHODS
+    processes: int = 1
+    out: Path = Path("excit-benchmark")
+
+
+@dataclass(frozen=True)
+class BenchmarkOutcome:
+    """What a benchmark measured and wrote.
+
+    Attributes:
+        result: every method's runs, judged.
+        report: the contents of benchmark.json (schema excit.benchmark/1).
+        files: paths written.
+    """
+
+    result: BenchmarkResult
+    report: dict[str, Any]
+    files: tuple[Path, ...]
+
+
+def run_benchmark(
+    request: BenchmarkRequest,
+    on_run: Callable[[str, int, bool, float], None] | None = None,
+) -> BenchmarkOutcome:
+    """Check the request, run every method ``request.runs`` times and write the files.
+
+    Args:
+        on_run: told (method, seed, continuous success, cond) after every run, in the order
+            they finish.
+
+    Raises:
+        UnknownChoiceError: an unknown scenario or method.
+        SettingsError: runs < 1, no method or a method twice, processes < 1.
+        OutputError: ``request.out`` cannot be written (before any run).
+    """
+    benchmark_scenario(request.scenario, request.runs, request.methods)
+    check_processes(request.processes)
+    with claim_output_dir(request.out):  # a folder it cannot write fails now, not after the run
+        result = compare_methods(
+            request.scenario, request.runs, request.methods, on_run, request.processes
+        )
+        files = write_benchmark(result, request.out)
+    return BenchmarkOutcome(result, benchmark_document(result), tuple(files))
