@@ -76,7 +76,15 @@ class CalibrateRequest:
 
 @dataclass(frozen=True)
 class CalibrateOutcome:
-    """The gains: nominal, fitted, kept; the report; the files written."""
+    """The gains: nominal, fitted, kept; the report; the files written.
+
+    Attributes:
+        nominal: (n,) the gains the logs were read with (``torque_scale``; 1 without).
+        gains: (n,) the gains kept: fitted where the data determine them, else nominal.
+        calibration: the fit (gain factors, payload, friction differences, their std).
+        report: the contents of report.json.
+        files: paths written.
+    """
 
     nominal: tuple[float, ...]
     gains: tuple[float, ...]

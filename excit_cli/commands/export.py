@@ -31,14 +31,25 @@ URSCRIPT_PERIOD = 0.002  # [s] the e-Series controller's 500 Hz
 
 @dataclass(frozen=True)
 class ExportRequest:
-    """Everything ``excit export`` is asked to do (see the CLI for each option).
+    """Everything ``excit export`` is asked to do (each field is the option of its name).
 
     Attributes:
         coefficients: the coefficients.yaml of an optimize run.
         format: one of :data:`FORMATS`.
-        out: the file to write (a folder for ros2-bag).
+        out: the file to write (a folder for ros2-bag; must not exist).
+        robot, urdf: a shipped robot's name, or a URDF path (which wins; needs ``limits``).
+        limits: a limits YAML; defaults to the robot's config for ``model``.
+        model: 'body' or 'payload': which shipped limits are the default.
+        hold: ``joint=value,...`` for joints the limits leave out (limits file units).
+        from_pose: the robot's current pose ``q1,q2,...`` (limits file units): adds the
+            approach and retreat moves.
+        margin: the safety margin of the moves, a fraction of each bound in [0, 1).
         output_period: dt [s]; None for the format's default.
+        cycles: periods played.
         topic: ros2-bag's topic; None for :data:`DEFAULT_OUT_TOPIC`.
+        storage: ros2-bag's storage, 'sqlite3' | 'mcap'.
+        lookahead_time: urscript: servoj's lookahead_time [s].
+        gain: urscript: servoj's gain.
     """
 
     coefficients: Path
@@ -61,7 +72,12 @@ class ExportRequest:
 
 @dataclass(frozen=True)
 class ExportOutcome:
-    """What was written: the motion and its path."""
+    """What was written.
+
+    Attributes:
+        playback: the motion played: approach, cycles, retreat on one time grid.
+        path: the file (or bag folder) written.
+    """
 
     playback: Playback
     path: Path

@@ -64,10 +64,50 @@ IDENTIFY_FILES = (
 
 @dataclass(frozen=True)
 class IdentifyRequest:
-    """Everything ``excit identify`` is asked to do (see the CLI for each option).
+    """Everything ``excit identify`` is asked to do (each field is the option of its name).
 
     ``columns`` and ``torque_scale`` are the option texts; they are parsed once the robot is
     known, so their errors come after those of the robot and the coefficients.
+
+    Attributes:
+        logs: the logs of the excitation (log CSV, UR RTDE CSV or ROS 2 bag); ``LOG@START:END``
+            [s] or ``LOG@rows=FIRST:STOP`` reads a window (so do ``validate``, ``unloaded_logs``).
+        robot, urdf: a shipped robot's name, or a URDF path (which wins); default co605.
+        model: 'body' (base parameters + drives) or 'payload'.
+        coefficients: coefficients.yaml of the run (its period and harmonics).
+        period: trajectory period T_f [s], without ``coefficients``.
+        harmonics: harmonics kept with ``period``.
+        non_periodic: Butterworth filter and differences instead of the periodic DFT.
+        cutoff: low-pass cutoff of ``non_periodic`` [Hz] (None: min(10, 0.2 x processed rate)).
+        decimation: ``non_periodic``: keep every Nth sample (None: rate / (10 x cutoff)).
+        settle_periods: periodic logs: whole periods dropped at the start.
+        velocities: 'logged' | 'differentiate' (None: differentiate).
+        slow_rows: ``non_periodic``: 'drop' | 'keep' the rows slower than the velocity
+            resolution in the fit (None: drop).
+        validate: a log of another trajectory, for its eps_r.
+        unloaded_logs: the same trajectory without the payload (a difference fit).
+        body_parameters: parameters.yaml of a body identification (payload model).
+        drives: a drives YAML (None: the robot's shipped one, else none).
+        payload_frame: the frame carrying the payload (None: the last joint's).
+        estimator: 'lmi' | 'ols' | 'wls'.
+        offsets: body: a torque offset per joint [N m or N]; difference fits: its difference.
+        friction: body: 'symmetric' | 'asymmetric' Coulomb friction.
+        friction_load: Coulomb friction c |tau_load| sign(qd), two-step fit (None: off for
+            body, on for a difference fit).
+        out: output directory.
+        units: the logs' position units, 'rad' | 'deg'.
+        columns: column mapping ``t=time,q_joint1=pos1,...`` (or indices).
+        torque_scale: per-joint gains ``k1,k2,...`` or a calibration.yaml (tau = k x logged).
+        start, end: the part of the log read [s, the log's clock].
+        hold: ``joint=value,...`` for joints the limits leave out (``units``).
+        pair_tolerance: paired runs' RMS position mismatch allowed, a fraction of each range.
+        unloaded_start, unloaded_end: the part of the unloaded log read [s, its clock].
+        load_friction: difference fits: fit per-joint viscous and Coulomb friction differences.
+        prior_weight: lmi's pull towards the URDF, relative to the weakest seen data.
+        max_eps_r: quality gate on eps_r (fit or validation), or None.
+        topic: JointState topic of a ROS 2 bag log.
+        plots: write torques.png and parameters.png (False: ``--no-plots``).
+        config: the cell config, for its log windows (its other settings are in the fields).
     """
 
     logs: tuple[Path, ...]
@@ -82,16 +122,15 @@ class IdentifyRequest:
     decimation: int | None = None
     settle_periods: int = 1
     velocities: str | None = None
-    slow_rows: str | None = None  # keep | drop in the fit (single runs; None: drop)
+    slow_rows: str | None = None
     validate: Path | None = None
     unloaded_logs: tuple[Path, ...] = ()
     body_parameters: Path | None = None
     drives: Path | None = None
     payload_frame: str | None = None
     estimator: str = "lmi"
-    offsets: bool = True  # body: a torque offset per joint; difference fits: its difference
-    friction: str = "symmetric"  # body: symmetric | asymmetric Coulomb friction
-    # Coulomb friction c |tau_load| sign(qd), two-step; None: off for body, on for difference
+    offsets: bool = True
+    friction: str = "symmetric"
     friction_load: bool | None = None
     out: Path = Path("excit-identify")
     units: str = "rad"
@@ -107,15 +146,20 @@ class IdentifyRequest:
     prior_weight: float = PRIOR_WEIGHT
     max_eps_r: float | None = None
     topic: str = "/joint_states"
-    plots: bool = True  # torques.png, parameters.png (False: --no-plots)
-    config: Path | None = None  # the cell config: its log windows (the rest is in the fields)
+    plots: bool = True
+    config: Path | None = None
 
 
 @dataclass(frozen=True)
 class IdentifyOutcome:
     """What a run produced: the estimate, the report and the files written.
 
-    ``gate_failed``: ``--max-eps-r`` was missed (exit code 3; the files are written).
+    Attributes:
+        body: the body identification (model 'body'), else None.
+        payload: the payload identification (model 'payload'), else None.
+        report: the contents of report.json.
+        files: paths written.
+        gate_failed: ``max_eps_r`` was missed (exit code 3; the files are written).
     """
 
     body: BodyIdentification | None

@@ -1,0 +1,145 @@
+"""The library API: the manual's example run as written, the CLI as a client of the same calls."""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import inspect
+import json
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+import excit_cli
+from excit_cli.cli import app
+
+ROOT = Path(__file__).resolve().parents[1]
+runner = CliRunner()
+
+
+def api_example() -> str:
+    """The code of the block between the manual's python-api markers."""
+    text = (ROOT / "docs" / "manual.md").read_text()
+    block = text.split("<!-- python-api -->\n", 1)[1].split("<!-- /python-api -->", 1)[0]
+    lines = block.strip().splitlines()
+    assert lines[0] == "```python" and lines[-1] == "```"
+    return "\n".join(lines[1:-1]) + "\n"
+
+
+def test_the_manual_example_runs_optimize_simulate_identify_down_to_the_noise_floor(
+    tmp_path, monkeypatch
+):
+    """Run as written in an empty folder, each call's files are on disk as its outcome lists
+    them, and the identified model leaves the simulated noise: eps_r within 15 % of the noise
+    floor ||noise|| / ||tau||."""
+    monkeypatch.chdir(tmp_path)
+    names: dict[str, object] = {}
+    exec(compile(api_example(), "docs/manual.md (python-api)", "exec"), names)
+    run, log, found = names["run"], names["log"], names["found"]
+    assert isinstance(run, excit_cli.OptimizeOutcome) and run.result.feasible
+    assert isinstance(log, excit_cli.SimulateOutcome)
+    assert isinstance(found, excit_cli.IdentifyOutcome) and found.body is not None
+    for path in [*run.files, log.path, *found.files]:
+        assert (tmp_path / path).is_file(), path
+    assert abs(found.report["eps_r"] - log.noise_floor) < 0.15 * log.noise_floor
+
+
+def test_import_excit_cli_loads_no_command_until_a_name_is_used():
+    """``import excit_cli`` (as the CLI's start-up does) imports neither numpy nor a command
+    module; the first use of a name loads its module."""
+    code = (
+        "import sys, excit_cli\n"
+        "print(sorted(m for m in sys.modules if m == 'numpy' or m.startswith('excit_cli.')))\n"
+        "excit_cli.CheckRequest\n"
+        "print('excit_cli.commands.check' in sys.modules)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], check=True, capture_output=True, text=True
+    ).stdout.splitlines()
+    assert out == ["[]", "True"]
+
+
+def test_every_public_name_loads_and_is_listed_by_dir():
+    """Each name of ``__all__`` resolves (a misspelt module path would raise here), and
+    ``dir(excit_cli)`` shows them; an unknown name is an AttributeError."""
+    for name in excit_cli.__all__:
+        assert getattr(excit_cli, name) is not None, name
+    assert set(excit_cli.__all__) <= set(dir(excit_cli))
+    with pytest.raises(AttributeError, match="'optimise'"):
+        _ = excit_cli.optimise
+
+
+def test_check_through_the_api_gives_the_document_of_check_json(tmp_path):
+    """The CLI is a client of the API: ``excit check --json`` prints ``CheckOutcome.document()``
+    of the same request (the CLI takes the robot from the run record, the API from the request)."""
+    search = excit_cli.search_settings("tlbo", 2, 1, None, 3.0)
+    request = excit_cli.OptimizeRequest(
+        robot="scara4", out=tmp_path / "run", search=search, plots=False
+    )
+    coefficients = excit_cli.optimize(request).files[1]
+    assert coefficients.name == "coefficients.yaml"
+    checked = excit_cli.check(excit_cli.CheckRequest(coefficients, robot="scara4"))
+    result = runner.invoke(app, ["check", str(coefficients), "--json"])
+    assert result.exit_code == 0, result.output
+    assert json.loads(result.stdout) == checked.document()
+    assert checked.ok
+
+
+REQUEST_TYPES = {
+    cls.__name__: cls
+    for cls in (
+        excit_cli.OptimizeRequest,
+        excit_cli.ExcitationSettings,
+        excit_cli.SimulateRequest,
+        excit_cli.SimulationSettings,
+        excit_cli.FieldSettings,
+        excit_cli.IdentifyRequest,
+        excit_cli.CalibrateRequest,
+        excit_cli.CheckRequest,
+        excit_cli.ExportRequest,
+        excit_cli.BenchmarkRequest,
+    )
+}
+
+
+def _request_calls(function) -> list[ast.Call]:
+    """The calls of request types in a command function's body."""
+    tree = ast.parse(textwrap.dedent(inspect.getsource(function)))
+    return [
+        node
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Call)
+        and isinstance(node.func, ast.Name)
+        and node.func.id in REQUEST_TYPES
+    ]
+
+
+def test_every_option_that_names_a_request_field_is_passed_to_it_by_name():
+    """A command builds its requests explicitly: every value by keyword, each option that is
+    a field of a request it builds given to that field, and an option (or its settled value,
+    ``got["name"]``) only to the field of its own name. An option added to a command and to its
+    request but not passed between them fails here instead of leaving the field at its default
+    (one renamed on one side only fails ruff and mypy: its old name is undefined)."""
+    commands = [c.callback for c in app.registered_commands]
+    checked = 0
+    for command in commands:
+        options = set(inspect.signature(command).parameters)
+        for call in _request_calls(command):
+            name = call.func.id
+            where = f"{command.__name__}: {name}"
+            assert not call.args, f"{where} takes positional values"
+            passed = {k.arg for k in call.keywords}
+            fields = {f.name for f in dataclasses.fields(REQUEST_TYPES[name])}
+            assert (fields & options) - passed == set(), where
+            for keyword in call.keywords:
+                value = keyword.value
+                if isinstance(value, ast.Subscript) and isinstance(value.slice, ast.Constant):
+                    assert value.slice.value == keyword.arg, (where, keyword.arg)
+                elif isinstance(value, ast.Name) and value.id in options:
+                    assert value.id == keyword.arg, (where, keyword.arg)
+            checked += 1
+    assert checked == 11  # optimize 2, simulate 3, identify, calibrate 2, check, export, benchmark
