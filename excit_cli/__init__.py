@@ -7,17 +7,13 @@ typed request and returning a typed outcome, as the ``excit`` command line calls
 
     outcome = e.optimize(e.OptimizeRequest(robot="scara4", out=Path("runs/scara")))
 
-======================  =======================  =======================
-function                request                  outcome
-======================  =======================  =======================
-:func:`optimize`        :class:`OptimizeRequest`   :class:`OptimizeOutcome`
-:func:`simulate`        :class:`SimulateRequest`   :class:`SimulateOutcome`
-:func:`identify`        :class:`IdentifyRequest`   :class:`IdentifyOutcome`
-:func:`calibrate`       :class:`CalibrateRequest`  :class:`CalibrateOutcome`
-:func:`check`           :class:`CheckRequest`      :class:`CheckOutcome`
-:func:`export`          :class:`ExportRequest`     :class:`ExportOutcome`
-:func:`benchmark`       :class:`BenchmarkRequest`  :class:`BenchmarkOutcome`
-======================  =======================  =======================
+- :func:`optimize`: :class:`OptimizeRequest` -> :class:`OptimizeOutcome`
+- :func:`simulate`: :class:`SimulateRequest` -> :class:`SimulateOutcome`
+- :func:`identify`: :class:`IdentifyRequest` -> :class:`IdentifyOutcome`
+- :func:`calibrate`: :class:`CalibrateRequest` -> :class:`CalibrateOutcome`
+- :func:`check`: :class:`CheckRequest` -> :class:`CheckOutcome`
+- :func:`export`: :class:`ExportRequest` -> :class:`ExportOutcome`
+- :func:`benchmark`: :class:`BenchmarkRequest` -> :class:`BenchmarkOutcome`
 
 A call writes the command's files into the request's ``out`` (all or nothing, as the command
 line does) before it returns; ``check`` writes nothing. Bad input raises an :class:`ExcitError`
