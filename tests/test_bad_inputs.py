@@ -18,9 +18,11 @@ from excit_cli.inputs import resolve_inputs
 from tests.bad_inputs import CHECK, IDENTIFY, OPTIMIZE
 from tests.bad_inputs_early import EARLY_CASES
 from tests.bad_inputs_extrema import EXTREMA_CASES
+from tests.bad_inputs_io import IO_CASES
 from tests.bad_inputs_logs import LOGS_CASES
 from tests.bad_inputs_outputs import OUTPUTS_CASES
 from tests.bad_inputs_overwrite import OVERWRITE_CASES
+from tests.bad_inputs_records import RECORDS_CASES
 from tests.bad_inputs_urdf import URDF_CASES
 from tests.bad_inputs_verdicts import VERDICTS_CASES
 from tests.bad_inputs_yaml import YAML_CASES
@@ -39,6 +41,8 @@ CASES = (
     + EARLY_CASES
     + VERDICTS_CASES
     + OVERWRITE_CASES
+    + RECORDS_CASES
+    + IO_CASES
 )
 
 

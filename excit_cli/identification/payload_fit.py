@@ -5,14 +5,14 @@ trajectory logged without the payload, paired by :mod:`excit_cli.identification.
 subtracted). The difference fit also carries, per moving joint, a viscous and a Coulomb
 friction difference (joint friction grows with the load a joint carries; docs/design.md,
 "Load-dependent friction") and a torque offset difference (a sensor offset that drifts between
-the two runs), reports eps_r of the difference torques, and a covariance from its actual
-residual in time blocks (:func:`block_covariance`), not only from the noise model.
+the two runs), and reports eps_r of the difference torques. Its covariance, as every fit's, is
+the larger of the textbook one and one robust to a residual correlated in time
+(:mod:`excit_cli.identification.uncertainty`).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import itertools
 from dataclasses import dataclass
 from typing import Any
 
@@ -38,12 +38,13 @@ from excit_cli.identification.least_squares import (
     Regression,
     lstsq,
     make_fit,
+    uncertainty_of,
     weighted_regression,
 )
 from excit_cli.identification.lmi import consistent_least_squares
+from excit_cli.identification.payload_checks import check_difference_directions, check_mass_sign
 from excit_cli.identification.preprocess import ProcessedData
 
-BLOCKS = 40  # time blocks of the residual-based covariance
 # Refits of the load-torque term, each with the payload torque of the fit before: the first
 # fit, blind to the load friction, misplaces the payload (5 % of its mass on a UR5 field log
 # with 20 % load friction), and so the column's shape; three refits bring it within noise.
@@ -119,8 +120,6 @@ class PayloadIdentification:
         eps_r: eps_r of the difference torques, ||dtau - Y x|| / ||dtau|| (difference only).
         difference: the difference torques and their fit, those ``eps_r`` scores (difference
             only; None otherwise).
-        residual_covariance: (10, 10) covariance of the 10 parameters from the fit's residual
-            in time blocks (difference only; None otherwise).
     """
 
     fit: Fit
@@ -131,7 +130,6 @@ class PayloadIdentification:
     held_value: FloatArray | None = None
     friction: FrictionDifference | None = None
     eps_r: float | None = None
-    residual_covariance: FloatArray | None = None
     offsets: OffsetDifference | None = None
     difference: DifferenceTorques | None = None
 
@@ -231,6 +229,12 @@ def identify_payload(
         for a, d in zip(designs, data, strict=True)
     ]
     reg, x_ols = weighted_regression(data, rows, designs, targets, estimator, robot.n_joints)
+    names_rows = tuple(robot.joint_names[j] for j in rows)
+    if method == "difference":  # before the solve: LMI would fit a swap with a mass near 0
+        x_w = lstsq(*reg.weighted())
+        check_mass_sign(
+            x_w[0], float(np.sqrt(uncertainty_of(reg, x_w).covariance[0, 0])), names_rows
+        )
     values, solve, standard, solver_run = _solve(reg, x_ols, estimator)
     load = friction and load_torque
     if load:
@@ -247,7 +251,8 @@ def identify_payload(
             values, solve, standard, solver_run = _solve(reg, x_ols, estimator, (at, len(rows)))
     names = PAYLOAD_NAMES + (friction_names(robot, rows, load) if friction else ())
     names += tuple(f"fo_diff_{robot.joint_names[j]}" for j in rows) if offset else ()
-    full = make_fit(names, values, reg, robot.n_joints, estimator, solve, standard)
+    jacobian = _load_jacobian(reg, values, rows) if load else None
+    full = make_fit(names, values, reg, robot.n_joints, estimator, solve, standard, jacobian)
     fit = dataclasses.replace(
         full, names=PAYLOAD_NAMES, values=values[:10], covariance=full.covariance[:10, :10]
     )
@@ -256,18 +261,18 @@ def identify_payload(
     if method == "model":
         return result
     assert unloaded is not None  # method 'difference'
-    robust = block_covariance(reg, values)
-    names_rows = tuple(robot.joint_names[j] for j in rows)
+    robust = full.covariance
     r = len(rows)
     at = 10 + ((3 if load else 2) * r if friction else 0)  # where the offset differences start
     std = np.sqrt(np.maximum(np.diag(robust), 0.0))
     difference = _difference_torques(data, unloaded, reg, values, rows)
+    payload_torque = np.vstack([(a[:, :10] @ values[:10]).reshape(-1, r) for a in designs])
+    check_difference_directions(difference.measured[:, rows], payload_torque, names_rows)
     return dataclasses.replace(
         result,
         friction=_friction(names_rows, values, robust, load) if friction else None,
         eps_r=relative_error(difference.measured, difference.fitted)[0],
         difference=difference,
-        residual_covariance=robust[:10, :10],
         offsets=OffsetDifference(names_rows, values[at : at + r], std[at : at + r])
         if offset
         else None,
@@ -289,6 +294,23 @@ def _solve(
         return sdp.x, (sdp.status, sdp.solve_time_s), sdp.x[:10], run
     values = lstsq(*reg.weighted()) if estimator == "wls" else x_ols
     return values, ("-", 0.0), None, {}
+
+
+def _load_jacobian(reg: Regression, values: FloatArray, rows: NDArray[np.intp]) -> FloatArray:
+    """(rows, n_x) the prediction's derivative by the parameters when the load columns
+    c_j |tau_P,j| sign(qd_j) follow the payload torque tau_P = Y x_P they were built from:
+    the payload block becomes Y (1 + c_j L / tau_P) row by row (L the row's load column), the
+    rest is the design (identification.uncertainty: the estimate is a fixed point).
+    """
+    r = len(rows)
+    at = 10 + 2 * r
+    joint = np.tile(np.arange(r), reg.a.shape[0] // r)
+    load = reg.a[np.arange(reg.a.shape[0]), at + joint]
+    tau = reg.a[:, :10] @ values[:10]
+    gain = np.divide(load, tau, out=np.zeros_like(load), where=np.abs(tau) > 0)
+    jac = reg.a.copy()
+    jac[:, :10] *= (1.0 + values[at + joint] * gain)[:, None]
+    return jac
 
 
 def friction_columns(data: ProcessedData, rows: NDArray[np.intp]) -> FloatArray:
@@ -375,25 +397,6 @@ def _difference_torques(
     fitted = np.full_like(measured, np.nan)
     fitted[:, rows] = (reg.a @ values).reshape(-1, len(rows))
     return DifferenceTorques(measured, fitted)
-
-
-def block_covariance(reg: Regression, values: FloatArray, blocks: int = BLOCKS) -> FloatArray:
-    """Covariance of the estimate from its weighted residual, robust to correlation in time.
-
-    The rows are cut into ``blocks`` runs of consecutive samples; with g_b = A_b^T r_b, the
-    covariance is (A^T A)^+ (sum_b g_b g_b^T) (A^T A)^+ b / (b - 1) (cluster-robust): a
-    residual that is systematic (a model error, a misalignment) raises it, where the plain
-    covariance assumes independent noise.
-    """
-    a_w, y_w = reg.weighted()
-    r_w = y_w - a_w @ values
-    per_sample = len(np.unique(reg.row_joint))
-    samples = len(r_w) // per_sample
-    b = max(2, min(blocks, samples // 10))
-    edges = per_sample * np.linspace(0, samples, b + 1).astype(int)
-    grads = np.array([a_w[i:j].T @ r_w[i:j] for i, j in itertools.pairwise(edges)])
-    bread = np.linalg.pinv(a_w.T @ a_w)
-    return np.asarray(bread @ (grads.T @ grads) @ bread * b / (b - 1), dtype=np.float64)
 
 
 def _payload_targets(
