@@ -377,6 +377,7 @@ def identify(
             start=start,
             end=end,
             hold=hold,
+            hold_tolerance=hold_tolerance,
             pair_tolerance=pair_tolerance,
             unloaded_start=unloaded_start,
             unloaded_end=unloaded_end,

@@ -105,6 +105,8 @@ class IdentifyRequest:
         torque_scale: per-joint gains ``k1,k2,...`` or a calibration.yaml (tau = k x logged).
         start, end: the part of the log read [s, the log's clock].
         hold: ``joint=value,...`` for joints the limits leave out (``units``).
+        hold_tolerance: how far a held joint may be logged from its hold [``units``; m if
+            prismatic] (None: 0.01).
         pair_tolerance: paired runs' RMS position mismatch allowed, a fraction of each range.
         unloaded_start, unloaded_end: the part of the unloaded log read [s, its clock].
         load_friction: difference fits: fit per-joint viscous and Coulomb friction differences.
@@ -144,7 +146,6 @@ class IdentifyRequest:
     start: float | None = None
     end: float | None = None
     hold: str | None = None
-    # a held joint's logged distance from its hold allowed (--units, m if prismatic; None: 0.01)
     hold_tolerance: float | None = None
     pair_tolerance: float = PAIR_TOLERANCE
     unloaded_start: float | None = None
