@@ -25,11 +25,14 @@ the command line's start-up needs (``excit --help`` imports neither numpy nor pi
 
 from __future__ import annotations
 
-import functools
-import importlib
-from typing import TYPE_CHECKING, Any
+# Nothing imported here (not even typing, 15 ms): the console script imports this package
+# before excit_cli.__main__ can take a Ctrl-C as one line (exit 130) instead of a traceback.
+# Type checkers know TYPE_CHECKING by its name: the names below are for them; at run time
+# each loads on first use (__getattr__).
+TYPE_CHECKING = False
+if TYPE_CHECKING:
+    from typing import Any
 
-if TYPE_CHECKING:  # the names below, for type checkers; at run time they load on first use
     __version__: str
     from excit_cli.commands.benchmark import BenchmarkOutcome as BenchmarkOutcome
     from excit_cli.commands.benchmark import BenchmarkRequest as BenchmarkRequest
@@ -124,15 +127,19 @@ __all__ = [
 ]
 
 
-@functools.cache
+_known: list[str] = []
+
+
 def _version() -> str:
     # importlib.metadata costs tens of ms: read only when the version is asked for
     from importlib.metadata import PackageNotFoundError, version
 
-    try:
-        return version("excit")
-    except PackageNotFoundError:  # running from a source tree that was never installed
-        return "0.0.0+unknown"
+    if not _known:
+        try:
+            _known.append(version("excit"))
+        except PackageNotFoundError:  # running from a source tree that was never installed
+            _known.append("0.0.0+unknown")
+    return _known[0]
 
 
 def __dir__() -> list[str]:
@@ -145,6 +152,8 @@ if not TYPE_CHECKING:  # hidden from type checkers: a misspelt name stays an err
         if name == "__version__":
             return _version()
         if name in _API:
+            import importlib
+
             module, attribute = _API[name]
             value = getattr(importlib.import_module(module), attribute)
             globals()[name] = value  # loaded once: later look-ups do not come here

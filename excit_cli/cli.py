@@ -189,7 +189,7 @@ def optimize(
             processes=processes,
             plots=plots,
         )
-        label = views.optimizer_label(optimizer)
+        label = search.chosen.label
         with views.tlbo_progress(
             err_console, search.evaluations, criterion, label=label, shown=not json_out
         ) as advance:

@@ -62,7 +62,13 @@ OPTIMIZE = [
         "unknown-optimizer",
         {},
         ["optimize", "--optimizer", "cmaes"],
-        "error: unknown optimizer 'cmaes' (did you mean 'cma-es'?); valid: cma-es, tlbo",
+        "error: unknown optimizer 'cmaes' (did you mean 'cma-es'?); valid: cma-es, random, tlbo",
+    ),
+    (
+        "random-iterations",
+        {},
+        ["optimize", "--optimizer", "random", "--iterations", "3"],
+        "error: --iterations is TLBO's; give random search its budget with --evaluations",
     ),
     (
         "evaluations-below-population",
@@ -478,7 +484,7 @@ CHECK = [
             "--payload-mass",
             "-1",
         ],
-        "error: the payload mass must be positive, got -1.0",
+        "error: --payload-mass must be between 0.001 and 10000 [kg], got -1",
     ),
     (
         "simulate-rate-not-dividing",
