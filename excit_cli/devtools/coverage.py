@@ -191,19 +191,23 @@ class Scenarios:
         )
         return loaded, unloaded, (mass, com)
 
-    def payload(self, seed: int, load: float, friction_load: bool | None = None) -> list[Row]:
-        loaded, unloaded, (mass, com) = self._pair(seed, load)
-        request = IdentifyRequest(
+    def _paired(self, loaded: Path, unloaded: Path, out: str, **options: Any) -> IdentifyRequest:
+        """The UR5 pair's request, as a user gives it (``options``: the scenario's own)."""
+        return IdentifyRequest(
             (loaded,),
             robot="ur5",
             model="payload",
             coefficients=self.ur5_coefficients,
             unloaded_logs=(unloaded,),
             drives=self.ur5_drives,
-            friction_load=friction_load,
             plots=False,
-            out=loaded.parent / f"id_{friction_load}",
+            out=loaded.parent / out,
+            **options,
         )
+
+    def payload(self, seed: int, load: float, friction_load: bool | None = None) -> list[Row]:
+        loaded, unloaded, (mass, com) = self._pair(seed, load)
+        request = self._paired(loaded, unloaded, f"id_{friction_load}", friction_load=friction_load)
         outcome = run_identify(request)
         report, warned = outcome.report["payload"], _warned(outcome.report)
         truth = (mass, *com)
@@ -220,17 +224,7 @@ class Scenarios:
         gains = rng.uniform(0.7, 1.3, len(UR5_JOINTS))
         nominal = gains * rng.choice([0.9, 1.1], len(UR5_JOINTS))
         loaded, unloaded, (mass, com) = self._pair(seed, LOAD_FRICTION, _text(gains))
-        reading = IdentifyRequest(
-            (loaded,),
-            robot="ur5",
-            model="payload",
-            coefficients=self.ur5_coefficients,
-            unloaded_logs=(unloaded,),
-            drives=self.ur5_drives,
-            torque_scale=_text(nominal),
-            plots=False,
-            out=loaded.parent / "cal",
-        )
+        reading = self._paired(loaded, unloaded, "cal", torque_scale=_text(nominal))
         outcome = run_calibrate(CalibrateRequest(reading, mass, _text(com)))
         cal = outcome.calibration
         rows = []
