@@ -16,7 +16,7 @@ the problem is linear in the rest:
     [D, -Y_free, -F] [c; phi_free; dfv; dfc; dfo] = Y_M M (+ Y_MX..MZ M com),
 
 D the per-joint diagonal blocks of d, solved by weighted least squares (rows weighted by each
-joint's noise level). The std of each c_j comes from the residual in time blocks.
+joint's noise level). The std of each c_j is the stated one (identification.uncertainty).
 """
 
 from __future__ import annotations
@@ -57,7 +57,7 @@ class GainCalibration:
 
     Attributes:
         factor: (n,) k_j / k0_j, the correction of each nominal gain [-] (NaN: not fitted).
-        factor_std: (n,) its std from the residual (time blocks) [-] (inf: not fitted).
+        factor_std: (n,) its stated std (identification.uncertainty) [-] (inf: not fitted).
         payload: (10,) the payload's parameters, M as given [kg, kg m, kg m^2 about the origin].
         friction: the load-dependent friction differences (None: not fitted).
         offsets: the torque offset differences (None: not fitted).

@@ -151,7 +151,7 @@ class PayloadIdentification:
         """Standard deviations of mass, com and the 6 inertia-about-com entries (linearised).
 
         Args:
-            covariance: (10, 10) of the parameters; default the fit's (noise-model weights).
+            covariance: (10, 10) of the parameters; default the fit's stated one.
         """
         x = self.fit.values
         jac = np.zeros((10, 10))

@@ -61,13 +61,6 @@ class Uncertainty:
     inflation: FloatArray
 
 
-def textbook_covariance(a_w: FloatArray, r_w: FloatArray) -> FloatArray:
-    """(p, p) sigma^2 (A_w^T A_w)^+, sigma^2 the residual variance with p degrees taken."""
-    dof = max(a_w.shape[0] - a_w.shape[1], 1)
-    sigma2 = float(r_w @ r_w) / dof
-    return np.asarray(sigma2 * np.linalg.pinv(a_w.T @ a_w), dtype=np.float64)
-
-
 def residual_covariance(
     a_w: FloatArray,
     r_w: FloatArray,
@@ -97,7 +90,9 @@ def residual_covariance(
     segments = segments or (rows,)
     if sum(segments) != rows or any(s % per_sample for s in segments):
         raise ValueError(f"segments {segments} do not cut {rows} rows of {per_sample} per sample")
-    resid = [r.reshape(-1, per_sample) for r in np.split(r_w, np.cumsum(segments)[:-1])]
+    cuts = np.cumsum(segments)[:-1]
+    parts = list(zip(np.split(a_w, cuts), np.split(r_w, cuts), strict=True))
+    resid = [r.reshape(-1, per_sample) for _, r in parts]
     tau = np.max([integrated_time(r) for r in resid], axis=0)
     shortest = min(r.shape[0] for r in resid)
     bandwidth = int(
@@ -108,10 +103,7 @@ def residual_covariance(
         )
     )
     meat = np.zeros((p, p))
-    start = 0
-    for count in segments:
-        a, r = a_w[start : start + count], r_w[start : start + count]
-        start += count
+    for a, r in parts:
         scores = (a * r[:, None]).reshape(-1, per_sample, p).sum(axis=1)
         meat += _batch_means(scores, bandwidth)
     hac = bread @ meat @ bread.T
