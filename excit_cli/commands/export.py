@@ -129,12 +129,11 @@ def run_export(request: ExportRequest) -> ExportOutcome:
         bag = request.format == "ros2-bag"
         size = partial(check_bag_size, joint_names=limits.joint_names) if bag else None
         playback = build_playback(coeffs, limits, step, request.cycles, pose, request.margin, size)
-        with atomic_outputs(out.parent, (out.name,)) as stage:
+        with atomic_outputs(out.parent, (out.name,), out) as stage:
             target = stage / out.name
             if request.format == "ros2-bag":
-                write_trajectory_bag(
-                    target, playback, request.topic or DEFAULT_OUT_TOPIC, request.storage
-                )
+                topic = request.topic or DEFAULT_OUT_TOPIC
+                write_trajectory_bag(target, playback, topic, request.storage, out)
             elif request.format == "ros2-yaml":
                 with target.open("w") as f:
                     write_trajectory_yaml(f, playback)

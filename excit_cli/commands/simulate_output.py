@@ -21,10 +21,11 @@ from pathlib import Path
 from typing import TextIO
 
 from excit_cli.errors import OutputError
+from excit_cli.files.outfolder import write_failure
 
 
 def _cannot(path: Path, exc: OSError) -> OutputError:
-    return OutputError(f"{path}: cannot write the log ({exc.strerror})")
+    return OutputError(f"{path}: cannot write the log ({write_failure(exc, path.parent)})")
 
 
 @contextmanager

@@ -8,8 +8,10 @@ RSS (resource.getrusage, ru_maxrss) of:
 - writing an approach.csv of N rows for co605 (``write_move_csv``);
 - ``excit export --format ros2-bag`` of about N points of a co605 trajectory.
 
-Each line gives the peak, the peak before the work (the imports) and the difference per row.
-Not part of ``make bench``: at a million rows it takes about two minutes.
+Each line gives the peak, the peak before the work (the imports), the difference per row and
+the measured process's wall time (imports included). ``--only`` runs one of them (``bag``,
+``approach``, ``export``). Not part of ``make bench``: at a million rows it takes about two
+minutes; at ten million messages writing the bag alone takes several.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import argparse
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 _PEAK = "import resource\ndef peak(): return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
@@ -85,19 +88,21 @@ print(out.playback.rows, before, peak())
 )
 
 
-def _run(code: str, *args: str) -> tuple[int, int, int]:
+def _run(code: str, *args: str) -> tuple[int, int, int, float]:
+    """(rows, peak before the work [kB], peak [kB], wall time [s]) of ``code`` in a process."""
+    started = time.perf_counter()
     done = subprocess.run(
         [sys.executable, "-c", code, *args], check=True, capture_output=True, text=True
     )
     rows, before, after = (int(x) for x in done.stdout.split())
-    return rows, before, after
+    return rows, before, after, time.perf_counter() - started
 
 
-def _line(what: str, rows: int, before: int, after: int) -> str:
+def _line(what: str, rows: int, before: int, after: int, wall: float) -> str:
     per = (after - before) * 1024 / rows
     return (
         f"{what}: {rows} rows, peak {after / 1024:.0f} MB ({before / 1024:.0f} MB before the "
-        f"work), {per:.0f} B a row"
+        f"work), {per:.0f} B a row, {wall:.1f} s wall"
     )
 
 
@@ -106,16 +111,26 @@ def main() -> None:
     parser.add_argument("--messages", type=int, default=1_000_000)
     parser.add_argument("--rows", type=int, default=1_000_000)
     parser.add_argument("--points", type=int, default=1_000_000)
+    parser.add_argument("--only", choices=("bag", "approach", "export"), default=None)
     args = parser.parse_args()
+    wanted = {args.only} if args.only else {"bag", "approach", "export"}
     with tempfile.TemporaryDirectory() as scratch:
         folder = Path(scratch)
-        subprocess.run(
-            [sys.executable, "-c", _WRITE_BAG, str(args.messages), str(folder / "bag")],
-            check=True,
-        )
-        print(_line("read_log of a 6-joint bag", *_run(_READ_BAG, str(folder / "bag"))))
-        csv = str(folder / "approach.csv")
-        print(_line("approach.csv (co605)", *_run(_APPROACH, str(args.rows), csv)))
+        if "bag" in wanted:
+            started = time.perf_counter()
+            subprocess.run(
+                [sys.executable, "-c", _WRITE_BAG, str(args.messages), str(folder / "bag")],
+                check=True,
+            )
+            print(
+                f"bag of {args.messages} messages written in {time.perf_counter() - started:.0f} s"
+            )
+            print(_line("read_log of a 6-joint bag", *_run(_READ_BAG, str(folder / "bag"))))
+        if "approach" in wanted:
+            csv = str(folder / "approach.csv")
+            print(_line("approach.csv (co605)", *_run(_APPROACH, str(args.rows), csv)))
+        if "export" not in wanted:
+            return
         opt = folder / "opt"
         subprocess.run(
             [sys.executable, "-m", "excit_cli", "optimize", "--robot", "co605", "--iterations",

@@ -16,8 +16,10 @@ former and rolls the latter back.
 from __future__ import annotations
 
 import contextlib
+import errno
 import fcntl
 import os
+import resource
 import shutil
 import time
 from collections.abc import Iterable, Iterator
@@ -25,6 +27,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from excit_cli.errors import OutputError
+from excit_cli.files.budgets import human_bytes
 from excit_cli.signals_held import raise_if_interrupted, signals_held
 
 LOCK_NAME = ".excit-lock"
@@ -35,8 +38,33 @@ INCOMING = ".excit-incoming"
 _claimed: dict[Path, int] = {}  # folders this process holds the lock of -> lock fd
 
 
+# What a write refused for want of room reports: the disk full, a quota, the file size limit.
+NO_ROOM = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
+
+
+def room_left(folder: Path) -> str:
+    """Why a write into ``folder`` may have run out of room: the file size limit (``ulimit
+    -f``) if one is set, else the free space of its file system ('' if neither is known)."""
+    limit = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
+    if limit != resource.RLIM_INFINITY:
+        return f"the file size limit (ulimit -f) is {human_bytes(limit)}"
+    try:
+        free = shutil.disk_usage(folder).free
+    except OSError:
+        return ""
+    return f"{human_bytes(free)} free on its file system"
+
+
+def write_failure(exc: OSError, folder: Path) -> str:
+    """The reason of a failed write for a message: the system's, and for a write refused for
+    want of room (:data:`NO_ROOM`) what room there is (:func:`room_left`)."""
+    reason = exc.strerror or str(exc)
+    room = room_left(folder) if exc.errno in NO_ROOM else ""
+    return f"{reason}; {room}" if room else reason
+
+
 def _cannot(out: Path, exc: OSError) -> OutputError:
-    return OutputError(f"{out}: cannot write the output directory ({exc.strerror})")
+    return OutputError(f"{out}: cannot write the output directory ({write_failure(exc, out)})")
 
 
 def _make_dirs(out: Path) -> list[Path]:
@@ -185,7 +213,9 @@ def _remove_leftovers(out: Path) -> None:
 
 
 @contextmanager
-def atomic_outputs(out: Path, managed: Iterable[str] = ()) -> Iterator[Path]:
+def atomic_outputs(
+    out: Path, managed: Iterable[str] = (), shown: Path | None = None
+) -> Iterator[Path]:
     """Yield a staging folder; on success switch its files into ``out`` as one set.
 
     Claims ``out`` (see :func:`claim_output_dir`) unless the caller already did.
@@ -195,6 +225,7 @@ def atomic_outputs(out: Path, managed: Iterable[str] = ()) -> Iterator[Path]:
             by this run's set (the ones this run did not write are removed), so no file of an
             earlier run (an approach move to an older trajectory's start, say) is left beside
             the new ones. Other files in ``out`` are left alone.
+        shown: what messages name (export's one file); default ``out``.
 
     Raises:
         OutputError: the files cannot be written or switched in (the previous set stays).
@@ -214,7 +245,9 @@ def atomic_outputs(out: Path, managed: Iterable[str] = ()) -> Iterator[Path]:
                 raise_if_interrupted()  # a signal whose KeyboardInterrupt was dropped
                 _switch(out, stage, written, old)
         except OSError as exc:
-            raise OutputError(f"{out}: cannot write the outputs ({exc.strerror})") from exc
+            reason = write_failure(exc, out)
+            what = out if shown is None else shown
+            raise OutputError(f"{what}: cannot write the outputs ({reason})") from exc
         finally:
             shutil.rmtree(stage, ignore_errors=True)
 

@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 
 from excit_cli.errors import LogError, OutputError, SettingsError
 from excit_cli.files.budgets import human_bytes
+from excit_cli.files.outfolder import room_left, write_failure
 from excit_cli.files.regular import require_regular
 from excit_cli.files.yamlio import quote
 from excit_cli.formats.playback import NS_PER_S, Playback
@@ -80,24 +81,42 @@ def is_bag(path: Path) -> bool:
 MAX_MESSAGE_BYTES = 1_000_000_000
 
 
-def write_trajectory_bag(path: Path, playback: Playback, topic: str, storage: str) -> None:
+def write_trajectory_bag(
+    path: Path, playback: Playback, topic: str, storage: str, shown: Path | None = None
+) -> None:
     """Write ``playback`` as one JointTrajectory message on ``topic`` into the bag ``path``.
 
+    Args:
+        shown: the path messages name (the bag the user asked for, ``path`` being its staging
+            folder); default ``path``.
+
     Raises:
-        OutputError: the bag cannot be written.
+        OutputError: the bag cannot be written: a file system error, or SQLite's (a full disk
+            is SQLite's "database or disk is full", or "disk I/O error" under a file size
+            limit), with the room there is (:func:`~excit_cli.files.outfolder.room_left`).
     """
+    import sqlite3
+
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.rosbag2.errors import WriterError
 
     store = _typestore()
     data = trajectory_cdr(playback)
     plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
+    where = path if shown is None else shown
     try:
         with Writer(path, version=BAG_VERSION, storage_plugin=plugin) as writer:
             connection = writer.add_connection(topic, TRAJECTORY, typestore=store)
             writer.write(connection, 0, memoryview(data))
-    except (WriterError, OSError) as exc:
-        raise OutputError(f"{path}: cannot write the bag ({exc})") from exc
+    except OSError as exc:
+        reason = write_failure(exc, path.parent)
+        raise OutputError(f"{where}: cannot write the bag ({reason})") from exc
+    except sqlite3.Error as exc:  # raised by the commit as the writer closes
+        room = room_left(path.parent)
+        reason = f"SQLite: {exc}" + (f"; {room}" if room else "")
+        raise OutputError(f"{where}: cannot write the bag ({reason})") from exc
+    except WriterError as exc:
+        raise OutputError(f"{where}: cannot write the bag ({exc})") from exc
 
 
 def message_bytes(rows: int, joint_names: Sequence[str]) -> int:
