@@ -182,3 +182,12 @@ LOAD_FRICTION = Bound(0.0, 10.0)
 RATE = Bound(1.0, 1e5, "Hz")
 CUTOFF = Bound(0.01, 1e5, "Hz")
 DECIMATION = Bound(1, 10_000)
+# Tolerances of checks that refuse data contradicting the inputs: past these the check passes
+# anything and is off (--pair-tolerance 1e300 paired any two runs). Paired runs may differ by
+# at most a tenth of each joint's range RMS (two unrelated motions differ by about half of it;
+# a tenth already passes a sinusoid shifted by 4.5 % of its period); a held joint may be logged
+# at most 0.1 rad (5.7 deg) or 0.1 m from its hold (its gravity torque already turned by up to
+# 10 %, sin 0.1).
+PAIRING = Bound(0.0, 0.1, "fraction of each joint's range", above_low=True)
+HOLD_DISTANCE = Bound(0.0, 0.1, "rad; m if prismatic", above_low=True)
+HOLD_DISTANCE_DEG = Bound(0.0, round(math.degrees(0.1), 2), "deg; m if prismatic", above_low=True)

@@ -14,20 +14,27 @@ and whose errors it drops (a ``__del__``, or a Cython module's start-up, which r
 types with ``collections.abc`` and ignores any failure: numpy.random and lxml, imported
 mid-run). So the command line's handler (:func:`interrupt`) also records the signal, and
 :func:`raise_if_interrupted` raises it again before anything is committed.
+
+A signal held over the switch is delivered once the new set is in place (after the commit): the
+command then ends as an interrupted one (exit 130) with its files complete. The writers note
+what they committed (:func:`note_written`), and the command line's :func:`interrupt_reported`
+says in its one line which of the two it was: nothing written, or the files complete.
 """
 
 from __future__ import annotations
 
 import signal
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from pathlib import Path
 from types import FrameType
 from typing import Any
 
 HELD = (signal.SIGINT, signal.SIGTERM)
 
 _received: list[int] = []  # the signals :func:`interrupt` has taken in this process
+_written: list[Path] = []  # the outputs committed in this process (:func:`note_written`)
 
 
 def interrupt(signum: int, frame: FrameType | None) -> None:
@@ -93,3 +100,34 @@ def signals_held() -> Iterator[None]:
             signal.pthread_sigmask(signal.SIG_SETMASK, previous)
         if noted:
             signal.raise_signal(noted[0])  # the real handler now, in this thread
+
+
+def note_written(path: Path) -> None:
+    """Record that ``path`` (an output folder's set, or a file) was committed whole."""
+    _written.append(path)
+
+
+@contextmanager
+def interrupt_reported(say: Callable[[str], None]) -> Iterator[None]:
+    """Around a command: an interrupt (Ctrl-C, SIGTERM) says in one line, through ``say``,
+    whether the command's outputs were committed before it came, then goes on (exit 130).
+
+    The line: ``interrupted; nothing was written (the previous files are kept)``, or, for a
+    signal that came once the set was in place, ``interrupted after DIR was written: its files
+    are this run's complete set``.
+
+    Raises:
+        KeyboardInterrupt: the interrupt, again.
+    """
+    first = len(_written)
+    try:
+        yield
+    except KeyboardInterrupt:
+        done = _written[first:]
+        if done:
+            shown = ", ".join(str(path) for path in done)
+            verb = "was" if len(done) == 1 else "were"
+            say(f"interrupted after {shown} {verb} written: its files are this run's complete set")
+        else:
+            say("interrupted; nothing was written (the previous files are kept)")
+        raise

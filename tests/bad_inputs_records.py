@@ -10,6 +10,8 @@ from tests.conftest import ROOT
 
 IDENTIFY_P = ["identify", "{tmp}/log.csv", "--period", "6"]
 CO605 = [f"joint{k}" for k in range(1, 7)]
+HOLD_RAD = "rad; m if prismatic"
+PAIR_UNIT = "fraction of each joint's range"
 CO605_SHA = hashlib.sha256((ROOT / "robots" / "co605.urdf").read_bytes()).hexdigest()
 
 
@@ -88,14 +90,47 @@ RECORDS_CASES = [
         "hold-tolerance-zero",
         {},
         [*IDENTIFY_P, "--hold-tolerance", "0"],
-        "error: --hold-tolerance must be a positive distance (--units; m for a prismatic joint), "
-        "got 0",
+        f"error: --hold-tolerance must be above 0 and at most 0.1 [{HOLD_RAD}], got 0",
     ),
     (
         "hold-tolerance-nan",
         {},
         [*IDENTIFY_P, "--hold-tolerance", "nan"],
-        "error: --hold-tolerance must be a positive distance (--units; m for a prismatic joint), "
-        "got nan",
+        f"error: --hold-tolerance must be above 0 and at most 0.1 [{HOLD_RAD}], got nan",
     ),
+    (
+        # 1e300 passed every held joint at any pose: the check was off
+        "hold-tolerance-that-switches-the-check-off",
+        {},
+        [*IDENTIFY_P, "--hold-tolerance", "1e300"],
+        f"error: --hold-tolerance must be above 0 and at most 0.1 [{HOLD_RAD}], got 1e+300",
+    ),
+    (
+        "hold-tolerance-in-degrees-past-its-bound",
+        {},
+        [*IDENTIFY_P, "--units", "deg", "--hold-tolerance", "6"],
+        "error: --hold-tolerance must be above 0 and at most 5.73 [deg; m if prismatic], got 6",
+    ),
+    (
+        # 1e300 paired any two runs, of any two trajectories
+        "pair-tolerance-that-switches-pairing-off",
+        {},
+        [*IDENTIFY_P, "--model", "payload", "--unloaded-log", "{tmp}/log.csv",
+         "--pair-tolerance", "1e300"],
+        f"error: --pair-tolerance must be above 0 and at most 0.1 [{PAIR_UNIT}], got 1e+300",
+    ),  # fmt: skip
+    (
+        "pair-tolerance-in-calibrate",
+        {},
+        ["calibrate", "{tmp}/log.csv", "--unloaded-log", "{tmp}/log.csv", "--payload-mass", "1",
+         "--period", "6", "--pair-tolerance", "0.5", "--out", "{out}"],
+        f"error: --pair-tolerance must be above 0 and at most 0.1 [{PAIR_UNIT}], got 0.5",
+    ),  # fmt: skip
+    (
+        "pair-tolerance-negative",
+        {},
+        [*IDENTIFY_P, "--model", "payload", "--unloaded-log", "{tmp}/log.csv",
+         "--pair-tolerance", "-0.01"],
+        f"error: --pair-tolerance must be above 0 and at most 0.1 [{PAIR_UNIT}], got -0.01",
+    ),  # fmt: skip
 ]

@@ -11,7 +11,7 @@ import pytest
 from typer.testing import CliRunner
 
 from excit_cli.cli import app
-from tests.field_logs import coefficients_file
+from tests.field_logs import FieldRun, coefficients_file, field_log
 from tests.test_calibrate import NOMINAL_TEXT, _logs
 
 runner = CliRunner()
@@ -153,3 +153,29 @@ def test_hold_tolerance_lets_a_log_within_it_through(logs, held, tmp_path):
     extra = (*coefficients, "--hold-tolerance", "0.1", "--estimator", "wls")
     result = _identify(held["off"], logs["unloaded"], tmp_path / "id", *extra)
     assert result.exit_code == 0, result.stderr
+
+
+@pytest.mark.parametrize(
+    ("rate", "every"), [(50.0, "every 20 ms (50 Hz)"), (200.0, "every 5 ms (200 Hz)")]
+)
+def test_identify_refuses_an_unloaded_run_logged_at_another_rate(logs, tmp_path, rate, every):
+    """The unloaded run at half (or twice) the loaded run's 100 Hz: both rates named, where the
+    window that pairing left had been refused as "fewer than two whole periods"."""
+    unloaded = field_log(
+        tmp_path / "other_rate.csv", FieldRun(delay=5.7, clock=3.0, seed=4, rate=rate)
+    )
+    out = tmp_path / "id"
+    assert _refused(_identify(logs["loaded"], unloaded, out), out) == (
+        f"error: {unloaded}: the unloaded run is logged {every}, the loaded run {logs['loaded']} "
+        "every 10 ms (100 Hz): the runs are paired sample for sample, so log both at the same rate"
+    )
+
+
+def test_calibrate_refuses_an_unloaded_run_logged_at_half_the_rate(logs, tmp_path):
+    unloaded = field_log(tmp_path / "half.csv", FieldRun(delay=4.7, clock=7.0, seed=2, rate=50.0))
+    out = tmp_path / "cal"
+    assert _refused(_calibrate(logs["cal_loaded"], unloaded, out), out) == (
+        f"error: {unloaded}: the unloaded run is logged every 20 ms (50 Hz), the loaded run "
+        f"{logs['cal_loaded']} every 10 ms (100 Hz): the runs are paired sample for sample, so "
+        "log both at the same rate"
+    )

@@ -35,6 +35,7 @@ from excit_cli.identification.preprocess_options import (
     check_slow_rows,
 )
 from excit_cli.inputs import resolve_drives, resolve_robot
+from excit_cli.options import HOLD_DISTANCE, HOLD_DISTANCE_DEG, PAIRING
 from excit_cli.trajectory.fourier import check_harmonics_cap, check_period
 
 if TYPE_CHECKING:
@@ -112,17 +113,10 @@ def check_request(request: IdentifyRequest) -> None:
     check_gate_options(request.prior_weight, request.max_eps_r)
     if request.unloaded_logs and len(request.unloaded_logs) != len(request.logs):
         raise SettingsError("give one --unloaded-log per loaded log, in the same order")
-    tolerance = request.hold_tolerance
-    if tolerance is not None and not (np.isfinite(tolerance) and tolerance > 0):
-        raise SettingsError(
-            f"--hold-tolerance must be a positive distance (--units; m for a prismatic joint), "
-            f"got {tolerance:g}"
-        )
-    if not (np.isfinite(request.pair_tolerance) and request.pair_tolerance > 0):
-        raise SettingsError(
-            f"--pair-tolerance must be a positive fraction of each joint's range, got "
-            f"{request.pair_tolerance:g}"
-        )
+    if request.hold_tolerance is not None:  # in the logs' --units, as --hold
+        bound = HOLD_DISTANCE_DEG if request.units == "deg" else HOLD_DISTANCE
+        bound.check(request.hold_tolerance, "--hold-tolerance")
+    PAIRING.check(request.pair_tolerance, "--pair-tolerance")
     if request.period is not None:
         check_period(request.period)
         check_harmonics_cap(request.harmonics)

@@ -22,6 +22,7 @@ from typing import TextIO
 
 from excit_cli.errors import OutputError
 from excit_cli.files.outfolder import write_failure
+from excit_cli.signals_held import note_written, signals_held
 
 
 def _cannot(path: Path, exc: OSError) -> OutputError:
@@ -52,7 +53,9 @@ def log_file(path: Path) -> Iterator[TextIO]:
         try:
             with os.fdopen(fd, "w") as f:
                 yield f
-            os.replace(tmp, path)
+            with signals_held():  # a signal at the rename comes after the log is noted
+                os.replace(tmp, path)
+                note_written(path)
         except BaseException as exc:
             with contextlib.suppress(OSError):
                 tmp.unlink()

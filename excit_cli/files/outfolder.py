@@ -28,7 +28,7 @@ from pathlib import Path
 
 from excit_cli.errors import OutputError
 from excit_cli.files.budgets import human_bytes
-from excit_cli.signals_held import raise_if_interrupted, signals_held
+from excit_cli.signals_held import note_written, raise_if_interrupted, signals_held
 
 LOCK_NAME = ".excit-lock"
 STAGE, ASIDE, TRASH = ".excit-stage-", ".excit-aside-", ".excit-trash-"
@@ -244,6 +244,7 @@ def atomic_outputs(
             with signals_held():
                 raise_if_interrupted()  # a signal whose KeyboardInterrupt was dropped
                 _switch(out, stage, written, old)
+                note_written(out if shown is None else shown)  # before a held signal comes
         except OSError as exc:
             reason = write_failure(exc, out)
             what = out if shown is None else shown

@@ -44,6 +44,10 @@ NEAR_TOLERANCE = 0.5  # a mismatch above this fraction of the tolerance is warne
 GLOBAL_SEARCH_COST = 0.03**2
 GLOBAL_STEPS = 1000
 GLOBAL_ROWS = 400  # loaded rows the global search compares
+# [-] the two runs' sample steps may differ by this fraction: two controllers' clocks differ by
+# parts per million, a jittered log's mean step by far less than this; a run logged at another
+# rate was recorded with another setting (and filtered with other edges), not paired
+RATE_TOLERANCE = 0.01
 
 
 @dataclass(frozen=True)
@@ -163,9 +167,11 @@ def pair_runs(
         start, end: cut the loaded run further, in its own clock [s].
 
     Raises:
-        LogError: the window is too short, or the aligned positions differ by more than the
-            tolerance (the figure and the joint in the message).
+        LogError: the runs logged at rates more than :data:`RATE_TOLERANCE` apart (both
+            figures), the window is too short, or the aligned positions differ by more than
+            the tolerance (the figure and the joint in the message).
     """
+    _check_rates(loaded, unloaded)
     lag, onsets = find_lag(loaded, unloaded)
     lo = max(loaded.t[0], unloaded.t[0] - lag, -np.inf if start is None else start)
     hi = min(loaded.t[-1], unloaded.t[-1] - lag, np.inf if end is None else end)
@@ -184,6 +190,23 @@ def pair_runs(
     alignment = Alignment(lag, onsets, (float(t[0]), float(t[-1])), mismatch, span, tolerance)
     _check_mismatch(unloaded, alignment)
     return paired_loaded, paired_unloaded, alignment
+
+
+def _check_rates(loaded: JointLog, unloaded: JointLog) -> None:
+    """Refuse runs whose sample steps differ by more than :data:`RATE_TOLERANCE`: the fit
+    subtracts them sample for sample, after filtering each at its own rate."""
+    mine, theirs = unloaded.dt, loaded.dt
+    if abs(mine - theirs) <= RATE_TOLERANCE * theirs:
+        return
+
+    def rate(dt: float) -> str:
+        return f"every {1000 * dt:.4g} ms ({1 / dt:.4g} Hz)"
+
+    raise LogError(
+        unloaded.path,
+        f"the unloaded run is logged {rate(mine)}, the loaded run {loaded.path} {rate(theirs)}: "
+        "the runs are paired sample for sample, so log both at the same rate",
+    )
 
 
 def _cut(log: JointLog, keep: np.ndarray) -> JointLog:
