@@ -378,6 +378,8 @@ def check_holds(
     at another pose would give a payload fitted at the wrong pose, silently. Compared on the
     processed positions (one period averaged, or low-passed), so a jitter or a spike of one
     sample does not count; joints the log has no column for are at their hold by definition.
+    A continuous joint's offset is taken modulo a turn (a hold of 3.14 logged as -3.14 is 0.003
+    rad away, not 6.28).
 
     Args:
         tolerance: ((n,) the largest distance allowed [rad or m], where the holds come from).
@@ -385,7 +387,10 @@ def check_holds(
     limit, source = tolerance
     names, prismatic = robot.joint_names, robot.is_prismatic()
     for k in map(int, np.flatnonzero(held.joints)):
-        away = float(np.max(np.abs(data.q[:, k] - held.value[k])))
+        offset = data.q[:, k] - held.value[k]
+        if robot.kinds[k] == "continuous":  # a turn apart is the same pose: -pi is +pi
+            offset = np.remainder(offset + np.pi, 2 * np.pi) - np.pi
+        away = float(np.max(np.abs(offset)))
         if names[k] in data.unlogged or away <= limit[k]:
             continue
 
