@@ -26,6 +26,38 @@ def calibration(name: str, joints: list[str], sha: str = CO605_SHA) -> str:
     )
 
 
+MODEL_P = [*IDENTIFY_P, "--model", "payload"]
+LESS = (
+    "the log has less torque than the body model alone: torques logged with the opposite sign "
+    "or scaled too small (--torque-scale), a run without the payload, or a body model heavier "
+    "than the robot (the URDF, --body-parameters)"
+)
+MORE = (
+    "more than the robot's own 20.6 kg (its URDF's links; no arm carries its own mass): torques "
+    "scaled too large (a log in mN m or mA read as N m: --torque-scale), or a body model lighter "
+    "than the robot (the URDF, --body-parameters)"
+)
+UNCONSTRAINED = "least squares without the consistency constraint"
+
+
+def _negated_torques(log: str) -> str:
+    """The log with every torque column negated (a drive convention of the opposite sign)."""
+    lines = log.splitlines()
+    header = lines[0].split(",")
+    taus = [k for k, name in enumerate(header) if name.startswith("tau_")]
+    rows = []
+    for line in lines[1:]:
+        cells = line.split(",")
+        for k in taus:
+            cells[k] = repr(-float(cells[k]))
+        rows.append(",".join(cells))
+    return "\n".join([lines[0], *rows]) + "\n"
+
+
+def _scale(gain: str) -> list[str]:
+    return ["--torque-scale", ",".join([gain] * 6)]
+
+
 RECORDS_CASES = [
     (
         "calibration-of-another-robot",
@@ -115,22 +147,70 @@ RECORDS_CASES = [
         # 1e300 paired any two runs, of any two trajectories
         "pair-tolerance-that-switches-pairing-off",
         {},
-        [*IDENTIFY_P, "--model", "payload", "--unloaded-log", "{tmp}/log.csv",
-         "--pair-tolerance", "1e300"],
+        [
+            *IDENTIFY_P,
+            "--model",
+            "payload",
+            "--unloaded-log",
+            "{tmp}/log.csv",
+            "--pair-tolerance",
+            "1e300",
+        ],
         f"error: --pair-tolerance must be above 0 and at most 0.1 [{PAIR_UNIT}], got 1e+300",
     ),  # fmt: skip
     (
         "pair-tolerance-in-calibrate",
         {},
-        ["calibrate", "{tmp}/log.csv", "--unloaded-log", "{tmp}/log.csv", "--payload-mass", "1",
-         "--period", "6", "--pair-tolerance", "0.5", "--out", "{out}"],
+        [
+            "calibrate",
+            "{tmp}/log.csv",
+            "--unloaded-log",
+            "{tmp}/log.csv",
+            "--payload-mass",
+            "1",
+            "--period",
+            "6",
+            "--pair-tolerance",
+            "0.5",
+            "--out",
+            "{out}",
+        ],
         f"error: --pair-tolerance must be above 0 and at most 0.1 [{PAIR_UNIT}], got 0.5",
     ),  # fmt: skip
     (
         "pair-tolerance-negative",
         {},
-        [*IDENTIFY_P, "--model", "payload", "--unloaded-log", "{tmp}/log.csv",
-         "--pair-tolerance", "-0.01"],
+        [
+            *IDENTIFY_P,
+            "--model",
+            "payload",
+            "--unloaded-log",
+            "{tmp}/log.csv",
+            "--pair-tolerance",
+            "-0.01",
+        ],
         f"error: --pair-tolerance must be above 0 and at most 0.1 [{PAIR_UNIT}], got -0.01",
     ),  # fmt: skip
+    # the payload fit on the body model (no --unloaded-log): a mass no payload has
+    (
+        "model-payload-of-negated-torques",
+        {"log.csv": _negated_torques},
+        MODEL_P,
+        f"error: the payload fit on the body model gives a negative mass (-13.68 kg, std 0.66 kg, "
+        f"{UNCONSTRAINED}): {LESS}",
+    ),
+    (
+        "model-payload-of-torques-scaled-too-small",
+        {},
+        [*MODEL_P, *_scale("0.5")],
+        f"error: the payload fit on the body model gives a negative mass (-3.57 kg, std 0.22 kg, "
+        f"{UNCONSTRAINED}): {LESS}",
+    ),
+    (
+        "model-payload-of-torques-in-milli-newton-metres",
+        {},
+        [*MODEL_P, *_scale("1000")],
+        f"error: the payload fit on the body model gives a mass of 6730 kg, std 3.6e+02 kg, "
+        f"{UNCONSTRAINED}, {MORE}",
+    ),
 ]

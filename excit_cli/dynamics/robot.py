@@ -70,6 +70,10 @@ class Robot:
     def index(self, joint: str) -> int:
         return self.joint_names.index(joint)
 
+    def total_mass(self) -> float:
+        """The sum of its links' masses [kg], as the URDF gives them (the base's excluded)."""
+        return float(sum(self.model.inertias[j].mass for j in range(1, self.model.njoints)))
+
     def is_prismatic(self) -> NDArray[np.bool_]:
         """(n,) True for prismatic joints (always in metres)."""
         return np.array([k == "prismatic" for k in self.kinds])

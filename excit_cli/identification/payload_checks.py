@@ -8,6 +8,12 @@ residual shows it:
 - ``excit calibrate``: a gain factor k / nominal below 0 by more than :data:`SIGN_SIGMAS` std;
   every such gain: the loaded and unloaded logs swapped; some: those joints' torque columns
   logged with the opposite sign.
+- the payload fit on the body model (``identify --model payload`` without
+  ``--unloaded-log``): a mass below 0 by more than :data:`SIGN_SIGMAS` std (the log has less
+  torque than the body model alone: torques of the opposite sign or scaled too small, a run
+  without the payload, a body model too heavy), or above the robot's own mass by as much (no
+  arm carries its own mass: torques scaled too large, a body model too light); unconstrained
+  least squares, as below;
 - the payload difference fit (``identify --unloaded-log``): a mass below 0 by more than
   :data:`SIGN_SIGMAS` std in the least-squares fit without the consistency constraint (LMI
   keeps the mass >= 0 and would fit a swap with a mass near 0); then, joint by joint, a
@@ -200,6 +206,40 @@ def check_mass_sign(mass: float, std: float, names: tuple[str, ...]) -> None:
         [mass] * len(names),
         cause,
     )
+
+
+def check_model_mass(mass: float, std: float, names: tuple[str, ...], robot_mass: float) -> None:
+    """Refuse a payload mass fitted on the body model that no payload can have.
+
+    Args:
+        mass, std: the mass of the least-squares fit without the consistency constraint and
+            its std [kg]. names: the fitted (moving) joints.
+        robot_mass: the robot's own mass, its URDF's links [kg].
+
+    Raises:
+        TorqueSignError: a mass below 0, or above ``robot_mass``, by more than
+            :data:`SIGN_SIGMAS` std; the message names the likely causes.
+    """
+    fitted = f"{mass:.4g} kg, std {std:.2g} kg, least squares without the consistency constraint"
+    if mass + SIGN_SIGMAS * std < 0:
+        cause = (
+            "the log has less torque than the body model alone: torques logged with the "
+            "opposite sign or scaled too small (--torque-scale), a run without the payload, or a "
+            "body model heavier than the robot (the URDF, --body-parameters)"
+        )
+        message = f"the payload fit on the body model gives a negative mass ({fitted}): {cause}"
+    elif mass - SIGN_SIGMAS * std > robot_mass:
+        cause = (
+            "torques scaled too large (a log in mN m or mA read as N m: --torque-scale), or a "
+            "body model lighter than the robot (the URDF, --body-parameters)"
+        )
+        message = (
+            f"the payload fit on the body model gives a mass of {fitted}, more than the robot's "
+            f"own {robot_mass:.4g} kg (its URDF's links; no arm carries its own mass): {cause}"
+        )
+    else:
+        return
+    raise TorqueSignError(message, names, [mass] * len(names), cause)
 
 
 def check_difference_directions(

@@ -42,7 +42,11 @@ from excit_cli.identification.least_squares import (
     weighted_regression,
 )
 from excit_cli.identification.lmi import consistent_least_squares
-from excit_cli.identification.payload_checks import check_difference_directions, check_mass_sign
+from excit_cli.identification.payload_checks import (
+    check_difference_directions,
+    check_mass_sign,
+    check_model_mass,
+)
 from excit_cli.identification.preprocess import ProcessedData
 
 # Refits of the load-torque term, each with the payload torque of the fit before: the first
@@ -230,11 +234,13 @@ def identify_payload(
     ]
     reg, x_ols = weighted_regression(data, rows, designs, targets, estimator, robot.n_joints)
     names_rows = tuple(robot.joint_names[j] for j in rows)
-    if method == "difference":  # before the solve: LMI would fit a swap with a mass near 0
-        x_w = lstsq(*reg.weighted())
-        check_mass_sign(
-            x_w[0], float(np.sqrt(uncertainty_of(reg, x_w).covariance[0, 0])), names_rows
-        )
+    # before the solve: LMI would fit a swap (a negated torque) with a mass near 0
+    x_w = lstsq(*reg.weighted())
+    mass_std = float(np.sqrt(uncertainty_of(reg, x_w).covariance[0, 0]))
+    if method == "difference":
+        check_mass_sign(x_w[0], mass_std, names_rows)
+    else:
+        check_model_mass(x_w[0], mass_std, names_rows, robot.total_mass())
     values, solve, standard, solver_run = _solve(reg, x_ols, estimator)
     load = friction and load_torque
     if load:
