@@ -13,7 +13,7 @@ config (``--config``) and from the run record of a coefficients file, in that or
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Collection, Iterator, Sequence
+from collections.abc import Collection, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -22,7 +22,7 @@ from excit_cli.dynamics.drives import DriveValues, load_drives
 from excit_cli.dynamics.robot import MAX_URDF_BYTES, Robot, load_robot
 from excit_cli.errors import ExcitError, SettingsError
 from excit_cli.files.cell_config import read_cell_config
-from excit_cli.files.limits import JointLimits, load_limits, parse_hold
+from excit_cli.files.limits import HoldSpec, JointLimits, load_limits, parse_hold
 from excit_cli.files.resources import DEFAULT_ROBOT, RobotEntry, data_dir, find_robot
 from excit_cli.files.run_record import RUN_KEYS, RunRecord, file_sha256, read_run_record
 from excit_cli.files.yamlio import read_yaml
@@ -81,7 +81,7 @@ def resolve_inputs(
     urdf: Path | None,
     limits: Path | None,
     model: str = "body",
-    hold: str | None = None,
+    hold: HoldSpec | None = None,
 ) -> tuple[Robot, JointLimits]:
     """Load the robot and its limits from ``--robot`` / ``--urdf`` / ``--limits``.
 
@@ -231,7 +231,7 @@ def _same_robot(record: RunRecord, out: dict[str, Any]) -> bool:
     return out.get("robot") is not None and out.get("robot") == record.robot
 
 
-def _recorded_hold(record: RunRecord, limits: Path | None) -> str | None:
+def _recorded_hold(record: RunRecord, limits: Path | None) -> dict[str, float] | None:
     """The record's holds, for joints the limits file in use leaves out (limits units)."""
     path = shipped_file(limits, "limits") if limits is not None else None
     listed: set[str] = set()
@@ -240,7 +240,7 @@ def _recorded_hold(record: RunRecord, limits: Path | None) -> str | None:
         joints = data.get("joints") if isinstance(data, dict) else None
         listed = set(map(str, joints)) if isinstance(joints, dict) else set()
     held = {k: v for k, v in record.hold.items() if k not in listed}
-    return ",".join(f"{k}={v!r}" for k, v in held.items()) or None
+    return held or None
 
 
 def _changed_files(
@@ -270,11 +270,20 @@ def _changed_files(
     return notes
 
 
+def _shown(value: Any) -> str:
+    """A setting as the notes show it: a typed hold, columns or gains as the option's text."""
+    if isinstance(value, Mapping):
+        return ",".join(f"{k}={v!r}" for k, v in value.items())
+    if isinstance(value, tuple):
+        return ",".join(map(repr, value))
+    return str(value)
+
+
 def _notes(out: dict[str, Any], taken: dict[str, str]) -> str:
     """One line: the settings taken, grouped by the file they came from."""
     by_file: dict[str, list[str]] = {}
     for key, source in taken.items():
         if out[key] is None:
             continue
-        by_file.setdefault(source, []).append(f"{key.replace('_', ' ')} {out[key]}")
+        by_file.setdefault(source, []).append(f"{key.replace('_', ' ')} {_shown(out[key])}")
     return "; ".join(f"from {src}: {', '.join(items)}" for src, items in by_file.items())

@@ -32,10 +32,16 @@ def option_name(value: object) -> str:
     another control character would split a message or a CSV header; spaces at either end
     would be stripped.
     """
+    if isinstance(value, str) and any(c in ",=" for c in value):
+        return "',' and '=' separate the option's items"
+    return printable_name(value)
+
+
+def printable_name(value: object) -> str:
+    """Why ``value`` cannot be a name in a message or a CSV header ('' if it can): not a
+    non-empty text, a line break or another control character, spaces at either end."""
     if not isinstance(value, str) or not value.strip():
         return "expected a non-empty text"
-    if any(c in ",=" for c in value):
-        return "',' and '=' separate the option's items"
     if not value.isprintable():
         return "it holds a line break or another control character"
     if value != value.strip():

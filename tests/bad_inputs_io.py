@@ -67,8 +67,40 @@ IO_CASES = [
         "cell-column-remapping-a-joint",
         _cell('log: {columns: {t: "t,q_joint1=q_joint2"}}\n'),
         [*IDENTIFY_BASE, "--config", "{tmp}/cell.yaml"],
-        "error: {tmp}/cell.yaml: log.columns.t: 't,q_joint1=q_joint2' is not a header name "
-        + SEPARATORS,
+        "error: {tmp}/cell.yaml: log.columns.t: 't,q_joint1=q_joint2' is not a header name (a "
+        "CSV header is split at ',')",
+    ),
+    # typed end to end: a text that the option's parser would read as something else is refused
+    (
+        "cell-column-index-as-text",
+        _cell('log: {columns: {t: "0"}}\n'),
+        [*IDENTIFY_BASE, "--config", "{tmp}/cell.yaml"],
+        "error: {tmp}/cell.yaml: log.columns.t: '0' is text of digits, which reads as a column "
+        "index as well as a header name: write 0 (a number) for the index",
+    ),
+    (
+        "cell-column-negative-index",
+        _cell("log: {columns: {t: -1}}\n"),
+        [*IDENTIFY_BASE, "--config", "{tmp}/cell.yaml"],
+        "error: {tmp}/cell.yaml: log.columns.t: a column index counts from 0, got -1",
+    ),
+    (
+        "cell-gains-as-one-text",
+        _cell('log: {torque_scale: "1,1,1,1,1,1"}\n'),
+        [*IDENTIFY_BASE, "--config", "{tmp}/cell.yaml"],
+        "error: {tmp}/cell.yaml: log.torque_scale: expected a list of numbers, got '1,1,1,1,1,1'",
+    ),
+    (
+        "cell-hold-as-option-text",
+        _cell('hold: "joint6=0.5"\n'),
+        CHECK_CELL,
+        "error: {tmp}/cell.yaml: hold: expected joint: value pairs, got 'joint6=0.5'",
+    ),
+    (
+        "cell-hold-value-a-boolean",
+        _cell("hold: {joint6: true}\n"),
+        CHECK_CELL,
+        "error: {tmp}/cell.yaml: hold.joint6: expected a number, got True",
     ),
     (
         "cell-column-key-with-separators",

@@ -157,7 +157,7 @@ RECORDS_CASES = [
             "1e300",
         ],
         f"error: --pair-tolerance must be above 0 and at most 0.1 [{PAIR_UNIT}], got 1e+300",
-    ),  # fmt: skip
+    ),
     (
         "pair-tolerance-in-calibrate",
         {},
@@ -176,7 +176,7 @@ RECORDS_CASES = [
             "{out}",
         ],
         f"error: --pair-tolerance must be above 0 and at most 0.1 [{PAIR_UNIT}], got 0.5",
-    ),  # fmt: skip
+    ),
     (
         "pair-tolerance-negative",
         {},
@@ -190,7 +190,7 @@ RECORDS_CASES = [
             "-0.01",
         ],
         f"error: --pair-tolerance must be above 0 and at most 0.1 [{PAIR_UNIT}], got -0.01",
-    ),  # fmt: skip
+    ),
     # the payload fit on the body model (no --unloaded-log): a mass no payload has
     (
         "model-payload-of-negated-torques",

@@ -24,7 +24,8 @@ def _cell(folder: Path, text: str) -> Path:
 
 
 def test_the_shipped_example_reads_with_paths_relative_to_its_folder():
-    """configs/cell_example.yaml: every key, paths resolved against configs/."""
+    """configs/cell_example.yaml: every key, paths resolved against configs/, the values typed
+    (columns a mapping, gains a tuple: never option text to parse again)."""
     path = ROOT / "configs" / "cell_example.yaml"
     cell = read_cell_config(path)
     assert cell == {
@@ -32,9 +33,9 @@ def test_the_shipped_example_reads_with_paths_relative_to_its_folder():
         "limits": path.parent / "co605_body.yaml",
         "drives": path.parent / "../robots/co605.drives.yaml",
         "payload_frame": "joint6",
-        "columns": "t=t",
+        "columns": {"t": "t"},
         "units": "rad",
-        "torque_scale": "1.0,1.0,1.0,1.0,1.0,1.0",
+        "torque_scale": (1.0,) * 6,
     }
     assert all(p.is_file() for p in (cell["limits"], cell["drives"]))
 
@@ -89,10 +90,23 @@ def test_a_value_of_the_wrong_kind_is_one_line_naming_the_key(tmp_path, text, me
     assert caught.value.message == f"{path}: {message}"
 
 
+def test_a_header_name_holding_an_equals_sign_reaches_the_log_reader_as_it_is(tmp_path):
+    """Typed end to end: a header 'time=s' (which --columns text cannot name) is read by its
+    name, and the log's joint columns stay where they are (no remapping of q_joint1)."""
+    from excit_cli.identification.log_columns import parse_columns, resolve_columns
+
+    cell = read_cell_config(_cell(tmp_path, 'log: {columns: {t: "time=s"}}\n'))
+    header = ["time=s", "q_joint1", "tau_joint1"]
+    columns = parse_columns(cell["columns"])
+    assert columns == {"t": "time=s"}
+    indices = resolve_columns(tmp_path / "log.csv", header, 1, ("joint1",), columns)[0]
+    assert indices == [0, 1, 2]
+
+
 def test_a_calibration_file_is_the_cells_torque_scale(tmp_path):
     """log.calibration, relative to the cell file, is what --torque-scale reads."""
     path = _cell(tmp_path, "log: {calibration: cal/calibration.yaml}\n")
-    assert read_cell_config(path) == {"torque_scale": str(tmp_path / "cal/calibration.yaml")}
+    assert read_cell_config(path) == {"torque_scale": tmp_path / "cal/calibration.yaml"}
 
 
 def test_a_file_without_the_schema_is_not_a_cell_config(tmp_path):

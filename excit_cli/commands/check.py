@@ -19,7 +19,7 @@ import numpy as np
 
 from excit_cli.arrays import FloatArray
 from excit_cli.errors import LogError
-from excit_cli.files.limits import JointLimits
+from excit_cli.files.limits import HoldSpec, JointLimits
 from excit_cli.files.outputs import margins_table, read_coefficients
 from excit_cli.files.regular import require_regular
 from excit_cli.trajectory.constraints import BOUND_TOL, START_TOL, Margins, margins
@@ -220,7 +220,7 @@ class CheckRequest:
     urdf: Path | None = None
     limits: Path | None = None
     model: str = "body"
-    hold: str | None = None
+    hold: HoldSpec | None = None
 
 
 @dataclass(frozen=True)

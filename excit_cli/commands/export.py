@@ -16,6 +16,7 @@ from pathlib import Path
 
 from excit_cli.commands.check import check_coefficients
 from excit_cli.errors import SettingsError, UnknownChoiceError
+from excit_cli.files.limits import HoldSpec
 from excit_cli.files.outfolder import atomic_outputs, claim_output_dir
 from excit_cli.files.outputs import read_coefficients
 from excit_cli.formats.playback import Playback, build_playback
@@ -66,7 +67,7 @@ class ExportRequest:
     urdf: Path | None = None
     limits: Path | None = None
     model: str = "body"
-    hold: str | None = None
+    hold: HoldSpec | None = None
     from_pose: str | None = None
     margin: float = 0.0
     output_period: float | None = None

@@ -27,6 +27,7 @@ from excit_cli.commands.identify_payload import (
     payload_warnings,
 )
 from excit_cli.dynamics.robot import Robot
+from excit_cli.files.calibration import TorqueScaleSpec
 from excit_cli.files.identify_plots import parameters_job, torques_job
 from excit_cli.files.identify_report import (
     alignment_report,
@@ -34,6 +35,7 @@ from excit_cli.files.identify_report import (
     input_files,
     score_entry,
 )
+from excit_cli.files.limits import HoldSpec
 from excit_cli.files.outfolder import atomic_outputs, claim_output_dir
 from excit_cli.files.outputs import report_json
 from excit_cli.files.parameters import identified_drives, identified_urdf, parameters_yaml
@@ -52,6 +54,7 @@ from excit_cli.identification.gates import (
     quality_warnings,
     units_warnings,
 )
+from excit_cli.identification.log_columns import ColumnsSpec
 from excit_cli.identification.payload_fit import PayloadIdentification
 from excit_cli.identification.preprocess import ProcessedData
 from excit_cli.identification.preprocess_options import row_counts
@@ -141,11 +144,11 @@ class IdentifyRequest:
     friction_load: bool | None = None
     out: Path = Path("excit-identify")
     units: str = "rad"
-    columns: str | None = None
-    torque_scale: str | None = None
+    columns: ColumnsSpec | None = None
+    torque_scale: TorqueScaleSpec | None = None
     start: float | None = None
     end: float | None = None
-    hold: str | None = None
+    hold: HoldSpec | None = None
     hold_tolerance: float | None = None
     pair_tolerance: float = PAIR_TOLERANCE
     unloaded_start: float | None = None

@@ -18,7 +18,7 @@ from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import LogError, SettingsError, UnknownChoiceError
 from excit_cli.files.calibration import torque_scale_option
 from excit_cli.files.cell_config import cell_windows
-from excit_cli.files.limits import load_limits, parse_hold
+from excit_cli.files.limits import HoldSpec, load_limits, parse_hold
 from excit_cli.files.outputs import read_coefficients
 from excit_cli.files.parameters import read_body_parameters
 from excit_cli.files.resources import DEFAULT_ROBOT, find_robot
@@ -221,7 +221,7 @@ def _check_before_reading(request: IdentifyRequest, robot: Robot) -> None:
             raise LogError(file, "no such file; check the path")
 
 
-def _with_hold(robot: Robot, text: str, units: str, held: Held | None) -> Held:
+def _with_hold(robot: Robot, text: HoldSpec, units: str, held: Held | None) -> Held:
     """The held joints of ``--hold joint=value,...`` (the logs' ``--units``); not with a file.
 
     With a coefficients file, --hold is refused: the file is what ``excit optimize`` planned.

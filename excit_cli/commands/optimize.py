@@ -27,7 +27,7 @@ from excit_cli.files.budgets import (
     check_rows,
     steps,
 )
-from excit_cli.files.limits import JointLimits
+from excit_cli.files.limits import HoldSpec, JointLimits
 from excit_cli.files.optimize_report import build_report
 from excit_cli.files.outfolder import atomic_outputs, claim_output_dir
 from excit_cli.files.outputs import (
@@ -85,7 +85,7 @@ class OptimizeRequest:
     robot: str | None = None
     urdf: Path | None = None
     limits: Path | None = None
-    hold: str | None = None
+    hold: HoldSpec | None = None
     out: Path = Path("excit-out")
     seed: int = 0
     settings: ExcitationSettings = field(default_factory=ExcitationSettings)

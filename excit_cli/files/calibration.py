@@ -9,13 +9,14 @@ file of schema excit.calibration/1 (before the record) is read with a warning.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import yaml
 
 from excit_cli.errors import ConfigError, SettingsError
-from excit_cli.files.yamlio import read_yaml
+from excit_cli.files.yamlio import is_number, quote, read_yaml
 from excit_cli.options import GAIN, parse_numbers
 
 if TYPE_CHECKING:
@@ -52,11 +53,19 @@ def calibration_yaml(doc: dict[str, Any]) -> str:
     return str(yaml.safe_dump(full, sort_keys=False, default_flow_style=None))
 
 
+# --torque-scale: its text (gains or a calibration file), or typed (a cell config's)
+TorqueScaleSpec = str | Path | Sequence[float]
+
+
 def torque_scale_option(
-    text: str | None, robot: Robot
+    text: TorqueScaleSpec | None, robot: Robot
 ) -> tuple[list[float] | None, list[str], str]:
     """``--torque-scale``: (its gains, a calibration file's warnings, where they come from:
     'none', 'list' or 'calibration').
+
+    Args:
+        text: the option's text (gains ``k1,k2,...`` or a calibration file), or typed (a cell
+            config's): a Path is a calibration file, a sequence the gains.
 
     Raises:
         SettingsError: a folder (its calibration.yaml is meant), or a gain of the list that is
@@ -65,6 +74,15 @@ def torque_scale_option(
     """
     if text is None:
         return None, [], "none"
+    if isinstance(text, Path):
+        text = str(text)
+    if not isinstance(text, str):
+        gains = list(text)
+        for k, gain in enumerate(gains):
+            if not is_number(gain):
+                raise SettingsError(f"torque_scale: gain {k + 1} = {quote(gain)} is not a number")
+        GAIN.check_all([float(g) for g in gains], "--torque-scale", robot.joint_names)
+        return [float(g) for g in gains], [], "list"
     if Path(text.strip()).is_dir():
         folder = Path(text.strip())
         raise SettingsError(

@@ -19,11 +19,15 @@ shipped file, ``co605_body``). See docs/manual.md ("Cell config") and
 ``run.csv@rows=0:2000`` (:mod:`excit_cli.identification.log_window`); it is read by
 :func:`cell_windows`, not turned into an option.
 
-The values are turned into what the command-line options would have given (``hold`` into
-``joint=value,...``), so they are then checked by the same code, with the same messages. Each
-value is checked by type first: a number is a YAML number (not the text ``"82"``), and a name
-that goes into option text holds none of its separators (:func:`option_name`: a ``hold`` key
-``"joint1=82,joint2"`` would become two holds, a column ``"t,q_joint1=q_joint2"`` a remapping).
+The values are passed on typed, never as option text to parse again: ``hold`` as a mapping
+joint -> number, ``log.columns`` as a mapping name -> header name (or index), ``torque_scale``
+as a tuple of numbers, ``calibration`` as a path; the commands take them as they take the
+options' parsed values, with the same checks (bounds, joints, columns) after. Each value is
+checked by type first: a number is a YAML number (not the text ``"82"``), a list is a YAML list
+(not the text ``"1,1,1"``), a column index is a YAML integer (the text ``"3"`` would be read as
+an index as well as a header name: refused), and a name holds no character a CSV header or a
+message would split at (:func:`option_name`: joint names hold no ',' or '=', so neither does a
+``hold`` key or a column's name; a header name may hold '=', not ',').
 """
 
 from __future__ import annotations
@@ -34,7 +38,7 @@ from typing import Any
 from excit_cli.errors import ConfigError, SettingsError, UnknownChoiceError
 from excit_cli.files.yamlio import is_number, quote, read_yaml
 from excit_cli.identification.log_window import LogWindow, parse_window
-from excit_cli.options import option_name
+from excit_cli.options import option_name, printable_name
 
 CELL_SCHEMA = "excit.cell/1"
 TOP_KEYS = ("schema", "robot", "urdf", "limits", "drives", "hold", "payload_frame", "log")
@@ -47,7 +51,8 @@ def read_cell_config(path: Path) -> dict[str, Any]:
     """The settings of a cell file, keyed by option name (``payload_frame``, ``torque_scale``).
 
     Paths come back relative to the current folder (resolved against the file's folder);
-    ``hold``, ``columns`` and ``torque_scale`` as option texts.
+    ``hold`` as joint -> value, ``columns`` as name -> column (an index as its digits),
+    ``torque_scale`` as a tuple of gains or (from ``calibration``) the calibration file's Path.
 
     Raises:
         ConfigError: not a cell file, a value of the wrong kind, robot and urdf both given.
@@ -71,7 +76,7 @@ def read_cell_config(path: Path) -> dict[str, Any]:
         _windows(path, windows)  # checked with the rest; read by cell_windows
     values = {key: _value(path, key, value) for key, value in entries.items()}
     if "calibration" in values:  # --torque-scale takes a calibration.yaml of excit calibrate
-        values["torque_scale"] = str(values.pop("calibration"))
+        values["torque_scale"] = values.pop("calibration")
     return values
 
 
@@ -102,27 +107,41 @@ def _value(path: Path, key: str, value: Any) -> Any:
             _name(path, "hold", joint, "a joint name")
             if not is_number(held):
                 raise ConfigError(path, f"hold.{joint}: expected a number, got {quote(held)}")
-        return ",".join(f"{k}={float(v)!r}" for k, v in value.items())
+        return {joint: float(held) for joint, held in value.items()}
     if key == "torque_scale":
         if not isinstance(value, list) or not value:
             raise ConfigError(path, f"{where}: expected a list of numbers, got {quote(value)}")
         for k, gain in enumerate(value):
             if not is_number(gain):
                 raise ConfigError(path, f"{where}[{k}]: expected a number, got {quote(gain)}")
-        return ",".join(repr(float(v)) for v in value)
+        return tuple(float(gain) for gain in value)
     # columns: a mapping excit name -> header name or 0-based index
     if not isinstance(value, dict) or not value:
         raise ConfigError(path, f"{where}: expected name: column pairs, got {quote(value)}")
     for name, column in value.items():
         _name(path, where, name, "a column name such as t or q_joint1")
-        if isinstance(column, int) and not isinstance(column, bool):
-            continue
-        if not isinstance(column, str):
-            raise ConfigError(
-                path, f"{where}.{name}: expected a header name or index, got {quote(column)}"
-            )
-        _name(path, f"{where}.{name}", column, "a header name")
-    return ",".join(f"{k}={v}" for k, v in value.items())
+        _column(path, f"{where}.{name}", column)
+    return {name: str(column) for name, column in value.items()}
+
+
+def _column(path: Path, where: str, column: Any) -> None:
+    """A header name, or a 0-based index as a YAML integer (its text would be either)."""
+    if isinstance(column, int) and not isinstance(column, bool):
+        if column < 0:
+            raise ConfigError(path, f"{where}: a column index counts from 0, got {column}")
+        return
+    if not isinstance(column, str):
+        raise ConfigError(path, f"{where}: expected a header name or index, got {quote(column)}")
+    # typed, '=' is a header's like any letter; ',' is no CSV header's (its cells split there)
+    problem = "a CSV header is split at ','" if "," in column else printable_name(column)
+    if problem:
+        raise ConfigError(path, f"{where}: {quote(column)} is not a header name ({problem})")
+    if column.isdigit():
+        raise ConfigError(
+            path,
+            f"{where}: {quote(column)} is text of digits, which reads as a column index as well "
+            f"as a header name: write {column} (a number) for the index",
+        )
 
 
 def _name(path: Path, where: str, value: Any, what: str) -> None:

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import difflib
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -39,7 +40,7 @@ from excit_cli.files.limit_values import (
     position_interval,
     reject_unknown,
 )
-from excit_cli.files.yamlio import quote, read_yaml
+from excit_cli.files.yamlio import is_number, quote, read_yaml
 from excit_cli.options import parse_number, split_items
 
 _TOP_KEYS = ("schema", "units", "joints")
@@ -122,13 +123,21 @@ def load_limits(
     return parse_limits(data, robot, path, hold)
 
 
-def parse_hold(text: str) -> dict[str, float]:
-    """``joint=value,joint=value`` (the ``--hold`` option) to a mapping.
+# --hold: its text ``joint=value,...``, or typed (a cell config's, a run record's mapping)
+HoldSpec = str | Mapping[str, float]
+
+
+def parse_hold(text: HoldSpec) -> dict[str, float]:
+    """``joint=value,joint=value`` (the ``--hold`` option) to a mapping; a mapping (a cell
+    config's, a run record's, an API caller's) is taken as it is, its values checked as numbers
+    (a text such as '82' is refused, never read as one).
 
     Raises:
         SettingsError: an empty item, malformed text, a value that is not a finite number, a
             joint twice.
     """
+    if not isinstance(text, str):
+        return _typed_hold(text)
     out: dict[str, float] = {}
     for part in split_items(text, "--hold"):
         name, sep, value = part.partition("=")
@@ -139,6 +148,17 @@ def parse_hold(text: str) -> dict[str, float]:
         if name.strip() in out:
             raise SettingsError(f"--hold: {quote(name.strip())} is given twice")
         out[name.strip()] = parse_number(value, "--hold", name.strip())
+    return out
+
+
+def _typed_hold(hold: Mapping[str, float]) -> dict[str, float]:
+    out: dict[str, float] = {}
+    for name, value in hold.items():
+        if not isinstance(name, str) or not name:
+            raise SettingsError(f"hold: {quote(name)} is not a joint name")
+        if not is_number(value):
+            raise SettingsError(f"hold: {name} = {quote(value)} is not a finite number")
+        out[name] = float(value)
     return out
 
 

@@ -20,7 +20,7 @@ from typing import Any
 
 from excit_cli.choices import MODELS
 from excit_cli.errors import ConfigError
-from excit_cli.files.limits import parse_hold
+from excit_cli.files.limits import HoldSpec, parse_hold
 from excit_cli.files.resources import DEFAULT_ROBOT
 from excit_cli.files.yamlio import quote, read_yaml
 from excit_cli.options import option_name
@@ -113,7 +113,7 @@ def run_document(
     report: dict[str, Any],
     robot: str | None,
     urdf: Path | None,
-    hold: str | None,
+    hold: HoldSpec | None,
     motion: Motion | None = None,
 ) -> dict[str, Any]:
     """The ``run`` section for an optimize run, from its report (``inputs``, ``model``).

@@ -20,8 +20,14 @@ _INDEX = re.compile(r"\d+")
 _SHOWN_HEADER = 12
 
 
-def parse_columns(text: str) -> dict[str, str]:
+# --columns: its text ``t=time,...``, or typed (a cell config's mapping)
+ColumnsSpec = str | Mapping[str, str]
+
+
+def parse_columns(text: ColumnsSpec) -> dict[str, str]:
     """Parse the command-line column mapping "t=time,q_joint1=pos1,tau_joint1=cur1".
+
+    A mapping (a cell config's ``log.columns``, read by its reader) is taken as it is.
 
     Returns:
         canonical name -> file column (a header name, or a 0-based index as a string).
@@ -29,6 +35,8 @@ def parse_columns(text: str) -> dict[str, str]:
     Raises:
         SettingsError: for an empty text, an item that is not NAME=COLUMN, or a name given twice.
     """
+    if not isinstance(text, str):
+        return {str(name): str(column) for name, column in text.items()}
     example = "write NAME=COLUMN pairs separated by commas, e.g. t=time,q_joint1=pos1"
     if not text.strip():
         raise SettingsError(f"--columns: the mapping is empty; {example}")
