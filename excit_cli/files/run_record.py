@@ -240,7 +240,7 @@ def _hold(path: Path, value: Any) -> dict[str, float]:
     )
     if not ok:
         raise ConfigError(path, f"run.hold: expected joint: value pairs, got {quote(value)}")
-    for joint in value:  # the holds go back into --hold text (excit_cli.inputs.settle)
+    for joint in value:  # joint names: as a URDF's (dynamics.urdf_check), none holds , or =
         problem = option_name(joint)
         if problem:
             raise ConfigError(path, f"run.hold: {quote(joint)} is not a joint name ({problem})")
