@@ -22,7 +22,7 @@ def main() -> None:
         from excit_cli.files.plot_process import start_early
 
         start_early(sys.argv[1:])
-        from excit_cli.cli import main as command_line
+        from excit_cli.cli.app import main as command_line
     except KeyboardInterrupt:
         sys.stderr.write("excit: interrupted while starting; nothing was written\n")
         sys.exit(EXIT_INTERRUPTED)

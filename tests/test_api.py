@@ -15,7 +15,7 @@ import pytest
 from typer.testing import CliRunner
 
 import excit_cli
-from excit_cli.cli import app
+from excit_cli.cli.app import app
 
 ROOT = Path(__file__).resolve().parents[1]
 runner = CliRunner()

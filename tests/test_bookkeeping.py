@@ -7,7 +7,7 @@ import json
 import numpy as np
 from typer.testing import CliRunner
 
-from excit_cli.cli import app
+from excit_cli.cli.app import app
 from excit_cli.excitation.bookkeeping import SearchRun
 from excit_cli.excitation.cmaes import CMAESSettings, cmaes
 

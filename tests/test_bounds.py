@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from excit_cli.cli import app
+from excit_cli.cli.app import app
 from excit_cli.commands.simulate import SimulationSettings, simulate_log
 from excit_cli.dynamics.drives import DriveValues
 from excit_cli.dynamics.robot import MAX_URDF_BYTES

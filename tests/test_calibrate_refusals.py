@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from excit_cli.cli import app
+from excit_cli.cli.app import app
 from tests.field_logs import coefficients_file
 from tests.test_calibrate import NOMINAL_TEXT, _logs
 

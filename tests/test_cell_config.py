@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from excit_cli.cli import app
+from excit_cli.cli.app import app
 from excit_cli.errors import ConfigError, UnknownChoiceError
 from excit_cli.files.cell_config import read_cell_config
 from excit_cli.inputs import settle

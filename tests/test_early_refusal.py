@@ -10,7 +10,7 @@ from typing import Any
 import pytest
 from typer.testing import CliRunner
 
-from excit_cli.cli import app
+from excit_cli.cli.app import app
 from excit_cli.commands import export as export_module
 from excit_cli.commands import identify_inputs
 from excit_cli.commands import simulate as simulate_module

@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from excit_cli import cli
+from excit_cli.cli import app as cli
 from excit_cli.errors import EXIT_INTERNAL, ExcitError
 from excit_cli.files import resources
 

@@ -11,7 +11,7 @@ import numpy as np
 import yaml
 from typer.testing import CliRunner
 
-from excit_cli.cli import app
+from excit_cli.cli.app import app
 from excit_cli.excitation.problem import ExcitationSettings, build_problem
 from excit_cli.files.outputs import coefficients_yaml, motion_csv, trajectory_csv
 from excit_cli.formats.urscript import GAIN_RANGE, LOOKAHEAD_RANGE, MAX_LINE

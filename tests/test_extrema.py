@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from numpy.typing import NDArray
 from typer.testing import CliRunner
 
-from excit_cli.cli import app
+from excit_cli.cli.app import app
 from excit_cli.commands.check import check_file
 from excit_cli.files.limits import JointLimits
 from excit_cli.files.outputs import coefficients_yaml, read_coefficients, trajectory_csv

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from excit_cli.cli import app
+from excit_cli.cli.app import app
 from excit_cli.commands.simulate import Payload, SimulationSettings, simulate_log
 from excit_cli.dynamics.drives import load_drives
 from excit_cli.dynamics.payload import payload_frame

@@ -10,7 +10,7 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
-from excit_cli.cli import app
+from excit_cli.cli.app import app
 from excit_cli.commands.identify import IdentifyRequest, run_identify
 from excit_cli.devtools.study import Z1_LIMITS
 from excit_cli.errors import SettingsError

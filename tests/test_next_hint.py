@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typer.testing import CliRunner
 
-from excit_cli.cli import app
+from excit_cli.cli.app import app
 
 runner = CliRunner()
 SMALL = ["--population", "2", "--iterations", "1", "--no-plots"]

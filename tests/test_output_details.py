@@ -10,7 +10,7 @@ import pytest
 from rich.console import Console
 from typer.testing import CliRunner
 
-from excit_cli.cli import app
+from excit_cli.cli.app import app
 from excit_cli.files.limits import JointLimits
 from excit_cli.files.outputs import coefficients_yaml, margins_csv, motion_csv, trajectory_csv
 from excit_cli.trajectory.constraints import Margins

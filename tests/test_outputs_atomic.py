@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from excit_cli.cli import app
+from excit_cli.cli.app import app
 from excit_cli.files.outfolder import ASIDE, INCOMING, STAGE, claim_output_dir, recover
 from tests.conftest import ROOT
 
@@ -32,7 +32,7 @@ def _slow(a, b, **kw):
     time.sleep(0.02)
     return _replace(a, b, **kw)
 os.replace = os.rename = _slow
-from excit_cli.cli import main
+from excit_cli.cli.app import main
 main()
 """
 BUSY = (

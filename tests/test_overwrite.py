@@ -7,7 +7,7 @@ import os
 import pytest
 from typer.testing import CliRunner
 
-from excit_cli.cli import app
+from excit_cli.cli.app import app
 from tests.bad_inputs_overwrite import NEVER
 
 runner = CliRunner()

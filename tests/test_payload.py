@@ -102,7 +102,7 @@ import math  # noqa: E402
 
 from typer.testing import CliRunner  # noqa: E402
 
-from excit_cli.cli import app  # noqa: E402
+from excit_cli.cli.app import app  # noqa: E402
 
 runner = CliRunner()
 PAPER_PAYLOAD = ["--model", "payload", "--population", "6", "--iterations", "2", "--no-plots"]

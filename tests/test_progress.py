@@ -7,7 +7,7 @@ import io
 from rich.console import Console
 from typer.testing import CliRunner
 
-from excit_cli.cli import app
+from excit_cli.cli.app import app
 from excit_cli.views import stage_progress, tlbo_progress
 
 runner = CliRunner()

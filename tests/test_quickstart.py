@@ -9,7 +9,7 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
-from excit_cli.cli import app
+from excit_cli.cli.app import app
 
 ROOT = Path(__file__).resolve().parents[1]
 runner = CliRunner()

@@ -10,7 +10,7 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
-from excit_cli.cli import app
+from excit_cli.cli.app import app
 from excit_cli.commands.simulate import SimulatedLog, SimulationSettings, simulate_log
 from excit_cli.dynamics.drives import load_drives
 from excit_cli.excitation.problem import ExcitationSettings, build_problem

@@ -9,7 +9,7 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
-from excit_cli.cli import app
+from excit_cli.cli.app import app
 from tests.test_run_record import SMALL, Z1, Z1_LIMITS
 
 runner = CliRunner()

@@ -65,7 +65,7 @@ def _audit(event, args):
         _Dropper()
 sys.addaudithook(_audit)
 """
-MAIN = "from excit_cli.cli import main\nmain()\n"
+MAIN = "from excit_cli.cli.app import main\nmain()\n"
 
 
 def _run(hook: str, out: Path, *args: str) -> subprocess.CompletedProcess[str]:

@@ -13,7 +13,7 @@ import pinocchio as pin
 import pytest
 from typer.testing import CliRunner
 
-from excit_cli.cli import app
+from excit_cli.cli.app import app
 from excit_cli.dynamics.robot import load_robot
 from excit_cli.excitation.problem import ExcitationSettings, build_problem
 from excit_cli.files.limits import load_limits

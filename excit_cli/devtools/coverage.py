@@ -102,7 +102,7 @@ def _drives_yaml(names: tuple[str, ...], viscous: Any, coulomb: Any, armature: A
 def _optimize(args: list[str], out: Path, seed: int = 0) -> Path:
     from typer.testing import CliRunner
 
-    from excit_cli.cli import app
+    from excit_cli.cli.app import app
 
     base = ["optimize", *args, "--out", str(out), "--seed", str(seed), "--json"]
     result = CliRunner().invoke(app, [*base, "--population", "4", "--iterations", "2"])

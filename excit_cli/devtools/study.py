@@ -71,7 +71,7 @@ def _robots(folder: Path) -> dict[str, tuple[str | None, Path | None, Path]]:
 def _optimize(robot: str | None, urdf: Path | None, limits: Path, out: Path, seed: int) -> Path:
     from typer.testing import CliRunner
 
-    from excit_cli.cli import app
+    from excit_cli.cli.app import app
 
     args = ["optimize", "--limits", str(limits), "--out", str(out), "--seed", str(seed)]
     args += ["--robot", robot] if robot else ["--urdf", str(urdf)]

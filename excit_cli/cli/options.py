@@ -1,6 +1,6 @@
 """Every option of the ``excit`` commands, declared once: its flag and its help text.
 
-Each is an ``Annotated`` type whose metadata is the Typer option; :mod:`excit_cli.cli` gives
+Each is an ``Annotated`` type whose metadata is the Typer option; each command's module gives
 the defaults. Numbers inside an option's text are parsed by :mod:`excit_cli.options`.
 """
 

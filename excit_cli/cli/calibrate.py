@@ -1,5 +1,4 @@
-"""``excit calibrate`` on the command line (registered by :mod:`excit_cli.cli`; kept apart so
-cli.py stays below its size limit). Thin: parse, call the library, print."""
+"""``excit calibrate`` on the command line. Thin: parse, call the library, print."""
 
 from __future__ import annotations
 
@@ -7,7 +6,9 @@ from pathlib import Path
 
 import typer
 
-from excit_cli import cli_options as opt
+from excit_cli import views
+from excit_cli.cli import options as opt
+from excit_cli.cli.console import out_console, print_json, reported, settled, warn
 
 # Settings calibrate takes from --config and the --coefficients run record (inputs.settle):
 # the robot, the payload frame and how the cell logs. Its model is always payload. A cell's
@@ -53,14 +54,12 @@ def calibrate(
 ) -> None:
     """Estimate each drive's gain k (tau = k x logged value) from a payload of known mass."""
     options = dict(locals())
-    from excit_cli import views
-    from excit_cli.cli import _print_json, _reported, _settled, _warn, out_console
     from excit_cli.commands.calibrate import CalibrateRequest, run_calibrate
     from excit_cli.commands.identify import IdentifyRequest
     from excit_cli.files.plot_process import plotter as plot_process
 
-    with plot_process(plots, "excit_cli.files.identify_plots") as plotter, _reported():
-        got = _settled(ctx, options, _CALIBRATE_SETTINGS, coefficients)
+    with plot_process(plots, "excit_cli.files.identify_plots") as plotter, reported():
+        got = settled(ctx, options, _CALIBRATE_SETTINGS, coefficients)
         reading = IdentifyRequest(
             logs=(loaded,),
             robot=got["robot"],
@@ -99,9 +98,9 @@ def calibrate(
         )
         outcome = run_calibrate(request, plotter)
     for note in outcome.report["warnings"]:
-        _warn(note)
+        warn(note)
     if json_out:
-        _print_json(outcome.report)
+        print_json(outcome.report)
         return
     out_console.print(views.gains_table(outcome.report))
     out_console.print(views.written_to(outcome.files[0].parent), soft_wrap=True)

@@ -1,0 +1,145 @@
+"""``excit identify`` on the command line. Thin: parse, call the library, print."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from excit_cli import views
+from excit_cli.cli import options as opt
+from excit_cli.cli.console import (
+    LOG_FORMAT,
+    ROBOT_SETTINGS,
+    err_console,
+    out_console,
+    print_json,
+    reported,
+    settled,
+    warn,
+)
+from excit_cli.errors import EXIT_QUALITY_GATE
+
+
+def identify(
+    ctx: typer.Context,
+    logs: opt.Logs,
+    robot: opt.Robot = None,
+    urdf: opt.UrdfAlone = None,
+    model: opt.Model = "body",
+    coefficients: opt.IdentifyCoefficients = None,
+    period: opt.IdentifyPeriod = None,
+    harmonics: opt.IdentifyHarmonics = 4,
+    non_periodic: opt.NonPeriodic = False,
+    cutoff: opt.Cutoff = None,
+    decimation: opt.Decimate = None,
+    settle_periods: opt.SettlePeriods = 1,
+    velocities: opt.Velocities = None,
+    slow_rows: opt.SlowRows = None,
+    validate: opt.Validate = None,
+    unloaded_log: opt.UnloadedLog = None,
+    body_parameters: opt.BodyParameters = None,
+    drives: opt.Drives = None,
+    payload_frame: opt.PayloadFrame = None,
+    hold: opt.IdentifyHold = None,
+    hold_tolerance: opt.HoldTolerance = None,
+    estimator: opt.Estimator = "lmi",
+    offsets: opt.Offsets = True,
+    friction: opt.Friction = "symmetric",
+    friction_load: opt.FrictionLoad = None,
+    prior_weight: opt.PriorWeight = 1e-3,
+    max_eps_r: opt.MaxEpsR = None,
+    out: opt.Out = Path("excit-identify"),
+    units: opt.Units = "rad",
+    columns: opt.Columns = None,
+    torque_scale: opt.TorqueScale = None,
+    start: opt.Start = None,
+    end: opt.End = None,
+    pair_tolerance: opt.PairTolerance = 0.01,
+    unloaded_start: opt.UnloadedStart = None,
+    unloaded_end: opt.UnloadedEnd = None,
+    load_friction: opt.LoadFriction = True,
+    topic: opt.Topic = "/joint_states",
+    plots: opt.Plots = True,
+    config: opt.Config = None,
+    json_out: opt.Json = False,
+) -> None:
+    """Identify body or payload parameters from logged joint data."""
+    options = dict(locals())
+    from excit_cli.files.plot_process import plotter as plot_process
+
+    unloaded = tuple(unloaded_log or ())
+    with plot_process(plots, "excit_cli.files.identify_plots") as plotter, reported():
+        from excit_cli.commands.identify import IdentifyRequest, run_identify
+
+        wanted = (*ROBOT_SETTINGS, "model", "drives", "payload_frame", *LOG_FORMAT)
+        got = settled(ctx, options, wanted, coefficients)
+        request = IdentifyRequest(
+            logs=tuple(logs),
+            robot=got["robot"],
+            urdf=got["urdf"],
+            model=got["model"],
+            coefficients=coefficients,
+            period=period,
+            harmonics=harmonics,
+            non_periodic=non_periodic,
+            cutoff=cutoff,
+            decimation=decimation,
+            settle_periods=settle_periods,
+            velocities=velocities,
+            slow_rows=slow_rows,
+            validate=validate,
+            unloaded_logs=unloaded,
+            body_parameters=body_parameters,
+            drives=got["drives"],
+            payload_frame=got["payload_frame"],
+            estimator=estimator,
+            offsets=offsets,
+            friction=friction,
+            friction_load=friction_load,
+            out=out,
+            units=got["units"],
+            columns=got["columns"],
+            torque_scale=got["torque_scale"],
+            start=start,
+            end=end,
+            hold=hold,
+            hold_tolerance=hold_tolerance,
+            pair_tolerance=pair_tolerance,
+            unloaded_start=unloaded_start,
+            unloaded_end=unloaded_end,
+            load_friction=load_friction,
+            prior_weight=prior_weight,
+            max_eps_r=max_eps_r,
+            topic=topic,
+            plots=plots,
+            config=config,
+        )
+        steps = len(logs) + len(unloaded) + (validate is not None) + 2  # reading each, solve, write
+        with views.stage_progress(err_console, steps, not json_out) as stage:
+            outcome = run_identify(request, stage, plotter)
+    for note in [*outcome.report["inputs"]["urdf"]["warnings"], *outcome.report["warnings"]]:
+        warn(note)
+    if json_out:
+        print_json(outcome.report)
+    else:
+        if outcome.payload is not None:
+            out_console.print(views.payload_table(outcome.payload))
+        elif outcome.body is not None:
+            out_console.print(views.base_table(outcome.body))
+            note = views.prior_note(outcome.body, tuple(outcome.report["eps_r_per_joint"]))
+            if note is not None:
+                out_console.print(note, soft_wrap=True)
+        out_console.print(views.identification_summary(outcome.report))
+        out_console.print(views.written_to(outcome.files[0].parent), soft_wrap=True)
+    if outcome.gate_failed:
+        from excit_cli.identification.gates import worst_eps_r
+
+        worst = worst_eps_r(outcome.report)
+        shown = "unknown" if worst is None else f"{worst:.4g}"
+        err_console.print(
+            f"[bold red]quality gate:[/] eps_r = {shown} is above "
+            f"--max-eps-r {max_eps_r:g} (files written to {out})",
+            highlight=False,
+        )
+        raise typer.Exit(EXIT_QUALITY_GATE)
