@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from excit_cli.cli import app
+from excit_cli.cli.app import app
 from excit_cli.commands.simulate import SimulationSettings, simulate_log
 from excit_cli.dynamics.drives import DriveValues
 from excit_cli.excitation.problem import ExcitationSettings, build_problem
