@@ -149,6 +149,9 @@ def test_sigterm_ends_a_run_like_sigint_and_leaves_the_folder_as_it_was(tmp_path
     _, err = proc.communicate()
     assert proc.returncode == 130, err
     assert "Traceback" not in err
+    assert err.strip().splitlines()[-1] == (
+        "excit: interrupted; nothing was written (the previous files are kept)"
+    )
     assert not (tmp_path / "new").exists()
 
 

@@ -17,9 +17,13 @@ import sys
 import threading
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from excit_cli.excitation.parallel import available_cores, can_fork
+from excit_cli.excitation.problem import ExcitationSettings, build_problem
+from excit_cli.files.outputs import coefficients_yaml
+from excit_cli.inputs import resolve_inputs
 from excit_cli.files.outfolder import STAGE, TRASH
 from excit_cli.signals_held import signals_held
 
@@ -53,6 +57,14 @@ def _replace_then_deliver(src, dst, **kw):
         deliver()
 os.replace = _replace_then_deliver
 """
+# Just after simulate's temporary file is renamed over the log.
+AT_RENAME = """_replace = os.replace
+def _replace_then_deliver(src, dst, **kw):
+    _replace(src, dst, **kw)
+    if str(src).endswith(".tmp"):
+        deliver()
+os.replace = _replace_then_deliver
+"""
 # Inside a __del__ (whose exceptions Python prints and drops, as a Cython module's start-up
 # drops them) as the staging folder is made: no signal is held there.
 IN_A_DEL = f"""class _Dropper:
@@ -66,11 +78,15 @@ def _audit(event, args):
 sys.addaudithook(_audit)
 """
 MAIN = "from excit_cli.cli.app import main\nmain()\n"
+NOTHING_WRITTEN = "excit: interrupted; nothing was written (the previous files are kept)"
 
 
-def _run(hook: str, out: Path, *args: str) -> subprocess.CompletedProcess[str]:
+def _run(
+    hook: str, out: Path, *args: str, command: str = "optimize", signum: str = "SIGINT"
+) -> subprocess.CompletedProcess[str]:
+    prelude = PRELUDE.replace("signal.SIGINT)", f"signal.{signum})")
     return subprocess.run(
-        [sys.executable, "-c", PRELUDE + hook + MAIN, "optimize", *args, "--out", str(out)],
+        [sys.executable, "-c", prelude + hook + MAIN, command, *args, "--out", str(out)],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
@@ -86,15 +102,24 @@ def test_sigint_while_a_worker_is_forked_ends_the_run_with_nothing_written(tmp_p
     assert "delivering" in done.stderr, done.stderr  # the signal came inside the fork window
     assert done.returncode == 130, done.stderr
     assert "Exception ignored" not in done.stderr
+    assert done.stderr.strip().splitlines()[-1] == NOTHING_WRITTEN
     assert not out.exists()
 
 
-def test_sigint_at_the_commit_of_the_switch_ends_the_run_after_it(tmp_path):
-    """Exit 130 once the switch is done: the new set in place, no trash or staging left."""
+@pytest.mark.parametrize("signum", ["SIGINT", "SIGTERM"])
+def test_a_signal_at_the_commit_of_the_switch_ends_the_run_saying_its_files_are_complete(
+    tmp_path, signum
+):
+    """Exit 130 once the switch is done, one line saying so: the new set in place, no trash
+    or staging left."""
     out = tmp_path / "out"
-    done = _run(AT_COMMIT, out, "--model", "payload", "--population", "2", "--iterations", "1")
+    small = ("--model", "payload", "--population", "2", "--iterations", "1")
+    done = _run(AT_COMMIT, out, *small, signum=signum)
     assert "delivering" in done.stderr, done.stderr
     assert done.returncode == 130, done.stderr
+    assert done.stderr.strip().splitlines()[-1] == (
+        f"excit: interrupted after {out} was written: its files are this run's complete set"
+    )
     assert not [p.name for p in out.iterdir() if p.name.startswith(".excit-")]
     assert {"report.json", "trajectory.csv"} <= {p.name for p in out.iterdir()}
 
@@ -106,7 +131,37 @@ def test_sigint_whose_keyboard_interrupt_was_dropped_still_ends_the_run_unwritte
     assert "delivering" in done.stderr, done.stderr
     assert "Exception ignored" in done.stderr  # dropped where it was raised
     assert done.returncode == 130, done.stderr
+    assert done.stderr.strip().splitlines()[-1] == NOTHING_WRITTEN
     assert not out.exists()
+
+
+def test_a_signal_as_a_simulated_log_is_renamed_into_place_says_the_log_is_complete(tmp_path):
+    """simulate's one file, renamed over the log with the signals held: exit 130 after it,
+    the log whole, one line naming it."""
+    robot, limits = resolve_inputs("scara4", None, None)
+    problem = build_problem(robot, limits, ExcitationSettings())
+    x = np.random.default_rng(3).uniform(-3, 3, problem.n_vars)
+    coefficients = tmp_path / "c.yaml"
+    coefficients.write_text(coefficients_yaml(problem.decode(problem.correct(x)), limits))
+    log = tmp_path / "run.csv"
+    args = (
+        "--coefficients",
+        str(coefficients),
+        "--robot",
+        "scara4",
+        "--periods",
+        "2",
+        "--rate",
+        "125",
+    )
+    done = _run(AT_RENAME, log, *args, command="simulate")
+    assert "delivering" in done.stderr, done.stderr
+    assert done.returncode == 130, done.stderr
+    assert done.stderr.strip().splitlines()[-1] == (
+        f"excit: interrupted after {log} was written: its files are this run's complete set"
+    )
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c.yaml", "run.csv"]
+    assert len(log.read_text().splitlines()) == 1 + 2 * 6 * 125  # header, 2 periods at 125 Hz
 
 
 @pytest.mark.skipif(

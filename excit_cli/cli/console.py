@@ -20,6 +20,7 @@ from rich.console import Console
 from rich.markup import escape
 
 from excit_cli.errors import EXIT_INTERNAL, ExcitError
+from excit_cli.signals_held import interrupt_reported
 
 out_console = Console()
 err_console = Console(stderr=True)
@@ -32,6 +33,10 @@ ROBOT_SETTINGS = ("robot", "urdf")
 LOG_FORMAT = ("columns", "units", "torque_scale", "calibration")
 
 
+def _say(line: str) -> None:
+    err_console.print(f"excit: {escape(line)}", highlight=False, soft_wrap=True)
+
+
 def fail(exc: ExcitError) -> NoReturn:
     """Print an error as one line and exit with its code."""
     err_console.print(f"[bold red]error:[/] {escape(exc.message)}", highlight=False, soft_wrap=True)
@@ -41,9 +46,11 @@ def fail(exc: ExcitError) -> NoReturn:
 @contextmanager
 def reported() -> Iterator[None]:
     """A command's body: an :class:`ExcitError` ends in one line and its exit code (a bug's,
-    exit 1, keeps its traceback)."""
+    exit 1, keeps its traceback); an interrupt in one line saying whether the outputs were
+    complete (exit 130, :func:`~excit_cli.signals_held.interrupt_reported`)."""
     try:
-        yield
+        with interrupt_reported(_say):
+            yield
     except ExcitError as exc:
         if exc.exit_code == EXIT_INTERNAL:
             raise  # a programming error: its traceback, exit 1
