@@ -22,9 +22,9 @@ import pytest
 
 from excit_cli.excitation.parallel import available_cores, can_fork
 from excit_cli.excitation.problem import ExcitationSettings, build_problem
+from excit_cli.files.outfolder import STAGE, TRASH
 from excit_cli.files.outputs import coefficients_yaml
 from excit_cli.inputs import resolve_inputs
-from excit_cli.files.outfolder import STAGE, TRASH
 from excit_cli.signals_held import signals_held
 
 # A thread beside the main one, as rich's refresh thread; deliver() sends SIGINT to the
