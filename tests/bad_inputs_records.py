@@ -9,6 +9,9 @@ import hashlib
 from tests.conftest import ROOT
 
 IDENTIFY_P = ["identify", "{tmp}/log.csv", "--period", "6"]
+PAIRED_P = [*IDENTIFY_P, "--model", "payload", "--unloaded-log", "{tmp}/log.csv"]
+CALIBRATE_P = ["calibrate", "{tmp}/log.csv", "--unloaded-log", "{tmp}/log.csv"]
+CALIBRATE_P += ["--payload-mass", "1", "--period", "6"]
 CO605 = [f"joint{k}" for k in range(1, 7)]
 HOLD_RAD = "rad; m if prismatic"
 PAIR_UNIT = "fraction of each joint's range"
@@ -84,20 +87,7 @@ RECORDS_CASES = [
     (
         "calibration-of-another-robot-in-calibrate",
         {"cal.yaml": calibration("scara4", ["joint1", "joint2", "joint3", "joint4"])},
-        [
-            "calibrate",
-            "{tmp}/log.csv",
-            "--unloaded-log",
-            "{tmp}/log.csv",
-            "--payload-mass",
-            "1",
-            "--period",
-            "6",
-            "--torque-scale",
-            "{tmp}/cal.yaml",
-            "--out",
-            "{out}",
-        ],
+        [*CALIBRATE_P, "--torque-scale", "{tmp}/cal.yaml", "--out", "{out}"],
         "error: {tmp}/cal.yaml: a calibration of robot scara4, not of co605 (co605.urdf): drive "
         "gains belong to the robot they were calibrated on",
     ),
@@ -147,48 +137,19 @@ RECORDS_CASES = [
         # 1e300 paired any two runs, of any two trajectories
         "pair-tolerance-that-switches-pairing-off",
         {},
-        [
-            *IDENTIFY_P,
-            "--model",
-            "payload",
-            "--unloaded-log",
-            "{tmp}/log.csv",
-            "--pair-tolerance",
-            "1e300",
-        ],
+        [*PAIRED_P, "--pair-tolerance", "1e300"],
         f"error: --pair-tolerance must be above 0 and at most 0.1 [{PAIR_UNIT}], got 1e+300",
     ),
     (
         "pair-tolerance-in-calibrate",
         {},
-        [
-            "calibrate",
-            "{tmp}/log.csv",
-            "--unloaded-log",
-            "{tmp}/log.csv",
-            "--payload-mass",
-            "1",
-            "--period",
-            "6",
-            "--pair-tolerance",
-            "0.5",
-            "--out",
-            "{out}",
-        ],
+        [*CALIBRATE_P, "--pair-tolerance", "0.5", "--out", "{out}"],
         f"error: --pair-tolerance must be above 0 and at most 0.1 [{PAIR_UNIT}], got 0.5",
     ),
     (
         "pair-tolerance-negative",
         {},
-        [
-            *IDENTIFY_P,
-            "--model",
-            "payload",
-            "--unloaded-log",
-            "{tmp}/log.csv",
-            "--pair-tolerance",
-            "-0.01",
-        ],
+        [*PAIRED_P, "--pair-tolerance", "-0.01"],
         f"error: --pair-tolerance must be above 0 and at most 0.1 [{PAIR_UNIT}], got -0.01",
     ),
     # the payload fit on the body model (no --unloaded-log): a mass no payload has
