@@ -197,3 +197,7 @@ DECIMATION = Bound(1, 10_000)
 PAIRING = Bound(0.0, 0.1, "fraction of each joint's range", above_low=True)
 HOLD_DISTANCE = Bound(0.0, 0.1, "rad; m if prismatic", above_low=True)
 HOLD_DISTANCE_DEG = Bound(0.0, round(math.degrees(0.1), 2), "deg; m if prismatic", above_low=True)
+# lmi's prior weight w (identification.lmi.prior_scale): along the data's weakest seen direction
+# the prior takes w / (1 + w) of the way to the URDF; at 1e3 the data keep a thousandth there, and
+# past it the fit is the URDF whatever the log says (1e300 overflowed the solver's scaling).
+PRIOR_WEIGHT = Bound(0.0, 1e3)

@@ -152,6 +152,13 @@ RECORDS_CASES = [
         [*PAIRED_P, "--pair-tolerance", "-0.01"],
         f"error: --pair-tolerance must be above 0 and at most 0.1 [{PAIR_UNIT}], got -0.01",
     ),
+    (
+        # 1e300 overflowed the solver's scaling after the work (a warning, then no solution)
+        "prior-weight-that-leaves-the-fit-to-the-urdf",
+        {},
+        [*IDENTIFY_P, "--prior-weight", "1e300"],
+        "error: --prior-weight must be between 0 and 1000, got 1e+300",
+    ),
     # the payload fit on the body model (no --unloaded-log): a mass no payload has
     (
         "model-payload-of-negated-torques",

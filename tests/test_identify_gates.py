@@ -289,7 +289,7 @@ def test_wrong_units_warn_naming_units_and_fail_the_eps_r_gate_with_exit_3(co605
 @pytest.mark.parametrize(
     ("option", "value", "message"),
     [
-        ("--prior-weight", "-1", "--prior-weight must be a finite number of 0 or more, got -1"),
+        ("--prior-weight", "-1", "--prior-weight must be between 0 and 1000, got -1"),
         ("--max-eps-r", "0", "--max-eps-r must be a positive fraction (e.g. 0.05), got 0"),
     ],
 )

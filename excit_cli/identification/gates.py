@@ -33,6 +33,7 @@ from excit_cli.errors import ExcitError, SettingsError
 from excit_cli.identification.estimators import Held, identify_body, relative_error
 from excit_cli.identification.preprocess import ProcessedData
 from excit_cli.identification.uncertainty import Uncertainty, residual_structure
+from excit_cli.options import PRIOR_WEIGHT
 
 EPS_R_WARNING = 0.10  # [-]
 JOINT_OUTLIER = 5.0  # [-] a joint's eps_r against the median of the others'
@@ -185,11 +186,9 @@ def units_warnings(
 
 
 def check_gate_options(prior_weight: float, max_eps_r: float | None) -> None:
-    """Refuse a negative or non-finite ``--prior-weight`` and a non-positive ``--max-eps-r``."""
-    if not (np.isfinite(prior_weight) and prior_weight >= 0):
-        raise SettingsError(
-            f"--prior-weight must be a finite number of 0 or more, got {prior_weight:g}"
-        )
+    """Refuse a ``--prior-weight`` outside :data:`~excit_cli.options.PRIOR_WEIGHT` and a
+    non-positive ``--max-eps-r``."""
+    PRIOR_WEIGHT.check(prior_weight, "--prior-weight")
     if max_eps_r is not None and not (np.isfinite(max_eps_r) and max_eps_r > 0):
         raise SettingsError(
             f"--max-eps-r must be a positive fraction (e.g. 0.05), got {max_eps_r:g}"
