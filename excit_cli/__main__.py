@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import sys
 
-EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports a run ended by Ctrl-C
-
 
 def main() -> None:
     """Start the plot process a drawing command needs, then run the command line.
@@ -24,6 +22,8 @@ def main() -> None:
         start_early(sys.argv[1:])
         from excit_cli.cli.app import main as command_line
     except KeyboardInterrupt:
+        from excit_cli.signals_held import EXIT_INTERRUPTED
+
         sys.stderr.write("excit: interrupted while starting; nothing was written\n")
         sys.exit(EXIT_INTERRUPTED)
     command_line()

@@ -35,6 +35,8 @@ HELD = (signal.SIGINT, signal.SIGTERM)
 
 _received: list[int] = []  # the signals :func:`interrupt` has taken in this process
 _written: list[Path] = []  # the outputs committed in this process (:func:`note_written`)
+_said: list[str] = []  # the interrupt lines :func:`interrupt_reported` printed
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports a run ended by Ctrl-C
 
 
 def interrupt(signum: int, frame: FrameType | None) -> None:
@@ -107,14 +109,22 @@ def note_written(path: Path) -> None:
     _written.append(path)
 
 
+def interrupt_line(first: int = 0) -> str:
+    """What an interrupt left, in one line: nothing written, or the outputs committed since
+    the ``first`` noted one (:func:`note_written`), complete."""
+    done = _written[first:]
+    if not done:
+        return "interrupted; nothing was written (the previous files are kept)"
+    shown = ", ".join(str(path) for path in done)
+    verb = "was" if len(done) == 1 else "were"
+    return f"interrupted after {shown} {verb} written: its files are this run's complete set"
+
+
 @contextmanager
 def interrupt_reported(say: Callable[[str], None]) -> Iterator[None]:
     """Around a command: an interrupt (Ctrl-C, SIGTERM) says in one line, through ``say``,
-    whether the command's outputs were committed before it came, then goes on (exit 130).
-
-    The line: ``interrupted; nothing was written (the previous files are kept)``, or, for a
-    signal that came once the set was in place, ``interrupted after DIR was written: its files
-    are this run's complete set``.
+    whether the command's outputs were committed before it came (:func:`interrupt_line`), then
+    goes on (exit 130).
 
     Raises:
         KeyboardInterrupt: the interrupt, again.
@@ -123,11 +133,12 @@ def interrupt_reported(say: Callable[[str], None]) -> Iterator[None]:
     try:
         yield
     except KeyboardInterrupt:
-        done = _written[first:]
-        if done:
-            shown = ", ".join(str(path) for path in done)
-            verb = "was" if len(done) == 1 else "were"
-            say(f"interrupted after {shown} {verb} written: its files are this run's complete set")
-        else:
-            say("interrupted; nothing was written (the previous files are kept)")
+        _said.append(interrupt_line(first))
+        say(_said[-1])
         raise
+
+
+def unsaid_interrupt() -> str:
+    """The line of an interrupt that came outside :func:`interrupt_reported` (after a
+    command's body: as it prints its tables), '' once one was said."""
+    return "" if _said else interrupt_line()

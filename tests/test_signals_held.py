@@ -57,6 +57,14 @@ def _replace_then_deliver(src, dst, **kw):
         deliver()
 os.replace = _replace_then_deliver
 """
+# After the command's body, as it prints where its files went (outside any held block).
+AT_THE_TABLES = """import excit_cli.views as _views
+_written_to = _views.written_to
+def _written_to_then_deliver(folder):
+    deliver()
+    return _written_to(folder)
+_views.written_to = _written_to_then_deliver
+"""
 # Just after simulate's temporary file is renamed over the log.
 AT_RENAME = """_replace = os.replace
 def _replace_then_deliver(src, dst, **kw):
@@ -121,6 +129,20 @@ def test_a_signal_at_the_commit_of_the_switch_ends_the_run_saying_its_files_are_
         f"excit: interrupted after {out} was written: its files are this run's complete set"
     )
     assert not [p.name for p in out.iterdir() if p.name.startswith(".excit-")]
+    assert {"report.json", "trajectory.csv"} <= {p.name for p in out.iterdir()}
+
+
+def test_a_signal_as_the_tables_are_printed_says_the_files_are_complete(tmp_path):
+    """After the command's body (the set in place, its tables being printed): exit 130 and the
+    same line, said by the command line's main."""
+    out = tmp_path / "out"
+    small = ("--model", "payload", "--population", "2", "--iterations", "1")
+    done = _run(AT_THE_TABLES, out, *small)
+    assert "delivering" in done.stderr, done.stderr
+    assert done.returncode == 130, done.stderr
+    assert done.stderr.strip().splitlines()[-1] == (
+        f"excit: interrupted after {out} was written: its files are this run's complete set"
+    )
     assert {"report.json", "trajectory.csv"} <= {p.name for p in out.iterdir()}
 
 

@@ -92,4 +92,7 @@ def main() -> None:
             raise  # a programming error: its traceback, exit 1
         err_console.print(f"[bold red]error:[/] {escape(exc.message)}", highlight=False)
         sys.exit(exc.exit_code)
+    line = signals_held.unsaid_interrupt() if code == signals_held.EXIT_INTERRUPTED else ""
+    if line:  # the interrupt came after the command's body, as it printed its tables
+        err_console.print(f"excit: {escape(line)}", highlight=False, soft_wrap=True)
     sys.exit(code if isinstance(code, int) else 0)
