@@ -107,6 +107,22 @@ class LogError(ExcitError):
         self.path = path
 
 
+class TooFewPeriodsError(LogError):
+    """A periodic log (or the part of it used) holds fewer than two whole periods once its
+    settling periods are dropped.
+
+    Attributes:
+        periods: the periods the log holds [-]. period: the period [s].
+        settle_periods: the settling periods dropped.
+    """
+
+    def __init__(
+        self, path: object, message: str, periods: float, period: float, settle_periods: int
+    ) -> None:
+        super().__init__(path, message)
+        self.periods, self.period, self.settle_periods = periods, period, settle_periods
+
+
 class TorqueSignError(ExcitError):
     """The payload's torque points the wrong way in the data (exit 2): the loaded and unloaded
     logs swapped, or a torque column logged with the opposite sign.

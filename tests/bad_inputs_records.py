@@ -57,6 +57,20 @@ def _negated_torques(log: str) -> str:
     return "\n".join([lines[0], *rows]) + "\n"
 
 
+def _rows(pick):
+    """An edit of a log keeping its header and the data rows ``pick`` selects (a slice)."""
+
+    def edit(log: str) -> str:
+        lines = log.splitlines(keepends=True)
+        return lines[0] + "".join(lines[1:][pick])
+
+    return edit
+
+
+PAIRED_C = ["identify", "{tmp}/log.csv", "--coefficients", "{tmp}/c.yaml", "--model", "payload"]
+PAIRS = "the runs are paired sample for sample, so log both at the same rate"
+
+
 def _scale(gain: str) -> list[str]:
     return ["--torque-scale", ",".join([gain] * 6)]
 
@@ -158,6 +172,39 @@ RECORDS_CASES = [
         {},
         [*IDENTIFY_P, "--prior-weight", "1e300"],
         "error: --prior-weight must be between 0 and 1000, got 1e+300",
+    ),
+    # paired runs: the figures of what differs, not the loaded log's "fewer than two periods"
+    (
+        "unloaded-run-at-half-the-rate",
+        {"half.csv": ("log.csv", _rows(slice(None, None, 2)))},
+        [*PAIRED_C, "--unloaded-log", "{tmp}/half.csv"],
+        "error: {tmp}/half.csv: the unloaded run is logged every 8 ms (125 Hz), the loaded run "
+        f"{{tmp}}/log.csv every 4 ms (250 Hz): {PAIRS}",
+    ),
+    (
+        "unloaded-run-at-twice-the-rate-of-the-loaded",
+        {"half.csv": ("log.csv", _rows(slice(None, None, 2)))},
+        [*PAIRED_C[:1], "{tmp}/half.csv", *PAIRED_C[2:], "--unloaded-log", "{tmp}/log.csv"],
+        "error: {tmp}/log.csv: the unloaded run is logged every 4 ms (250 Hz), the loaded run "
+        f"{{tmp}}/half.csv every 8 ms (125 Hz): {PAIRS}",
+    ),
+    (
+        "unloaded-run-shorter-than-the-loaded",
+        {"short.csv": ("log.csv", _rows(slice(0, 3750)))},  # 2.5 of the 3 periods
+        [*PAIRED_C, "--unloaded-log", "{tmp}/short.csv"],
+        "error: {tmp}/short.csv: once paired (lag 0 s), the runs overlap on 0.004 to 14.996 s "
+        "of {tmp}/log.csv (2.5 periods of 6 s; the loaded run holds 3): fewer than two whole "
+        "periods remain after dropping 1 settling period(s); give the unloaded run of the "
+        "whole trajectory (or --settle-periods 0)",
+    ),
+    (
+        "unloaded-run-of-one-and-a-half-periods",
+        {"short.csv": ("log.csv", _rows(slice(0, 2250)))},
+        [*PAIRED_C, "--unloaded-log", "{tmp}/short.csv"],
+        "error: {tmp}/short.csv: once paired (lag 0 s), the runs overlap on 0 to 8.992 s of "
+        "{tmp}/log.csv (1.5 periods of 6 s; the loaded run holds 3): fewer than two whole "
+        "periods remain after dropping 1 settling period(s); give the unloaded run of the "
+        "whole trajectory",
     ),
     # the payload fit on the body model (no --unloaded-log): a mass no payload has
     (

@@ -81,7 +81,11 @@ def prepare_case(
     for name, text in good.items():
         (scratch / name).write_text(text)
     for name, content in files.items():
-        text = content(good.get(name, "")) if callable(content) else content
+        if isinstance(content, tuple):  # (a good file's name, an edit): made from that file
+            source, edit = content
+            text = edit(good[source])
+        else:
+            text = content(good.get(name, "")) if callable(content) else content
         (scratch / name).write_text(text.replace("{root}", str(ROOT)))
     out = folder / "out"
     out.mkdir()

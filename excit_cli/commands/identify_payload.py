@@ -12,7 +12,7 @@ from excit_cli.arrays import FloatArray
 from excit_cli.commands.identify_inputs import Inputs, own_window, process_read, read_checked
 from excit_cli.dynamics.payload import payload_frame
 from excit_cli.dynamics.regressor import DriveModel, standard_parameters
-from excit_cli.errors import LogError
+from excit_cli.errors import LogError, TooFewPeriodsError
 from excit_cli.files.parameters import read_body_parameters
 from excit_cli.identification.alignment import Alignment, alignment_warnings, pair_runs
 from excit_cli.identification.estimators import (
@@ -22,6 +22,7 @@ from excit_cli.identification.estimators import (
 )
 from excit_cli.identification.gates import EPS_R_WARNING
 from excit_cli.identification.lmi import PSEUDO_INERTIA_EPS, pseudo_inertia
+from excit_cli.identification.log_reader import JointLog
 from excit_cli.identification.payload_fit import PayloadIdentification, identify_payload
 from excit_cli.identification.preprocess import ProcessedData
 
@@ -107,11 +108,35 @@ def paired_data(
         # a loaded log's own window cut it as read; else --start/--end cut the pair
         cut = (None, None) if own_window(path, inputs)[1] else (request.start, request.end)
         _check_distinct(path, other, loaded.tau, empty.tau)
+        read = loaded
         loaded, empty, alignment = pair_runs(loaded, empty, request.pair_tolerance, *cut)
-        out.loaded.append(process_read(loaded, request, inputs))
+        try:
+            out.loaded.append(process_read(loaded, request, inputs))
+        except TooFewPeriodsError as exc:
+            if len(loaded.t) == len(read.t):  # the loaded log itself is too short
+                raise
+            raise _cut_by_pairing(other, read, alignment, exc) from exc
         out.unloaded.append(process_read(empty, request, inputs))
         out.alignments.append(alignment)
     return out
+
+
+def _cut_by_pairing(
+    unloaded: Path, loaded: JointLog, alignment: Alignment, exc: TooFewPeriodsError
+) -> LogError:
+    """The refusal of a pair whose common window, not the loaded log, is too short."""
+    start, end = alignment.window_s
+    lag = round(alignment.lag_s, 6) + 0.0  # to the microsecond (found to 1e-4 of a sample)
+    most = int(exc.periods) - 2  # settling periods the window still allows
+    fewer = f" (or --settle-periods {most})" if 0 <= most < exc.settle_periods else ""
+    return LogError(
+        unloaded,
+        f"once paired (lag {lag:g} s), the runs overlap on {start:g} to {end:g} s "
+        f"of {loaded.path} ({exc.periods:.3g} periods of {exc.period:g} s; the loaded run holds "
+        f"{(loaded.t[-1] - loaded.t[0] + loaded.dt) / exc.period:.3g}): fewer than two whole "
+        f"periods remain after dropping {exc.settle_periods} settling period(s); give the "
+        f"unloaded run of the whole trajectory{fewer}",
+    )
 
 
 def _check_distinct(

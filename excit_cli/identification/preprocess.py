@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli.arrays import FloatArray, IndexArray
-from excit_cli.errors import LogError, SettingsError, ShapeError
+from excit_cli.errors import LogError, SettingsError, ShapeError, TooFewPeriodsError
 from excit_cli.identification.log_clock import fit_clock
 from excit_cli.identification.log_reader import JointLog
 from excit_cli.identification.preprocess_options import (
@@ -292,11 +292,14 @@ def _whole_periods(log: JointLog, period: float, P: int, settle_periods: int) ->
             if 0 <= most < settle_periods
             else ""
         )
-        raise LogError(
+        raise TooFewPeriodsError(
             log.path,
             f"fewer than two whole periods of {period:g} s remain after dropping "
             f"{settle_periods} settling period(s) (the log holds {N / P:.3g} periods); {fix}"
             "record a longer log, or identify it as one pass with --non-periodic",
+            N / P,
+            period,
+            settle_periods,
         )
     return first, whole
 
