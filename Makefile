@@ -29,6 +29,7 @@ lint: $(STAMP)
 	$(BIN)/ruff check excit_cli tests
 	$(BIN)/ruff format --check excit_cli tests
 	$(BIN)/mypy
+	$(BIN)/lint-imports
 
 bench: $(STAMP)
 	$(BIN)/python -m excit_cli.devtools.speed

@@ -127,21 +127,6 @@ __all__ = [
 ]
 
 
-_known: list[str] = []
-
-
-def _version() -> str:
-    # importlib.metadata costs tens of ms: read only when the version is asked for
-    from importlib.metadata import PackageNotFoundError, version
-
-    if not _known:
-        try:
-            _known.append(version("excit"))
-        except PackageNotFoundError:  # running from a source tree that was never installed
-            _known.append("0.0.0+unknown")
-    return _known[0]
-
-
 def __dir__() -> list[str]:
     return sorted({*globals(), *__all__})
 
@@ -150,7 +135,9 @@ if not TYPE_CHECKING:  # hidden from type checkers: a misspelt name stays an err
 
     def __getattr__(name: str) -> Any:
         if name == "__version__":
-            return _version()
+            from excit_cli.version import __version__
+
+            return __version__
         if name in _API:
             import importlib
 

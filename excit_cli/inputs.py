@@ -18,14 +18,16 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from excit_cli.domain.limits import JointLimits
 from excit_cli.dynamics.drives import DriveValues, load_drives
 from excit_cli.dynamics.robot import MAX_URDF_BYTES, Robot, load_robot
 from excit_cli.errors import ExcitError, SettingsError
 from excit_cli.files.cell_config import read_cell_config
-from excit_cli.files.limits import JointLimits, load_limits, parse_hold
+from excit_cli.files.limits import load_limits, parse_hold
 from excit_cli.files.resources import DEFAULT_ROBOT, RobotEntry, data_dir, find_robot
-from excit_cli.files.run_record import RUN_KEYS, RunRecord, file_sha256, read_run_record
-from excit_cli.files.yamlio import read_yaml
+from excit_cli.files.run_record import RUN_KEYS, RunRecord, read_run_record
+from excit_cli.regular import file_sha256
+from excit_cli.yamlio import read_yaml
 
 
 def _shipped(robot_name: str | None) -> tuple[RobotEntry, Robot]:

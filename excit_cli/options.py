@@ -18,7 +18,7 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 from excit_cli.errors import SettingsError
-from excit_cli.files.yamlio import quote
+from excit_cli.yamlio import quote
 
 MAX_SEED = 2**32 - 1
 

@@ -16,8 +16,9 @@ import numpy as np
 import pytest
 from hypothesis import settings
 
+from excit_cli.domain.limits import JointLimits
 from excit_cli.dynamics.robot import Robot, load_robot
-from excit_cli.files.limits import JointLimits, load_limits
+from excit_cli.files.limits import load_limits
 from excit_cli.files.resources import find_robot
 from excit_cli.trajectory.fourier import FourierCoefficients
 

@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 
 from excit_cli.errors import PairingError
+from excit_cli.formats.log_reader import read_log
 from excit_cli.identification.alignment import (
     Alignment,
     motion_onset,
     near_tolerance_warning,
     pair_runs,
 )
-from excit_cli.identification.log_reader import read_log
 from tests.field_logs import FieldRun, field_log, trajectory
 
 NAMES = trajectory(0)[0].joint_names

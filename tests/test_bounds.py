@@ -20,9 +20,9 @@ from excit_cli.dynamics.robot import MAX_URDF_BYTES
 from excit_cli.errors import ConfigError, SettingsError
 from excit_cli.excitation.problem import ExcitationSettings, build_problem
 from excit_cli.files.outputs import coefficients_yaml
-from excit_cli.files.yamlio import parse_yaml
 from excit_cli.formats.urscript import MAX_LINE, number
 from excit_cli.inputs import resolve_inputs
+from excit_cli.yamlio import parse_yaml
 from tests.conftest import ROOT
 
 runner = CliRunner()

@@ -10,7 +10,7 @@ import pytest
 from rich.console import Console
 from typer.testing import CliRunner
 
-from excit_cli import views
+from excit_cli.cli import views
 from excit_cli.cli.app import app
 from excit_cli.errors import SettingsError, UnknownChoiceError
 from excit_cli.excitation.cmaes import CMAESSettings, active_indices, cmaes, solve_cmaes

@@ -142,7 +142,7 @@ def test_all_zero_coefficients_rest_at_the_interval_centre_without_dividing_by_z
 
 def test_safety_margin_shrinks_every_bound_by_the_fraction():
     """A 10% margin keeps the trajectory within 90% of each bound, about the same centre."""
-    from excit_cli.files.limits import JointLimits
+    from excit_cli.domain.limits import JointLimits
 
     limits = JointLimits(
         ("j",),

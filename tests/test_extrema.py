@@ -18,7 +18,7 @@ from typer.testing import CliRunner
 
 from excit_cli.cli.app import app
 from excit_cli.commands.check import check_file
-from excit_cli.files.limits import JointLimits
+from excit_cli.domain.limits import JointLimits
 from excit_cli.files.outputs import coefficients_yaml, read_coefficients, trajectory_csv
 from excit_cli.trajectory.constraints import BOUND_TOL, START_TOL, MovingBounds, apply_algorithm1
 from excit_cli.trajectory.fourier import MAX_HARMONICS, FourierCoefficients, TrigPoly

@@ -20,12 +20,13 @@ from excit_cli.commands.simulate import (
     SimulationSettings,
 )
 from excit_cli.commands.simulate_field import FieldSettings, motion, sample_times, simulate_field
+from excit_cli.domain.logs import JointLog
 from excit_cli.dynamics.drives import load_drives
 from excit_cli.errors import LogError, SettingsError
 from excit_cli.excitation.problem import ExcitationSettings, build_problem
 from excit_cli.excitation.tlbo import TLBOSettings, solve
 from excit_cli.files.outputs import coefficients_yaml
-from excit_cli.identification.log_reader import JointLog, read_log
+from excit_cli.formats.log_reader import read_log
 from excit_cli.identification.preprocess import process_nonperiodic, process_periodic
 from excit_cli.identification.preprocess_options import single_run_rule
 from excit_cli.inputs import resolve_inputs

@@ -13,13 +13,13 @@ import yaml
 
 from excit_cli.commands.identify import IdentifyRequest, run_identify
 from excit_cli.commands.simulate import SimulationSettings, robot_torques, simulate, write_log_csv
+from excit_cli.domain.logs import JointLog
 from excit_cli.dynamics.drives import DriveValues, load_drives
 from excit_cli.excitation.problem import ExcitationSettings, build_problem
 from excit_cli.excitation.tlbo import TLBOSettings, solve
 from excit_cli.files.outputs import coefficients_yaml
 from excit_cli.identification.estimators import identify_body
 from excit_cli.identification.gates import model_error_warnings
-from excit_cli.identification.log_reader import JointLog
 from excit_cli.identification.preprocess import process_periodic
 from excit_cli.inputs import resolve_inputs
 from tests.conftest import ROOT

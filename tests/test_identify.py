@@ -18,8 +18,8 @@ from excit_cli.dynamics.regressor import DriveModel, standard_parameters
 from excit_cli.excitation.problem import ExcitationSettings, build_problem
 from excit_cli.excitation.tlbo import TLBOSettings, solve
 from excit_cli.files.outputs import coefficients_yaml
+from excit_cli.formats.log_reader import read_log
 from excit_cli.identification.estimators import identify_body, relative_error
-from excit_cli.identification.log_reader import read_log
 from excit_cli.identification.payload_fit import identify_payload
 from excit_cli.identification.preprocess import process_periodic
 from excit_cli.inputs import resolve_inputs
@@ -181,8 +181,8 @@ def test_lmi_is_physically_consistent_where_ols_is_not():
     """A weakly excited wrist (joint 6 within +-2 deg) and 5 % torque noise: the OLS base
     parameters admit no physical mass distribution; the LMI estimate has one."""
     from excit_cli.commands.simulate import simulate
+    from excit_cli.domain.logs import JointLog
     from excit_cli.files.limits import parse_limits
-    from excit_cli.identification.log_reader import JointLog
 
     robot, _ = resolve_inputs("co605", None, None, "body")
     table_i = {

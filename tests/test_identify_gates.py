@@ -19,11 +19,11 @@ from excit_cli.excitation.problem import ExcitationSettings, build_problem
 from excit_cli.excitation.tlbo import TLBOSettings, solve
 from excit_cli.files.outputs import coefficients_yaml
 from excit_cli.files.parameters import meaningful_rel_std, prior_set
+from excit_cli.formats.log_reader import read_log
 from excit_cli.identification.estimators import PRIOR_WEIGHT, identify_body, relative_error
 from excit_cli.identification.friction import position_noise_std, velocity_noise
 from excit_cli.identification.gates import quality_warnings
 from excit_cli.identification.lmi import prior_scale
-from excit_cli.identification.log_reader import read_log
 from excit_cli.identification.preprocess import process_periodic
 from excit_cli.inputs import resolve_inputs
 from tests.conftest import ROOT
@@ -107,7 +107,7 @@ def test_position_noise_is_estimated_from_third_differences():
 
 def test_velocity_noise_predicts_the_processed_velocity_error():
     """sigma_v of the formula vs the processed qd's error, pooled over 20 seeds x 6 joints: 8 %."""
-    from excit_cli.identification.log_reader import JointLog
+    from excit_cli.domain.logs import JointLog
 
     period, harmonics, rate, periods = 2.0, 4, 250.0, 5
     t = np.arange(int(period * rate) * periods) / rate
@@ -142,7 +142,7 @@ def _rest_velocity(t: np.ndarray, shift: float, period: float) -> np.ndarray:
 
 def _rest_log(seed: int, shift: float, rests: bool = True):
     """5 periods (T 2 s, L 4, 250 Hz, 1e-4 rad noise) of 3 joints, at rest at t = -shift or not."""
-    from excit_cli.identification.log_reader import JointLog
+    from excit_cli.domain.logs import JointLog
 
     period, rate = 2.0, 250.0
     t = np.arange(int(period * rate) * 5) / rate

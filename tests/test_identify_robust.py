@@ -13,10 +13,10 @@ from typer.testing import CliRunner
 from excit_cli.cli.app import app
 from excit_cli.commands.identify import IdentifyRequest, run_identify
 from excit_cli.devtools.study import Z1_LIMITS
+from excit_cli.domain.logs import JointLog
 from excit_cli.errors import SettingsError
 from excit_cli.files.resources import _package_share
 from excit_cli.identification.least_squares import floored_variance, weighted_regression
-from excit_cli.identification.log_reader import JointLog
 from excit_cli.identification.preprocess import process_nonperiodic
 from tests.conftest import ROOT
 

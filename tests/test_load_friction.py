@@ -12,10 +12,10 @@ import pytest
 from excit_cli.commands.identify import IdentifyRequest, run_identify
 from excit_cli.commands.simulate import Payload, SimulationSettings
 from excit_cli.commands.simulate_field import FieldSettings, simulate_field
+from excit_cli.domain.logs import JointLog
 from excit_cli.dynamics.drives import load_drives
 from excit_cli.dynamics.payload import payload_frame
 from excit_cli.dynamics.regressor import DriveModel
-from excit_cli.identification.log_reader import JointLog
 from excit_cli.identification.payload_fit import friction_columns, identify_payload
 from excit_cli.identification.preprocess import ProcessedData, process_periodic
 from tests.field_logs import DRIVES, GAINS, FieldRun, field_log, trajectory

@@ -8,8 +8,9 @@ from typing import Any
 import numpy as np
 import pytest
 
+from excit_cli.domain.logs import JointLog
 from excit_cli.errors import LogError, SettingsError, ShapeError
-from excit_cli.identification.log_reader import JointLog, parse_columns, read_log
+from excit_cli.formats.log_reader import parse_columns, read_log
 
 JOINTS = ("j1", "j2")
 HEADER = "t,q_j1,q_j2,tau_j1,tau_j2"

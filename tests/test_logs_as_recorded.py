@@ -20,8 +20,8 @@ from excit_cli.excitation.problem import ExcitationSettings, build_problem
 from excit_cli.excitation.tlbo import TLBOSettings, solve
 from excit_cli.files.outputs import coefficients_yaml
 from excit_cli.files.resources import find_robot
-from excit_cli.files.run_record import file_sha256
 from excit_cli.inputs import resolve_inputs
+from excit_cli.regular import file_sha256
 
 runner = CliRunner()
 

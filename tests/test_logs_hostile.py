@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from excit_cli.errors import ExcitError, LogError
+from excit_cli.formats.log_file import BLOCK_BYTES
+from excit_cli.formats.log_reader import read_log
 from excit_cli.identification.lmi import consistent_least_squares
-from excit_cli.identification.log_file import BLOCK_BYTES
-from excit_cli.identification.log_reader import read_log
 
 JOINTS = ("j1", "j2")
 HEADER = "t,q_j1,q_j2,tau_j1,tau_j2"

@@ -11,12 +11,12 @@ from rich.console import Console
 from typer.testing import CliRunner
 
 from excit_cli.cli.app import app
-from excit_cli.files.limits import JointLimits
+from excit_cli.cli.views import margins_table
+from excit_cli.domain.limits import JointLimits
 from excit_cli.files.outputs import coefficients_yaml, margins_csv, motion_csv, trajectory_csv
 from excit_cli.trajectory.constraints import Margins
 from excit_cli.trajectory.fourier import FourierCoefficients
 from excit_cli.trajectory.moves import rest_to_rest
-from excit_cli.views import margins_table
 from tests.conftest import random_coefficients
 
 runner = CliRunner()

@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from excit_cli.domain.logs import JointLog
 from excit_cli.errors import LogError, SettingsError, ShapeError
-from excit_cli.identification.log_reader import JointLog
 from excit_cli.identification.preprocess import ProcessedData, process_nonperiodic, process_periodic
 from tests.conftest import random_coefficients
 

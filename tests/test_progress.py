@@ -8,7 +8,7 @@ from rich.console import Console
 from typer.testing import CliRunner
 
 from excit_cli.cli.app import app
-from excit_cli.views import stage_progress, tlbo_progress
+from excit_cli.cli.views import stage_progress, tlbo_progress
 
 runner = CliRunner()
 

@@ -26,9 +26,10 @@ from excit_cli.devtools.real_data_sets import (
     convert_ur,
     drive_gains,
 )
+from excit_cli.domain.logs import JointLog
 from excit_cli.errors import SettingsError
-from excit_cli.identification.log_reader import JointLog, read_log
-from excit_cli.identification.log_window import split_log
+from excit_cli.formats.log_reader import read_log
+from excit_cli.formats.log_window import split_log
 
 RNG = np.random.default_rng(23)
 KUKA = [f"lwr_{k}_joint" for k in range(7)]

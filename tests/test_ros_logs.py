@@ -15,7 +15,7 @@ from excit_cli.commands.simulate import SimulatedLog, SimulationSettings, simula
 from excit_cli.dynamics.drives import load_drives
 from excit_cli.excitation.problem import ExcitationSettings, build_problem
 from excit_cli.files.outputs import coefficients_yaml
-from excit_cli.identification.log_reader import read_log
+from excit_cli.formats.log_reader import read_log
 from excit_cli.inputs import resolve_inputs
 from tests.conftest import ROOT
 

@@ -20,8 +20,8 @@ from excit_cli.commands.identify import IdentifyOutcome, IdentifyRequest, run_id
 from excit_cli.excitation.problem import ExcitationSettings, build_problem
 from excit_cli.excitation.tlbo import TLBOSettings, solve
 from excit_cli.files.outputs import coefficients_yaml
+from excit_cli.formats.log_reader import read_log
 from excit_cli.identification.estimators import relative_error
-from excit_cli.identification.log_reader import read_log
 from excit_cli.identification.preprocess import process_nonperiodic
 from excit_cli.inputs import resolve_inputs
 

@@ -10,10 +10,10 @@ import sys
 
 import pytest
 
+from excit_cli import yamlio
 from excit_cli.errors import ConfigError
-from excit_cli.files import yamlio
-from excit_cli.files.yamlio import MAX_BYTES, MAX_DEPTH, MAX_NODES, parse_yaml, quote, read_yaml
 from excit_cli.inputs import resolve_inputs
+from excit_cli.yamlio import MAX_BYTES, MAX_DEPTH, MAX_NODES, parse_yaml, quote, read_yaml
 from tests.bad_inputs import JOINT6, TABLE_I
 from tests.bad_inputs_yaml import billion_laughs, nested
 

@@ -38,7 +38,7 @@ app = typer.Typer(
 
 def _version(value: bool) -> None:
     if value:
-        from excit_cli import __version__
+        from excit_cli.version import __version__
 
         out_console.print(f"excit {__version__}")
         raise typer.Exit()

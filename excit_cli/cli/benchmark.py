@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from excit_cli import views
 from excit_cli.cli import options as opt
+from excit_cli.cli import views
 from excit_cli.cli.console import err_console, out_console, print_json, reported
 
 

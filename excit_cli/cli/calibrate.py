@@ -6,8 +6,8 @@ from pathlib import Path
 
 import typer
 
-from excit_cli import views
 from excit_cli.cli import options as opt
+from excit_cli.cli import views
 from excit_cli.cli.console import out_console, print_json, reported, settled, warn
 
 # Settings calibrate takes from --config and the --coefficients run record (inputs.settle):

@@ -5,8 +5,8 @@ from __future__ import annotations
 import typer
 from rich.markup import escape
 
-from excit_cli import views
 from excit_cli.cli import options as opt
+from excit_cli.cli import views
 from excit_cli.cli.console import (
     ROBOT_SETTINGS,
     err_console,

@@ -69,7 +69,7 @@ def settled(
     coefficients: Path | None = None,
 ) -> dict[str, Any]:
     """The options, those not given filled from --config and the run record (printed: which);
-    an --out over an input or another command's files refused (files/overwrite.py)."""
+    an --out over an input or another command's files refused (commands/overwrite.py)."""
     from excit_cli.inputs import settle
 
     sources = {name: getattr(ctx.get_parameter_source(name), "name", None) for name in ctx.params}
@@ -79,7 +79,7 @@ def settled(
         err_console.print(f"settings {escape(result.notes)}", highlight=False, soft_wrap=True)
     for note in result.warnings:
         warn(note)
-    from excit_cli.files.overwrite import check_outputs
+    from excit_cli.commands.overwrite import check_outputs
 
     check_outputs(ctx.info_name or "", result.options, ctx.command.params)
     return result.options

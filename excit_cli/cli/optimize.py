@@ -7,8 +7,8 @@ from pathlib import Path
 
 import typer
 
-from excit_cli import views
 from excit_cli.cli import options as opt
+from excit_cli.cli import views
 from excit_cli.cli.console import (
     ROBOT_SETTINGS,
     err_console,

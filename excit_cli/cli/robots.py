@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from excit_cli import views
 from excit_cli.cli import options as opt
+from excit_cli.cli import views
 from excit_cli.cli.console import out_console, print_json, reported
 
 

@@ -22,7 +22,6 @@ from typing import Any
 
 import numpy as np
 
-from excit_cli import __version__
 from excit_cli.commands.identify import IdentifyRequest
 from excit_cli.commands.identify_inputs import Inputs, check_request, load_inputs
 from excit_cli.commands.identify_payload import paired_data
@@ -46,6 +45,7 @@ from excit_cli.identification.payload_checks import (
 )
 from excit_cli.identification.preprocess_options import row_counts
 from excit_cli.options import COM_DISTANCE, PAYLOAD_COM, PAYLOAD_MASS, parse_numbers
+from excit_cli.version import __version__
 
 CALIBRATE_FILES = ("calibration.yaml", "report.json", "torques.png")
 CALIBRATE_REPORT_SCHEMA = "excit.calibrate-report/1"

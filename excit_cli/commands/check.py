@@ -18,10 +18,10 @@ from typing import Any
 import numpy as np
 
 from excit_cli.arrays import FloatArray
+from excit_cli.domain.limits import JointLimits
 from excit_cli.errors import LogError
-from excit_cli.files.limits import JointLimits
 from excit_cli.files.outputs import margins_table, read_coefficients
-from excit_cli.files.regular import require_regular
+from excit_cli.regular import require_regular
 from excit_cli.trajectory.constraints import BOUND_TOL, START_TOL, Margins, margins
 from excit_cli.trajectory.fourier import FourierCoefficients
 

@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 
 from excit_cli.arrays import FloatArray
 from excit_cli.choices import ESTIMATORS, FRICTIONS, MODELS
+from excit_cli.domain.logs import JointLog
 from excit_cli.dynamics.drives import DriveValues
 from excit_cli.dynamics.payload import payload_frame
 from excit_cli.dynamics.regressor import DriveModel
@@ -22,12 +23,12 @@ from excit_cli.files.limits import load_limits, parse_hold
 from excit_cli.files.outputs import read_coefficients
 from excit_cli.files.parameters import read_body_parameters
 from excit_cli.files.resources import DEFAULT_ROBOT, find_robot
+from excit_cli.formats.log_reader import parse_columns, read_log
+from excit_cli.formats.log_window import LogWindow, log_file, split_log
 from excit_cli.formats.ros2_bag import check_topic
 from excit_cli.identification.estimators import HOLD_TOLERANCE, Held
 from excit_cli.identification.friction import coulomb_smoothing
 from excit_cli.identification.gates import check_gate_options
-from excit_cli.identification.log_reader import JointLog, parse_columns, read_log
-from excit_cli.identification.log_window import LogWindow, log_file, split_log
 from excit_cli.identification.motion import STILL
 from excit_cli.identification.preprocess import ProcessedData, process_nonperiodic, process_periodic
 from excit_cli.identification.preprocess_options import (
@@ -223,7 +224,7 @@ def _check_before_reading(request: IdentifyRequest, robot: Robot) -> None:
     logs = [*request.logs, *request.unloaded_logs]
     for path in [*logs, *([] if request.validate is None else [request.validate])]:
         file = log_file(Path(path))  # a window after '@' is checked here too
-        if not file.exists():  # as the log reader says it (identification.log_file)
+        if not file.exists():  # as the log reader says it (formats.log_file)
             raise LogError(file, "no such file; check the path")
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -11,6 +12,20 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from excit_cli.budgets import (
+    MAX_HB_ROWS,
+    MAX_OUTPUT_ROWS,
+    check_evaluations,
+    check_population,
+    check_processes,
+    check_rows,
+    check_total_bytes,
+    count,
+    steps,
+    table_bytes,
+)
+from excit_cli.commands.optimize_report import build_report
+from excit_cli.domain.limits import JointLimits
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import SettingsError
 from excit_cli.excitation import search as optimisers
@@ -20,15 +35,6 @@ from excit_cli.excitation.problem import (
     ExcitationSettings,
     build_problem,
 )
-from excit_cli.files.budgets import (
-    MAX_OUTPUT_ROWS,
-    check_optimize_sizes,
-    check_processes,
-    check_rows,
-    steps,
-)
-from excit_cli.files.limits import JointLimits
-from excit_cli.files.optimize_report import build_report
 from excit_cli.files.outfolder import atomic_outputs, claim_output_dir
 from excit_cli.files.outputs import (
     coefficients_yaml,
@@ -38,6 +44,7 @@ from excit_cli.files.outputs import (
     write_trajectory_csv,
 )
 from excit_cli.files.plot_process import PlotJob, Plotter, draw_here, drawing
+from excit_cli.files.plots import ConvergenceCurve
 from excit_cli.files.run_record import Motion, run_document
 from excit_cli.inputs import resolve_inputs
 from excit_cli.options import check_seed
@@ -288,9 +295,15 @@ def _write_outputs(
     return files
 
 
+def convergence_curve(result: ExcitationResult) -> ConvergenceCurve:
+    """A run's convergence.png curve: best criterion against evaluations, under its label."""
+    label = optimisers.get_optimizer(result.optimizer).label
+    return ConvergenceCurve(label, result.history_evaluations, result.history)
+
+
 def _plot_jobs(result: ExcitationResult, limits: JointLimits, stage: Path) -> list[PlotJob]:
     """trajectory.png and convergence.png of a run, drawn into ``stage``."""
-    curve = optimisers.convergence_curve(result)
+    curve = convergence_curve(result)
     return [
         PlotJob("plot_trajectory", (result.coefficients, limits, stage / "trajectory.png")),
         PlotJob("plot_convergence", ([curve], result.criterion, stage / "convergence.png")),
@@ -333,3 +346,54 @@ def _write_dry_run(
         write_trajectory_csv(f, slow, inputs.robot.joint_names, output_period, 1)
     (stage / "dry_run_margins.csv").write_text(margins_csv(slow_margins, limits))
     return {"scale": scale, "period_s": slow.period, "feasible": slow_margins.feasible}
+
+
+def check_optimize_sizes(
+    settings: ExcitationSettings,
+    population: int,
+    cycles: int,
+    dry_run_scale: float | None,
+    output_period: float,
+    joints: tuple[int, int],
+    budget: tuple[int, str] | None = None,
+) -> None:
+    """Every size ``excit optimize`` allocates or writes, and its work, against its limit.
+
+    Args:
+        output_period: row spacing of trajectory.csv [s].
+        joints: (moving, all) joint counts: H_b has rows for the moving ones, the files
+            columns for all.
+        budget: the search's evaluations and the options that set them, or None.
+
+    Raises:
+        SettingsError: a size is above its limit.
+    """
+    period, (n_moving, n_joints) = settings.period, joints
+    samples = steps(period, settings.sample_period)
+    check_rows(
+        f"--sample-period {settings.sample_period:g} s over a period of {period:g} s",
+        samples * n_moving,
+        f"H_b ({count(samples)} samples x {n_moving} moving joints)",
+        MAX_HB_ROWS,
+    )
+    check_population(population)
+    if budget is not None:
+        check_evaluations(budget[0], samples * n_moving, budget[1])
+    columns = 1 + 3 * n_joints
+    rows = steps(period, output_period) * cycles
+    size = table_bytes(rows, columns)
+    check_rows(
+        f"--output-period {output_period:g} s over {cycles} cycle{'s' if cycles != 1 else ''} "
+        f"of {period:g} s",
+        rows,
+        "trajectory.csv",
+        MAX_OUTPUT_ROWS,
+        size,
+    )
+    if dry_run_scale is not None and math.isfinite(dry_run_scale):
+        slow = steps(period, output_period) * dry_run_scale
+        slow_size = table_bytes(slow, columns)
+        check_rows(
+            f"--dry-run-scale {dry_run_scale:g}", slow, "dry_run.csv", MAX_OUTPUT_ROWS, slow_size
+        )
+        check_total_bytes(size + slow_size, "trajectory.csv and dry_run.csv")

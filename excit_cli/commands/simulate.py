@@ -17,6 +17,7 @@ from typing import TextIO
 import numpy as np
 
 from excit_cli.arrays import FloatArray
+from excit_cli.budgets import check_log_rows
 from excit_cli.commands.simulate_field import (
     FieldSettings,
     check_field,
@@ -28,7 +29,6 @@ from excit_cli.dynamics.drives import DriveValues
 from excit_cli.dynamics.inertia import URDF_NAMES, matrix_from_urdf
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import SettingsError
-from excit_cli.files.budgets import check_log_rows
 from excit_cli.files.outputs import read_coefficients
 from excit_cli.inputs import resolve_drives, resolve_robot
 from excit_cli.options import (

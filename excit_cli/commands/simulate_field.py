@@ -29,9 +29,9 @@ from typing import TYPE_CHECKING, TextIO
 import numpy as np
 
 from excit_cli.arrays import FloatArray
+from excit_cli.budgets import MAX_LOG_ROWS, check_rows, table_bytes
 from excit_cli.dynamics.drives import DriveValues
 from excit_cli.errors import SettingsError
-from excit_cli.files.budgets import MAX_LOG_ROWS, check_rows, table_bytes
 from excit_cli.options import GAIN, LOAD_FRICTION, POSITION_NOISE, VELOCITY_NOISE, parse_numbers
 from excit_cli.trajectory.fourier import FourierCoefficients
 from excit_cli.trajectory.sampling import whole_count

@@ -24,7 +24,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from excit_cli import __version__
 from excit_cli.arrays import FloatArray
 from excit_cli.choices import Model
 from excit_cli.comparison.baselines import METHODS, run_baseline
@@ -37,14 +36,15 @@ from excit_cli.comparison.runs import (
     optimizer_run,
     run_all,
 )
+from excit_cli.domain.limits import JointLimits
 from excit_cli.errors import SettingsError, UnknownChoiceError
 from excit_cli.excitation.problem import ExcitationProblem, ExcitationSettings, build_problem
-from excit_cli.files.limits import JointLimits
 from excit_cli.files.outfolder import atomic_outputs
 from excit_cli.files.outputs import finite_or_none, margins_csv
 from excit_cli.files.plots import plot_conds
 from excit_cli.options import empty_item
 from excit_cli.trajectory.constraints import Margins
+from excit_cli.version import __version__
 
 # Every method --methods takes: each registered optimiser ('ours' is the default one) and
 # the baselines of the paper.

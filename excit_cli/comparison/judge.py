@@ -21,7 +21,7 @@ import numpy as np
 
 from excit_cli.arrays import FloatArray
 from excit_cli.comparison.baselines import HybridTrajectory
-from excit_cli.files.limits import JointLimits
+from excit_cli.domain.limits import JointLimits
 from excit_cli.trajectory.constraints import Margins
 from excit_cli.trajectory.fourier import FourierCoefficients
 

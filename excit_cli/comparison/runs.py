@@ -3,7 +3,7 @@
 Each run is timed inside itself: its wall time [s] and its CPU time [s]
 (``time.process_time`` of the process that ran it, around the optimisation only). On a shared
 machine the CPU time is the run's own cost; the wall time also counts the time other programs
-held the core. Every run has one BLAS thread (``excit_cli.excitation.blas``), whatever the
+held the core. Every run has one BLAS thread (``excit_cli.blas``), whatever the
 number of processes, so its numbers (cond, verdicts, evaluations) do not depend on it; a
 time-budgeted run (payload-20s) stops on the clock, and there they may.
 
@@ -20,13 +20,14 @@ from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any, NamedTuple, Protocol
 
+from excit_cli.blas import one_blas_thread
+from excit_cli.budgets import check_processes as check_budget_processes
 from excit_cli.comparison.judge import (
     SAMPLED_TOL,
     Trajectory,
     continuous_margins,
     worst_violation,
 )
-from excit_cli.excitation.blas import one_blas_thread
 from excit_cli.excitation.parallel import can_fork
 from excit_cli.excitation.problem import ExcitationProblem
 from excit_cli.excitation.search import (
@@ -36,7 +37,6 @@ from excit_cli.excitation.search import (
     run_search,
     search_settings,
 )
-from excit_cli.files.budgets import check_processes as check_budget_processes
 from excit_cli.trajectory.constraints import Margins
 
 # One optimisation (problem, method, seed) -> (trajectory, cond(H_b), evaluations, wall [s]).

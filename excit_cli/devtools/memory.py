@@ -46,7 +46,7 @@ _READ_BAG = (
     _PEAK
     + """import sys
 from pathlib import Path
-from excit_cli.identification.log_reader import read_log
+from excit_cli.formats.log_reader import read_log
 before = peak()
 log = read_log(Path(sys.argv[1]), [f"joint{k}" for k in range(1, 7)])
 print(len(log.t), before, peak())

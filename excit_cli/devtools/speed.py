@@ -245,7 +245,7 @@ def compare(evaluations: int, seed: int, model: str, out: str) -> None:
     """Every optimiser at one budget and seed, their convergence on one plot (``out``)."""
     from pathlib import Path
 
-    from excit_cli.excitation.search import convergence_curve
+    from excit_cli.commands.optimize import convergence_curve
     from excit_cli.files.plots import plot_convergence
 
     problem = _problem(ExcitationSettings(model=model))

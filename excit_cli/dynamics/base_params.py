@@ -16,9 +16,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli.arrays import FloatArray
+from excit_cli.domain.limits import JointLimits
 from excit_cli.dynamics.regressor import INERTIAL, DriveModel, body_regressor, standard_names
 from excit_cli.dynamics.robot import Robot
-from excit_cli.files.limits import JointLimits
 
 # Fixed so that the same task always yields the same base set (and hence the same cond).
 BASE_SEED = 20250101

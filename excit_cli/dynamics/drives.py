@@ -23,12 +23,12 @@ import numpy as np
 from excit_cli.arrays import FloatArray
 from excit_cli.dynamics.regressor import coulomb_sign, moving_indicator
 from excit_cli.errors import ConfigError
-from excit_cli.files.yamlio import read_yaml
+from excit_cli.yamlio import read_yaml
 
 SCHEMA = "excit.drives/1"
 _KEYS = ("armature", "viscous", "coulomb", "coulomb_negative", "offset")
 _SIGNED = ("offset",)  # the keys that may be negative
-# As a log's torques (identification.log_reader.MAX_TORQUE): no drive's armature [kg m^2],
+# As a log's torques (formats.log_reader.MAX_TORQUE): no drive's armature [kg m^2],
 # viscous [N m s/rad] or Coulomb friction and offset [N m] reaches 1e6; past it the simulated
 # torques overflow (1e300 wrote NaN).
 MAX_VALUE = 1e6

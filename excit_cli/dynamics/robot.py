@@ -20,7 +20,7 @@ from excit_cli.dynamics.urdf_check import check_urdf
 from excit_cli.dynamics.urdf_rounding import snap_right_angles
 from excit_cli.errors import UrdfError
 from excit_cli.fdcapture import stderr_captured
-from excit_cli.files.regular import require_regular
+from excit_cli.regular import require_regular
 
 JointKind = Literal["revolute", "continuous", "prismatic"]
 
@@ -75,7 +75,7 @@ class Robot:
         return np.array([k == "prismatic" for k in self.kinds])
 
     def sha256(self) -> str:
-        from excit_cli.files.run_record import file_sha256  # files build on dynamics
+        from excit_cli.regular import file_sha256  # files build on dynamics
 
         return file_sha256(self.path)
 

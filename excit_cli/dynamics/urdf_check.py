@@ -34,8 +34,8 @@ import numpy as np
 
 from excit_cli.dynamics.inertia import URDF_NAMES, urdf_rows
 from excit_cli.errors import UrdfError
-from excit_cli.files.yamlio import quote
 from excit_cli.options import option_name
+from excit_cli.yamlio import quote
 
 _MOVABLE = ("revolute", "continuous", "prismatic")
 # The URDF attribute of each entry of the 3 x 3 inertia, for messages.

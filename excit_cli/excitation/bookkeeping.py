@@ -17,9 +17,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli.arrays import FloatArray
+from excit_cli.budgets import MAX_PROCESSES
 from excit_cli.errors import SettingsError
 from excit_cli.excitation.parallel import Work, available_cores
-from excit_cli.files.budgets import MAX_PROCESSES
 
 # A batch evaluator: raw candidates in, (corrected vector, objective value) out, in order
 # (a run's Pool is one).

@@ -18,7 +18,7 @@ from typing import Any, ClassVar, Protocol, TypeVar
 
 import numpy as np
 
-from excit_cli.excitation.blas import one_blas_thread
+from excit_cli.blas import one_blas_thread
 from excit_cli.excitation.bookkeeping import SearchOutcome, Stop, deadline, process_count
 from excit_cli.excitation.criteria import condition_number
 from excit_cli.excitation.parallel import Pool

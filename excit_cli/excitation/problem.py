@@ -15,7 +15,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli.arrays import FloatArray
+from excit_cli.blas import one_blas_thread
 from excit_cli.choices import MODELS
+from excit_cli.domain.limits import JointLimits
 from excit_cli.dynamics.base_params import BaseParameters, select_base_parameters
 from excit_cli.dynamics.newton_euler import Workspace
 from excit_cli.dynamics.observation import ObservationPlan
@@ -23,9 +25,7 @@ from excit_cli.dynamics.payload import PAYLOAD_NAMES, PayloadPlan, payload_frame
 from excit_cli.dynamics.regressor import DriveModel
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import SettingsError, UnknownChoiceError
-from excit_cli.excitation.blas import one_blas_thread
 from excit_cli.excitation.criteria import get_criterion, gram_condition
-from excit_cli.files.limits import JointLimits
 from excit_cli.trajectory.constraints import Margins, MovingBounds, apply_algorithm1
 from excit_cli.trajectory.fourier import (
     FourierCoefficients,

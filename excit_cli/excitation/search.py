@@ -27,7 +27,6 @@ from excit_cli.excitation.optimizer import (
     SearchOptions,
 )
 from excit_cli.excitation.problem import ExcitationProblem, ExcitationResult
-from excit_cli.files.plots import ConvergenceCurve
 
 # Every registered optimiser by its --optimizer name, in the order of registration.
 OPTIMIZERS: dict[str, Optimizer[Any]] = {}
@@ -143,12 +142,6 @@ def report_entry(search: SearchSettings, problem: ExcitationProblem) -> dict[str
 def describe(search: SearchSettings) -> str:
     """One line naming the optimiser and its settings."""
     return search.settings.describe()
-
-
-def convergence_curve(result: ExcitationResult) -> ConvergenceCurve:
-    """A run's convergence.png curve: best criterion against evaluations, under its label."""
-    label = get_optimizer(result.optimizer).label
-    return ConvergenceCurve(label, result.history_evaluations, result.history)
 
 
 register(tlbo.OPTIMIZER)

@@ -15,8 +15,8 @@ from typing import TYPE_CHECKING, Any
 import yaml
 
 from excit_cli.errors import ConfigError, SettingsError
-from excit_cli.files.yamlio import read_yaml
 from excit_cli.options import GAIN, parse_numbers
+from excit_cli.yamlio import read_yaml
 
 if TYPE_CHECKING:
     from excit_cli.dynamics.robot import Robot

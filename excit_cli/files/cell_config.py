@@ -16,7 +16,7 @@ shipped file, ``co605_body``). See docs/manual.md ("Cell config") and
           windows: {run.csv: "rows=0:2000", check.csv: "10:40"}}  # per log file
 
 ``log.windows`` gives a log file (relative to the cell file) its window, as after the ``@`` of
-``run.csv@rows=0:2000`` (:mod:`excit_cli.identification.log_window`); it is read by
+``run.csv@rows=0:2000`` (:mod:`excit_cli.formats.log_window`); it is read by
 :func:`cell_windows`, not turned into an option.
 
 The values are turned into what the command-line options would have given (``hold`` into
@@ -32,9 +32,9 @@ from pathlib import Path
 from typing import Any
 
 from excit_cli.errors import ConfigError, SettingsError, UnknownChoiceError
-from excit_cli.files.yamlio import is_number, quote, read_yaml
-from excit_cli.identification.log_window import LogWindow, parse_window
+from excit_cli.formats.log_window import LogWindow, parse_window
 from excit_cli.options import option_name
+from excit_cli.yamlio import is_number, quote, read_yaml
 
 CELL_SCHEMA = "excit.cell/1"
 TOP_KEYS = ("schema", "robot", "urdf", "limits", "drives", "hold", "payload_frame", "log")

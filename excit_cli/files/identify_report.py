@@ -9,20 +9,20 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from excit_cli import __version__
 from excit_cli.arrays import FloatArray
 from excit_cli.dynamics.robot import Robot
 from excit_cli.files.outputs import finite_or_none
 from excit_cli.files.parameters import inertia_dict
-from excit_cli.files.run_record import hash_file
+from excit_cli.formats.log_window import log_file
 from excit_cli.identification.alignment import Alignment
 from excit_cli.identification.estimators import BodyIdentification, Score
 from excit_cli.identification.lmi import pseudo_inertia
-from excit_cli.identification.log_window import log_file
 from excit_cli.identification.payload_fit import PayloadIdentification
 from excit_cli.identification.preprocess import ProcessedData
 from excit_cli.identification.preprocess_options import preprocessing_details
 from excit_cli.identification.uncertainty import Uncertainty
+from excit_cli.regular import hash_file
+from excit_cli.version import __version__
 
 IDENTIFY_REPORT_SCHEMA = "excit.identify-report/1"
 

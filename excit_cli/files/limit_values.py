@@ -12,7 +12,7 @@ import math
 from typing import Any
 
 from excit_cli.errors import ConfigError
-from excit_cli.files.yamlio import quote
+from excit_cli.yamlio import quote
 
 MAX_POSITION = 1e6  # [rad or m]
 MIN_WIDTH = 1e-6  # narrowest position interval [rad or m]

@@ -18,9 +18,9 @@ import numpy as np
 import yaml
 
 from excit_cli.arrays import FloatArray
+from excit_cli.budgets import CHUNK_ROWS
+from excit_cli.domain.limits import JointLimits
 from excit_cli.errors import ConfigError, SettingsError
-from excit_cli.files.limits import JointLimits
-from excit_cli.files.yamlio import is_number, quote, read_yaml
 from excit_cli.trajectory.constraints import Margins
 from excit_cli.trajectory.fourier import (
     FourierCoefficients,
@@ -29,14 +29,10 @@ from excit_cli.trajectory.fourier import (
 )
 from excit_cli.trajectory.moves import RestToRest
 from excit_cli.trajectory.sampling import whole_count
+from excit_cli.yamlio import is_number, quote, read_yaml
 
 COEFFICIENTS_SCHEMA = "excit.coefficients/1"
 REPORT_SCHEMA = "excit.report/1"
-
-
-# Rows evaluated and formatted at once: a long file is written in bounded memory. The default
-# run's files (750 rows) are one chunk, so their bytes are those of an unchunked evaluation.
-CHUNK_ROWS = 100_000
 
 
 def write_trajectory_csv(

@@ -14,7 +14,6 @@ import numpy as np
 import yaml
 from numpy.typing import NDArray
 
-from excit_cli import __version__
 from excit_cli.arrays import FloatArray
 from excit_cli.dynamics.base_params import BaseParameters
 from excit_cli.dynamics.drives import SCHEMA as DRIVES_SCHEMA
@@ -23,9 +22,10 @@ from excit_cli.dynamics.regressor import DriveModel, standard_names
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import ConfigError
 from excit_cli.files.outputs import finite_or_none
-from excit_cli.files.yamlio import is_number, quote, read_yaml
 from excit_cli.identification.estimators import BodyIdentification
 from excit_cli.identification.payload_fit import PayloadIdentification
+from excit_cli.version import __version__
+from excit_cli.yamlio import is_number, quote, read_yaml
 
 PARAMETERS_SCHEMA = "excit.parameters/1"
 DRIVE_KEYS = {

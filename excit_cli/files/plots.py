@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli.arrays import FloatArray
-from excit_cli.files.limits import JointLimits
+from excit_cli.domain.limits import JointLimits
 from excit_cli.trajectory.fourier import FourierCoefficients
 
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from excit_cli.errors import ConfigError, MissingPackageError, UnknownChoiceError
-from excit_cli.files.yamlio import read_yaml
+from excit_cli.yamlio import read_yaml
 
 DEFAULT_ROBOT = "co605"
 

@@ -13,7 +13,6 @@ given.
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -22,8 +21,8 @@ from excit_cli.choices import MODELS
 from excit_cli.errors import ConfigError
 from excit_cli.files.limits import parse_hold
 from excit_cli.files.resources import DEFAULT_ROBOT
-from excit_cli.files.yamlio import quote, read_yaml
 from excit_cli.options import option_name
+from excit_cli.yamlio import quote, read_yaml
 
 RUN_KEYS = (
     "robot",
@@ -75,21 +74,6 @@ class RunRecord:
     from_pose: tuple[float, ...] | None = None
     cycles: int | None = None
     output_period: float | None = None
-
-
-def hash_file(digest: Any, path: Path) -> None:
-    """Feed a file's bytes to ``digest`` (a hashlib object) in blocks: a file may be larger
-    than the memory the process may use (a 6 GB --urdf was a MemoryError read whole)."""
-    with path.open("rb") as f:
-        while block := f.read(1 << 20):
-            digest.update(block)
-
-
-def file_sha256(path: Path) -> str:
-    """The sha256 (hex) of a file's bytes."""
-    digest = hashlib.sha256()
-    hash_file(digest, path)
-    return digest.hexdigest()
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """Which reader a log goes to: a ROS 2 bag, a UR RTDE recorder CSV, or excit's log CSV.
 
-:func:`excit_cli.identification.log_reader.read_log` calls :func:`read_any` for the samples
+:func:`excit_cli.formats.log_reader.read_log` calls :func:`read_any` for the samples
 of a log; whatever the format, they then pass the same checks (time, window, gaps,
 magnitudes, uniform grid, units, drive gains).
 """
@@ -11,9 +11,9 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 
 from excit_cli.errors import LogError
+from excit_cli.formats.log_file import Numbers
 from excit_cli.formats.ros2_bag import is_bag, read_joint_states
 from excit_cli.formats.rtde import rtde_columns, rtde_header
-from excit_cli.identification.log_file import Numbers
 
 Samples = tuple[Numbers, tuple[str, ...], list[str]]
 CsvReader = Callable[[Path, tuple[str, ...], Mapping[str, str] | None], Samples]

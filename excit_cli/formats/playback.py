@@ -18,10 +18,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli.arrays import FloatArray
+from excit_cli.budgets import CHUNK_ROWS, MAX_OUTPUT_ROWS, check_rows, steps
+from excit_cli.domain.limits import JointLimits
 from excit_cli.errors import SettingsError
-from excit_cli.files.budgets import MAX_OUTPUT_ROWS, check_rows, steps
-from excit_cli.files.limits import JointLimits
-from excit_cli.files.outputs import CHUNK_ROWS
 from excit_cli.trajectory.fourier import FourierCoefficients
 from excit_cli.trajectory.moves import RestToRest, rest_to_rest
 from excit_cli.trajectory.sampling import whole_count

@@ -26,12 +26,12 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from excit_cli.budgets import human_bytes
 from excit_cli.errors import LogError, OutputError, SettingsError
-from excit_cli.files.budgets import human_bytes
-from excit_cli.files.regular import require_regular
-from excit_cli.files.yamlio import quote
+from excit_cli.formats.log_file import Numbers
 from excit_cli.formats.playback import NS_PER_S, Playback
-from excit_cli.identification.log_file import Numbers
+from excit_cli.regular import require_regular
+from excit_cli.yamlio import quote
 
 JOINT_STATE = "sensor_msgs/msg/JointState"
 TRAJECTORY = "trajectory_msgs/msg/JointTrajectory"

@@ -28,10 +28,10 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from excit_cli import __version__
 from excit_cli.errors import SettingsError
 from excit_cli.formats.playback import Playback
 from excit_cli.trajectory.moves import RestToRest
+from excit_cli.version import __version__
 
 START_TOLERANCE = 0.01  # [rad or m]
 LOOKAHEAD_RANGE = (0.03, 0.2)  # [s]

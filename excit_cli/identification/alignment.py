@@ -31,8 +31,8 @@ from scipy.interpolate import CubicSpline
 from scipy.optimize import minimize_scalar
 
 from excit_cli.arrays import FloatArray
+from excit_cli.domain.logs import JointLog
 from excit_cli.errors import LogError, PairingError
-from excit_cli.identification.log_reader import JointLog
 from excit_cli.identification.motion import STILL
 
 ONSET_FRACTION = 0.01  # of a joint's range: the motion has started

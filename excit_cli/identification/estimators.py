@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 
 from excit_cli.arrays import FloatArray
 from excit_cli.choices import ESTIMATORS
+from excit_cli.domain.limits import JointLimits
 from excit_cli.dynamics.base_params import BaseParameters, select_base_parameters
 from excit_cli.dynamics.drives import DriveValues
 from excit_cli.dynamics.observation import ObservationPlan
@@ -36,7 +37,6 @@ from excit_cli.dynamics.regressor import (
 )
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import SettingsError, UnknownChoiceError
-from excit_cli.files.limits import JointLimits
 from excit_cli.identification.least_squares import (
     Fit,
     lstsq,

@@ -20,8 +20,8 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from excit_cli.arrays import FloatArray, IndexArray
+from excit_cli.domain.logs import MIN_ROWS
 from excit_cli.errors import LogError
-from excit_cli.identification.log_file import MIN_ROWS
 
 # A sample spacing varying by more than this fraction of the sample period is controller
 # jitter: index-based processing (period averaging, central differences) would then mix up

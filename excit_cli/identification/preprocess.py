@@ -32,9 +32,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli.arrays import FloatArray, IndexArray
+from excit_cli.domain.logs import JointLog
 from excit_cli.errors import LogError, SettingsError, ShapeError
 from excit_cli.identification.log_clock import fit_clock
-from excit_cli.identification.log_reader import JointLog
 from excit_cli.identification.preprocess_options import (
     single_run_rule,
     slow_samples,

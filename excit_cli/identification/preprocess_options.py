@@ -13,8 +13,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli.arrays import FloatArray
+from excit_cli.domain.logs import JointLog
 from excit_cli.errors import LogError, SettingsError, UnknownChoiceError
-from excit_cli.identification.log_reader import JointLog
 from excit_cli.identification.motion import moving_joints
 from excit_cli.options import CUTOFF, DECIMATION
 

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from excit_cli.arrays import FloatArray
+from excit_cli.domain.limits import JointLimits
 from excit_cli.errors import SettingsError, ShapeError
-from excit_cli.files.limits import JointLimits
 from excit_cli.trajectory.fourier import FourierCoefficients, TrigPoly
 
 # Feasibility tolerances (docs/design.md, "Algorithm 1, with its gaps closed"): position to

@@ -18,8 +18,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli.arrays import FloatArray
+from excit_cli.domain.limits import JointLimits
 from excit_cli.errors import SettingsError
-from excit_cli.files.limits import JointLimits
 from excit_cli.options import parse_numbers
 from excit_cli.trajectory.fourier import FourierCoefficients
 from excit_cli.trajectory.sampling import whole_count

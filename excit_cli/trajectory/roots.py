@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from excit_cli.arrays import FloatArray
-from excit_cli.excitation.blas import one_blas_thread
+from excit_cli.blas import one_blas_thread
 
 # Harmonics of f' below this fraction of its largest are left out of the companion matrix: a
 # leading coefficient of (near) zero would put roots at infinity and overflow the companion

@@ -25,7 +25,7 @@ from yaml.constructor import ConstructorError
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from excit_cli.errors import ConfigError
-from excit_cli.files.regular import require_regular
+from excit_cli.regular import require_regular
 
 MAX_BYTES = 8 * 1024 * 1024
 MAX_DEPTH = 100

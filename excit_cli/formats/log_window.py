@@ -27,8 +27,8 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from excit_cli.domain.logs import MIN_ROWS
 from excit_cli.errors import LogError, SettingsError
-from excit_cli.identification.log_file import MIN_ROWS
 
 SYNTAX = "START:END in seconds (e.g. 10:40 or 10s:40s) or rows=FIRST:STOP (0-based data rows)"
 _NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"

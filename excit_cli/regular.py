@@ -9,10 +9,12 @@ path or a folder passes: the caller says so in its own words (a bag is a folder)
 
 from __future__ import annotations
 
+import hashlib
 import os
 import stat
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from excit_cli.errors import ExcitError
 
@@ -51,3 +53,18 @@ def require_regular(path: str | Path, error: Callable[[Path, str], ExcitError]) 
             f"is {kind}, not a regular file; excit reads its inputs from regular files only "
             "(reading this could wait forever)",
         )
+
+
+def hash_file(digest: Any, path: Path) -> None:
+    """Feed a file's bytes to ``digest`` (a hashlib object) in blocks: a file may be larger
+    than the memory the process may use (a 6 GB --urdf was a MemoryError read whole)."""
+    with path.open("rb") as f:
+        while block := f.read(1 << 20):
+            digest.update(block)
+
+
+def file_sha256(path: Path) -> str:
+    """The sha256 (hex) of a file's bytes."""
+    digest = hashlib.sha256()
+    hash_file(digest, path)
+    return digest.hexdigest()

@@ -14,35 +14,34 @@ semicolons, tabs or blanks, detected from the first line); blank lines and lines
 ``#`` are skipped. Error messages give 1-based line numbers of the file.
 
 Order of operations: parse and check every used cell (in blocks, see
-:mod:`excit_cli.identification.log_file`), check that time increases, cut the
+:mod:`excit_cli.formats.log_file`), check that time increases, cut the
 ``start``/``end`` window, refuse
 gaps in the stamps and magnitudes beyond the sanity bounds, put the samples on a uniform grid
 (resampling when the stamps jitter, within a budget of samples), then convert units and apply
 the drive gains. Everything after this module is SI. The column mapping is
-:mod:`excit_cli.identification.log_columns`.
+:mod:`excit_cli.formats.log_columns`.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli.arrays import FloatArray
-from excit_cli.errors import LogError, ShapeError
-from excit_cli.files.regular import require_regular
-from excit_cli.identification.damaged_rows import increasing_rows
+from excit_cli.domain.logs import MIN_ROWS, JointLog
+from excit_cli.errors import LogError
+from excit_cli.formats.damaged_rows import increasing_rows
+from excit_cli.formats.log_columns import parse_columns, resolve_columns
+from excit_cli.formats.log_file import Layout, Numbers, read_numbers
+from excit_cli.formats.log_window import row_window
 from excit_cli.identification.log_clock import SNAP_JITTER, uniform
-from excit_cli.identification.log_columns import DERIVATIVES as _DERIVATIVES
-from excit_cli.identification.log_columns import parse_columns, resolve_columns
-from excit_cli.identification.log_file import MIN_ROWS, Layout, Numbers, read_numbers
-from excit_cli.identification.log_window import row_window
+from excit_cli.regular import require_regular
 
-__all__ = ["JointLog", "parse_columns", "read_log"]
+__all__ = ["parse_columns", "read_log"]
 
 
 # A step longer than this many median steps is a gap (the log is not one recording), not
@@ -53,67 +52,6 @@ GAP_STEPS = 10.0
 MAX_TORQUE = 1e6  # [N m or N]
 MAX_POSITION = 1e6  # [rad or m]
 UNITS = ("rad", "deg")
-
-
-@dataclass(frozen=True)
-class JointLog:
-    """A robot log on a uniform time grid, SI units.
-
-    Attributes:
-        path: the file it was read from (only used in messages).
-        joint_names: (n,) the joints, in the order of the columns of q and tau.
-        t: (N,) sample times [s], uniform (exactly, or to within 1% of dt when the stamps
-            jittered slightly and were kept as logged).
-        q: (N, n) positions [rad or m].
-        tau: (N, n) joint torques or forces [N m or N].
-        qd: (N, n) logged velocities [rad/s or m/s], or None when the file has none.
-        qdd: (N, n) logged accelerations [rad/s^2 or m/s^2], or None when the file has none.
-        resampled: True when the time stamps were irregular and every signal was resampled.
-        skipped_count: damaged rows skipped (wrong field count, a cell not a number, a stamp
-            that does not increase); at most 1 % of the rows.
-        skipped_lines: the 1-based file lines of the first 20 of them.
-        warnings: one-line warnings about the file (the skipped rows).
-        unlogged: held joints the file has no columns for (q their held position, tau 0).
-    """
-
-    path: Path
-    joint_names: tuple[str, ...]
-    t: FloatArray
-    q: FloatArray
-    tau: FloatArray
-    qd: FloatArray | None = None
-    qdd: FloatArray | None = None
-    resampled: bool = False
-    skipped_count: int = 0
-    skipped_lines: tuple[int, ...] = ()
-    warnings: tuple[str, ...] = ()
-    unlogged: tuple[str, ...] = ()
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "path", Path(self.path))
-        object.__setattr__(self, "joint_names", tuple(str(n) for n in self.joint_names))
-        t = np.asarray(self.t, dtype=float)
-        if t.ndim != 1 or t.shape[0] < 2:
-            raise ShapeError("JointLog.t", "(N,) with N >= 2", t.shape)
-        object.__setattr__(self, "t", t)
-        expected = (t.shape[0], len(self.joint_names))
-        for name in ("q", "tau", *_DERIVATIVES):
-            value = getattr(self, name)
-            if value is None and name in _DERIVATIVES:
-                continue
-            value = np.asarray(value, dtype=float)
-            if value.shape != expected:
-                raise ShapeError(f"JointLog.{name}", "(N, n_joints)", value.shape)
-            object.__setattr__(self, name, value)
-
-    @property
-    def dt(self) -> float:
-        """Sample period [s]: the mean spacing, which equals the grid step on a uniform grid."""
-        return float((self.t[-1] - self.t[0]) / (self.t.shape[0] - 1))
-
-    @property
-    def n_joints(self) -> int:
-        return len(self.joint_names)
 
 
 def read_log(

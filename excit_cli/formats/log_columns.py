@@ -12,9 +12,9 @@ import re
 from collections.abc import Collection, Mapping
 from pathlib import Path
 
+from excit_cli.domain.logs import DERIVATIVES
 from excit_cli.errors import LogError, SettingsError
 
-DERIVATIVES = ("qd", "qdd")
 _INDEX = re.compile(r"\d+")
 # Headers longer than this are abbreviated in error messages to keep them on one line.
 _SHOWN_HEADER = 12

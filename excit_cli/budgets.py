@@ -10,12 +10,8 @@ use; each says why it is what it is.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 from excit_cli.errors import SettingsError
-
-if TYPE_CHECKING:
-    from excit_cli.excitation.problem import ExcitationSettings
 
 # Rows of H_b (samples per period x moving joints). The paper's runs have 750 x 6 = 4500 rows;
 # 500 000 rows is a 1 kHz grid over an 83 s period for 6 joints (100x the paper). Measured at
@@ -58,6 +54,10 @@ MAX_PROCESSES = 64
 # one process (15 min on the default two): 444 444 evaluations at the default rows, 1400x the
 # paper's 315. --evaluations 1e9 would have taken about 40 days.
 MAX_ROW_EVALUATIONS = 2_000_000_000
+
+# Rows evaluated and formatted at once: a long file is written in bounded memory. The default
+# run's files (750 rows) are one chunk, so their bytes are those of an unchunked evaluation.
+CHUNK_ROWS = 100_000
 
 # An upper estimate of one value written with '%.17g' and its separator:
 # '-1.2345678901234567e-05,' is 24 characters.
@@ -165,57 +165,6 @@ def check_evaluations(evaluations: int, hb_rows: float, cause: str) -> None:
             f"({count(work)} row evaluations); the limit is {MAX_ROW_EVALUATIONS}, "
             f"{most} evaluations at these rows"
         )
-
-
-def check_optimize_sizes(
-    settings: ExcitationSettings,
-    population: int,
-    cycles: int,
-    dry_run_scale: float | None,
-    output_period: float,
-    joints: tuple[int, int],
-    budget: tuple[int, str] | None = None,
-) -> None:
-    """Every size ``excit optimize`` allocates or writes, and its work, against its limit.
-
-    Args:
-        output_period: row spacing of trajectory.csv [s].
-        joints: (moving, all) joint counts: H_b has rows for the moving ones, the files
-            columns for all.
-        budget: the search's evaluations and the options that set them, or None.
-
-    Raises:
-        SettingsError: a size is above its limit.
-    """
-    period, (n_moving, n_joints) = settings.period, joints
-    samples = steps(period, settings.sample_period)
-    check_rows(
-        f"--sample-period {settings.sample_period:g} s over a period of {period:g} s",
-        samples * n_moving,
-        f"H_b ({count(samples)} samples x {n_moving} moving joints)",
-        MAX_HB_ROWS,
-    )
-    check_population(population)
-    if budget is not None:
-        check_evaluations(budget[0], samples * n_moving, budget[1])
-    columns = 1 + 3 * n_joints
-    rows = steps(period, output_period) * cycles
-    size = table_bytes(rows, columns)
-    check_rows(
-        f"--output-period {output_period:g} s over {cycles} cycle{'s' if cycles != 1 else ''} "
-        f"of {period:g} s",
-        rows,
-        "trajectory.csv",
-        MAX_OUTPUT_ROWS,
-        size,
-    )
-    if dry_run_scale is not None and math.isfinite(dry_run_scale):
-        slow = steps(period, output_period) * dry_run_scale
-        slow_size = table_bytes(slow, columns)
-        check_rows(
-            f"--dry-run-scale {dry_run_scale:g}", slow, "dry_run.csv", MAX_OUTPUT_ROWS, slow_size
-        )
-        check_total_bytes(size + slow_size, "trajectory.csv and dry_run.csv")
 
 
 def check_log_rows(rate: float, periods: int, period: float, columns: int) -> None:

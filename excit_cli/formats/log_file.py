@@ -2,7 +2,7 @@
 
 The file is read twice: once to count its line ends (the capacity of the arrays, so they
 are allocated once and never grown), then block by block (about :data:`BLOCK_BYTES` of text at
-a time); read_log refuses a FIFO or a device before (:mod:`excit_cli.files.regular`). Each
+a time); read_log refuses a FIFO or a device before (:mod:`excit_cli.regular`). Each
 block's used cells are parsed by numpy's C reader; a block it refuses is parsed again cell by
 cell, which names the first bad cell. So the peak memory is the floats kept plus one block of text,
 whatever the file's size.
@@ -27,15 +27,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli.arrays import FloatArray
+from excit_cli.domain.logs import MIN_ROWS
 from excit_cli.errors import LogError
-from excit_cli.identification.damaged_rows import Skipped
+from excit_cli.formats.damaged_rows import Skipped
 
 # Text parsed at a time [bytes]: large enough that the per-block cost vanishes, small enough
 # to be negligible next to the floats of any log worth identifying.
 BLOCK_BYTES = 1 << 18
 # A longer line is not one sample of a log (and would have to be held whole to be split).
 MAX_LINE_BYTES = 1 << 20
-MIN_ROWS = 3
 _DELIMITERS = ",;\t"
 # Line ends as an editor counts them (str.splitlines also breaks at form feeds, U+2028, ...,
 # which would shift every line number after them).
@@ -111,7 +111,7 @@ def read_numbers(path: Path, layout_of: Callable[[list[str], int], Layout]) -> N
 
     Rows with another number of fields than the first line, or a used cell that is not a
     number, are skipped (``Numbers.skipped``) while they are at most 1 % of the rows
-    (:mod:`excit_cli.identification.damaged_rows`).
+    (:mod:`excit_cli.formats.damaged_rows`).
 
     Raises:
         LogError: for a missing, unreadable or non-UTF-8 file, an empty one, more damaged rows

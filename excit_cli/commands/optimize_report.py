@@ -11,16 +11,16 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from excit_cli import __version__
+from excit_cli.domain.limits import JointLimits
 from excit_cli.dynamics.payload import PayloadPlan
 from excit_cli.dynamics.robot import Robot
 from excit_cli.dynamics.torques import inverse_dynamics
 from excit_cli.excitation import search as optimisers
 from excit_cli.excitation.criteria import column_alone
 from excit_cli.excitation.problem import ExcitationProblem, ExcitationResult
-from excit_cli.files.limits import JointLimits
 from excit_cli.files.outputs import REPORT_SCHEMA, finite_or_none
 from excit_cli.trajectory.fourier import FourierCoefficients
+from excit_cli.version import __version__
 
 if TYPE_CHECKING:
     from excit_cli.commands.optimize import OptimizeRequest
