@@ -93,7 +93,7 @@ def test_a_value_of_the_wrong_kind_is_one_line_naming_the_key(tmp_path, text, me
 def test_a_header_name_holding_an_equals_sign_reaches_the_log_reader_as_it_is(tmp_path):
     """Typed end to end: a header 'time=s' (which --columns text cannot name) is read by its
     name, and the log's joint columns stay where they are (no remapping of q_joint1)."""
-    from excit_cli.identification.log_columns import parse_columns, resolve_columns
+    from excit_cli.formats.log_columns import parse_columns, resolve_columns
 
     cell = read_cell_config(_cell(tmp_path, 'log: {columns: {t: "time=s"}}\n'))
     header = ["time=s", "q_joint1", "tau_joint1"]

@@ -40,6 +40,7 @@ from excit_cli.files.outfolder import atomic_outputs, claim_output_dir
 from excit_cli.files.outputs import report_json
 from excit_cli.files.parameters import identified_drives, identified_urdf, parameters_yaml
 from excit_cli.files.plot_process import PlotJob, Plotter, draw_here, drawing
+from excit_cli.formats.log_columns import ColumnsSpec
 from excit_cli.identification.alignment import PAIR_TOLERANCE, Alignment
 from excit_cli.identification.estimators import (
     PRIOR_WEIGHT,
@@ -54,7 +55,6 @@ from excit_cli.identification.gates import (
     quality_warnings,
     units_warnings,
 )
-from excit_cli.identification.log_columns import ColumnsSpec
 from excit_cli.identification.payload_fit import PayloadIdentification
 from excit_cli.identification.preprocess import ProcessedData
 from excit_cli.identification.preprocess_options import row_counts

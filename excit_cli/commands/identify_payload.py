@@ -10,6 +10,7 @@ import numpy as np
 
 from excit_cli.arrays import FloatArray
 from excit_cli.commands.identify_inputs import Inputs, own_window, process_read, read_checked
+from excit_cli.domain.logs import JointLog
 from excit_cli.dynamics.payload import payload_frame
 from excit_cli.dynamics.regressor import DriveModel, standard_parameters
 from excit_cli.errors import LogError, TooFewPeriodsError
@@ -22,7 +23,6 @@ from excit_cli.identification.estimators import (
 )
 from excit_cli.identification.gates import EPS_R_WARNING
 from excit_cli.identification.lmi import PSEUDO_INERTIA_EPS, pseudo_inertia
-from excit_cli.identification.log_reader import JointLog
 from excit_cli.identification.payload_fit import PayloadIdentification, identify_payload
 from excit_cli.identification.preprocess import ProcessedData
 

@@ -20,8 +20,8 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import TextIO
 
+from excit_cli.budgets import write_failure
 from excit_cli.errors import OutputError
-from excit_cli.files.outfolder import write_failure
 from excit_cli.signals_held import note_written, signals_held
 
 

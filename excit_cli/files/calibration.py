@@ -16,8 +16,8 @@ from typing import TYPE_CHECKING, Any
 import yaml
 
 from excit_cli.errors import ConfigError, SettingsError
-from excit_cli.files.yamlio import is_number, quote, read_yaml
 from excit_cli.options import GAIN, parse_numbers
+from excit_cli.yamlio import is_number, quote, read_yaml
 
 if TYPE_CHECKING:
     from excit_cli.dynamics.robot import Robot

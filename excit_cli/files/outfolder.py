@@ -16,18 +16,16 @@ former and rolls the latter back.
 from __future__ import annotations
 
 import contextlib
-import errno
 import fcntl
 import os
-import resource
 import shutil
 import time
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from excit_cli.budgets import write_failure
 from excit_cli.errors import OutputError
-from excit_cli.files.budgets import human_bytes
 from excit_cli.signals_held import note_written, raise_if_interrupted, signals_held
 
 LOCK_NAME = ".excit-lock"
@@ -36,31 +34,6 @@ STAGE, ASIDE, TRASH = ".excit-stage-", ".excit-aside-", ".excit-trash-"
 INCOMING = ".excit-incoming"
 
 _claimed: dict[Path, int] = {}  # folders this process holds the lock of -> lock fd
-
-
-# What a write refused for want of room reports: the disk full, a quota, the file size limit.
-NO_ROOM = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
-
-
-def room_left(folder: Path) -> str:
-    """Why a write into ``folder`` may have run out of room: the file size limit (``ulimit
-    -f``) if one is set, else the free space of its file system ('' if neither is known)."""
-    limit = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
-    if limit != resource.RLIM_INFINITY:
-        return f"the file size limit (ulimit -f) is {human_bytes(limit)}"
-    try:
-        free = shutil.disk_usage(folder).free
-    except OSError:
-        return ""
-    return f"{human_bytes(free)} free on its file system"
-
-
-def write_failure(exc: OSError, folder: Path) -> str:
-    """The reason of a failed write for a message: the system's, and for a write refused for
-    want of room (:data:`NO_ROOM`) what room there is (:func:`room_left`)."""
-    reason = exc.strerror or str(exc)
-    room = room_left(folder) if exc.errno in NO_ROOM else ""
-    return f"{reason}; {room}" if room else reason
 
 
 def _cannot(out: Path, exc: OSError) -> OutputError:
