@@ -58,7 +58,7 @@ def _replace_then_deliver(src, dst, **kw):
 os.replace = _replace_then_deliver
 """
 # After the command's body, as it prints where its files went (outside any held block).
-AT_THE_TABLES = """import excit_cli.views as _views
+AT_THE_TABLES = """import excit_cli.cli.views as _views
 _written_to = _views.written_to
 def _written_to_then_deliver(folder):
     deliver()
