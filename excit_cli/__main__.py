@@ -2,7 +2,7 @@
 
 A command that will draw figures has its plot process started first, before the command
 line's own imports (Typer, rich) and parsing, which then overlap matplotlib's import as the
-command's work does (:mod:`excit_cli.files.plot_process`).
+command's work does (:mod:`excit_cli.plots.process`).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ def main() -> None:
     installed) ends in one line and exit 130, as one during the run does: nothing was written.
     """
     try:
-        from excit_cli.files.plot_process import start_early
+        from excit_cli.plots.process import start_early
 
         start_early(sys.argv[1:])
         from excit_cli.cli.app import main as command_line

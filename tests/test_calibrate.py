@@ -23,7 +23,7 @@ from excit_cli.commands.calibrate import CalibrateRequest, run_calibrate
 from excit_cli.commands.identify import IdentifyRequest, run_identify
 from excit_cli.commands.simulate import Payload
 from excit_cli.files.calibration import read_torque_scale
-from excit_cli.files.plot_process import draw_here
+from excit_cli.plots.process import draw_here
 from tests.conftest import ROOT
 from tests.field_logs import GAINS, NOMINAL, FieldRun, field_log
 

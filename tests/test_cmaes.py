@@ -18,7 +18,7 @@ from excit_cli.excitation.parallel import available_cores, can_fork
 from excit_cli.excitation.problem import ExcitationSettings, build_problem
 from excit_cli.excitation.search import get_optimizer, search_settings
 from excit_cli.excitation.tlbo import TLBOSettings, tlbo
-from excit_cli.files.plots import ConvergenceCurve, plot_convergence
+from excit_cli.plots.optimize import ConvergenceCurve, plot_convergence
 
 runner = CliRunner()
 needs_two = pytest.mark.skipif(

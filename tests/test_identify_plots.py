@@ -14,7 +14,7 @@ from excit_cli.cli.app import app
 from excit_cli.commands.identify import IdentifyRequest, run_identify
 from excit_cli.commands.simulate import Payload
 from excit_cli.errors import OutputError
-from excit_cli.files.identify_plots import (
+from excit_cli.plots.identify import (
     COLUMNS,
     decade_label,
     display_envelope,
@@ -22,7 +22,7 @@ from excit_cli.files.identify_plots import (
     torques_job,
     warm_up,
 )
-from excit_cli.files.plot_process import PlotJob, PlotProcess, draw_here
+from excit_cli.plots.process import PlotJob, PlotProcess, draw_here
 from tests.field_logs import NOMINAL, FieldRun, field_log
 
 runner = CliRunner()

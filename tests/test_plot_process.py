@@ -11,8 +11,9 @@ import pytest
 
 from excit_cli.commands.optimize import OptimizeRequest, run_optimize
 from excit_cli.excitation.search import search_settings
-from excit_cli.files import plot_process
-from excit_cli.files.plot_process import (
+from excit_cli.plots import process as plot_process
+from excit_cli.plots.optimize import ConvergenceCurve
+from excit_cli.plots.process import (
     MODULES,
     PlotJob,
     PlotProcess,
@@ -21,7 +22,6 @@ from excit_cli.files.plot_process import (
     plotter,
     start_early,
 )
-from excit_cli.files.plots import ConvergenceCurve
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -51,7 +51,7 @@ def test_a_figure_the_child_fails_on_is_drawn_here_where_its_bug_raises(tmp_path
             pending.wait()
     finally:
         child.close()
-    assert str(caught.value) == "module 'excit_cli.files.plots' has no attribute 'plot_nothing'"
+    assert str(caught.value) == "module 'excit_cli.plots.optimize' has no attribute 'plot_nothing'"
     assert not (tmp_path / "x.png").exists()
 
 
@@ -77,7 +77,7 @@ def test_a_plot_process_never_handed_a_job_is_ended_by_close():
 def test_the_child_with_nothing_on_stdin_exits_cleanly():
     """Stdin closed without jobs (the parent gave up): exit 0 and no output."""
     done = subprocess.run(
-        [sys.executable, "-m", "excit_cli.files.plot_process"],
+        [sys.executable, "-m", "excit_cli.plots.process"],
         input=b"",
         capture_output=True,
         timeout=60,

@@ -56,9 +56,9 @@ def calibrate(
     options = dict(locals())
     from excit_cli.commands.calibrate import CalibrateRequest, run_calibrate
     from excit_cli.commands.identify import IdentifyRequest
-    from excit_cli.files.plot_process import plotter as plot_process
+    from excit_cli.plots.process import plotter as plot_process
 
-    with plot_process(plots, "excit_cli.files.identify_plots") as plotter, reported():
+    with plot_process(plots, "excit_cli.plots.identify") as plotter, reported():
         got = settled(ctx, options, _CALIBRATE_SETTINGS, coefficients)
         reading = IdentifyRequest(
             logs=(loaded,),

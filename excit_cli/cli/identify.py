@@ -66,10 +66,10 @@ def identify(
 ) -> None:
     """Identify body or payload parameters from logged joint data."""
     options = dict(locals())
-    from excit_cli.files.plot_process import plotter as plot_process
+    from excit_cli.plots.process import plotter as plot_process
 
     unloaded = tuple(unloaded_log or ())
-    with plot_process(plots, "excit_cli.files.identify_plots") as plotter, reported():
+    with plot_process(plots, "excit_cli.plots.identify") as plotter, reported():
         from excit_cli.commands.identify import IdentifyRequest, run_identify
 
         wanted = (*ROBOT_SETTINGS, "model", "drives", "payload_frame", *LOG_FORMAT)

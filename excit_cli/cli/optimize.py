@@ -55,7 +55,7 @@ def optimize(
 ) -> None:
     """Optimise an excitation trajectory for the robot body or payload model."""
     options = dict(locals())
-    from excit_cli.files.plot_process import plotter as plot_process
+    from excit_cli.plots.process import plotter as plot_process
 
     started = time.perf_counter()
     # started before the heavy imports below: its matplotlib import runs alongside them

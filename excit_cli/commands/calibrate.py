@@ -28,11 +28,9 @@ from excit_cli.commands.identify_payload import paired_data
 from excit_cli.dynamics.payload import payload_frame
 from excit_cli.errors import SettingsError
 from excit_cli.files.calibration import CALIBRATION_UNITS, calibration_yaml, robot_record
-from excit_cli.files.identify_plots import torques_job
 from excit_cli.files.identify_report import alignment_report, input_files, per_joint
 from excit_cli.files.outfolder import atomic_outputs, claim_output_dir
 from excit_cli.files.outputs import finite_or_none, report_json
-from excit_cli.files.plot_process import PlotJob, Plotter, draw_here, drawing
 from excit_cli.identification.alignment import Alignment, alignment_warnings
 from excit_cli.identification.estimators import Score
 from excit_cli.identification.gains import GAIN_STD_LIMIT, GainCalibration, calibrate_gains
@@ -45,6 +43,8 @@ from excit_cli.identification.payload_checks import (
 )
 from excit_cli.identification.preprocess_options import row_counts
 from excit_cli.options import COM_DISTANCE, PAYLOAD_COM, PAYLOAD_MASS, parse_numbers
+from excit_cli.plots.identify import torques_job
+from excit_cli.plots.process import PlotJob, Plotter, draw_here, drawing
 from excit_cli.version import __version__
 
 CALIBRATE_FILES = ("calibration.yaml", "report.json", "torques.png")
@@ -99,7 +99,7 @@ def run_calibrate(request: CalibrateRequest, plotter: Plotter | None = None) -> 
     """Pair, fit the gains and write calibration.yaml, report.json, torques.png (all or nothing).
 
     ``plotter`` draws torques.png (default: in this process; the command line's is a child
-    process started early, :mod:`excit_cli.files.plot_process`).
+    process started early, :mod:`excit_cli.plots.process`).
 
     Offset differences are fitted only with ``request.offsets`` (``--offsets``; off by
     default, unlike identify's difference fit). Over a calibration

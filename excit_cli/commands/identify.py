@@ -27,7 +27,6 @@ from excit_cli.commands.identify_payload import (
     payload_warnings,
 )
 from excit_cli.dynamics.robot import Robot
-from excit_cli.files.identify_plots import parameters_job, torques_job
 from excit_cli.files.identify_report import (
     alignment_report,
     identify_report,
@@ -37,7 +36,6 @@ from excit_cli.files.identify_report import (
 from excit_cli.files.outfolder import atomic_outputs, claim_output_dir
 from excit_cli.files.outputs import report_json
 from excit_cli.files.parameters import identified_drives, identified_urdf, parameters_yaml
-from excit_cli.files.plot_process import PlotJob, Plotter, draw_here, drawing
 from excit_cli.identification.alignment import PAIR_TOLERANCE, Alignment
 from excit_cli.identification.estimators import (
     PRIOR_WEIGHT,
@@ -55,6 +53,8 @@ from excit_cli.identification.gates import (
 from excit_cli.identification.payload_fit import PayloadIdentification
 from excit_cli.identification.preprocess import ProcessedData
 from excit_cli.identification.preprocess_options import row_counts
+from excit_cli.plots.identify import parameters_job, torques_job
+from excit_cli.plots.process import PlotJob, Plotter, draw_here, drawing
 
 IDENTIFY_FILES = (
     "parameters.yaml",
@@ -187,7 +187,7 @@ def run_identify(
     Args:
         on_stage: told each step as it starts: 'reading NAME' per log, 'solving', 'writing'.
         plotter: draws the figures (default: in this process); the command line's starts a
-            child process early (:mod:`excit_cli.files.plot_process`).
+            child process early (:mod:`excit_cli.plots.process`).
     """
     started = time.perf_counter()
     check_request(request)

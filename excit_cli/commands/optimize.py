@@ -43,11 +43,11 @@ from excit_cli.files.outputs import (
     write_move_csv,
     write_trajectory_csv,
 )
-from excit_cli.files.plot_process import PlotJob, Plotter, draw_here, drawing
-from excit_cli.files.plots import ConvergenceCurve
 from excit_cli.files.run_record import Motion, run_document
 from excit_cli.inputs import resolve_inputs
 from excit_cli.options import check_seed
+from excit_cli.plots.optimize import ConvergenceCurve
+from excit_cli.plots.process import PlotJob, Plotter, draw_here, drawing
 from excit_cli.trajectory.constraints import margins
 from excit_cli.trajectory.fourier import FourierCoefficients
 from excit_cli.trajectory.moves import parse_pose, rest_to_rest, slowed
@@ -158,7 +158,7 @@ def run_optimize(
         started: ``time.perf_counter()`` at the start of the run (default: now), for
             report.json's ``total_time_s``.
         plotter: draws the figures (default: in this process); the command line's starts a
-            child process early (:mod:`excit_cli.files.plot_process`).
+            child process early (:mod:`excit_cli.plots.process`).
     """
     started = time.perf_counter() if started is None else started
     robot, limits = resolve_inputs(

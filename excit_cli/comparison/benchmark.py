@@ -41,8 +41,8 @@ from excit_cli.errors import SettingsError, UnknownChoiceError
 from excit_cli.excitation.problem import ExcitationProblem, ExcitationSettings, build_problem
 from excit_cli.files.outfolder import atomic_outputs
 from excit_cli.files.outputs import finite_or_none, margins_csv
-from excit_cli.files.plots import plot_conds
 from excit_cli.options import empty_item
+from excit_cli.plots.optimize import plot_conds
 from excit_cli.trajectory.constraints import Margins
 from excit_cli.version import __version__
 

@@ -246,7 +246,7 @@ def compare(evaluations: int, seed: int, model: str, out: str) -> None:
     from pathlib import Path
 
     from excit_cli.commands.optimize import convergence_curve
-    from excit_cli.files.plots import plot_convergence
+    from excit_cli.plots.optimize import plot_convergence
 
     problem = _problem(ExcitationSettings(model=model))
     curves = []

@@ -1,1 +1,1 @@
-"""File formats and output folders: YAML reading, limits files, writers, size budgets, plots."""
+"""Output files and folders, reports, run records, cell configs, limits and calibration files."""

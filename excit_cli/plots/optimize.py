@@ -1,4 +1,5 @@
-"""Figures written next to the trajectory (matplotlib, imported only here)."""
+"""optimize's figures, written next to the trajectory, and the Agg set-up every figure shares
+(matplotlib is imported only here)."""
 
 from __future__ import annotations
 

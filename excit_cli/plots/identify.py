@@ -2,9 +2,9 @@
 
 The ``*_job`` functions run in the command's process: they take arrays the command computed
 anyway (no prediction is made again here) and return :class:`PlotJob` s of plain, picklable
-values, which :mod:`excit_cli.files.plot_process` draws, usually in a child process that
+values, which :mod:`excit_cli.plots.process` draws, usually in a child process that
 imported matplotlib while the logs were read and the fit solved. The ``plot_*`` functions
-draw; matplotlib is imported inside them (through :mod:`excit_cli.files.plots`).
+draw; matplotlib is imported inside them (through :mod:`excit_cli.plots.optimize`).
 
 Titles, labels and margins are placed by hand (in inches): matplotlib's automatic placement
 and ``tight_layout`` measure every tick label, which cost more than the drawing itself.
@@ -19,14 +19,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli.arrays import FloatArray
-from excit_cli.files.plot_process import PlotJob
+from excit_cli.plots.process import PlotJob
 
 if TYPE_CHECKING:  # the drawing child imports this module: nothing of the robot or the fit
     from excit_cli.dynamics.robot import Robot
     from excit_cli.identification.estimators import BodyIdentification
     from excit_cli.identification.payload_fit import PayloadIdentification
 
-MODULE = "excit_cli.files.identify_plots"
+MODULE = "excit_cli.plots.identify"
 WIDTH_IN, DPI = 9.0, 90  # torques.png: 810 px wide
 LEFT_IN, RIGHT_IN = 0.75, 0.15  # margins of the torque panels [in]
 LABEL_IN = 0.55  # y labels' centre left of the panels [in]
@@ -56,7 +56,7 @@ def warm_up() -> None:
     all set anew), another joint count makes its own."""
     import io
 
-    from excit_cli.files.plots import _pyplot, warm_up
+    from excit_cli.plots.optimize import _pyplot, warm_up
 
     warm_up()
     plt = _pyplot()
@@ -191,7 +191,7 @@ def plot_identify_torques(
         labels: the legend's names of ``measured`` and ``predicted``.
         title: what the log is ("identification log x.csv", "validation log y.csv").
     """
-    from excit_cli.files.plots import _pyplot, ylabel_room
+    from excit_cli.plots.optimize import _pyplot, ylabel_room
 
     plt = _pyplot()
     n = len(joint_names)
@@ -284,7 +284,7 @@ def plot_parameters(
             parameters: a second panel with every value the prior set (not the data) marked
             and the prior's values beside them.
     """
-    from excit_cli.files.plots import _pyplot
+    from excit_cli.plots.optimize import _pyplot
 
     plt = _pyplot()
     labels = [names] + ([standard[0]] if standard is not None else [])

@@ -9,7 +9,7 @@ exits. The command waits for it before the outputs are committed, so a figure th
 still means nothing written. Where matplotlib is already imported (a test session, a notebook)
 there is no import to hide and the figures are drawn here.
 
-    python -m excit_cli.files.plot_process [MODULE]   # a child by hand: the jobs on stdin
+    python -m excit_cli.plots.process [MODULE]   # a child by hand: the jobs on stdin
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from collections.abc import Callable, Iterator, Sequence
 from typing import Any, NamedTuple, Protocol
 
 # The modules whose functions a job may name (the child imports nothing else on request).
-MODULES = ("excit_cli.files.plots", "excit_cli.files.identify_plots")
+MODULES = ("excit_cli.plots.optimize", "excit_cli.plots.identify")
 
 
 class PlotJob(NamedTuple):
@@ -35,7 +35,7 @@ class PlotJob(NamedTuple):
     Attributes:
         function: the function's name ('plot_trajectory', 'plot_identify_torques').
         args: its positional arguments (the last one is the PNG's path).
-        module: the module holding it (default :mod:`excit_cli.files.plots`).
+        module: the module holding it (default :mod:`excit_cli.plots.optimize`).
     """
 
     function: str
@@ -106,7 +106,7 @@ _CHILD = (
     "import sys\n"
     "if sys.path and sys.path[0] == '':\n"
     "    del sys.path[0]\n"
-    "from excit_cli.files.plot_process import main\n"
+    "from excit_cli.plots.process import main\n"
     "main()\n"
 )
 # A child that has not drawn its figures by then is ended, and they are drawn here [s].
@@ -121,7 +121,7 @@ class PlotProcess:
     Args:
         module: the module of :data:`MODULES` whose ``warm_up()`` the child runs while it
             waits (identify's also makes and draws a torque figure, whose axes its first
-            torque figure reuses: see :func:`excit_cli.files.identify_plots.warm_up`).
+            torque figure reuses: see :func:`excit_cli.plots.identify.warm_up`).
     """
 
     def __init__(self, module: str = MODULES[0]) -> None:
