@@ -5,6 +5,7 @@ Opening a FIFO for reading waits for a writer, forever if none comes; a device s
 for the report; a bag's storage is opened by sqlite3 or mcap). So every input boundary (YAML
 files, URDFs, logs, bags, trajectory CSVs) calls :func:`require_regular` first. A missing
 path or a folder passes: the caller says so in its own words (a bag is a folder).
+:func:`file_sha256` is an input's hash for the reports, read in blocks.
 """
 
 from __future__ import annotations

@@ -1,1 +1,2 @@
-"""Identification from robot logs: reading, preprocessing, estimators and the LMI."""
+"""Identification from robot logs (read by :mod:`excit_cli.formats`): preprocessing, estimators
+and the LMI."""
