@@ -19,13 +19,8 @@ from excit_cli.cli import app
 from excit_cli.excitation.problem import ExcitationSettings, build_problem
 from excit_cli.files.outputs import coefficients_yaml, motion_csv, write_move_csv
 from excit_cli.formats.playback import build_playback
-from excit_cli.formats.ros2_bag import (
-    JOINT_STATE,
-    TRAJECTORY,
-    message_bytes,
-    read_joint_states,
-    trajectory_cdr,
-)
+from excit_cli.formats.ros2_bag import JOINT_STATE, TRAJECTORY, message_bytes, trajectory_cdr
+from excit_cli.formats.ros2_bag_log import read_joint_states
 from excit_cli.inputs import resolve_inputs
 from excit_cli.trajectory.moves import rest_to_rest
 
@@ -151,11 +146,11 @@ def test_a_bag_whose_metadata_undercounts_its_messages_reads_every_one(tmp_path)
     _joint_states(bag, ["j1", "j2"], 7)
     meta = bag / "metadata.yaml"
     meta.write_text(meta.read_text().replace("message_count: 7", "message_count: 1"))
-    numbers, optional, _ = read_joint_states(bag, ("j2", "j1"), "/joint_states")
-    t, q, tau, qd = numbers.arrays
-    np.testing.assert_allclose(t[:, 0], 0.01 * np.arange(7), rtol=0, atol=1e-12)
+    samples = read_joint_states(bag, ("j2", "j1"), "/joint_states")
+    t, q, tau, qd = samples.t, samples.q, samples.tau, samples.qd
+    np.testing.assert_allclose(t, 0.01 * np.arange(7), rtol=0, atol=1e-12)
     np.testing.assert_array_equal(q, np.repeat(0.1 * np.arange(7)[:, None], 2, axis=1))
-    assert optional == ("qd",) and np.all(tau == 1) and np.all(qd == 0)
+    assert samples.optional == ("qd",) and np.all(tau == 1) and np.all(qd == 0)
 
 
 def test_a_joint_state_naming_a_joint_twice_is_refused(tmp_path):

@@ -74,9 +74,9 @@ _EXPORT = (
     + """import sys
 from pathlib import Path
 from excit_cli.commands.export import ExportRequest, run_export
-from excit_cli.formats.ros2_bag import _typestore
+from excit_cli.formats.ros2_bag import typestore
 from excit_cli.inputs import resolve_inputs
-resolve_inputs("co605", None, None), _typestore()  # the imports, before the work
+resolve_inputs("co605", None, None), typestore()  # the imports, before the work
 before = peak()
 out = run_export(ExportRequest(Path(sys.argv[2]), "ros2-bag", Path(sys.argv[3]),
                                output_period=0.001, cycles=int(sys.argv[1])))

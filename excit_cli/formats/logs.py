@@ -1,48 +1,60 @@
-"""Which reader a log goes to: a ROS 2 bag, a UR RTDE recorder CSV, or excit's log CSV.
+"""The log formats excit reads, and which reader a log goes to.
 
-:func:`excit_cli.identification.log_reader.read_log` calls :func:`read_any` for the samples
-of a log; whatever the format, they then pass the same checks (time, window, gaps,
+:data:`LOG_READERS` is filled by :func:`register`, one line per format at the end of this
+module; everything else (``read_log``, ``--log-format``, its help) asks it and never names a
+format (the protocol: :mod:`excit_cli.formats.log_samples`). A log goes to the reader that is
+surest of it (:meth:`~excit_cli.formats.log_samples.LogReader.sniff`; the first registered
+of equals), or to the one ``--log-format`` names. Whatever the format, its samples then pass
+the same checks in :func:`excit_cli.identification.log_reader.read_log` (time, window, gaps,
 magnitudes, uniform grid, units, drive gains).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
 from pathlib import Path
 
-from excit_cli.errors import LogError
-from excit_cli.formats.ros2_bag import is_bag, read_joint_states
-from excit_cli.formats.rtde import rtde_columns, rtde_header
-from excit_cli.identification.log_file import Numbers
+from excit_cli.errors import UnknownChoiceError
+from excit_cli.formats import csv_log, ros2_bag_log, rtde
+from excit_cli.formats.log_samples import LogQuery, LogReader, LogSamples
 
-Samples = tuple[Numbers, tuple[str, ...], list[str]]
-CsvReader = Callable[[Path, tuple[str, ...], Mapping[str, str] | None], Samples]
+# Every registered reader by its --log-format name, in the order of registration.
+LOG_READERS: dict[str, LogReader] = {}
 
 
-def read_any(
-    path: Path,
-    names: tuple[str, ...],
-    columns: Mapping[str, str] | None,
-    topic: str,
-    scaled: bool,
-    read_csv: CsvReader,
-) -> Samples:
-    """The samples of ``path`` in read_log's groups (t, q, tau, optional qd/qdd).
+def register(reader: LogReader) -> None:
+    """Make ``reader`` a log format under its name."""
+    if reader.name in LOG_READERS:
+        raise ValueError(f"a log reader named {reader.name!r} is already registered")
+    LOG_READERS[reader.name] = reader
 
-    Args:
-        topic: the JointState topic of a bag.
-        scaled: ``--torque-scale`` was given (an RTDE log's torques are then its currents).
-        read_csv: read_log's own CSV reader, given a column mapping.
+
+def get_reader(name: str) -> LogReader:
+    """The registered reader of that name.
 
     Raises:
-        LogError: ``--columns`` with a bag, or anything its reader refuses.
+        UnknownChoiceError: no reader has that name (the message lists those there are).
     """
-    if path.exists() and is_bag(path):
-        if columns is not None:
-            raise LogError(path, "--columns is for CSV logs; a bag's joints are matched by name")
-        return read_joint_states(path, names, topic)
-    if columns is None and path.is_file():
-        header = rtde_header(path)
-        if header is not None:
-            return read_csv(path, names, rtde_columns(path, header, names, scaled))
-    return read_csv(path, names, columns)
+    if name not in LOG_READERS:
+        raise UnknownChoiceError("log format", name, LOG_READERS)
+    return LOG_READERS[name]
+
+
+def reader_for(path: Path) -> LogReader:
+    """The reader surest that ``path`` is its format (the CSV reader takes any other file)."""
+    return max(LOG_READERS.values(), key=lambda reader: reader.sniff(path))
+
+
+def read_any(path: Path, query: LogQuery, log_format: str | None = None) -> LogSamples:
+    """The samples of ``path``, read by the reader of ``log_format`` (None: the file's own).
+
+    Raises:
+        UnknownChoiceError: an unknown ``log_format``.
+        LogError: anything the reader refuses.
+    """
+    reader = reader_for(path) if log_format is None else get_reader(log_format)
+    return reader.read(path, query)
+
+
+register(ros2_bag_log.READER)
+register(rtde.READER)
+register(csv_log.READER)

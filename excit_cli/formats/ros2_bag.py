@@ -1,18 +1,11 @@
 """ROS 2 bags (rosbag2, sqlite3 or mcap storage) through the pure-Python ``rosbags`` package.
 
-Out: one ``trajectory_msgs/msg/JointTrajectory`` message holding the whole motion (the
+Out (here): one ``trajectory_msgs/msg/JointTrajectory`` message holding the whole motion (the
 ros2-yaml export's message), for ``ros2 bag play`` onto the controller's topic. Written as
 rosbag2 format version 8 with the ROS 2 Humble message definitions.
 
-In: every ``sensor_msgs/msg/JointState`` message on a topic, joints matched by name to the
-URDF (other joints in the messages are ignored; messages naming none of the URDF's joints, a
-gripper's publisher say, are skipped; one naming a URDF joint twice is refused). Time is the
-header stamp, counted from the first kept message in integer nanoseconds (t = 0 there); if
-every stamp is zero (a publisher that leaves them unset), the bag's receive times are used
-instead. ``position`` and ``effort`` must hold every URDF joint's value; ``velocity`` is kept
-when every message has it. The values go into arrays allocated once for the topic's message
-count, then through read_log's checks as a CSV's rows do, a message's 1-based index on the
-topic standing for the line number in messages.
+In (:mod:`excit_cli.formats.ros2_bag_log`): the ``sensor_msgs/msg/JointState`` messages on a
+topic. Both use the names, the topic check and the message definitions here.
 """
 
 from __future__ import annotations
@@ -26,12 +19,10 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from excit_cli.errors import LogError, OutputError, SettingsError
+from excit_cli.errors import OutputError, SettingsError
 from excit_cli.files.budgets import human_bytes
-from excit_cli.files.regular import require_regular
 from excit_cli.files.yamlio import quote
 from excit_cli.formats.playback import NS_PER_S, Playback
-from excit_cli.identification.log_file import Numbers
 
 JOINT_STATE = "sensor_msgs/msg/JointState"
 TRAJECTORY = "trajectory_msgs/msg/JointTrajectory"
@@ -61,7 +52,8 @@ def check_topic(topic: str) -> None:
         )
 
 
-def _typestore() -> Any:
+def typestore() -> Any:
+    """rosbags' message definitions of ROS 2 Humble."""
     from rosbags.typesys import Stores, get_typestore
 
     return get_typestore(Stores.ROS2_HUMBLE)
@@ -89,7 +81,7 @@ def write_trajectory_bag(path: Path, playback: Playback, topic: str, storage: st
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.rosbag2.errors import WriterError
 
-    store = _typestore()
+    store = typestore()
     data = trajectory_cdr(playback)
     plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
     try:
@@ -181,171 +173,3 @@ def _prefix(joint_names: Sequence[str], rows: int) -> bytes:
         out += struct.pack("<I", len(raw)) + raw
         out += b"\x00" * (-(len(out) - 4) % 4)
     return bytes(out + struct.pack("<I", rows))
-
-
-def read_joint_states(
-    path: Path, joint_names: Sequence[str], topic: str
-) -> tuple[Numbers, tuple[str, ...], list[str]]:
-    """The samples of the JointState messages on ``topic``, in read_log's groups.
-
-    Returns:
-        (t (N, 1) [s], q (N, n), tau (N, n) and, if every message has it, qd (N, n); the
-        optional groups found; a label per column for messages).
-
-    Raises:
-        LogError: an unreadable bag, no such topic, another message type, or joints missing.
-    """
-    names = tuple(joint_names)
-    states = _messages(path, names, topic)
-    rows = states.rows
-    if rows < 2:
-        raise LogError(
-            path,
-            f"{rows} JointState message(s) on {topic} name the URDF's joints "
-            f"({', '.join(names)}); at least 2 are needed",
-        )
-    ns = states.stamps[:rows] if states.stamps[:rows].any() else states.received[:rows]
-    t = ((ns - ns[0]) / 1e9).reshape(-1, 1)
-    arrays = [t, states.q[:rows], states.tau[:rows]]
-    optional: tuple[str, ...] = ()
-    if states.velocity:
-        arrays.append(states.qd[:rows])
-        optional = ("qd",)
-    labels = ["header.stamp"] + [
-        f"{field}[{name}]"
-        for field in ("position", "effort", "velocity")[: 2 + len(optional)]
-        for name in names
-    ]
-    numbers = Numbers(tuple(np.ascontiguousarray(a) for a in arrays), np.arange(1, rows + 1))
-    return numbers, optional, labels
-
-
-class _States:
-    """The kept messages' values, in arrays allocated once for the topic's message count.
-
-    (Per message 16 + 24 n bytes: a list of per-message arrays took about 0.8 kB.) A bag
-    holding more messages than its metadata counts (or a compressed mcap holding more than
-    its bytes bound) makes the arrays grow by half.
-    """
-
-    def __init__(self, capacity: int, n: int) -> None:
-        capacity = max(capacity, 2)
-        self.rows, self.velocity = 0, True  # velocity: every kept message has every joint's
-        self.stamps = np.empty(capacity, dtype=np.int64)  # header stamps [ns]
-        self.received = np.empty(capacity, dtype=np.int64)  # the bag's receive times [ns]
-        self.q, self.qd, self.tau = (np.empty((capacity, n)) for _ in range(3))
-
-    def add(self, stamp: int, received: int, values: tuple[Any, Any, Any]) -> None:
-        if self.rows == len(self.stamps):
-            self._grow(self.rows + self.rows // 2)
-        r = self.rows
-        self.stamps[r], self.received[r] = stamp, received
-        self.q[r], self.tau[r] = values[0], values[2]
-        if values[1] is None:
-            self.velocity = False
-        elif self.velocity:
-            self.qd[r] = values[1]
-        self.rows += 1
-
-    def _grow(self, capacity: int) -> None:
-        for name in ("stamps", "received", "q", "qd", "tau"):
-            old = getattr(self, name)
-            new = np.empty((capacity, *old.shape[1:]), dtype=old.dtype)
-            new[: self.rows] = old[: self.rows]
-            setattr(self, name, new)
-
-
-def _messages(path: Path, names: tuple[str, ...], topic: str) -> _States:
-    """The stamps [ns] and (position, velocity, effort) in URDF order of the kept messages."""
-    from rosbags.rosbag2 import Reader
-
-    parts = sorted(path.iterdir()) if path.is_dir() else [path]
-    for part in parts:
-        require_regular(part, LogError)  # sqlite3 or mcap would wait on a FIFO forever
-    # a message with position and effort for n joints holds at least 16 n bytes: a count in
-    # metadata.yaml beyond the bag's bytes allocates no more than those bytes allow
-    most = sum(p.stat().st_size for p in parts) // (16 * len(names))
-    store = _typestore()
-    try:
-        with Reader(path) as reader:
-            connections = _topic_connections(path, reader.connections, topic)
-            count = sum(int(c.msgcount) for c in connections)
-            states = _States(min(count, most), len(names))
-            order: dict[tuple[str, ...], list[int] | None] = {}
-            for index, (_, when, raw) in enumerate(reader.messages(connections), start=1):
-                msg = store.deserialize_cdr(raw, JOINT_STATE)
-                key = tuple(msg.name)
-                if key not in order:
-                    order[key] = _match(path, names, key, index)
-                pick = order[key]
-                if pick is None:
-                    continue
-                stamp = int(msg.header.stamp.sec) * 1_000_000_000 + msg.header.stamp.nanosec
-                states.add(stamp, int(when), _values(path, msg, pick, index, len(key)))
-    except LogError:
-        raise
-    except Exception as exc:  # rosbags raises its own errors, KeyError, struct.error, ...
-        detail = " ".join(str(exc).split())  # rosbags' YAML errors span several lines
-        raise LogError(path, f"cannot read the ROS 2 bag ({type(exc).__name__}: {detail})") from exc
-    return states
-
-
-def _topic_connections(path: Path, connections: Sequence[Any], topic: str) -> list[Any]:
-    chosen = [c for c in connections if c.topic == topic]
-    if not chosen:
-        found = sorted({f"{c.topic} ({c.msgtype})" for c in connections}) or ["none"]
-        raise LogError(
-            path,
-            f"no topic {topic} in the bag; its topics: {', '.join(found)} (choose with --topic)",
-        )
-    other = [c.msgtype for c in chosen if c.msgtype != JOINT_STATE]
-    if other:
-        raise LogError(path, f"{topic} carries {other[0]}, not {JOINT_STATE}")
-    return chosen
-
-
-def _match(
-    path: Path, names: tuple[str, ...], key: tuple[str, ...], index: int
-) -> list[int] | None:
-    """Where each URDF joint is in a message's ``name`` list; None if it names none of them.
-
-    A URDF joint named twice is refused: which of its values is meant cannot be known.
-    """
-    found = [key.index(n) if n in key else -1 for n in names]
-    if all(k < 0 for k in found):
-        return None
-    twice = [n for n in names if key.count(n) > 1]
-    if twice:
-        raise LogError(
-            path,
-            f"JointState message {index} names {twice[0]} {key.count(twice[0])} times (it names "
-            f"{_shown(key)}); each joint must be named once",
-        )
-    missing = [n for n, k in zip(names, found, strict=True) if k < 0]
-    if missing:
-        raise LogError(
-            path,
-            f"JointState message {index} has no {', '.join(missing)} (it names "
-            f"{_shown(key)}); every URDF joint must be in each message",
-        )
-    return found
-
-
-def _shown(names: tuple[str, ...], most: int = 12) -> str:
-    """A message's names for an error: on one line (a name with a line break as its repr),
-    at most ``most`` of them."""
-    shown = [n if n.isprintable() else quote(n) for n in names[:most]]
-    return ", ".join(shown) + (f", ... ({len(names)} names)" if len(names) > most else "")
-
-
-def _values(path: Path, msg: Any, pick: list[int], index: int, width: int) -> tuple[Any, Any, Any]:
-    position, velocity, effort = msg.position, msg.velocity, msg.effort
-    for field, values in (("position", position), ("effort", effort)):
-        if len(values) != width:
-            raise LogError(
-                path,
-                f"JointState message {index} has {len(values)} {field} value(s) for "
-                f"{width} name(s); identification needs every joint's position and effort",
-            )
-    qd = velocity[pick] if len(velocity) == width else None
-    return position[pick], qd, effort[pick]

@@ -9,7 +9,7 @@ k either ``actual_current_k`` [A], with ``--torque-scale`` giving each joint's t
 [N m/A], or, without it, ``target_moment_k`` [N m] (the controller's own model torque, not a
 measurement). Index k is the k-th movable URDF joint in model order (base to tool on every UR
 URDF). The file then goes through the log CSV reader with this mapping, so every check and
-line number is the CSV's.
+line number is the CSV's; with ``--columns`` it is read with that mapping instead.
 """
 
 from __future__ import annotations
@@ -19,6 +19,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from excit_cli.errors import LogError
+from excit_cli.formats.csv_log import read_csv
+from excit_cli.formats.log_samples import LogQuery, LogSamples
 
 UR_JOINTS = 6
 _FIRST_BYTES = 1 << 20
@@ -73,3 +75,26 @@ def rtde_columns(
     if all(f"actual_qd_{k}" in fields for k in range(UR_JOINTS)):
         mapping.update({f"qd_{name}": f"actual_qd_{k}" for k, name in enumerate(names)})
     return mapping
+
+
+class RtdeLog:
+    """The reader of UR RTDE recorder CSVs (:mod:`excit_cli.formats.rtde`)."""
+
+    name = "rtde"
+    description = "UR RTDE recorder CSV (timestamp, actual_q_0..5, actual_current or target_moment)"
+
+    def sniff(self, path: Path) -> float:
+        """1 for a file whose header has ``timestamp`` and ``actual_q_0``, else 0."""
+        return 1.0 if path.is_file() and rtde_header(path) is not None else 0.0
+
+    def read(self, path: Path, query: LogQuery) -> LogSamples:
+        """The samples of the recorder's fields; with ``--columns``, of those it maps."""
+        if query.columns is not None:
+            return read_csv(path, query, query.columns)
+        header = rtde_header(path)
+        if header is None:  # --log-format rtde on another file
+            raise LogError(path, "not an RTDE recorder CSV (no timestamp and actual_q_0 fields)")
+        return read_csv(path, query, rtde_columns(path, header, query.joint_names, query.scaled))
+
+
+READER = RtdeLog()

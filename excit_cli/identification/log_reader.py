@@ -1,6 +1,8 @@
-"""Robot logs: joint positions and torques read from a CSV file, checked, on a uniform grid.
+"""Robot logs: joint positions and torques read, checked, and put on a uniform grid.
 
-File format (one row per controller sample)::
+A log's samples are read by the reader of its format (:mod:`excit_cli.formats.logs`: a ROS 2
+bag, a UR RTDE CSV, excit's log CSV, ...); everything below is the same for every format.
+excit's own log CSV format (one row per controller sample)::
 
     t,q_joint1,q_joint2,tau_joint1,tau_joint2[,qd_joint1,...][,qdd_joint1,...][,anything else]
     0.000,0.10,1.20,3.1,-0.4
@@ -13,7 +15,7 @@ ignored. ``qd_<joint>`` and ``qdd_<joint>`` are used only when present for every
 semicolons, tabs or blanks, detected from the first line); blank lines and lines starting with
 ``#`` are skipped. Error messages give 1-based line numbers of the file.
 
-Order of operations: parse and check every used cell (in blocks, see
+Order of operations: read the samples (a CSV's used cells parsed and checked in blocks, see
 :mod:`excit_cli.identification.log_file`), check that time increases, cut the
 ``start``/``end`` window, refuse
 gaps in the stamps and magnitudes beyond the sanity bounds, put the samples on a uniform grid
@@ -38,8 +40,8 @@ from excit_cli.files.regular import require_regular
 from excit_cli.identification.damaged_rows import increasing_rows
 from excit_cli.identification.log_clock import SNAP_JITTER, uniform
 from excit_cli.identification.log_columns import DERIVATIVES as _DERIVATIVES
-from excit_cli.identification.log_columns import parse_columns, resolve_columns
-from excit_cli.identification.log_file import MIN_ROWS, Layout, Numbers, read_numbers
+from excit_cli.identification.log_columns import parse_columns
+from excit_cli.identification.log_file import MIN_ROWS
 from excit_cli.identification.log_window import row_window
 
 __all__ = ["JointLog", "parse_columns", "read_log"]
@@ -130,11 +132,12 @@ def read_log(
     rows: tuple[int | None, int | None] | None = None,
     held: Mapping[str, float] | None = None,
     named: str = "--start/--end",
+    log_format: str | None = None,
 ) -> JointLog:
     """Read, check and convert a robot log.
 
     Args:
-        path: the CSV file.
+        path: the log: a CSV file or any format of :data:`excit_cli.formats.logs.LOG_READERS`.
         joint_names: the joints to read, in the order wanted for q and tau.
         prismatic: (n,) True for prismatic joints (never converted from degrees); default none.
         units: "rad" or "deg", the unit of revolute positions (and qd/qdd) in the file.
@@ -144,7 +147,8 @@ def read_log(
         torque_scale: (n,) positive drive gains k, tau = k * logged value (e.g. from currents).
         start, end: keep only samples with start <= t <= end [s] (to within 1e-6 of a step),
             before any resampling (a resampled grid is the kept stamps' nominal instants).
-        topic: the JointState topic when ``path`` is a ROS 2 bag (:mod:`excit_cli.formats`).
+        topic: the JointState topic when ``path`` is a ROS 2 bag
+            (:mod:`excit_cli.formats.ros2_bag_log`).
         rows: (first, stop): keep only the data rows first <= r < stop (0-based, the first
             data row after the header is 0, damaged rows counted; None: open), instead of
             ``start``/``end``.
@@ -152,6 +156,8 @@ def read_log(
             columns; q is then that position, qd = qdd = tau = 0 (a held joint's torque is
             no row of a fit), and ``JointLog.unlogged`` names them.
         named: what gave the window, in messages.
+        log_format: the name of the reader to use (:data:`excit_cli.formats.logs.LOG_READERS`);
+            None: the one that recognises the file.
 
     Raises:
         LogError: for anything that makes the file or these settings unusable.
@@ -160,32 +166,27 @@ def read_log(
     require_regular(path, LogError)  # a bag folder passes: its files are checked as it opens
     names = tuple(joint_names)
     revolute, scale = _check_settings(path, names, prismatic, units, torque_scale, start, end)
-    from excit_cli.formats.logs import read_any  # a ROS 2 bag, an RTDE CSV, or this CSV
+    from excit_cli.formats.log_samples import LogQuery
+    from excit_cli.formats.logs import read_any  # the reader of the log's format
 
-    rtde_scaled = torque_scale is not None  # an RTDE log's torques are then its currents
-    absent: list[str] = []
-
-    def read_csv(
-        p: Path, joints: tuple[str, ...], mapping: Mapping[str, str] | None
-    ) -> tuple[Numbers, tuple[str, ...], list[str]]:
-        return _read_columns(p, joints, mapping, tuple(held or ()), absent)
-
-    numbers, optional, labels = read_any(path, names, columns, topic, rtde_scaled, read_csv)
+    query = LogQuery(names, columns, topic, torque_scale is not None, tuple(held or ()))
+    samples = read_any(path, query, log_format)
+    absent = samples.absent
     present = np.array([name not in absent for name in names])
     n = int(present.sum())
-    t, linenos = numbers.arrays[0][:, 0], numbers.linenos
-    increasing, skipped = increasing_rows(path, t, linenos, numbers.skipped)
+    t, linenos = samples.t, samples.linenos
+    increasing, skipped = increasing_rows(path, t, linenos, samples.skipped)
     t, linenos = t[increasing], linenos[increasing]
     if rows is None:
         window = _window(path, t, start, end, named)
     else:
-        window = row_window(path, numbers.data_rows()[increasing], rows)
+        window = row_window(path, samples.data_rows()[increasing], rows)
     t, linenos = t[window], linenos[window]
-    groups = zip(("q", "tau", *optional), numbers.arrays[1:], strict=True)  # after t
-    blocks = {name: values[increasing][window] for name, values in groups}
+    blocks = {name: values[increasing][window] for name, values in samples.groups()[1:]}
     _check_gaps(path, t, linenos)
     revolute, scale = revolute[present], scale[present]
     to_si = np.where(revolute, math.pi / 180, 1.0) if units == "deg" else np.ones(n)
+    labels = list(samples.labels)
     q_labels, tau_labels = labels[1 : 1 + n], labels[1 + n : 1 + 2 * n]
     _check_magnitude(path, blocks["q"], to_si, q_labels, linenos, "positions")
     scaled = torque_scale is not None
@@ -194,7 +195,7 @@ def read_log(
     _to_si(blocks, revolute if units == "deg" else None, scale)
     if absent:
         blocks = _with_held(blocks, present, [(held or {})[name] for name in absent])
-    note = skipped.warning(path, numbers.linenos.shape[0] + numbers.skipped.count)
+    note = skipped.warning(path, samples.linenos.shape[0] + samples.skipped.count)
     optional_blocks = (blocks.get("qd"), blocks.get("qdd"))
     return JointLog(
         path, names, t, blocks["q"], blocks["tau"], *optional_blocks, resampled,
@@ -224,43 +225,6 @@ def _to_si(
         for name in blocks.keys() - {"tau"}:
             blocks[name][:, degrees] = np.deg2rad(blocks[name][:, degrees])
     blocks["tau"] = blocks["tau"] * scale
-
-
-def _read_columns(
-    path: Path,
-    names: tuple[str, ...],
-    columns: Mapping[str, str] | None,
-    held: tuple[str, ...] = (),
-    absent: list[str] | None = None,
-) -> tuple[Numbers, tuple[str, ...], list[str]]:
-    """The log's numbers in groups t, q, tau, then the optional ones found (qd, qdd).
-
-    Args:
-        held: joints whose columns may be missing; those missing are appended to ``absent``
-            and the groups hold the other joints only.
-
-    Returns:
-        (the numbers, the optional groups found, the column labels as shown in messages).
-    """
-    found: list[tuple[str, ...]] = []
-    labels: list[str] = []
-
-    def layout_of(header: list[str], first_line: int) -> Layout:
-        index, shown, optional, has_header, missing = resolve_columns(
-            path, header, first_line, names, columns, held
-        )
-        if absent is not None:
-            absent.extend(missing)
-        n = len(names) - len(missing)
-        found.append(optional)
-        labels.extend(shown)
-        groups = [index[:1]] + [
-            index[1 + k * n : 1 + (k + 1) * n] for k in range(2 + len(optional))
-        ]
-        return Layout(tuple(tuple(g) for g in groups), tuple(shown), has_header)
-
-    numbers = read_numbers(path, layout_of)
-    return numbers, found[0], labels
 
 
 def _window(path: Path, t: FloatArray, start: float | None, end: float | None, named: str) -> slice:
