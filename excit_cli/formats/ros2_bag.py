@@ -12,16 +12,18 @@ from __future__ import annotations
 
 import re
 import struct
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from functools import partial
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
-from excit_cli.errors import OutputError, SettingsError
+from excit_cli.errors import OutputError, SettingsError, UnknownChoiceError
 from excit_cli.files.budgets import human_bytes
 from excit_cli.files.yamlio import quote
+from excit_cli.formats.export_format import DEFAULT_PERIOD, ExportOptions
 from excit_cli.formats.playback import NS_PER_S, Playback
 
 JOINT_STATE = "sensor_msgs/msg/JointState"
@@ -173,3 +175,37 @@ def _prefix(joint_names: Sequence[str], rows: int) -> bytes:
         out += struct.pack("<I", len(raw)) + raw
         out += b"\x00" * (-(len(out) - 4) % 4)
     return bytes(out + struct.pack("<I", rows))
+
+
+class Ros2Bag:
+    """``--format ros2-bag``: the JointTrajectory message in a rosbag2 folder."""
+
+    name = "ros2-bag"
+    description = "the JointTrajectory message in a rosbag2 folder (ros2 bag play)"
+    period = DEFAULT_PERIOD
+
+    def own_options(self, options: ExportOptions) -> tuple[str, ...]:
+        """--topic and --storage, if either is given."""
+        given = options.topic is not None or options.storage != STORAGES[0]
+        return ("--topic", "--storage") if given else ()
+
+    def check(self, options: ExportOptions, out: Path) -> None:
+        """Refuse an unknown storage, a topic no ROS 2 topic can have, and an ``out`` that
+        exists (a bag folder is never overwritten)."""
+        if options.storage not in STORAGES:
+            raise UnknownChoiceError("storage", options.storage, STORAGES)
+        if options.topic is not None:
+            check_topic(options.topic)
+        if out.exists() or out.is_symlink():
+            raise SettingsError(f"{out} exists; a bag folder is never overwritten: remove it first")
+
+    def row_check(self, joint_names: Sequence[str]) -> Callable[[int], None] | None:
+        """:func:`check_bag_size`: the one message's size."""
+        return partial(check_bag_size, joint_names=joint_names)
+
+    def write(self, target: Path, playback: Playback, options: ExportOptions) -> None:
+        """Write the bag folder ``target``."""
+        write_trajectory_bag(target, playback, options.topic or DEFAULT_OUT_TOPIC, options.storage)
+
+
+EXPORT = Ros2Bag()

@@ -12,10 +12,12 @@ carry a decimal point, so YAML 1.1 readers (PyYAML) read ``1.0e-05`` as a number
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Sequence
+from pathlib import Path
 from typing import TextIO
 
 from excit_cli.arrays import FloatArray
+from excit_cli.formats.export_format import DEFAULT_PERIOD, ExportOptions, check_file_out
 from excit_cli.formats.playback import NS_PER_S, Playback
 
 MESSAGE_TYPE = "trajectory_msgs/msg/JointTrajectory"
@@ -63,3 +65,31 @@ def trajectory_lines(playback: Playback) -> Iterator[str]:
 def write_trajectory_yaml(f: TextIO, playback: Playback) -> None:
     """Write the JointTrajectory YAML of ``playback`` to ``f``."""
     f.writelines(trajectory_lines(playback))
+
+
+class Ros2Yaml:
+    """``--format ros2-yaml``: the JointTrajectory message as YAML, one file."""
+
+    name = "ros2-yaml"
+    description = "trajectory_msgs/msg/JointTrajectory as YAML (ros2 topic pub, action goals)"
+    period = DEFAULT_PERIOD
+
+    def own_options(self, options: ExportOptions) -> tuple[str, ...]:
+        """None: it takes no option of its own."""
+        return ()
+
+    def check(self, options: ExportOptions, out: Path) -> None:
+        """Refuse an ``out`` that is a folder."""
+        check_file_out(out)
+
+    def row_check(self, joint_names: Sequence[str]) -> Callable[[int], None] | None:
+        """None: a YAML file has no bound of its own."""
+        return None
+
+    def write(self, target: Path, playback: Playback, options: ExportOptions) -> None:
+        """Write the YAML document to ``target``."""
+        with target.open("w") as f:
+            write_trajectory_yaml(f, playback)
+
+
+EXPORT = Ros2Yaml()

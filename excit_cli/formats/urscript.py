@@ -24,16 +24,19 @@ decimal notation (no exponent: ``0.00001``, not ``1e-05``), lines of at most 100
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Sequence
+from pathlib import Path
 
 import numpy as np
 
 from excit_cli import __version__
 from excit_cli.errors import SettingsError
+from excit_cli.formats.export_format import ExportOptions, check_file_out
 from excit_cli.formats.playback import Playback
 from excit_cli.trajectory.moves import RestToRest
 
 START_TOLERANCE = 0.01  # [rad or m]
+PERIOD = 0.002  # [s] the e-Series controller's 500 Hz
 LOOKAHEAD_RANGE = (0.03, 0.2)  # [s]
 GAIN_RANGE = (100.0, 2000.0)
 MAX_LINE = 100
@@ -178,3 +181,31 @@ def urscript(playback: Playback, lookahead_time: float = 0.1, gain: float = 300.
         if len(line) > MAX_LINE:  # a joint name or option cannot do it: a bug
             raise RuntimeError(f"internal error: URScript line over {MAX_LINE}: {line[:60]}")
     return "\n".join(lines) + "\n"
+
+
+class UrScript:
+    """``--format urscript``: a UR program evaluating the series itself with servoj."""
+
+    name = "urscript"
+    description = "a URScript program playing the trajectory with servoj (UR e-Series)"
+    period = PERIOD
+
+    def own_options(self, options: ExportOptions) -> tuple[str, ...]:
+        """None refused elsewhere: --lookahead-time and --gain have defaults every format sees."""
+        return ()
+
+    def check(self, options: ExportOptions, out: Path) -> None:
+        """Refuse servoj settings outside UR's ranges and an ``out`` that is a folder."""
+        check_servo(options.lookahead_time, options.gain)
+        check_file_out(out)
+
+    def row_check(self, joint_names: Sequence[str]) -> Callable[[int], None] | None:
+        """None: the program evaluates the series; its length does not grow with the rows."""
+        return None
+
+    def write(self, target: Path, playback: Playback, options: ExportOptions) -> None:
+        """Write the program to ``target``."""
+        target.write_text(urscript(playback, options.lookahead_time, options.gain))
+
+
+EXPORT = UrScript()
