@@ -14,7 +14,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from excit_cli.errors import UnknownChoiceError
-from excit_cli.formats import csv_log, ros2_bag_log, rtde
+from excit_cli.formats import csv_log, flobaroid, ros2_bag_log, rtde
 from excit_cli.formats.log_samples import LogQuery, LogReader, LogSamples
 
 # Every registered reader by its --log-format name, in the order of registration.
@@ -58,3 +58,4 @@ def read_any(path: Path, query: LogQuery, log_format: str | None = None) -> LogS
 register(ros2_bag_log.READER)
 register(rtde.READER)
 register(csv_log.READER)
+register(flobaroid.READER)
