@@ -10,7 +10,8 @@ typed request and returning a typed outcome, as the ``excit`` command line calls
 - :func:`optimize`: :class:`OptimizeRequest` -> :class:`OptimizeOutcome`
 - :func:`simulate`: :class:`SimulateRequest` -> :class:`SimulateOutcome`
 - :func:`identify`: :class:`IdentifyRequest` -> :class:`IdentifyOutcome`
-- :func:`calibrate`: :class:`CalibrateRequest` -> :class:`CalibrateOutcome`
+- :func:`calibrate`: :class:`CalibrateRequest` -> :class:`CalibrateOutcome` (both read their
+  logs as a :class:`ReadingOptions` says)
 - :func:`check`: :class:`CheckRequest` -> :class:`CheckOutcome`
 - :func:`export`: :class:`ExportRequest` -> :class:`ExportOutcome`
 - :func:`benchmark`: :class:`BenchmarkRequest` -> :class:`BenchmarkOutcome`
@@ -52,6 +53,7 @@ if TYPE_CHECKING:
     from excit_cli.commands.optimize import OptimizeOutcome as OptimizeOutcome
     from excit_cli.commands.optimize import OptimizeRequest as OptimizeRequest
     from excit_cli.commands.optimize import run_optimize as optimize
+    from excit_cli.commands.reading import ReadingOptions as ReadingOptions
     from excit_cli.commands.simulate import SimulateOutcome as SimulateOutcome
     from excit_cli.commands.simulate import SimulateRequest as SimulateRequest
     from excit_cli.commands.simulate import SimulationSettings as SimulationSettings
@@ -79,6 +81,7 @@ _API = {
     "identify": ("excit_cli.commands.identify", "run_identify"),
     "IdentifyRequest": ("excit_cli.commands.identify", "IdentifyRequest"),
     "IdentifyOutcome": ("excit_cli.commands.identify", "IdentifyOutcome"),
+    "ReadingOptions": ("excit_cli.commands.reading", "ReadingOptions"),
     "calibrate": ("excit_cli.commands.calibrate", "run_calibrate"),
     "CalibrateRequest": ("excit_cli.commands.calibrate", "CalibrateRequest"),
     "CalibrateOutcome": ("excit_cli.commands.calibrate", "CalibrateOutcome"),
@@ -111,6 +114,7 @@ __all__ = [
     "IdentifyRequest",
     "OptimizeOutcome",
     "OptimizeRequest",
+    "ReadingOptions",
     "SearchSettings",
     "SimulateOutcome",
     "SimulateRequest",

@@ -29,3 +29,11 @@ FRICTIONS: tuple[Friction, ...] = get_args(Friction)
 # The largest number of harmonics L accepted anywhere; the reasons are given where the
 # trajectory model uses it (excit_cli.trajectory.fourier.MAX_HARMONICS).
 MAX_HARMONICS = 100
+
+# The JointState topic a ROS 2 bag log is read from unless --topic names another.
+DEFAULT_TOPIC = "/joint_states"
+
+# The reading options a cell config's ``log:`` mapping fixes (``excit.cell/1``; ``calibration``
+# is its name for a --torque-scale calibration.yaml): the settings identify and calibrate take
+# from it (files/cell_config.py reads them; the mapping also holds ``windows``).
+CELL_LOG_OPTIONS = ("columns", "units", "torque_scale", "calibration")

@@ -171,6 +171,12 @@ IO_CASES = [
         f"error: --topic '' {TOPIC_RULES}",
     ),
     (
+        "identify-unknown-log-format",
+        {},
+        [*IDENTIFY_BASE, "--log-format", "matlab"],
+        "error: unknown log format 'matlab'; valid: csv, flobaroid, ros2-bag, rtde",
+    ),
+    (
         "export-topic-with-a-space",
         {},
         [*EXPORT_BAG, "--topic", "/a b", "--out", "{out}/bag"],

@@ -19,38 +19,25 @@ from pathlib import Path
 
 import numpy as np
 
-from excit_cli.commands.calibrate import CalibrateRequest, run_calibrate
+from excit_cli.commands.calibrate import run_calibrate
 from excit_cli.commands.identify import IdentifyRequest, run_identify
+from excit_cli.commands.reading import ReadingOptions
 from excit_cli.errors import PairingError
 from tests.field_logs import GAINS
-from tests.test_calibrate import NOMINAL_TEXT, READING, SECOND, _logs
+from tests.test_calibrate import NOMINAL_TEXT, READING, SECOND, SINGLE_RUN, _logs, calibrate_request
 
 
 def main(folder: Path) -> None:
     logs = _logs(str(folder))
-    reading = IdentifyRequest(
-        (logs["cal_loaded"],),
-        unloaded_logs=(logs["cal_unloaded"],),
-        torque_scale=NOMINAL_TEXT,
-        decimation=1,
-        out=folder / "cal",
-        **READING,
-    )
-    cal = run_calibrate(CalibrateRequest(reading, 2.8))
+    reading = calibrate_request(logs["cal_loaded"], logs["cal_unloaded"], folder / "cal")
+    cal = run_calibrate(reading)
     error = 100 * (np.array(cal.gains) / GAINS - 1)
     print("calibrate 2.8 kg: gain error [%] per joint", np.round(error, 2))
     print("  std [% of k]", np.round(100 * cal.calibration.factor_std, 2))
     print("  eps_r", round(cal.calibration.eps_r, 4), "lag_s", cal.report["alignment"]["lag_s"])
     _checks("  checks", cal.report)
-    swapped = IdentifyRequest(
-        (logs["cal_unloaded"],),
-        unloaded_logs=(logs["cal_loaded"],),
-        torque_scale=NOMINAL_TEXT,
-        decimation=1,
-        out=folder / "swapped",
-        **READING,
-    )
-    _checks("calibrate with the logs swapped", run_calibrate(CalibrateRequest(swapped, 2.8)).report)
+    swapped = calibrate_request(logs["cal_unloaded"], logs["cal_loaded"], folder / "swapped")
+    _checks("calibrate with the logs swapped", run_calibrate(swapped).report)
     scale = str(cal.files[0])
     base = None
     for name, unloaded, gains in (
@@ -61,10 +48,9 @@ def main(folder: Path) -> None:
         request = IdentifyRequest(
             (logs["loaded"],),
             unloaded_logs=(logs[unloaded],),
-            torque_scale=gains,
-            decimation=1,
             out=folder / name.replace(" ", "_"),
             **READING,
+            reading=ReadingOptions(torque_scale=gains, decimation=1, **SINGLE_RUN),
         )
         report = run_identify(request).report
         p = report["payload"]
@@ -81,10 +67,9 @@ def main(folder: Path) -> None:
             IdentifyRequest(
                 (logs["loaded"],),
                 unloaded_logs=(logs["other"],),
-                torque_scale=scale,
-                decimation=1,
                 out=folder / "other",
                 **READING,
+                reading=ReadingOptions(torque_scale=scale, decimation=1, **SINGLE_RUN),
             )
         )
     except PairingError as exc:

@@ -194,6 +194,7 @@ def payload_drift(folder: Path) -> None:
     DRIFT: the difference fit with and without the offset-difference columns, and the same
     pair without drift."""
     from excit_cli.commands.identify import IdentifyRequest, run_identify
+    from excit_cli.commands.reading import ReadingOptions
     from tests.field_logs import GAINS, FieldRun, field_log
     from tests.test_load_friction import PAYLOAD
 
@@ -206,14 +207,16 @@ def payload_drift(folder: Path) -> None:
                 (loaded,),
                 robot="co605",
                 model="payload",
-                non_periodic=True,
-                cutoff=4.0,
-                decimation=1,
                 unloaded_logs=(unloaded,),
-                torque_scale=",".join(f"{k:.17g}" for k in GAINS),
                 offsets=offsets,
                 out=folder / f"pay_{drift is not None}_{offsets}",
                 plots=False,
+                reading=ReadingOptions(
+                    non_periodic=True,
+                    cutoff=4.0,
+                    decimation=1,
+                    torque_scale=",".join(f"{k:.17g}" for k in GAINS),
+                ),
             )
             outcome = run_identify(request)
             p = outcome.payload

@@ -16,6 +16,8 @@ from typer.testing import CliRunner
 
 import excit_cli
 from excit_cli.cli.app import app
+from excit_cli.cli.reading import OPTIONS as READING_OPTIONS
+from excit_cli.cli.reading import reading_options
 
 ROOT = Path(__file__).resolve().parents[1]
 runner = CliRunner()
@@ -99,6 +101,7 @@ REQUEST_TYPES = {
         excit_cli.FieldSettings,
         excit_cli.IdentifyRequest,
         excit_cli.CalibrateRequest,
+        excit_cli.ReadingOptions,
         excit_cli.CheckRequest,
         excit_cli.ExportRequest,
         excit_cli.BenchmarkRequest,
@@ -124,10 +127,13 @@ def test_every_option_that_names_a_request_field_is_passed_to_it_by_name():
     ``got["name"]``) only to the field of its own name. An option added to a command and to its
     request but not passed between them fails here instead of leaving the field at its default
     (one renamed on one side only fails ruff and mypy: its old name is undefined)."""
-    commands = [c.callback for c in app.registered_commands]
+    commands = [
+        (c.callback, set(inspect.signature(c.callback).parameters)) for c in app.registered_commands
+    ]
+    # the reading options of identify and calibrate, built in one place from their values
+    commands.append((reading_options, set(READING_OPTIONS)))
     checked = 0
-    for command in commands:
-        options = set(inspect.signature(command).parameters)
+    for command, options in commands:
         for call in _request_calls(command):
             name = call.func.id
             where = f"{command.__name__}: {name}"
@@ -142,4 +148,5 @@ def test_every_option_that_names_a_request_field_is_passed_to_it_by_name():
                 elif isinstance(value, ast.Name) and value.id in options:
                     assert value.id == keyword.arg, (where, keyword.arg)
             checked += 1
-    assert checked == 11  # optimize 2, simulate 3, identify, calibrate 2, check, export, benchmark
+    # optimize 2, simulate 3, identify, calibrate, the reading options, check, export, benchmark
+    assert checked == 11

@@ -8,6 +8,7 @@ their own. Gains of joints 1 and 2 (held by the Table XIII trajectory) cannot be
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 from functools import cache
@@ -15,12 +16,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import typer
 import yaml
 from typer.testing import CliRunner
 
 from excit_cli.cli.app import app
 from excit_cli.commands.calibrate import CalibrateRequest, run_calibrate
 from excit_cli.commands.identify import IdentifyRequest, run_identify
+from excit_cli.commands.reading import ReadingOptions
 from excit_cli.commands.simulate import Payload
 from excit_cli.files.calibration import read_torque_scale
 from excit_cli.files.plot_process import draw_here
@@ -33,13 +36,8 @@ SECOND = Payload(2.6, np.array([0.03, -0.02, 0.06]), np.diag([0.011, 0.009, 0.00
 NOMINAL_TEXT = ",".join(f"{k:.6g}" for k in NOMINAL)
 # The runs' torques have no offset drift: identify's offset-difference columns are left out (they
 # cost com precision over Table XIII's small motion; tests/test_offsets.py measures them).
-READING = {
-    "robot": "co605",
-    "model": "payload",
-    "non_periodic": True,
-    "cutoff": 4.0,
-    "offsets": False,
-}
+READING = {"robot": "co605", "model": "payload", "offsets": False}
+SINGLE_RUN = {"non_periodic": True, "cutoff": 4.0}  # reading options of every run here
 
 
 @cache
@@ -58,6 +56,12 @@ def _logs(folder: str) -> dict[str, Path]:
     return {name: field_log(d / f"{name}.csv", run) for name, run in runs.items()}
 
 
+def calibrate_request(loaded: Path, unloaded: Path, out: Path) -> CalibrateRequest:
+    """calibrate on 2.8 kg from the nominal gains, decimation 1 (the 100 Hz rate kept)."""
+    reading = ReadingOptions(torque_scale=NOMINAL_TEXT, decimation=1, **SINGLE_RUN)
+    return CalibrateRequest(loaded, unloaded, 2.8, robot="co605", reading=reading, out=out)
+
+
 @pytest.fixture(scope="module")
 def logs(tmp_path_factory) -> dict[str, Path]:
     return _logs(str(tmp_path_factory.mktemp("field")))
@@ -73,20 +77,13 @@ def drawn():
 def calibrated(logs, tmp_path_factory, drawn):
     """calibrate on 2.8 kg (library, decimation 1: the 100 Hz rate kept)."""
     out = tmp_path_factory.mktemp("cal") / "cal"
-    reading = IdentifyRequest(
-        (logs["cal_loaded"],),
-        unloaded_logs=(logs["cal_unloaded"],),
-        torque_scale=NOMINAL_TEXT,
-        decimation=1,
-        out=out,
-        **READING,
-    )
+    request = calibrate_request(logs["cal_loaded"], logs["cal_unloaded"], out)
 
     def recording(jobs):
         drawn.extend(jobs)
         return draw_here(jobs)
 
-    return run_calibrate(CalibrateRequest(reading, 2.8), recording)
+    return run_calibrate(request, recording)
 
 
 @pytest.fixture(scope="module")
@@ -126,11 +123,10 @@ def _identify(logs, unloaded: str, scale: str, out: Path) -> dict:
     request = IdentifyRequest(
         (logs["loaded"],),
         unloaded_logs=(logs[unloaded],),
-        torque_scale=scale,
-        decimation=1,
         out=out,
         plots=False,
         **READING,
+        reading=ReadingOptions(torque_scale=scale, decimation=1, **SINGLE_RUN),
     )
     return run_identify(request).report
 
@@ -196,17 +192,12 @@ def test_a_com_beyond_max_com_distance_is_warned_about(reach):
 def test_a_payload_frame_before_the_payload_gives_both_payload_warnings(logs, tmp_path):
     """--payload-frame joint5 (the payload sits on link 6): com 279 mm out, negative moments;
     joint 6, beyond joint5's body, carries none of it and keeps its nominal gain."""
-    reading = IdentifyRequest(
-        (logs["cal_loaded"],),
-        unloaded_logs=(logs["cal_unloaded"],),
-        torque_scale=NOMINAL_TEXT,
-        decimation=1,
+    request = dataclasses.replace(
+        calibrate_request(logs["cal_loaded"], logs["cal_unloaded"], tmp_path / "cal"),
         payload_frame="joint5",
         plots=False,
-        out=tmp_path / "cal",
-        **READING,
     )
-    report = run_calibrate(CalibrateRequest(reading, 2.8)).report
+    report = run_calibrate(request).report
     assert report["payload"]["physically_consistent"] is False
     assert report["warnings"] == [
         "the fitted payload is not physically consistent: a principal moment of inertia about "
@@ -310,6 +301,69 @@ def test_the_cli_refuses_an_unloaded_run_of_another_trajectory_with_exit_2(logs,
     assert not (tmp_path / "id").exists()
 
 
+def test_identify_and_calibrate_take_every_reading_option_with_its_default():
+    """One ReadingOptions, one declaration: each field is an option of both commands."""
+    commands = typer.main.get_command(app).commands  # type: ignore[attr-defined]
+    for command in ("identify", "calibrate"):
+        params = {p.name: p for p in commands[command].params}
+        for option in dataclasses.fields(ReadingOptions):
+            assert params[option.name].default == option.default, (command, option.name)
+
+
+def _calibrate_cli(logs, out: Path, *extra: str, loaded: Path | None = None):
+    return runner.invoke(
+        app,
+        [
+            "calibrate",
+            str(loaded or logs["cal_loaded"]),
+            *("--unloaded-log", str(logs["cal_unloaded"]), "--payload-mass", "2.8"),
+            *("--torque-scale", NOMINAL_TEXT, "--robot", "co605", "--non-periodic"),
+            *("--cutoff", "4", "--no-plots", "--out", str(out), *extra),
+        ],
+    )
+
+
+def test_calibrate_decimate_1_gives_the_librarys_decimation_1_gains_to_the_bit(
+    logs, calibrated, reach, tmp_path
+):
+    """--decimate 1: calibration.yaml is the library's (decimation=1) byte for byte; the
+    default (the reach run: rate / (10 x cutoff), every 2nd sample) gives other gains."""
+    result = _calibrate_cli(logs, tmp_path / "cal", "--decimate", "1")
+    assert result.exit_code == 0, result.output
+    written = (tmp_path / "cal" / "calibration.yaml").read_bytes()
+    assert written == calibrated.files[0].read_bytes()
+    default = yaml.safe_load((reach[1] / "calibration.yaml").read_text())
+    assert default["torque_scale"] != yaml.safe_load(written)["torque_scale"]
+
+
+def _empty_bag(path: Path) -> Path:
+    """A rosbag2 folder with a JointState topic /arm/joint_states and no message."""
+    from rosbags.rosbag2 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    with Writer(path, version=8) as writer:
+        store = get_typestore(Stores.ROS2_HUMBLE)
+        writer.add_connection("/arm/joint_states", "sensor_msgs/msg/JointState", typestore=store)
+    return path
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "said"),
+    [
+        ("--velocities", "logged", "--velocities logged: the log has no qd_<joint> column"),
+        ("--topic", "/elsewhere", "no topic /elsewhere in the bag; its topics: /arm/joint_states"),
+    ],
+)
+def test_calibrate_reads_the_logs_with_topic_and_velocities(logs, tmp_path, option, value, said):
+    """The options reach the reading: logged velocities asked of a log without them, a bag
+    read on the topic named (both refused, exit 2, nothing written)."""
+    bag = _empty_bag(tmp_path / "bag") if option == "--topic" else None
+    result = _calibrate_cli(logs, tmp_path / "cal", option, value, loaded=bag)
+    assert result.exit_code == 2, result.output
+    assert said in result.stderr
+    assert not (tmp_path / "cal").exists()
+
+
 def test_the_cli_calibrates_and_identify_reads_the_file(logs, tmp_path):
     """excit calibrate then identify --torque-scale calibration.yaml: exit 0, mass within 1 %."""
     cal = tmp_path / "cal"
@@ -386,13 +440,16 @@ def test_the_unloaded_logs_own_window_cuts_it_in_its_clock(calibrated, second, l
     request = IdentifyRequest(
         (logs["loaded"],),
         unloaded_logs=(logs["unloaded"],),
-        torque_scale=str(calibrated.files[0]),
-        decimation=1,
-        unloaded_start=8.0,
-        unloaded_end=32.0,
         plots=False,
         out=tmp_path / "id",
         **READING,
+        reading=ReadingOptions(
+            torque_scale=str(calibrated.files[0]),
+            decimation=1,
+            unloaded_start=8.0,
+            unloaded_end=32.0,
+            **SINGLE_RUN,
+        ),
     )
     report = run_identify(request).report
     lag = report["alignment"]["lag_s"]

@@ -12,6 +12,7 @@ from typer.testing import CliRunner
 
 from excit_cli.cli.app import app
 from excit_cli.commands.identify import IdentifyRequest, run_identify
+from excit_cli.commands.reading import ReadingOptions
 from excit_cli.commands.simulate import Payload
 from excit_cli.errors import OutputError
 from excit_cli.files.identify_plots import (
@@ -165,11 +166,11 @@ def test_the_payload_figure_shows_the_difference_fit_with_the_reports_eps_r(tmp_
         robot="co605",
         model="payload",
         estimator="ols",
-        non_periodic=True,
-        cutoff=4.0,
         unloaded_logs=(unloaded,),
-        torque_scale=",".join(f"{k:.17g}" for k in NOMINAL),
         out=tmp_path / "out",
+        reading=ReadingOptions(
+            non_periodic=True, cutoff=4.0, torque_scale=",".join(f"{k:.17g}" for k in NOMINAL)
+        ),
     )
     jobs: list[PlotJob] = []
     report = run_identify(request, plotter=lambda j: (jobs.extend(j), draw_here([]))[1]).report

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from excit_cli.commands.identify import IdentifyRequest, run_identify
+from excit_cli.commands.reading import ReadingOptions
 from excit_cli.commands.simulate import Payload, SimulationSettings
 from excit_cli.commands.simulate_field import FieldSettings, simulate_field
 from excit_cli.dynamics.drives import load_drives
@@ -35,15 +36,17 @@ def reports(tmp_path_factory):
             (loaded,),
             robot="co605",
             model="payload",
-            non_periodic=True,
-            cutoff=4.0,
-            decimation=1,
             unloaded_logs=(unloaded,),
-            torque_scale=",".join(f"{k:.17g}" for k in GAINS),
             load_friction=on,
             offsets=False,  # the friction columns' effect alone (the runs have no offset drift)
             plots=False,
             out=d / f"out_{on}",
+            reading=ReadingOptions(
+                non_periodic=True,
+                cutoff=4.0,
+                decimation=1,
+                torque_scale=",".join(f"{k:.17g}" for k in GAINS),
+            ),
         )
         out[on] = run_identify(request).report
     return out

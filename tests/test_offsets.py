@@ -15,6 +15,7 @@ from typer.testing import CliRunner
 
 from excit_cli.cli.app import app
 from excit_cli.commands.identify import IdentifyRequest, run_identify
+from excit_cli.commands.reading import ReadingOptions
 from excit_cli.commands.simulate import SimulationSettings, robot_torques, simulate_log
 from excit_cli.dynamics.drives import DriveValues, load_drives
 from excit_cli.errors import ConfigError
@@ -192,12 +193,12 @@ def test_the_difference_fit_recovers_an_offset_drift_between_the_runs(tmp_path):
         (field_log(tmp_path / "loaded.csv", run),),
         robot="co605",
         model="payload",
-        non_periodic=True,
-        cutoff=4.0,
         unloaded_logs=(field_log(tmp_path / "unloaded.csv", FieldRun(delay=5.7, seed=4)),),
-        torque_scale=",".join(f"{k:.17g}" for k in GAINS),
         out=tmp_path / "out",
         plots=False,
+        reading=ReadingOptions(
+            non_periodic=True, cutoff=4.0, torque_scale=",".join(f"{k:.17g}" for k in GAINS)
+        ),
     )
     payload = run_identify(request).payload
     assert payload.offsets is not None and payload.offsets.joints == tuple(

@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import typer
 
 from excit_cli import views
+from excit_cli.choices import CELL_LOG_OPTIONS
 from excit_cli.cli import options as opt
-from excit_cli.cli.console import out_console, print_json, reported, settled, warn
+from excit_cli.cli.console import ROBOT_SETTINGS, out_console, print_json, reported, settled, warn
+from excit_cli.cli.reading import READING, reading_options, with_reading_options
 
 # Settings calibrate takes from --config and the --coefficients run record (inputs.settle):
 # the robot, the payload frame and how the cell logs. Its model is always payload. A cell's
@@ -16,9 +20,10 @@ from excit_cli.cli.console import out_console, print_json, reported, settled, wa
 # gains are k = c k0 with c fitted on torques read at k0: independent of a common scale of k0,
 # moved by a per-joint k0 by a small fraction of their std (docs/design.md); a joint the data
 # leave undetermined keeps the cell's gain instead of 1.
-_CALIBRATE_SETTINGS = ("robot", "urdf", "payload_frame", "columns", "units", "torque_scale")
+_CALIBRATE_SETTINGS = (*ROBOT_SETTINGS, "payload_frame", *CELL_LOG_OPTIONS)
 
 
+@with_reading_options
 def calibrate(
     ctx: typer.Context,
     loaded: opt.Loaded,
@@ -30,20 +35,12 @@ def calibrate(
     coefficients: opt.IdentifyCoefficients = None,
     period: opt.IdentifyPeriod = None,
     harmonics: opt.IdentifyHarmonics = 4,
-    non_periodic: opt.NonPeriodic = False,
-    cutoff: opt.Cutoff = None,
+    reading: Mapping[str, Any] = READING,
     payload_frame: opt.PayloadFrame = None,
     hold: opt.IdentifyHold = None,
     hold_tolerance: opt.HoldTolerance = None,
     out: opt.Out = Path("excit-calibrate"),
-    units: opt.Units = "rad",
-    columns: opt.Columns = None,
-    torque_scale: opt.TorqueScale = None,
-    start: opt.Start = None,
-    end: opt.End = None,
     pair_tolerance: opt.PairTolerance = 0.01,
-    unloaded_start: opt.UnloadedStart = None,
-    unloaded_end: opt.UnloadedEnd = None,
     load_friction: opt.LoadFriction = True,
     friction_load: opt.FrictionLoad = None,
     offsets: opt.Offsets = False,
@@ -53,48 +50,34 @@ def calibrate(
     json_out: opt.Json = False,
 ) -> None:
     """Estimate each drive's gain k (tau = k x logged value) from a payload of known mass."""
-    options = dict(locals())
+    options = {**locals(), **reading}
     from excit_cli.commands.calibrate import CalibrateRequest, run_calibrate
-    from excit_cli.commands.identify import IdentifyRequest
     from excit_cli.files.plot_process import plotter as plot_process
 
     with plot_process(plots, "excit_cli.files.identify_plots") as plotter, reported():
         got = settled(ctx, options, _CALIBRATE_SETTINGS, coefficients)
-        reading = IdentifyRequest(
-            logs=(loaded,),
+        request = CalibrateRequest(
+            loaded=loaded,
+            unloaded_log=unloaded_log,
+            payload_mass=payload_mass,
+            payload_com=payload_com,
+            reading=reading_options(got),
             robot=got["robot"],
             urdf=got["urdf"],
-            model="payload",
             coefficients=coefficients,
             period=period,
             harmonics=harmonics,
-            non_periodic=non_periodic,
-            cutoff=cutoff,
-            unloaded_logs=(unloaded_log,),
             payload_frame=got["payload_frame"],
-            offsets=offsets,
-            friction_load=friction_load,
-            out=out,
-            units=got["units"],
-            columns=got["columns"],
-            torque_scale=got["torque_scale"],
-            start=start,
-            end=end,
             hold=hold,
             hold_tolerance=hold_tolerance,
             pair_tolerance=pair_tolerance,
-            unloaded_start=unloaded_start,
-            unloaded_end=unloaded_end,
             load_friction=load_friction,
-            plots=plots,
-            config=config,
-        )
-        request = CalibrateRequest(
-            reading=reading,
-            payload_mass=payload_mass,
-            payload_com=payload_com,
+            friction_load=friction_load,
             offsets=offsets,
             max_com_distance=max_com_distance,
+            out=out,
+            plots=plots,
+            config=config,
         )
         outcome = run_calibrate(request, plotter)
     for note in outcome.report["warnings"]:

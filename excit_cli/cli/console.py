@@ -29,7 +29,6 @@ state = {"debug": False}
 
 # Settings the commands take from --config and the run record (inputs.settle).
 ROBOT_SETTINGS = ("robot", "urdf")
-LOG_FORMAT = ("columns", "units", "torque_scale", "calibration")
 
 
 def fail(exc: ExcitError) -> NoReturn:

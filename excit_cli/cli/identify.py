@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import typer
 
 from excit_cli import views
+from excit_cli.choices import CELL_LOG_OPTIONS
 from excit_cli.cli import options as opt
 from excit_cli.cli.console import (
-    LOG_FORMAT,
     ROBOT_SETTINGS,
     err_console,
     out_console,
@@ -18,9 +20,11 @@ from excit_cli.cli.console import (
     settled,
     warn,
 )
+from excit_cli.cli.reading import READING, reading_options, with_reading_options
 from excit_cli.errors import EXIT_QUALITY_GATE
 
 
+@with_reading_options
 def identify(
     ctx: typer.Context,
     logs: opt.Logs,
@@ -30,11 +34,7 @@ def identify(
     coefficients: opt.IdentifyCoefficients = None,
     period: opt.IdentifyPeriod = None,
     harmonics: opt.IdentifyHarmonics = 4,
-    non_periodic: opt.NonPeriodic = False,
-    cutoff: opt.Cutoff = None,
-    decimation: opt.Decimate = None,
-    settle_periods: opt.SettlePeriods = 1,
-    velocities: opt.Velocities = None,
+    reading: Mapping[str, Any] = READING,
     slow_rows: opt.SlowRows = None,
     validate: opt.Validate = None,
     unloaded_log: opt.UnloadedLog = None,
@@ -50,29 +50,21 @@ def identify(
     prior_weight: opt.PriorWeight = 1e-3,
     max_eps_r: opt.MaxEpsR = None,
     out: opt.Out = Path("excit-identify"),
-    units: opt.Units = "rad",
-    columns: opt.Columns = None,
-    torque_scale: opt.TorqueScale = None,
-    start: opt.Start = None,
-    end: opt.End = None,
     pair_tolerance: opt.PairTolerance = 0.01,
-    unloaded_start: opt.UnloadedStart = None,
-    unloaded_end: opt.UnloadedEnd = None,
     load_friction: opt.LoadFriction = True,
-    topic: opt.Topic = "/joint_states",
     plots: opt.Plots = True,
     config: opt.Config = None,
     json_out: opt.Json = False,
 ) -> None:
     """Identify body or payload parameters from logged joint data."""
-    options = dict(locals())
+    options = {**locals(), **reading}
     from excit_cli.files.plot_process import plotter as plot_process
 
     unloaded = tuple(unloaded_log or ())
     with plot_process(plots, "excit_cli.files.identify_plots") as plotter, reported():
         from excit_cli.commands.identify import IdentifyRequest, run_identify
 
-        wanted = (*ROBOT_SETTINGS, "model", "drives", "payload_frame", *LOG_FORMAT)
+        wanted = (*ROBOT_SETTINGS, "model", "drives", "payload_frame", *CELL_LOG_OPTIONS)
         got = settled(ctx, options, wanted, coefficients)
         request = IdentifyRequest(
             logs=tuple(logs),
@@ -82,11 +74,6 @@ def identify(
             coefficients=coefficients,
             period=period,
             harmonics=harmonics,
-            non_periodic=non_periodic,
-            cutoff=cutoff,
-            decimation=decimation,
-            settle_periods=settle_periods,
-            velocities=velocities,
             slow_rows=slow_rows,
             validate=validate,
             unloaded_logs=unloaded,
@@ -98,20 +85,13 @@ def identify(
             friction=friction,
             friction_load=friction_load,
             out=out,
-            units=got["units"],
-            columns=got["columns"],
-            torque_scale=got["torque_scale"],
-            start=start,
-            end=end,
+            reading=reading_options(got),
             hold=hold,
             hold_tolerance=hold_tolerance,
             pair_tolerance=pair_tolerance,
-            unloaded_start=unloaded_start,
-            unloaded_end=unloaded_end,
             load_friction=load_friction,
             prior_weight=prior_weight,
             max_eps_r=max_eps_r,
-            topic=topic,
             plots=plots,
             config=config,
         )

@@ -359,7 +359,20 @@ BenchmarkProcesses = Annotated[
 Topic = Annotated[
     str, typer.Option(help="JointState topic of a ROS 2 bag log (a bag folder or .mcap file).")
 ]
-ExportFormat = Annotated[str, typer.Option("--format", help="ros2-yaml | ros2-bag | urscript.")]
+LogFormat = Annotated[
+    str | None,
+    typer.Option(
+        help="The logs' format, a registered one: csv, rtde, ros2-bag, ... (a wrong name lists "
+        "them; default: recognised from each log's contents)."
+    ),
+]
+ExportFormat = Annotated[
+    str,
+    typer.Option(
+        "--format",
+        help="A registered format: ros2-yaml, ros2-bag, urscript (a wrong name lists them).",
+    ),
+]
 ExportOut = Annotated[
     Path, typer.Option("--out", help="File to write (a folder for ros2-bag; must not exist).")
 ]

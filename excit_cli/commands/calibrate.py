@@ -14,9 +14,8 @@ or a torque column of the opposite sign: :mod:`excit_cli.identification.payload_
 
 from __future__ import annotations
 
-import dataclasses
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -26,15 +25,15 @@ from excit_cli import __version__
 from excit_cli.commands.identify import IdentifyRequest
 from excit_cli.commands.identify_inputs import Inputs, check_request, load_inputs
 from excit_cli.commands.identify_payload import paired_data
+from excit_cli.commands.reading import ReadingOptions
 from excit_cli.dynamics.payload import payload_frame
-from excit_cli.errors import SettingsError
 from excit_cli.files.calibration import CALIBRATION_UNITS, calibration_yaml, robot_record
 from excit_cli.files.identify_plots import torques_job
 from excit_cli.files.identify_report import alignment_report, input_files, per_joint
 from excit_cli.files.outfolder import atomic_outputs, claim_output_dir
 from excit_cli.files.outputs import finite_or_none, report_json
 from excit_cli.files.plot_process import PlotJob, Plotter, draw_here, drawing
-from excit_cli.identification.alignment import Alignment, alignment_warnings
+from excit_cli.identification.alignment import PAIR_TOLERANCE, Alignment, alignment_warnings
 from excit_cli.identification.estimators import Score
 from excit_cli.identification.gains import GAIN_STD_LIMIT, GainCalibration, calibrate_gains
 from excit_cli.identification.gates import EPS_R_WARNING, joint_outlier_warnings
@@ -53,27 +52,85 @@ CALIBRATE_REPORT_SCHEMA = "excit.calibrate-report/1"
 
 @dataclass(frozen=True)
 class CalibrateRequest:
-    """What ``excit calibrate`` is asked to do.
+    """What ``excit calibrate`` is asked to do (each field is the option of its name).
+
+    The two runs are read, paired and processed as ``excit identify --model payload
+    --unloaded-log`` does (:meth:`identify_request`).
 
     Attributes:
-        reading: the logs and how to read them, as for ``excit identify --model payload
-            --unloaded-log`` (one loaded and one unloaded log; ``torque_scale``: the nominal
-            gains, default 1 for every joint; its ``offsets`` is not used).
+        loaded: the log of the run with the known payload (``LOG@START:END`` or
+            ``LOG@rows=FIRST:STOP`` reads a window, as identify's).
+        unloaded_log: the log of the same trajectory without it.
         payload_mass: the known payload's mass [kg].
         payload_com: its centre of mass "x,y,z" in the payload frame [m], if known.
+        reading: how the logs are read and processed, as identify's
+            (:class:`~excit_cli.commands.reading.ReadingOptions`; its ``torque_scale``: the
+            nominal gains, default 1 for every joint).
+        robot, urdf: a shipped robot's name, or a URDF path (which wins); default co605.
+        coefficients: coefficients.yaml of the run (its period, harmonics and holds).
+        period: trajectory period T_f [s], without ``coefficients``.
+        harmonics: harmonics kept with ``period``.
+        payload_frame: the frame carrying the payload (None: the last joint's).
+        hold: ``joint=value,...`` for joints the limits leave out (``reading.units``).
+        hold_tolerance: how far a held joint may be logged from its hold [``reading.units``;
+            m if prismatic] (None: 0.01).
+        pair_tolerance: the runs' RMS position mismatch allowed, a fraction of each range.
+        load_friction: fit per-joint viscous and Coulomb friction differences.
+        friction_load: Coulomb friction c |tau_load| sign(qd), two-step fit (None: off).
         offsets: fit a torque offset difference per joint too (off by default, unlike
             identify's difference fit: see :func:`run_calibrate`).
         max_com_distance: the reach [m] beyond which a fitted com is warned about (None: from
             the mass, :func:`excit_cli.identification.payload_checks.com_reach`).
-
-    ``reading.plots`` False (``--no-plots``): no torques.png.
+        out: output directory.
+        plots: write torques.png (False: ``--no-plots``).
+        config: the cell config, for its log windows.
     """
 
-    reading: IdentifyRequest
+    loaded: Path
+    unloaded_log: Path
     payload_mass: float
     payload_com: str | None = None
+    reading: ReadingOptions = field(default_factory=ReadingOptions)
+    robot: str | None = None
+    urdf: Path | None = None
+    coefficients: Path | None = None
+    period: float | None = None
+    harmonics: int = 4
+    payload_frame: str | None = None
+    hold: str | None = None
+    hold_tolerance: float | None = None
+    pair_tolerance: float = PAIR_TOLERANCE
+    load_friction: bool = True
+    friction_load: bool | None = None
     offsets: bool = False
     max_com_distance: float | None = None
+    out: Path = Path("excit-calibrate")
+    plots: bool = True
+    config: Path | None = None
+
+    def identify_request(self) -> IdentifyRequest:
+        """The payload difference fit of the two runs, as identify would be asked for it."""
+        return IdentifyRequest(
+            logs=(self.loaded,),
+            robot=self.robot,
+            urdf=self.urdf,
+            model="payload",
+            coefficients=self.coefficients,
+            period=self.period,
+            harmonics=self.harmonics,
+            unloaded_logs=(self.unloaded_log,),
+            payload_frame=self.payload_frame,
+            offsets=self.offsets,
+            friction_load=self.friction_load,
+            out=self.out,
+            reading=self.reading,
+            hold=self.hold,
+            hold_tolerance=self.hold_tolerance,
+            pair_tolerance=self.pair_tolerance,
+            load_friction=self.load_friction,
+            plots=self.plots,
+            config=self.config,
+        )
 
 
 @dataclass(frozen=True)
@@ -107,9 +164,7 @@ def run_calibrate(request: CalibrateRequest, plotter: Plotter | None = None) -> 
     column takes the very part of the difference that fixes the gain (docs/design.md).
     """
     started = time.perf_counter()
-    reading = dataclasses.replace(request.reading, model="payload")
-    if len(reading.logs) != 1 or len(reading.unloaded_logs) != 1:
-        raise SettingsError("give one loaded log and one --unloaded-log")
+    reading = request.identify_request()
     PAYLOAD_MASS.check(request.payload_mass, "--payload-mass")
     if request.max_com_distance is not None:
         COM_DISTANCE.check(request.max_com_distance, "--max-com-distance")

@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -26,6 +26,7 @@ from excit_cli.commands.identify_payload import (
     paired_data,
     payload_warnings,
 )
+from excit_cli.commands.reading import ReadingOptions
 from excit_cli.dynamics.robot import Robot
 from excit_cli.files.identify_plots import parameters_job, torques_job
 from excit_cli.files.identify_report import (
@@ -71,23 +72,16 @@ IDENTIFY_FILES = (
 class IdentifyRequest:
     """Everything ``excit identify`` is asked to do (each field is the option of its name).
 
-    ``columns`` and ``torque_scale`` are the option texts; they are parsed once the robot is
-    known, so their errors come after those of the robot and the coefficients.
-
     Attributes:
-        logs: the logs of the excitation (log CSV, UR RTDE CSV or ROS 2 bag); ``LOG@START:END``
-            [s] or ``LOG@rows=FIRST:STOP`` reads a window (so do ``validate``, ``unloaded_logs``).
+        logs: the logs of the excitation (formats: ``formats.logs.LOG_READERS``);
+            ``LOG@START:END`` [s] or ``LOG@rows=FIRST:STOP`` reads a window (so do
+            ``validate``, ``unloaded_logs``).
         robot, urdf: a shipped robot's name, or a URDF path (which wins); default co605.
         model: 'body' (base parameters + drives) or 'payload'.
         coefficients: coefficients.yaml of the run (its period and harmonics).
         period: trajectory period T_f [s], without ``coefficients``.
         harmonics: harmonics kept with ``period``.
-        non_periodic: Butterworth filter and differences instead of the periodic DFT.
-        cutoff: low-pass cutoff of ``non_periodic`` [Hz] (None: min(10, 0.2 x processed rate)).
-        decimation: ``non_periodic``: keep every Nth sample (None: rate / (10 x cutoff)).
-        settle_periods: periodic logs: whole periods dropped at the start.
-        velocities: 'logged' | 'differentiate' (None: differentiate).
-        slow_rows: ``non_periodic``: 'drop' | 'keep' the rows slower than the velocity
+        slow_rows: ``reading.non_periodic``: 'drop' | 'keep' the rows slower than the velocity
             resolution in the fit (None: drop).
         validate: a log of another trajectory, for its eps_r.
         unloaded_logs: the same trajectory without the payload (a difference fit).
@@ -100,19 +94,15 @@ class IdentifyRequest:
         friction_load: Coulomb friction c |tau_load| sign(qd), two-step fit (None: off for
             body, on for a difference fit).
         out: output directory.
-        units: the logs' position units, 'rad' | 'deg'.
-        columns: column mapping ``t=time,q_joint1=pos1,...`` (or indices).
-        torque_scale: per-joint gains ``k1,k2,...`` or a calibration.yaml (tau = k x logged).
-        start, end: the part of the log read [s, the log's clock].
-        hold: ``joint=value,...`` for joints the limits leave out (``units``).
-        hold_tolerance: how far a held joint may be logged from its hold [``units``; m if
+        reading: how the logs are read and processed (:class:`ReadingOptions`: format, units,
+            columns, gains, windows, filtering, velocities).
+        hold: ``joint=value,...`` for joints the limits leave out (``reading.units``).
+        hold_tolerance: how far a held joint may be logged from its hold [``reading.units``; m if
             prismatic] (None: 0.01).
         pair_tolerance: paired runs' RMS position mismatch allowed, a fraction of each range.
-        unloaded_start, unloaded_end: the part of the unloaded log read [s, its clock].
         load_friction: difference fits: fit per-joint viscous and Coulomb friction differences.
         prior_weight: lmi's pull towards the URDF, relative to the weakest seen data.
         max_eps_r: quality gate on eps_r (fit or validation), or None.
-        topic: JointState topic of a ROS 2 bag log.
         plots: write torques.png and parameters.png (False: ``--no-plots``).
         config: the cell config, for its log windows (its other settings are in the fields).
     """
@@ -124,11 +114,6 @@ class IdentifyRequest:
     coefficients: Path | None = None
     period: float | None = None
     harmonics: int = 4
-    non_periodic: bool = False
-    cutoff: float | None = None
-    decimation: int | None = None
-    settle_periods: int = 1
-    velocities: str | None = None
     slow_rows: str | None = None
     validate: Path | None = None
     unloaded_logs: tuple[Path, ...] = ()
@@ -140,20 +125,13 @@ class IdentifyRequest:
     friction: str = "symmetric"
     friction_load: bool | None = None
     out: Path = Path("excit-identify")
-    units: str = "rad"
-    columns: str | None = None
-    torque_scale: str | None = None
-    start: float | None = None
-    end: float | None = None
+    reading: ReadingOptions = field(default_factory=ReadingOptions)
     hold: str | None = None
     hold_tolerance: float | None = None
     pair_tolerance: float = PAIR_TOLERANCE
-    unloaded_start: float | None = None
-    unloaded_end: float | None = None
     load_friction: bool = True
     prior_weight: float = PRIOR_WEIGHT
     max_eps_r: float | None = None
-    topic: str = "/joint_states"
     plots: bool = True
     config: Path | None = None
 
@@ -297,7 +275,7 @@ def _report(
         *inputs.warnings,
         *(w for d in everything for w in d.warnings),
         *payload_warnings(estimate.payload, inputs.gains, logs.alignments, names),
-        *units_warnings(request.model, request.units, scores[0].eps_r, inputs, data),
+        *units_warnings(request.model, request.reading.units, scores[0].eps_r, inputs, data),
         *_asymmetry_warnings(estimate.body, inputs.robot),
         *_model_error_warnings(names, data[0], estimate),
     ]

@@ -22,7 +22,6 @@ from excit_cli.files.limits import load_limits, parse_hold
 from excit_cli.files.outputs import read_coefficients
 from excit_cli.files.parameters import read_body_parameters
 from excit_cli.files.resources import DEFAULT_ROBOT, find_robot
-from excit_cli.formats.ros2_bag import check_topic
 from excit_cli.identification.estimators import HOLD_TOLERANCE, Held
 from excit_cli.identification.friction import coulomb_smoothing
 from excit_cli.identification.gates import check_gate_options
@@ -97,10 +96,12 @@ def check_request(request: IdentifyRequest) -> None:
         )
     if not request.logs:
         raise SettingsError("give at least one log file")
-    check_topic(request.topic)
+    request.reading.check_source()
     _check_mode(request)
-    check_single_run_options(request.non_periodic, request.cutoff, request.decimation)
-    check_slow_rows(request.slow_rows, request.non_periodic, bool(request.unloaded_logs))
+    check_single_run_options(
+        request.reading.non_periodic, request.reading.cutoff, request.reading.decimation
+    )
+    check_slow_rows(request.slow_rows, request.reading.non_periodic, bool(request.unloaded_logs))
     if request.model == "body" and request.unloaded_logs:
         raise SettingsError("--unloaded-log is for --model payload")
     if request.body_parameters is not None and request.unloaded_logs:
@@ -133,8 +134,8 @@ def _check_mode(request: IdentifyRequest) -> None:
     """One of --coefficients, --period, --non-periodic; --non-periodic may add --coefficients
     (the run record's robot, model and holds; not its period)."""
     coefficients, period = request.coefficients is not None, request.period is not None
-    if (period and (coefficients or request.non_periodic)) or not (
-        coefficients or period or request.non_periodic
+    if (period and (coefficients or request.reading.non_periodic)) or not (
+        coefficients or period or request.reading.non_periodic
     ):
         raise SettingsError(
             "give one of --coefficients, --period or --non-periodic (--non-periodic may go "
@@ -146,8 +147,11 @@ def _check_windows(request: IdentifyRequest) -> None:
     """Refuse a time that is not finite (a paired run's was ignored or named as ``--start``)
     and a ``--start`` not before its ``--end`` (an empty window), before any log is read."""
     for (first, start), (last, end) in (
-        (("--start", request.start), ("--end", request.end)),
-        (("--unloaded-start", request.unloaded_start), ("--unloaded-end", request.unloaded_end)),
+        (("--start", request.reading.start), ("--end", request.reading.end)),
+        (
+            ("--unloaded-start", request.reading.unloaded_start),
+            ("--unloaded-end", request.reading.unloaded_end),
+        ),
     ):
         for option, value in ((first, start), (last, end)):
             if value is not None and not np.isfinite(value):
@@ -167,16 +171,16 @@ def load_inputs(request: IdentifyRequest) -> Inputs:
     held = None
     if request.coefficients is not None:
         coeffs = read_coefficients(request.coefficients, robot.joint_names)
-        if not request.non_periodic:  # a single run: the record's holds, not its period
+        if not request.reading.non_periodic:  # a single run: the record's holds, not its period
             period, harmonics = coeffs.period, coeffs.harmonics
         still = np.all(coeffs.a == 0, axis=1) & np.all(coeffs.b == 0, axis=1)
         held = Held(still, np.where(still, coeffs.q0, np.nan))
     if request.hold is not None:
-        held = _with_hold(robot, request.hold, request.units, held)
+        held = _with_hold(robot, request.hold, request.reading.units, held)
     drive_values, drives_path = resolve_drives(robot, request.drives, shipped_drives)
-    columns = parse_columns(request.columns) if request.columns else None
+    columns = parse_columns(request.reading.columns) if request.reading.columns else None
     # the count is checked against the joints actually read (log_reader)
-    scale, notes, gains = torque_scale_option(request.torque_scale, robot)
+    scale, notes, gains = torque_scale_option(request.reading.torque_scale, robot)
     _check_before_reading(request, robot)
     unlogged = _unlogged_ok(request, robot, held)
     windows = {} if request.config is None else cell_windows(request.config)
@@ -251,7 +255,9 @@ def _with_hold(robot: Robot, text: str, units: str, held: Held | None) -> Held:
 def process_log(path: Path, request: IdentifyRequest, inputs: Inputs) -> ProcessedData:
     """Read one log (``--start``/``--end``), check it, and preprocess it for identification."""
     return process_read(
-        read_checked(path, request, inputs, request.start, request.end), request, inputs
+        read_checked(path, request, inputs, request.reading.start, request.reading.end),
+        request,
+        inputs,
     )
 
 
@@ -259,7 +265,7 @@ def smoothed_log(
     path: Path, request: IdentifyRequest, inputs: Inputs
 ) -> tuple[ProcessedData, FloatArray]:
     """One log as :func:`process_log` gives it, and its Coulomb width (identification.friction)."""
-    log = read_checked(path, request, inputs, request.start, request.end)
+    log = read_checked(path, request, inputs, request.reading.start, request.reading.end)
     data = process_read(log, request, inputs)
     held = None if inputs.held is None else inputs.held.joints
     cutoff = 0.0 if data.cutoff is None else data.cutoff  # periodic: not used
@@ -290,12 +296,13 @@ def read_checked(
         file,
         robot.joint_names,
         prismatic=list(robot.is_prismatic()),
-        units=request.units,
+        units=request.reading.units,
         columns=inputs.columns,
         torque_scale=inputs.torque_scale,
         start=start,
         end=end,
-        topic=request.topic,
+        topic=request.reading.topic,
+        log_format=request.reading.log_format,
         rows=window.row_bounds() if window is not None and window.rows else None,
         held=inputs.unlogged_ok,
         named=named if window is None else "the log's window",
@@ -306,25 +313,30 @@ def read_checked(
 
 def process_read(log: JointLog, request: IdentifyRequest, inputs: Inputs) -> ProcessedData:
     """Preprocess a log read (periodic or not) and check that it moves as declared."""
-    if request.non_periodic:
+    if request.reading.non_periodic:
         data = process_nonperiodic(
             log,
-            request.cutoff,
-            request.decimation,
-            velocities=request.velocities,
+            request.reading.cutoff,
+            request.reading.decimation,
+            velocities=request.reading.velocities,
             # by default on single runs; --unloaded-log pairs rows one for one: none left out
             drop_slow=(request.slow_rows or "drop") == "drop" and not request.unloaded_logs,
         )
     else:
         assert inputs.period is not None
         data = process_periodic(
-            log, inputs.period, inputs.harmonics, request.settle_periods, None, request.velocities
+            log,
+            inputs.period,
+            inputs.harmonics,
+            request.reading.settle_periods,
+            None,
+            request.reading.velocities,
         )
-        check_repeats(log, data, inputs.period, request.settle_periods)
+        check_repeats(log, data, inputs.period, request.reading.settle_periods)
     if inputs.held is not None:
         check_moves(log.path, inputs.robot.joint_names, data, inputs.held.joints)
         source = "the coefficients file" if request.hold is None else "--hold"
-        limit = hold_tolerance(inputs.robot, request.hold_tolerance, request.units)
+        limit = hold_tolerance(inputs.robot, request.hold_tolerance, request.reading.units)
         check_holds(log.path, inputs.robot, data, inputs.held, (limit, source))
     return data
 

@@ -102,10 +102,18 @@ def paired_data(
         told(f"reading {path.name}")
         loaded = read_checked(path, request, inputs, None, None)
         told(f"reading {other.name}")
-        window = (request.unloaded_start, request.unloaded_end, "--unloaded-start/--unloaded-end")
+        window = (
+            request.reading.unloaded_start,
+            request.reading.unloaded_end,
+            "--unloaded-start/--unloaded-end",
+        )
         empty = read_checked(other, request, inputs, *window)
         # a loaded log's own window cut it as read; else --start/--end cut the pair
-        cut = (None, None) if own_window(path, inputs)[1] else (request.start, request.end)
+        cut = (
+            (None, None)
+            if own_window(path, inputs)[1]
+            else (request.reading.start, request.reading.end)
+        )
         _check_distinct(path, other, loaded.tau, empty.tau)
         loaded, empty, alignment = pair_runs(loaded, empty, request.pair_tolerance, *cut)
         out.loaded.append(process_read(loaded, request, inputs))

@@ -48,6 +48,7 @@ import yaml
 
 from excit_cli.commands.calibrate import CalibrateRequest, run_calibrate
 from excit_cli.commands.identify import IdentifyOutcome, IdentifyRequest, run_identify
+from excit_cli.commands.reading import ReadingOptions
 from excit_cli.commands.simulate import (
     SimulateRequest,
     SimulationSettings,
@@ -224,8 +225,18 @@ class Scenarios:
         gains = rng.uniform(0.7, 1.3, len(UR5_JOINTS))
         nominal = gains * rng.choice([0.9, 1.1], len(UR5_JOINTS))
         loaded, unloaded, (mass, com) = self._pair(seed, LOAD_FRICTION, _text(gains))
-        reading = self._paired(loaded, unloaded, "cal", torque_scale=_text(nominal))
-        outcome = run_calibrate(CalibrateRequest(reading, mass, _text(com)))
+        request = CalibrateRequest(
+            loaded,
+            unloaded,
+            mass,
+            _text(com),
+            reading=ReadingOptions(torque_scale=_text(nominal)),
+            robot="ur5",
+            coefficients=self.ur5_coefficients,
+            plots=False,
+            out=loaded.parent / "cal",
+        )
+        outcome = run_calibrate(request)
         cal = outcome.calibration
         rows = []
         for j, name in enumerate(UR5_JOINTS):

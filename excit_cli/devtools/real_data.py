@@ -40,6 +40,7 @@ from excit_cli.commands.identify_inputs import (
     read_checked,
     smoothed_log,
 )
+from excit_cli.commands.reading import ReadingOptions
 from excit_cli.devtools.real_data_fits import Metric, Scored, least_squares_scores, score
 from excit_cli.devtools.real_data_sets import DATA_SETS, Case, DataSet, DataSetError, Source
 from excit_cli.errors import ExcitError, SettingsError
@@ -57,7 +58,9 @@ def request_from_args(argv: list[str]) -> IdentifyRequest:
     Options map onto the request's fields by name (``--prior-weight`` -> prior_weight,
     ``--no-X`` -> X = False), so options added to identify later work here unchanged.
     """
-    fields = {f.name: str(f.type) for f in dataclasses.fields(IdentifyRequest)}
+    reading = {f.name: str(f.type) for f in dataclasses.fields(ReadingOptions)}
+    fields = {f.name: str(f.type) for f in dataclasses.fields(IdentifyRequest)} | reading
+    del fields["reading"]
     values: dict[str, Any] = {"logs": []}
     i = 0
     while i < len(argv):
@@ -86,7 +89,8 @@ def request_from_args(argv: list[str]) -> IdentifyRequest:
         values[name] = _typed(kind, argv[i + 1], values.get(name))
         i += 2
     values["logs"] = tuple(values["logs"])
-    return IdentifyRequest(**values)
+    options = ReadingOptions(**{k: values.pop(k) for k in reading if k in values})
+    return IdentifyRequest(**values, reading=options)
 
 
 def _typed(kind: str, text: str, before: Any) -> Any:
@@ -120,10 +124,13 @@ def find_sources(paths: list[Path]) -> dict[str, Source]:
 
 def processed(path: Path, request: IdentifyRequest, inputs: Inputs) -> ProcessedData:
     """A log processed as excit identify processes it, but keeping every row (no slow rows)."""
-    log = read_checked(path, request, inputs, request.start, request.end)
-    if request.non_periodic:
+    log = read_checked(path, request, inputs, request.reading.start, request.reading.end)
+    if request.reading.non_periodic:
         data = process_nonperiodic(
-            log, request.cutoff, request.decimation, velocities=request.velocities
+            log,
+            request.reading.cutoff,
+            request.reading.decimation,
+            velocities=request.reading.velocities,
         )
     else:
         data = process_read(log, request, inputs)

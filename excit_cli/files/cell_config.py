@@ -31,6 +31,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from excit_cli.choices import CELL_LOG_OPTIONS
 from excit_cli.errors import ConfigError, SettingsError, UnknownChoiceError
 from excit_cli.files.yamlio import is_number, quote, read_yaml
 from excit_cli.identification.log_window import LogWindow, parse_window
@@ -38,7 +39,7 @@ from excit_cli.options import option_name
 
 CELL_SCHEMA = "excit.cell/1"
 TOP_KEYS = ("schema", "robot", "urdf", "limits", "drives", "hold", "payload_frame", "log")
-LOG_KEYS = ("columns", "units", "torque_scale", "calibration", "windows")
+LOG_KEYS = (*CELL_LOG_OPTIONS, "windows")
 _PATHS = ("urdf", "limits", "drives", "calibration")
 _NAMES = ("robot", "payload_frame", "units")
 

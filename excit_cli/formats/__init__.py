@@ -1,7 +1,9 @@
 """Robot-side formats: what a controller plays (ROS 2, URScript) and what it records (bags, RTDE).
 
 Out: :mod:`playback` samples the motion once (approach, the trajectory's cycles, retreat, on the
-controller's period); :mod:`ros2_trajectory`, :mod:`ros2_bag` and :mod:`urscript` write it.
-In: :mod:`logs` sends a ROS 2 bag (:mod:`ros2_bag`) or a UR RTDE recorder CSV (:mod:`rtde`)
-to its reader; both end in the same checks as excit's own log CSV.
+controller's period); the export formats (:mod:`exports`, the registry; the protocol in
+:mod:`export_format`) write it: :mod:`ros2_trajectory`, :mod:`ros2_bag`, :mod:`urscript`.
+In: the log readers (:mod:`logs`, the registry; the protocol in :mod:`log_samples`) read a log's
+samples: :mod:`csv_log`, :mod:`rtde`, :mod:`ros2_bag_log`, :mod:`flobaroid`; all end in the
+same checks (:func:`excit_cli.identification.log_reader.read_log`).
 """

@@ -20,6 +20,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from excit_cli.choices import DEFAULT_TOPIC
 from excit_cli.errors import OutputError, SettingsError, UnknownChoiceError
 from excit_cli.files.budgets import human_bytes
 from excit_cli.files.yamlio import quote
@@ -29,7 +30,6 @@ from excit_cli.formats.playback import NS_PER_S, Playback
 JOINT_STATE = "sensor_msgs/msg/JointState"
 TRAJECTORY = "trajectory_msgs/msg/JointTrajectory"
 STORAGES = ("sqlite3", "mcap")
-DEFAULT_TOPIC = "/joint_states"
 # ros2_control's joint_trajectory_controller subscribes here (its name in most set-ups).
 DEFAULT_OUT_TOPIC = "/joint_trajectory_controller/joint_trajectory"
 BAG_VERSION: Literal[8] = 8

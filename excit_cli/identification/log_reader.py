@@ -35,6 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli.arrays import FloatArray
+from excit_cli.choices import DEFAULT_TOPIC
 from excit_cli.errors import LogError, ShapeError
 from excit_cli.files.regular import require_regular
 from excit_cli.identification.damaged_rows import increasing_rows
@@ -128,7 +129,7 @@ def read_log(
     torque_scale: Sequence[float] | None = None,
     start: float | None = None,
     end: float | None = None,
-    topic: str = "/joint_states",
+    topic: str = DEFAULT_TOPIC,
     rows: tuple[int | None, int | None] | None = None,
     held: Mapping[str, float] | None = None,
     named: str = "--start/--end",

@@ -1,0 +1,67 @@
+"""How the logs of ``excit identify`` and ``excit calibrate`` are read and processed.
+
+One type for both commands (:class:`ReadingOptions`, held by
+:class:`~excit_cli.commands.identify.IdentifyRequest`, and through it by
+:class:`~excit_cli.commands.calibrate.CalibrateRequest`), declared once on the command line:
+every reading option exists on both, with the same name, default and checks. Importing it
+is cheap (the command line builds its options from it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from excit_cli.choices import DEFAULT_TOPIC
+
+
+@dataclass(frozen=True)
+class ReadingOptions:
+    """How the logs are read and processed (each field is the option of its name).
+
+    ``columns`` and ``torque_scale`` are the option texts; they are parsed once the robot is
+    known, so their errors come after those of the robot and the coefficients.
+
+    Attributes:
+        log_format: the logs' format, a name of :data:`excit_cli.formats.logs.LOG_READERS`
+            (None: each log's own, recognised from its contents).
+        units: the logs' position units, 'rad' | 'deg'.
+        columns: column mapping ``t=time,q_joint1=pos1,...`` (or indices).
+        torque_scale: per-joint gains ``k1,k2,...`` or a calibration.yaml (tau = k x logged).
+        topic: JointState topic of a ROS 2 bag log.
+        start, end: the part of the (loaded) log read [s, the log's clock].
+        unloaded_start, unloaded_end: the part of the unloaded log read [s, its clock].
+        non_periodic: Butterworth filter and differences instead of the periodic DFT.
+        cutoff: low-pass cutoff of ``non_periodic`` [Hz] (None: min(10, 0.2 x processed rate)).
+        decimation: ``non_periodic``: keep every Nth sample (None: rate / (10 x cutoff)).
+        settle_periods: periodic logs: whole periods dropped at the start.
+        velocities: 'logged' | 'differentiate' (None: differentiate).
+    """
+
+    log_format: str | None = None
+    units: str = "rad"
+    columns: str | None = None
+    torque_scale: str | None = None
+    topic: str = DEFAULT_TOPIC
+    start: float | None = None
+    end: float | None = None
+    unloaded_start: float | None = None
+    unloaded_end: float | None = None
+    non_periodic: bool = False
+    cutoff: float | None = None
+    decimation: int | None = None
+    settle_periods: int = 1
+    velocities: str | None = None
+
+    def check_source(self) -> None:
+        """Refuse an unknown ``log_format`` and a ``topic`` no ROS 2 topic can have.
+
+        Raises:
+            UnknownChoiceError: the format (the message lists the registered ones).
+            SettingsError: the topic.
+        """
+        from excit_cli.formats.logs import get_reader  # the readers: numpy and rosbags
+        from excit_cli.formats.ros2_bag import check_topic
+
+        if self.log_format is not None:
+            get_reader(self.log_format)
+        check_topic(self.topic)
