@@ -13,30 +13,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from excit_cli.errors import UnknownChoiceError
 from excit_cli.formats import csv_log, flobaroid, ros2_bag_log, rtde
 from excit_cli.formats.log_samples import LogQuery, LogReader, LogSamples
+from excit_cli.registry import Registry
 
 # Every registered reader by its --log-format name, in the order of registration.
-LOG_READERS: dict[str, LogReader] = {}
-
-
-def register(reader: LogReader) -> None:
-    """Make ``reader`` a log format under its name."""
-    if reader.name in LOG_READERS:
-        raise ValueError(f"a log reader named {reader.name!r} is already registered")
-    LOG_READERS[reader.name] = reader
-
-
-def get_reader(name: str) -> LogReader:
-    """The registered reader of that name.
-
-    Raises:
-        UnknownChoiceError: no reader has that name (the message lists those there are).
-    """
-    if name not in LOG_READERS:
-        raise UnknownChoiceError("log format", name, LOG_READERS)
-    return LOG_READERS[name]
+LOG_READERS: Registry[LogReader] = Registry("log format")
+register = LOG_READERS.register
+get_reader = LOG_READERS.named  # UnknownChoiceError for a name not registered
 
 
 def reader_for(path: Path) -> LogReader:
