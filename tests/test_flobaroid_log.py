@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from excit_cli.errors import LogError
-from excit_cli.identification.log_reader import read_log
+from excit_cli.formats.log_reader import read_log
 
 JOINTS = ("j1", "j2", "j3")
 RNG = np.random.default_rng(7)

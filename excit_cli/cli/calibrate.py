@@ -8,9 +8,9 @@ from typing import Any
 
 import typer
 
-from excit_cli import views
 from excit_cli.choices import CELL_LOG_OPTIONS
 from excit_cli.cli import options as opt
+from excit_cli.cli import views
 from excit_cli.cli.console import ROBOT_SETTINGS, out_console, print_json, reported, settled, warn
 from excit_cli.cli.reading import READING, reading_options, with_reading_options
 

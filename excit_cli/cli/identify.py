@@ -8,9 +8,9 @@ from typing import Any
 
 import typer
 
-from excit_cli import views
 from excit_cli.choices import CELL_LOG_OPTIONS
 from excit_cli.cli import options as opt
+from excit_cli.cli import views
 from excit_cli.cli.console import (
     ROBOT_SETTINGS,
     err_console,

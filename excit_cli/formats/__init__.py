@@ -5,5 +5,5 @@ controller's period); the export formats (:mod:`exports`, the registry; the prot
 :mod:`export_format`) write it: :mod:`ros2_trajectory`, :mod:`ros2_bag`, :mod:`urscript`.
 In: the log readers (:mod:`logs`, the registry; the protocol in :mod:`log_samples`) read a log's
 samples: :mod:`csv_log`, :mod:`rtde`, :mod:`ros2_bag_log`, :mod:`flobaroid`; all end in the
-same checks (:func:`excit_cli.identification.log_reader.read_log`).
+same checks (:func:`excit_cli.formats.log_reader.read_log`).
 """

@@ -1,10 +1,10 @@
 """excit's log CSV: columns found by name in the header (or by index), read in bounded memory.
 
-The format is documented in :mod:`excit_cli.identification.log_reader` (docs/manual.md "Log
+The format is documented in :mod:`excit_cli.formats.log_reader` (docs/manual.md "Log
 files"): ``t``, ``q_<joint>``, ``tau_<joint>`` and, when present for every joint,
 ``qd_<joint>`` and ``qdd_<joint>``; ``--columns`` maps these names to others. The file is
-parsed by :mod:`excit_cli.identification.log_file`, its columns resolved by
-:mod:`excit_cli.identification.log_columns`. Any file may be one, so :meth:`CsvLog.sniff` is
+parsed by :mod:`excit_cli.formats.log_file`, its columns resolved by
+:mod:`excit_cli.formats.log_columns`. Any file may be one, so :meth:`CsvLog.sniff` is
 low for every path: a format that recognises the file wins, and a file no reader recognises is
 read as CSV, whose reader then says what is wrong with it.
 """
@@ -14,9 +14,9 @@ from __future__ import annotations
 from collections.abc import Mapping
 from pathlib import Path
 
+from excit_cli.formats.log_columns import resolve_columns
+from excit_cli.formats.log_file import Layout, read_numbers
 from excit_cli.formats.log_samples import LogQuery, LogSamples
-from excit_cli.identification.log_columns import resolve_columns
-from excit_cli.identification.log_file import Layout, read_numbers
 
 # Below any reader that recognises its format (1.0), above none (0.0).
 ANY_FILE = 0.1

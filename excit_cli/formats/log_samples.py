@@ -5,7 +5,7 @@ A log reader is one module with one object that satisfies :class:`LogReader`, re
 that a file is its format (:meth:`LogReader.sniff`) and reads the file's samples as logged
 (:meth:`LogReader.read`) into :class:`LogSamples`. Every check of time, window, gaps,
 magnitudes, grid, units and drive gains comes after, in
-:func:`excit_cli.identification.log_reader.read_log`, the same for every format.
+:func:`excit_cli.formats.log_reader.read_log`, the same for every format.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from excit_cli.arrays import FloatArray
 from excit_cli.errors import ShapeError
-from excit_cli.identification.damaged_rows import Skipped
+from excit_cli.formats.damaged_rows import Skipped
 
 
 @dataclass(frozen=True)

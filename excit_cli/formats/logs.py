@@ -5,7 +5,7 @@ module; everything else (``read_log``, ``--log-format``, its help) asks it and n
 format (the protocol: :mod:`excit_cli.formats.log_samples`). A log goes to the reader that is
 surest of it (:meth:`~excit_cli.formats.log_samples.LogReader.sniff`; the first registered
 of equals), or to the one ``--log-format`` names. Whatever the format, its samples then pass
-the same checks in :func:`excit_cli.identification.log_reader.read_log` (time, window, gaps,
+the same checks in :func:`excit_cli.formats.log_reader.read_log` (time, window, gaps,
 magnitudes, uniform grid, units, drive gains).
 """
 
@@ -15,7 +15,7 @@ from pathlib import Path
 
 from excit_cli.formats import csv_log, flobaroid, ros2_bag_log, rtde
 from excit_cli.formats.log_samples import LogQuery, LogReader, LogSamples
-from excit_cli.registry import Registry
+from excit_cli.formats.registry import Registry
 
 # Every registered reader by its --log-format name, in the order of registration.
 LOG_READERS: Registry[LogReader] = Registry("log format")

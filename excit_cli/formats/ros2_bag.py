@@ -20,12 +20,12 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from excit_cli.budgets import human_bytes
 from excit_cli.choices import DEFAULT_TOPIC
 from excit_cli.errors import OutputError, SettingsError, UnknownChoiceError
-from excit_cli.files.budgets import human_bytes
-from excit_cli.files.yamlio import quote
 from excit_cli.formats.export_format import DEFAULT_PERIOD, ExportOptions
 from excit_cli.formats.playback import NS_PER_S, Playback
+from excit_cli.yamlio import quote
 
 JOINT_STATE = "sensor_msgs/msg/JointState"
 TRAJECTORY = "trajectory_msgs/msg/JointTrajectory"

@@ -21,10 +21,10 @@ from typing import Any
 import numpy as np
 
 from excit_cli.errors import LogError
-from excit_cli.files.regular import require_regular
-from excit_cli.files.yamlio import quote
 from excit_cli.formats.log_samples import LogQuery, LogSamples
 from excit_cli.formats.ros2_bag import JOINT_STATE, is_bag, typestore
+from excit_cli.regular import require_regular
+from excit_cli.yamlio import quote
 
 
 def read_joint_states(path: Path, joint_names: Sequence[str], topic: str) -> LogSamples:

@@ -29,11 +29,11 @@ from pathlib import Path
 
 import numpy as np
 
-from excit_cli import __version__
 from excit_cli.errors import SettingsError
 from excit_cli.formats.export_format import ExportOptions, check_file_out
 from excit_cli.formats.playback import Playback
 from excit_cli.trajectory.moves import RestToRest
+from excit_cli.version import __version__
 
 START_TOLERANCE = 0.01  # [rad or m]
 PERIOD = 0.002  # [s] the e-Series controller's 500 Hz
