@@ -70,7 +70,7 @@ def test_a_bag_export_on_a_full_disk_is_one_line_and_leaves_no_bag(tmp_path, sto
     bag = tmp_path / "bag"
     result = _export(tmp_path, "--format", "ros2-bag", "--storage", storage, "--out", str(bag))
     assert result.exit_code == 2, result.output
-    assert result.stderr.strip() == f"error: {bag}: cannot write the bag ({reason}; {ROOM})"
+    assert result.stderr.strip() == f"error: {bag}: cannot write the outputs ({reason}; {ROOM})"
     assert _left(tmp_path) == ["c.yaml"]  # no bag, no staging folder, no lock
 
 

@@ -30,7 +30,6 @@ state = {"debug": False}
 
 # Settings the commands take from --config and the run record (inputs.settle).
 ROBOT_SETTINGS = ("robot", "urdf")
-LOG_FORMAT = ("columns", "units", "torque_scale", "calibration")
 
 
 def _say(line: str) -> None:

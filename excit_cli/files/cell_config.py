@@ -35,6 +35,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from excit_cli.choices import CELL_LOG_OPTIONS
 from excit_cli.errors import ConfigError, SettingsError, UnknownChoiceError
 from excit_cli.formats.log_window import LogWindow, parse_window
 from excit_cli.options import option_name, printable_name
@@ -42,7 +43,7 @@ from excit_cli.yamlio import is_number, quote, read_yaml
 
 CELL_SCHEMA = "excit.cell/1"
 TOP_KEYS = ("schema", "robot", "urdf", "limits", "drives", "hold", "payload_frame", "log")
-LOG_KEYS = ("columns", "units", "torque_scale", "calibration", "windows")
+LOG_KEYS = (*CELL_LOG_OPTIONS, "windows")
 _PATHS = ("urdf", "limits", "drives", "calibration")
 _NAMES = ("robot", "payload_frame", "units")
 
