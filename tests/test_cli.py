@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import hashlib
 import json
 import os
 import subprocess
@@ -198,21 +199,32 @@ def test_other_robots_run_end_to_end(tmp_path, robot):
 
 
 def test_any_urdf_path_with_a_limits_file_is_accepted(tmp_path):
-    """--urdf PATH --limits YAML works for a URDF outside robots/."""
-    result = runner.invoke(
-        app,
-        [
-            "optimize",
-            "--urdf",
-            str(ROOT / "robots" / "scara4.urdf"),
-            "--limits",
-            str(ROOT / "configs" / "scara4_body.yaml"),
-            *SMALL,
-            "--out",
-            str(tmp_path),
-        ],
-    )
+    """--urdf PATH --limits YAML outside robots/ and configs/: that URDF, those bounds."""
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    urdf = elsewhere / "arm.urdf"
+    urdf.write_bytes((ROOT / "robots" / "scara4.urdf").read_bytes())
+    limits = elsewhere / "arm_limits.yaml"
+    # joint1's position bound narrowed from +-140 deg: only this file has it
+    shipped = (ROOT / "configs" / "scara4_body.yaml").read_text()
+    limits.write_text(shipped.replace("position: [-140, 140]", "position: [-100, 100]"))
+    out = tmp_path / "o"
+    args = ["optimize", "--urdf", str(urdf), "--limits", str(limits), *SMALL, "--json"]
+    result = runner.invoke(app, [*args, "--out", str(out)])
     assert result.exit_code == 0, result.stderr
+    inputs = json.loads(result.stdout)["inputs"]
+    assert inputs["urdf"]["path"] == str(urdf) and inputs["limits"]["path"] == str(limits)
+    assert inputs["urdf"]["sha256"] == hashlib.sha256(urdf.read_bytes()).hexdigest()
+    with (out / "trajectory.csv").open() as f:
+        header = next(csv.reader(f))
+    assert header[1::3] == ["q_joint1", "q_joint2", "q_joint3", "q_joint4"]
+    with (out / "margins.csv").open() as f:
+        joint1 = next(r for r in csv.DictReader(f) if r["joint"] == "joint1")
+    assert (joint1["quantity"], joint1["lower_bound"], joint1["upper_bound"]) == (
+        "position",
+        "-100",
+        "100",
+    )
 
 
 def test_same_seed_gives_byte_identical_files_and_reports_equal_but_for_timing(tmp_path):

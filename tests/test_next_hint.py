@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 from typer.testing import CliRunner
 
 from excit_cli.cli import app
@@ -43,9 +45,13 @@ def test_the_hint_names_the_dry_run_file_the_margin_and_the_payload_model(tmp_pa
 
 
 def test_no_hint_with_json(tmp_path):
-    """--json: stdout is the report alone."""
-    result = runner.invoke(app, ["optimize", *SMALL, "--json", "--out", str(tmp_path / "o")])
-    assert result.exit_code == 0 and "next:" not in result.stdout + result.stderr
+    """--json: stdout is the report alone (it parses as one JSON document), no hint on stderr."""
+    result = runner.invoke(
+        app, ["optimize", *SMALL, "--json", "--out", str(tmp_path / "o")], env={"COLUMNS": "200"}
+    )
+    assert result.exit_code == 0, result.stderr
+    assert json.loads(result.stdout)["schema"] == "excit.report/1"
+    assert "next:" not in result.stderr and "excit check" not in result.stderr
 
 
 def test_a_limits_name_that_is_no_shipped_config_is_a_missing_file(tmp_path, monkeypatch):

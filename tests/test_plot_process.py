@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -68,10 +70,15 @@ def test_figures_handed_to_a_child_that_is_gone_are_drawn_here(tmp_path):
 
 
 def test_a_plot_process_never_handed_a_job_is_ended_by_close():
-    """A command that fails before drawing leaves no child running."""
+    """A command that fails before drawing leaves no child running: close kills and reaps it."""
     child = PlotProcess()
+    pid = child._child.pid
     child.close()
-    assert child._child.returncode is not None
+    # killed, not left to finish its import and exit by itself
+    assert child._child.returncode == -signal.SIGKILL
+    with pytest.raises(ChildProcessError):  # reaped: no such process left, not even a zombie
+        os.waitpid(pid, os.WNOHANG)
+    assert child._child.stdin is not None and child._child.stdin.closed
 
 
 def test_the_child_with_nothing_on_stdin_exits_cleanly():
