@@ -53,7 +53,8 @@ bench-real: $(STAMP)
 			--identify-args "$(IDENTIFY_ARGS)"; \
 	fi
 
-# The manual (docs/manual.md, docs/design.md) as a site in site/ (mkdocs, links checked).
+# The manual (docs/manual.md, docs/design.md, and docs/api.md from the docstrings) as a site in
+# site/ (mkdocs --strict: links and docstrings checked; CI builds it).
 docs: $(STAMP)
 	$(BIN)/python -m pip install -q -e '.[docs]'
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict

@@ -49,8 +49,8 @@ class FieldSettings:
     """How a field controller logs; every value at its default gives the plain simulated log.
 
     Attributes:
-        jitter: each sample instant is its nominal one plus a uniform draw in [-jitter, jitter]
-            [s], stamped with its actual time; below half a sample period.
+        jitter: each sample instant is its nominal one plus a draw uniform between -jitter
+            and jitter [s], stamped with its actual time; below half a sample period.
         position_quantum: resolution of the logged positions [rad or m] (0: none).
         gains: ``k1,k2,...`` drive gains as given: the torque columns hold torque / k_j.
         load_friction: g, the fraction by which the payload raises Coulomb friction on average.
