@@ -10,16 +10,24 @@ import os
 # Subprocesses the tests start inherit it. Set it yourself to test with more threads.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+import functools
 from pathlib import Path
 
 import numpy as np
 import pytest
+import typer.testing
 from hypothesis import settings
 
 from excit_cli.dynamics.robot import Robot, load_robot
 from excit_cli.files.limits import JointLimits, load_limits
 from excit_cli.files.resources import find_robot
 from excit_cli.trajectory.fourier import FourierCoefficients
+
+# Typer's CliRunner.invoke builds the Click command from the app on every call (about 15 ms:
+# it inspects every command's signature), and the suite invokes the app about a thousand
+# times; the app never changes during a session, so it is built once.
+if hasattr(typer.testing, "_get_command"):
+    typer.testing._get_command = functools.cache(typer.testing._get_command)
 
 ROOT = Path(__file__).resolve().parents[1]
 ASSETS = Path(__file__).parent / "assets"
@@ -59,6 +67,16 @@ def robot_and_limits(name: str) -> tuple[Robot, JointLimits]:
     assert entry.urdf is not None and entry.body_config is not None
     robot = load_robot(entry.urdf)
     return robot, load_limits(entry.body_config, robot)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _matplotlib_loaded() -> None:
+    """A command run in a test process draws its figures there, whichever test comes first:
+    without matplotlib loaded it would start a child Python that imports it
+    (excit_cli.files.plot_process), and each worker's first drawing tests paid that child.
+    tests/test_plot_process.py tests the child itself. (A fixture, not an import at the top:
+    xdist's controller process runs no test and needs no matplotlib.)"""
+    import matplotlib  # noqa: F401
 
 
 @pytest.fixture(scope="session")

@@ -77,7 +77,8 @@ def test_export_of_a_held_joint_run_needs_neither_urdf_nor_limits_nor_hold(z1, t
         f"settings from {coefficients}: urdf {Z1.resolve()}, limits {(z1 / 'z1.yaml').resolve()}, "
         "model payload, hold jointGripper=0.0\n"
     )
-    message = yaml.safe_load(out.read_text())
+    # libyaml's safe loader: the same data as safe_load, read 10x faster (a whole trajectory)
+    message = yaml.load(out.read_text(), Loader=yaml.CSafeLoader)
     assert message["joint_names"][-1] == "jointGripper"
 
 
