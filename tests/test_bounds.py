@@ -13,16 +13,16 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from excit_cli.cli import app
+from excit_cli.cli.app import app
 from excit_cli.commands.simulate import SimulationSettings, simulate_log
 from excit_cli.dynamics.drives import DriveValues
 from excit_cli.dynamics.robot import MAX_URDF_BYTES
 from excit_cli.errors import ConfigError, SettingsError
 from excit_cli.excitation.problem import ExcitationSettings, build_problem
 from excit_cli.files.outputs import coefficients_yaml
-from excit_cli.files.yamlio import parse_yaml
 from excit_cli.formats.urscript import MAX_LINE, number
 from excit_cli.inputs import resolve_inputs
+from excit_cli.yamlio import parse_yaml
 from tests.conftest import ROOT
 
 runner = CliRunner()

@@ -6,7 +6,7 @@ import json
 
 from typer.testing import CliRunner
 
-from excit_cli.cli import app
+from excit_cli.cli.app import app
 
 runner = CliRunner()
 SMALL = ["--population", "2", "--iterations", "1", "--no-plots"]

@@ -10,12 +10,12 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
-from excit_cli.cli import app
+from excit_cli.cli.app import app
 from excit_cli.commands.simulate import SimulatedLog, SimulationSettings, simulate_log
 from excit_cli.dynamics.drives import load_drives
 from excit_cli.excitation.problem import ExcitationSettings, build_problem
 from excit_cli.files.outputs import coefficients_yaml
-from excit_cli.identification.log_reader import read_log
+from excit_cli.formats.log_reader import read_log
 from excit_cli.inputs import resolve_inputs
 from tests.conftest import ROOT
 
