@@ -25,8 +25,8 @@ from excit_cli.files.resources import find_robot
 from excit_cli.trajectory.fourier import FourierCoefficients
 
 # Typer's CliRunner.invoke builds the Click command from the app on every call (about 15 ms:
-# it inspects every command's signature), and the suite invokes the app about a thousand
-# times; the app never changes during a session, so it is built once.
+# it inspects every command's signature), and make test invokes the app about 550 times; the
+# app never changes during a session, so it is built once.
 if hasattr(typer.testing, "_get_command"):
     typer.testing._get_command = functools.cache(typer.testing._get_command)
 
