@@ -74,7 +74,7 @@ def robot_and_limits(name: str) -> tuple[Robot, JointLimits]:
 def _matplotlib_loaded() -> None:
     """A command run in a test process draws its figures there, whichever test comes first:
     without matplotlib loaded it would start a child Python that imports it
-    (excit_cli.files.plot_process), and each worker's first drawing tests paid that child.
+    (excit_cli.plots.process), and each worker's first drawing tests paid that child.
     tests/test_plot_process.py tests the child itself. (A fixture, not an import at the top:
     xdist's controller process runs no test and needs no matplotlib.)"""
     import matplotlib  # noqa: F401
