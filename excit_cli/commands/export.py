@@ -16,6 +16,7 @@ from pathlib import Path
 
 from excit_cli.commands.check import check_coefficients
 from excit_cli.errors import SettingsError
+from excit_cli.files.limits import HoldSpec
 from excit_cli.files.outfolder import atomic_outputs, claim_output_dir
 from excit_cli.files.outputs import read_coefficients
 from excit_cli.formats.export_format import ExportFormat, ExportOptions
@@ -55,7 +56,7 @@ class ExportRequest:
     urdf: Path | None = None
     limits: Path | None = None
     model: str = "body"
-    hold: str | None = None
+    hold: HoldSpec | None = None
     from_pose: str | None = None
     margin: float = 0.0
     output_period: float | None = None
@@ -121,7 +122,7 @@ def run_export(request: ExportRequest) -> ExportOutcome:
     with claim_output_dir(out.parent):
         size = chosen.row_check(limits.joint_names)
         playback = build_playback(coeffs, limits, step, request.cycles, pose, request.margin, size)
-        with atomic_outputs(out.parent, (out.name,)) as stage:
+        with atomic_outputs(out.parent, (out.name,), out) as stage:
             chosen.write(stage / out.name, playback, request.options)
     return ExportOutcome(playback, out)
 

@@ -34,6 +34,7 @@ from excit_cli.files.identify_report import (
     input_files,
     score_entry,
 )
+from excit_cli.files.limits import HoldSpec
 from excit_cli.files.outfolder import atomic_outputs, claim_output_dir
 from excit_cli.files.outputs import report_json
 from excit_cli.files.parameters import identified_drives, identified_urdf, parameters_yaml
@@ -126,7 +127,7 @@ class IdentifyRequest:
     friction_load: bool | None = None
     out: Path = Path("excit-identify")
     reading: ReadingOptions = field(default_factory=ReadingOptions)
-    hold: str | None = None
+    hold: HoldSpec | None = None
     hold_tolerance: float | None = None
     pair_tolerance: float = PAIR_TOLERANCE
     load_friction: bool = True

@@ -19,7 +19,7 @@ from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import LogError, SettingsError, UnknownChoiceError
 from excit_cli.files.calibration import torque_scale_option
 from excit_cli.files.cell_config import cell_windows
-from excit_cli.files.limits import load_limits, parse_hold
+from excit_cli.files.limits import HoldSpec, load_limits, parse_hold
 from excit_cli.files.outputs import read_coefficients
 from excit_cli.files.parameters import read_body_parameters
 from excit_cli.files.resources import DEFAULT_ROBOT, find_robot
@@ -35,6 +35,7 @@ from excit_cli.identification.preprocess_options import (
     check_slow_rows,
 )
 from excit_cli.inputs import resolve_drives, resolve_robot
+from excit_cli.options import HOLD_DISTANCE, HOLD_DISTANCE_DEG, PAIRING
 from excit_cli.trajectory.fourier import check_harmonics_cap, check_period
 
 if TYPE_CHECKING:
@@ -114,17 +115,10 @@ def check_request(request: IdentifyRequest) -> None:
     check_gate_options(request.prior_weight, request.max_eps_r)
     if request.unloaded_logs and len(request.unloaded_logs) != len(request.logs):
         raise SettingsError("give one --unloaded-log per loaded log, in the same order")
-    tolerance = request.hold_tolerance
-    if tolerance is not None and not (np.isfinite(tolerance) and tolerance > 0):
-        raise SettingsError(
-            f"--hold-tolerance must be a positive distance (--units; m for a prismatic joint), "
-            f"got {tolerance:g}"
-        )
-    if not (np.isfinite(request.pair_tolerance) and request.pair_tolerance > 0):
-        raise SettingsError(
-            f"--pair-tolerance must be a positive fraction of each joint's range, got "
-            f"{request.pair_tolerance:g}"
-        )
+    if request.hold_tolerance is not None:  # in the logs' --units, as --hold
+        bound = HOLD_DISTANCE_DEG if request.reading.units == "deg" else HOLD_DISTANCE
+        bound.check(request.hold_tolerance, "--hold-tolerance")
+    PAIRING.check(request.pair_tolerance, "--pair-tolerance")
     if request.period is not None:
         check_period(request.period)
         check_harmonics_cap(request.harmonics)
@@ -232,7 +226,7 @@ def _check_before_reading(request: IdentifyRequest, robot: Robot) -> None:
             raise LogError(file, "no such file; check the path")
 
 
-def _with_hold(robot: Robot, text: str, units: str, held: Held | None) -> Held:
+def _with_hold(robot: Robot, text: HoldSpec, units: str, held: Held | None) -> Held:
     """The held joints of ``--hold joint=value,...`` (the logs' ``--units``); not with a file.
 
     With a coefficients file, --hold is refused: the file is what ``excit optimize`` planned.
@@ -397,6 +391,8 @@ def check_holds(
     at another pose would give a payload fitted at the wrong pose, silently. Compared on the
     processed positions (one period averaged, or low-passed), so a jitter or a spike of one
     sample does not count; joints the log has no column for are at their hold by definition.
+    A continuous joint's offset is taken modulo a turn (a hold of 3.14 logged as -3.14 is 0.003
+    rad away, not 6.28).
 
     Args:
         tolerance: ((n,) the largest distance allowed [rad or m], where the holds come from).
@@ -404,7 +400,10 @@ def check_holds(
     limit, source = tolerance
     names, prismatic = robot.joint_names, robot.is_prismatic()
     for k in map(int, np.flatnonzero(held.joints)):
-        away = float(np.max(np.abs(data.q[:, k] - held.value[k])))
+        offset = data.q[:, k] - held.value[k]
+        if robot.kinds[k] == "continuous":  # a turn apart is the same pose: -pi is +pi
+            offset = np.remainder(offset + np.pi, 2 * np.pi) - np.pi
+        away = float(np.max(np.abs(offset)))
         if names[k] in data.unlogged or away <= limit[k]:
             continue
 

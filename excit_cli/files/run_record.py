@@ -19,7 +19,7 @@ from typing import Any
 
 from excit_cli.choices import MODELS
 from excit_cli.errors import ConfigError
-from excit_cli.files.limits import parse_hold
+from excit_cli.files.limits import HoldSpec, parse_hold
 from excit_cli.files.resources import DEFAULT_ROBOT
 from excit_cli.options import option_name
 from excit_cli.yamlio import quote, read_yaml
@@ -97,7 +97,7 @@ def run_document(
     report: dict[str, Any],
     robot: str | None,
     urdf: Path | None,
-    hold: str | None,
+    hold: HoldSpec | None,
     motion: Motion | None = None,
 ) -> dict[str, Any]:
     """The ``run`` section for an optimize run, from its report (``inputs``, ``model``).
@@ -224,7 +224,7 @@ def _hold(path: Path, value: Any) -> dict[str, float]:
     )
     if not ok:
         raise ConfigError(path, f"run.hold: expected joint: value pairs, got {quote(value)}")
-    for joint in value:  # the holds go back into --hold text (excit_cli.inputs.settle)
+    for joint in value:  # joint names: as a URDF's (dynamics.urdf_check), none holds , or =
         problem = option_name(joint)
         if problem:
             raise ConfigError(path, f"run.hold: {quote(joint)} is not a joint name ({problem})")
