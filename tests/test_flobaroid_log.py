@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -46,3 +47,46 @@ def test_a_measurements_file_without_torques_is_refused_naming_what_it_holds(tmp
     _measurements(tmp_path / "m.npz", torques=True)
     with pytest.raises(LogError, match=r"no torques in the measurements file \(it holds "):
         read_log(tmp_path / "m.npz", JOINTS)
+
+
+def _identify(path: Path, out: Path, *extra: str) -> tuple[int, str]:
+    """``excit identify`` of a co605 log through the CLI: its exit code and stderr."""
+    from typer.testing import CliRunner
+
+    from excit_cli.cli.app import app
+
+    args = [str(path), "--robot", "co605", "--period", "5", "--out", str(out), *extra]
+    result = CliRunner().invoke(app, ["identify", *args])
+    return result.exit_code, result.stderr
+
+
+@pytest.mark.parametrize("rows", [0, 1])
+def test_a_measurements_file_with_too_few_samples_is_refused_in_one_line(tmp_path, rows):
+    """The count check of read_log, the same for every reader: no traceback, no warning."""
+    npz = tmp_path / "e.npz"
+    np.savez(npz, times=np.zeros(rows), positions=np.zeros((rows, 6)), torques=np.zeros((rows, 6)))
+    code, stderr = _identify(npz, tmp_path / "o")
+    assert code == 2
+    assert stderr == f"error: {npz}: the log has {rows} sample(s); at least 3 are needed\n"
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_measurements_file_is_recognised_by_its_arrays_not_its_suffix(tmp_path):
+    from excit_cli.formats.logs import reader_for
+
+    _measurements(tmp_path / "run.dat")  # np.savez adds .npz to a name without it
+    (tmp_path / "run.dat.npz").rename(tmp_path / "run.dat")
+    with zipfile.ZipFile(tmp_path / "other.npz", "w") as archive:
+        archive.writestr("notes.txt", "not an array")
+    assert reader_for(tmp_path / "run.dat").name == "flobaroid"
+    assert reader_for(tmp_path / "other.npz").name == "csv"
+
+
+def test_a_csv_read_as_flobaroid_is_refused_as_not_an_npz_archive(tmp_path):
+    csv = tmp_path / "log.csv"
+    csv.write_text("t,q_joint1,tau_joint1\n0,0,0\n")
+    code, stderr = _identify(csv, tmp_path / "o", "--log-format", "flobaroid")
+    assert code == 2
+    assert stderr == (
+        f"error: {csv}: not an .npz archive (a zip of .npy arrays, as np.savez writes)\n"
+    )

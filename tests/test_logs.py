@@ -10,7 +10,8 @@ import pytest
 
 from excit_cli.domain.logs import JointLog
 from excit_cli.errors import LogError, SettingsError, ShapeError
-from excit_cli.formats.log_reader import parse_columns, read_log
+from excit_cli.formats.log_columns import parse_columns
+from excit_cli.formats.log_reader import read_log
 
 JOINTS = ("j1", "j2")
 HEADER = "t,q_j1,q_j2,tau_j1,tau_j2"
@@ -276,7 +277,7 @@ HEADERLESS_MAP = {"t": "0", "q_j1": "1", "q_j2": "2", "tau_j1": "3", "tau_j2": "
         (
             HEADER + "\n0,1,2,3,4\n0.001,1,2,3,4\n",
             {},
-            "the file has 2 data row(s); at least 3 are needed",
+            "the log has 2 sample(s); at least 3 are needed",
         ),
         (
             HEADER + "\n0,1,2,3,4\n0.001,1,2,3\n0.002,1,2,3,4\n",

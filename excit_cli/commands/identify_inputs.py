@@ -23,7 +23,8 @@ from excit_cli.files.limits import HoldSpec, load_limits, parse_hold
 from excit_cli.files.outputs import read_coefficients
 from excit_cli.files.parameters import read_body_parameters
 from excit_cli.files.resources import DEFAULT_ROBOT, find_robot
-from excit_cli.formats.log_reader import parse_columns, read_log
+from excit_cli.formats.log_columns import parse_columns
+from excit_cli.formats.log_reader import read_log
 from excit_cli.formats.log_window import LogWindow, log_file, split_log
 from excit_cli.identification.estimators import HOLD_TOLERANCE, Held
 from excit_cli.identification.friction import coulomb_smoothing

@@ -24,8 +24,19 @@ from excit_cli.formats.log_samples import LogQuery, LogSamples
 REQUIRED = ("times", "positions", "torques")
 
 
+def _members(path: Path) -> set[str] | None:
+    """The names in the zip archive at ``path`` (``times.npy``, ...), None if it is none."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            return set(archive.namelist())
+    except (OSError, zipfile.BadZipFile):
+        return None
+
+
 def _arrays(path: Path) -> dict[str, np.ndarray]:
     """The used arrays of the archive as float64 (``velocities`` only if it is there)."""
+    if _members(path) is None:  # np.load would try a pickle and say so
+        raise LogError(path, "not an .npz archive (a zip of .npy arrays, as np.savez writes)")
     try:
         with np.load(path, allow_pickle=False) as data:
             missing = [key for key in REQUIRED if key not in data.files]
@@ -51,8 +62,12 @@ class FloBaRoIDLog:
     description = "FloBaRoID measurements .npz (times, positions, velocities, torques)"
 
     def sniff(self, path: Path) -> float:
-        """1 for a zip archive named ``.npz`` (what ``np.savez`` writes), else 0."""
-        return 1.0 if path.suffix.lower() == ".npz" and zipfile.is_zipfile(path) else 0.0
+        """1 for a zip archive of ``.npy`` arrays (what ``np.savez`` writes), whatever its name.
+
+        One without ``times.npy`` etc. is still this format's, so the reader says what it lacks.
+        """
+        members = _members(path) if path.is_file() else None
+        return 1.0 if members and all(name.endswith(".npy") for name in members) else 0.0
 
     def read(self, path: Path, query: LogQuery) -> LogSamples:
         """The samples of the archive, column j the j-th of ``query.joint_names``.
@@ -77,7 +92,7 @@ class FloBaRoIDLog:
                     f"{key} has shape {values.shape}; expected {expected} for {rows} samples of "
                     f"the robot's {len(names)} joints ({', '.join(names)})",
                 )
-            bad = np.argwhere(~np.isfinite(values.reshape(rows, -1)))
+            bad = np.argwhere(~np.isfinite(values if values.ndim == 2 else values[:, None]))
             if bad.size:
                 r, c = (int(v) for v in bad[0])
                 where = key if key == "times" else f"{key}[{names[c]}]"
@@ -91,7 +106,7 @@ class FloBaRoIDLog:
         linenos = np.arange(1, rows + 1)
         return LogSamples(
             names,
-            t - t[0],
+            t - t[:1],  # an empty log is refused after, by read_log
             arrays["positions"],
             arrays["torques"],
             qd,

@@ -27,7 +27,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli.arrays import FloatArray
-from excit_cli.domain.logs import MIN_ROWS
 from excit_cli.errors import LogError
 from excit_cli.formats.damaged_rows import Skipped
 
@@ -116,7 +115,7 @@ def read_numbers(path: Path, layout_of: Callable[[list[str], int], Layout]) -> N
     Raises:
         LogError: for a missing, unreadable or non-UTF-8 file, an empty one, more damaged rows
             than 1 % of them (or a damaged first line of a headerless file), a cell
-            that is NaN or infinite, or fewer than MIN_ROWS data rows.
+            that is NaN or infinite (too few rows: read_log's check, the same for every format).
     """
     if not path.exists():
         raise LogError(path, "no such file; check the path")
@@ -156,8 +155,6 @@ def read_numbers(path: Path, layout_of: Callable[[list[str], int], Layout]) -> N
     if fmt is None:
         raise LogError(path, "the file is empty; give a CSV log with a header and data rows")
     skipped.check(path, rows + skipped.count)
-    if rows < MIN_ROWS:
-        raise LogError(path, f"the file has {rows} data row(s); at least {MIN_ROWS} are needed")
     return Numbers(tuple(a[:rows] for a in out), linenos[:rows], skipped, data_rows[:rows])
 
 

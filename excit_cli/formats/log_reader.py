@@ -38,14 +38,13 @@ from excit_cli.choices import DEFAULT_TOPIC
 from excit_cli.domain.logs import MIN_ROWS, JointLog
 from excit_cli.errors import LogError
 from excit_cli.formats.damaged_rows import increasing_rows
-from excit_cli.formats.log_columns import parse_columns
 from excit_cli.formats.log_samples import LogQuery
 from excit_cli.formats.log_window import row_window
 from excit_cli.formats.logs import read_any
 from excit_cli.identification.log_clock import SNAP_JITTER, uniform
 from excit_cli.regular import require_regular
 
-__all__ = ["parse_columns", "read_log"]
+__all__ = ["read_log"]
 
 
 # A step longer than this many median steps is a gap (the log is not one recording), not
@@ -108,6 +107,10 @@ def read_log(
     revolute, scale = _check_settings(path, names, prismatic, units, torque_scale, start, end)
     query = LogQuery(names, columns, topic, torque_scale is not None, tuple(held or ()))
     samples = read_any(path, query, log_format)
+    if samples.t.shape[0] < MIN_ROWS:  # every format's samples, before any check divides by N
+        raise LogError(
+            path, f"the log has {samples.t.shape[0]} sample(s); at least {MIN_ROWS} are needed"
+        )
     absent = samples.absent
     present = np.array([name not in absent for name in names])
     n = int(present.sum())
