@@ -123,6 +123,24 @@ RECORDS_CASES = [
         "payload fitted at the declared pose would be wrong",
     ),
     (
+        # with --units deg the bound is 5.73 [deg], but a prismatic joint reads the value as m
+        "hold-tolerance-in-degrees-on-a-held-prismatic-joint",
+        {},
+        [
+            *IDENTIFY_P,
+            "--robot",
+            "scara4",
+            "--units",
+            "deg",
+            "--hold",
+            "joint3=0.05",
+            "--hold-tolerance",
+            "5",
+        ],
+        "error: --hold-tolerance 5 is 5 m for the held prismatic joint joint3 (a prismatic "
+        "joint's positions, --hold and --hold-tolerance are in m whatever --units); at most 0.1 m",
+    ),
+    (
         "hold-tolerance-zero",
         {},
         [*IDENTIFY_P, "--hold-tolerance", "0"],

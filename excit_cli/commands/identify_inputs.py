@@ -178,6 +178,7 @@ def load_inputs(request: IdentifyRequest) -> Inputs:
     # the count is checked against the joints actually read (log_reader)
     scale, notes, gains = torque_scale_option(request.reading.torque_scale, robot)
     _check_before_reading(request, robot)
+    hold_tolerance(robot, request.hold_tolerance, request.reading.units, held)  # before reading
     unlogged = _unlogged_ok(request, robot, held)
     windows = {} if request.config is None else cell_windows(request.config)
     body = request.model == "body"
@@ -374,12 +375,27 @@ def check_torques_vary(log: JointLog) -> None:
         )
 
 
-def hold_tolerance(robot: Robot, given: float | None, units: str) -> FloatArray:
+def hold_tolerance(
+    robot: Robot, given: float | None, units: str, held: Held | None = None
+) -> FloatArray:
     """(n,) the distance [rad or m] a held joint may be logged from its hold: ``given`` in the
-    logs' --units (m for a prismatic joint), as --hold; None: :data:`HOLD_TOLERANCE`."""
+    logs' --units (m for a prismatic joint), as --hold; None: :data:`HOLD_TOLERANCE`.
+
+    Raises:
+        SettingsError: a joint of ``held`` that is prismatic would get more than 0.1 m: with
+            ``--units deg`` the early bound is 5.73 [deg], and a prismatic joint reads it as m.
+    """
     prismatic = robot.is_prismatic()
     if given is None:
         return np.full(robot.n_joints, HOLD_TOLERANCE)
+    still = np.zeros(robot.n_joints, dtype=bool) if held is None else held.joints
+    over = np.flatnonzero(still & prismatic) if given > HOLD_DISTANCE.high else ()
+    if len(over):
+        raise SettingsError(
+            f"--hold-tolerance {given:g} is {given:g} m for the held prismatic joint "
+            f"{robot.joint_names[int(over[0])]} (a prismatic joint's positions, --hold and "
+            f"--hold-tolerance are in m whatever --units); at most {HOLD_DISTANCE.high:g} m"
+        )
     return np.where(~prismatic & (units == "deg"), np.radians(given), given)
 
 
