@@ -192,12 +192,15 @@ def check_log_rows(rate: float, periods: int, period: float, columns: int) -> No
 NO_ROOM = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
 
 
-def room_left(folder: Path) -> str:
-    """Why a write into ``folder`` may have run out of room: the file size limit (``ulimit
-    -f``) if one is set, else the free space of its file system ('' if neither is known)."""
+def room_left(folder: Path, error: int | None = None) -> str:
+    """Why a write into ``folder`` ran out of room, by the ``error`` (an errno) it got: the
+    file size limit (``ulimit -f``) for EFBIG, the free space of its file system for ENOSPC or
+    EDQUOT; None (an errno not known, SQLite's): the limit if one is set, else the free space.
+    '' if what it names is not known."""
     limit = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
-    if limit != resource.RLIM_INFINITY:
-        return f"the file size limit (ulimit -f) is {human_bytes(limit)}"
+    limited = limit != resource.RLIM_INFINITY
+    if error == errno.EFBIG or (error is None and limited):
+        return f"the file size limit (ulimit -f) is {human_bytes(limit)}" if limited else ""
     try:
         free = shutil.disk_usage(folder).free
     except OSError:
@@ -207,7 +210,7 @@ def room_left(folder: Path) -> str:
 
 def write_failure(exc: OSError, folder: Path) -> str:
     """The reason of a failed write for a message: the system's, and for a write refused for
-    want of room (:data:`NO_ROOM`) what room there is (:func:`room_left`)."""
+    want of room (:data:`NO_ROOM`) what room there is (:func:`room_left`, by its errno)."""
     reason = exc.strerror or str(exc)
-    room = room_left(folder) if exc.errno in NO_ROOM else ""
+    room = room_left(folder, exc.errno) if exc.errno in NO_ROOM else ""
     return f"{reason}; {room}" if room else reason

@@ -9,6 +9,8 @@ the process instead). It needs no privileges, unlike a small mounted file system
 
 from __future__ import annotations
 
+import errno
+import os
 import resource
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -19,6 +21,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from excit_cli.budgets import write_failure
 from excit_cli.cli.app import app
 from excit_cli.excitation.problem import ExcitationSettings, build_problem
 from excit_cli.files.outputs import coefficients_yaml
@@ -110,3 +113,21 @@ def test_a_simulated_log_on_a_full_disk_leaves_no_log_and_no_temporary_file(tmp_
     assert result.exit_code == 2, result.output
     assert result.stderr.strip() == f"error: {log}: cannot write the log (File too large; {ROOM})"
     assert _left(tmp_path) == ["c.yaml"]  # the folder it made is removed too
+
+
+@pytest.mark.parametrize(
+    ("error", "blamed"),
+    [
+        (errno.EFBIG, ROOM),
+        (errno.ENOSPC, "free on its file system"),
+        (errno.EDQUOT, "free on its file system"),
+    ],
+)
+def test_a_write_refused_for_room_is_explained_by_its_errno_not_by_any_limit_set(
+    tmp_path, error, blamed
+):
+    """With a file size limit set, a full disk or a quota is still the file system's room."""
+    with _full_disk():
+        reason = write_failure(OSError(error, os.strerror(error)), tmp_path)
+    assert reason.startswith(f"{os.strerror(error)}; ") and blamed in reason
+    assert ("ulimit" in reason) == (error == errno.EFBIG)
