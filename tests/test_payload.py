@@ -305,3 +305,26 @@ def test_approach_and_retreat_respect_the_safety_margin(tmp_path):
         qdd = max(abs(float(r[f"qdd_{joint}"])) for r in rows)
         assert qd <= 0.8 * limits.qd_max[k] * (1 + 1e-9)
         assert qdd <= 0.8 * limits.qdd_max[k] * (1 + 1e-9)
+
+
+def test_a_payload_fit_whose_h_b_is_rank_deficient_prints_its_cond_as_not_defined(tmp_path):
+    """scara4's payload on joint4's vertical axis moves no torque by ixx, iyy: cond is inf,
+    null in report.json, and the summary says so instead of failing to format it."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from excit_cli.cli.app import app
+    from tests.test_disk_full import _coefficients
+
+    (tmp_path / "c.yaml").write_text(_coefficients())
+    common = ["--robot", "scara4", "--coefficients", str(tmp_path / "c.yaml")]
+    log = str(tmp_path / "logp.csv")
+    runner = CliRunner()
+    made = runner.invoke(app, ["simulate", *common, "--payload-mass", "1", "--out", log])
+    assert made.exit_code == 0, made.stderr
+    args = [log, *common, "--model", "payload", "--no-plots", "--out", str(tmp_path / "idp")]
+    result = runner.invoke(app, ["identify", *args])
+    assert result.exit_code == 0, result.stderr
+    assert json.loads((tmp_path / "idp" / "report.json").read_text())["cond"] is None
+    assert "not defined (H_b is rank deficient" in " ".join(result.stdout.split())

@@ -199,7 +199,13 @@ def identification_summary(report: dict[str, Any]) -> Group:
         f"{report['estimator']} ({report['solver']['status']}, "
         f"{report['solver']['solve_time_s']:.3f} s)",
     )
-    summary.add_row("cond of the data's H_b", f"{report['cond']:.4g}")
+    cond = report["cond"]  # None: infinite, report.json has no inf
+    summary.add_row(
+        "cond of the data's H_b",
+        "not defined (H_b is rank deficient: some parameters move no torque of these logs)"
+        if cond is None
+        else f"{cond:.4g}",
+    )
     if report.get("eps_r") is not None:
         line = f"{100 * report['eps_r']:.2f} % (every sample)"
         left_out = sum(r["rows_left_out"] for r in report["preprocessing"]["rows"])
