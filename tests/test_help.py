@@ -59,3 +59,24 @@ def test_the_command_list_shows_every_summary_whole_at_80_columns():
     assert "  check      Check a trajectory's margins against limits (exit 3 if missed).\n" in (
         commands
     )
+
+
+@pytest.mark.parametrize(
+    ("option", "registry"),
+    [
+        ("LogFormat", "excit_cli.formats.logs:LOG_READERS"),
+        ("ExportFormat", "excit_cli.formats.exports:EXPORT_FORMATS"),
+    ],
+)
+def test_a_format_option_help_names_every_registered_format(option, registry):
+    """The help is written by hand (building it would import numpy at start-up): a format
+    registered and not named there fails here."""
+    import importlib
+
+    from excit_cli.cli import options as opt
+
+    module, name = registry.split(":")
+    formats = getattr(importlib.import_module(module), name)
+    help_text = getattr(opt, option).__metadata__[0].help
+    named = set(re.findall(r"[a-z0-9]+(?:-[a-z0-9]+)*", help_text.split(":", 1)[1].split("(")[0]))
+    assert named == set(formats), help_text

@@ -359,11 +359,15 @@ BenchmarkProcesses = Annotated[
 Topic = Annotated[
     str, typer.Option(help="JointState topic of a ROS 2 bag log (a bag folder or .mcap file).")
 ]
+# The two helps below name the registries' formats by hand: building them from
+# formats.logs.LOG_READERS / formats.exports.EXPORT_FORMATS would import the readers (numpy)
+# whenever the app is built, and `excit --help` imports no numpy; tests/test_help.py checks
+# that each names every registered format.
 LogFormat = Annotated[
     str | None,
     typer.Option(
-        help="The logs' format, a registered one: csv, rtde, ros2-bag, ... (a wrong name lists "
-        "them; default: recognised from each log's contents)."
+        help="The logs' format, a registered one: csv, flobaroid, ros2-bag, rtde (a wrong name "
+        "lists them; default: recognised from each log's contents)."
     ),
 ]
 ExportFormat = Annotated[
