@@ -238,7 +238,14 @@ def test_export_refuses_bad_options_in_one_line(tmp_path):
          "error: --output-period 1.5e-10 s is not a positive whole number of nanoseconds; ROS 2 "
          "durations count whole nanoseconds"),
         (["--format", "ros2-yaml", "--out", "x", "--storage", "mcap"],
-         "error: --topic and --storage are for --format ros2-bag"),
+         "error: --storage is for --format ros2-bag, not --format ros2-yaml"),
+        (["--format", "urscript", "--out", "x", "--storage", "mcap"],
+         "error: --storage is for --format ros2-bag, not --format urscript"),
+        (["--format", "ros2-yaml", "--out", "x", "--gain", "500"],
+         "error: --gain is for --format urscript, not --format ros2-yaml"),
+        (["--format", "ros2-yaml", "--out", "x", "--topic", "/t", "--lookahead-time", "0.05"],
+         "error: --topic is for --format ros2-bag; --lookahead-time is for --format urscript, "
+         "not --format ros2-yaml"),
     ]  # fmt: skip
     for args, message in cases:
         result = runner.invoke(app, ["export", str(coefficients), "--robot", "ur5", *args])

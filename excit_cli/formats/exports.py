@@ -19,16 +19,18 @@ get_export_format = EXPORT_FORMATS.named  # UnknownChoiceError for a name not re
 
 
 def check_export_options(chosen: ExportFormat, options: ExportOptions) -> None:
-    """Refuse the options of another format.
+    """Refuse the options of another format that were given.
 
     Raises:
-        SettingsError: they, and the format they are for.
+        SettingsError: those given, and the format each is for.
     """
-    for other in EXPORT_FORMATS.values():
-        if other is not chosen and other.own_options(options):
-            raise SettingsError(
-                f"{' and '.join(other.own_options(options))} are for --format {other.name}"
-            )
+    misplaced = [
+        f"{' and '.join(given)} {'is' if len(given) == 1 else 'are'} for --format {other.name}"
+        for other in EXPORT_FORMATS.values()
+        if other is not chosen and (given := other.own_options(options))
+    ]
+    if misplaced:
+        raise SettingsError("; ".join(misplaced) + f", not --format {chosen.name}")
 
 
 register(ros2_trajectory.EXPORT)

@@ -196,9 +196,9 @@ class Ros2Bag:
     period = DEFAULT_PERIOD
 
     def own_options(self, options: ExportOptions) -> tuple[str, ...]:
-        """--topic and --storage, if either is given."""
-        given = options.topic is not None or options.storage != STORAGES[0]
-        return ("--topic", "--storage") if given else ()
+        """--topic if given, --storage if not its default."""
+        topic = ("--topic",) if options.topic is not None else ()
+        return topic + (("--storage",) if options.storage != STORAGES[0] else ())
 
     def check(self, options: ExportOptions, out: Path) -> None:
         """Refuse an unknown storage, a topic no ROS 2 topic can have, and an ``out`` that

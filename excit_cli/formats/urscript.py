@@ -191,8 +191,13 @@ class UrScript:
     period = PERIOD
 
     def own_options(self, options: ExportOptions) -> tuple[str, ...]:
-        """None refused elsewhere: --lookahead-time and --gain have defaults every format sees."""
-        return ()
+        """--lookahead-time and --gain where not their defaults (a default is not told apart
+        from the same value given)."""
+        default = ExportOptions()
+        lookahead = options.lookahead_time != default.lookahead_time
+        return (("--lookahead-time",) if lookahead else ()) + (
+            ("--gain",) if options.gain != default.gain else ()
+        )
 
     def check(self, options: ExportOptions, out: Path) -> None:
         """Refuse servoj settings outside UR's ranges and an ``out`` that is a folder."""
