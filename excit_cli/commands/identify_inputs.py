@@ -389,8 +389,8 @@ def hold_tolerance(
     if given is None:
         return np.full(robot.n_joints, HOLD_TOLERANCE)
     still = np.zeros(robot.n_joints, dtype=bool) if held is None else held.joints
-    over = np.flatnonzero(still & prismatic) if given > HOLD_DISTANCE.high else ()
-    if len(over):
+    over = np.flatnonzero(still & prismatic)
+    if given > HOLD_DISTANCE.high and over.size:
         raise SettingsError(
             f"--hold-tolerance {given:g} is {given:g} m for the held prismatic joint "
             f"{robot.joint_names[int(over[0])]} (a prismatic joint's positions, --hold and "
