@@ -16,6 +16,10 @@ typed request and returning a typed outcome, as the ``excit`` command line calls
 - :func:`export`: :class:`ExportRequest` -> :class:`ExportOutcome`
 - :func:`benchmark`: :class:`BenchmarkRequest` -> :class:`BenchmarkOutcome`
 
+Each is ``f(request, events=None) -> outcome``: ``events`` (any object with the methods of
+:class:`Events`: ``warning``, ``stage``, ``progress``) is told each warning once, each step,
+the progress; the default tells nobody. The outcome keeps the warnings as well.
+
 A call writes the command's files into the request's ``out`` (all or nothing, as the command
 line does) before it returns; ``check`` writes nothing. Bad input raises an :class:`ExcitError`
 (its ``exit_code`` is the command line's) before anything is written.
@@ -60,6 +64,7 @@ if TYPE_CHECKING:
     from excit_cli.commands.simulate import run_simulate as simulate
     from excit_cli.commands.simulate_field import FieldSettings as FieldSettings
     from excit_cli.errors import ExcitError as ExcitError
+    from excit_cli.events import Events as Events
     from excit_cli.excitation.problem import ExcitationSettings as ExcitationSettings
     from excit_cli.excitation.search import SearchSettings as SearchSettings
     from excit_cli.excitation.search import search_settings as search_settings
@@ -95,6 +100,7 @@ _API = {
     "BenchmarkRequest": ("excit_cli.commands.benchmark", "BenchmarkRequest"),
     "BenchmarkOutcome": ("excit_cli.commands.benchmark", "BenchmarkOutcome"),
     "ExcitError": ("excit_cli.errors", "ExcitError"),
+    "Events": ("excit_cli.events", "Events"),
 }
 
 # literal, for type checkers (every name of _API, and the version)
@@ -105,6 +111,7 @@ __all__ = [
     "CalibrateRequest",
     "CheckOutcome",
     "CheckRequest",
+    "Events",
     "ExcitError",
     "ExcitationSettings",
     "ExportOutcome",

@@ -150,3 +150,73 @@ def test_every_option_that_names_a_request_field_is_passed_to_it_by_name():
             checked += 1
     # optimize 2, simulate 3, identify, calibrate, the reading options, check, export, benchmark
     assert checked == 11
+
+
+class Told:
+    """Every event of a run, in order: a plain class, no base (any object with the three
+    methods of ``excit_cli.Events`` will do)."""
+
+    def __init__(self) -> None:
+        self.warned: list[str] = []
+        self.stages: list[str] = []
+        self.done: list[tuple[int, int]] = []
+
+    def warning(self, text: str) -> None:
+        self.warned.append(text)
+
+    def stage(self, name: str) -> None:
+        self.stages.append(name)
+
+    def progress(self, done: int, total: int, detail: str) -> None:
+        self.done.append((done, total))
+
+
+def test_events_passed_through_the_api_are_told_each_warning_once_each_stage_and_the_progress(
+    tmp_path,
+):
+    """scara4 with link2's inertia made inconsistent (a URDF warning) through optimize (2 x 3
+    evaluations), simulate and identify: each call's events get its warnings exactly once and
+    in the outcome's order, identify's its three stages, optimize's every evaluation."""
+    urdf = tmp_path / "scara4.urdf"
+    inertia = 'ixx="0.0101667" ixy="0.0003" ixz="-0.001" iyy="0.0726667" iyz="0" izz="0.0708333"'
+    text = (ROOT / "robots" / "scara4.urdf").read_text()
+    urdf.write_text(
+        text.replace(inertia, 'ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.01"')
+    )
+    limits, run = ROOT / "configs" / "scara4_body.yaml", tmp_path / "run"
+    search = excit_cli.search_settings("tlbo", 2, 1, None, 3.0)
+    request = excit_cli.OptimizeRequest(
+        urdf=urdf, limits=limits, out=run, search=search, plots=False
+    )
+    told = {name: Told() for name in ("optimize", "simulate", "identify")}
+    report = excit_cli.optimize(request, told["optimize"]).report
+    settings = excit_cli.SimulationSettings(rate=125.0, periods=3, torque_noise=0.01, seed=1)
+    log = excit_cli.simulate(
+        excit_cli.SimulateRequest(
+            run / "coefficients.yaml", tmp_path / "log.csv", urdf=urdf, settings=settings
+        ),
+        told["simulate"],
+    )
+    found = excit_cli.identify(
+        excit_cli.IdentifyRequest(
+            logs=(log.path,), urdf=urdf, coefficients=run / "coefficients.yaml", plots=False,
+            out=tmp_path / "identified",
+        ),
+        told["identify"],
+    )  # fmt: skip
+    urdf_warnings = report["inputs"]["urdf"]["warnings"]
+    assert (
+        len(urdf_warnings) == 1 and "link 'link2' has a physically inconsistent" in urdf_warnings[0]
+    )
+    assert told["optimize"].warned == [
+        *urdf_warnings, *report["limits_warnings"], *report["peak_torque_warnings"],
+        *report["cond_warnings"],
+    ]  # fmt: skip
+    assert told["optimize"].done == [(k, 6) for k in range(1, 7)]
+    assert told["simulate"].warned == urdf_warnings
+    identified = found.report
+    assert told["identify"].warned == [
+        *identified["inputs"]["urdf"]["warnings"], *identified["warnings"]
+    ]  # fmt: skip
+    assert told["identify"].warned.count(urdf_warnings[0]) == 1
+    assert told["identify"].stages == ["reading log.csv", "solving (lmi)", "writing"]

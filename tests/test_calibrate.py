@@ -83,7 +83,7 @@ def calibrated(logs, tmp_path_factory, drawn):
         drawn.extend(jobs)
         return draw_here(jobs)
 
-    return run_calibrate(request, recording)
+    return run_calibrate(request, plotter=recording)
 
 
 @pytest.fixture(scope="module")

@@ -202,8 +202,8 @@ def test_the_progress_bar_names_the_optimizer():
     buffer = io.StringIO()
     console = Console(file=buffer, force_terminal=True, width=100)
     label = get_optimizer("cma-es").label
-    with views.tlbo_progress(console, 10, "cond", label=label) as advance:
-        advance(4, 61.5)
+    with views.tlbo_progress(console, label=label) as advance:
+        advance(4, 10, "best cond 61.5")
     assert "CMA-ES" in buffer.getvalue() and "cond 61.5" in buffer.getvalue()
 
 

@@ -15,6 +15,7 @@ from excit_cli.commands.identify import IdentifyRequest, run_identify
 from excit_cli.commands.reading import ReadingOptions
 from excit_cli.commands.simulate import Payload
 from excit_cli.errors import OutputError
+from excit_cli.events import Events
 from excit_cli.plots.identify import (
     COLUMNS,
     decade_label,
@@ -124,20 +125,30 @@ def _held(out: Path):
     return held
 
 
+class _Stages(Events):
+    """The stages a run tells, in order."""
+
+    def __init__(self) -> None:
+        self.names: list[str] = []
+
+    def stage(self, name: str) -> None:
+        self.names.append(name)
+
+
 def test_identify_into_a_busy_folder_stops_before_reading_any_log(tmp_path):
     """The folder is claimed up front: a busy --out fails before the logs are read."""
     out = tmp_path / "out"
-    stages: list[str] = []
+    stages = _Stages()
     log = tmp_path / "never-read.csv"
     log.write_text("not a log: reading it would fail with a LogError\n")
     request = IdentifyRequest(logs=(log,), period=6.0, out=out)
     with _held(out), pytest.raises(OutputError) as caught:
-        run_identify(request, stages.append)
+        run_identify(request, stages)
     assert str(caught.value) == (
         f"{out}: another excit run (pid 4242) is writing this folder; wait for it to end "
         "or choose another --out"
     )
-    assert stages == []
+    assert stages.names == []
 
 
 def test_identify_with_a_bad_log_leaves_no_output_folder(tmp_path):

@@ -35,8 +35,8 @@ def test_no_progress_is_drawn_when_piped_or_with_json():
         console, buffer = _console(terminal)
         with stage_progress(console, 2, shown) as step:
             step("reading a.csv")
-        with tlbo_progress(console, 4, "cond", shown=shown) as advance:
-            advance(1, 12.5)
+        with tlbo_progress(console, shown=shown) as advance:
+            advance(1, 4, "best cond 12.5")
         assert buffer.getvalue() == ""
 
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from excit_cli.cli import options as opt
 from excit_cli.cli import views
-from excit_cli.cli.console import err_console, out_console, print_json, reported
+from excit_cli.cli.console import ConsoleEvents, err_console, out_console, print_json, reported
 
 
 def benchmark(
@@ -23,11 +23,9 @@ def benchmark(
     from excit_cli.commands.benchmark import BenchmarkRequest, run_benchmark
     from excit_cli.comparison.benchmark import parse_methods, table_rows
 
-    def progress(method: str, seed: int, feasible: bool, cond: float) -> None:
+    def ran(done: int, total: int, detail: str) -> None:  # a line per run, as it finishes
         if not json_out:
-            err_console.print(
-                f"{method} seed {seed}: feasible {feasible}, cond {cond:.4g}", highlight=False
-            )
+            err_console.print(detail, highlight=False)
 
     with reported():
         request = BenchmarkRequest(
@@ -37,7 +35,7 @@ def benchmark(
             processes=processes,
             out=out,
         )
-        outcome = run_benchmark(request, progress)
+        outcome = run_benchmark(request, ConsoleEvents(progress=ran))
     if json_out:
         print_json(outcome.report)
         return

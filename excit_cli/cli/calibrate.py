@@ -11,7 +11,14 @@ import typer
 from excit_cli.choices import CELL_LOG_OPTIONS
 from excit_cli.cli import options as opt
 from excit_cli.cli import views
-from excit_cli.cli.console import ROBOT_SETTINGS, out_console, print_json, reported, settled, warn
+from excit_cli.cli.console import (
+    ROBOT_SETTINGS,
+    ConsoleEvents,
+    out_console,
+    print_json,
+    reported,
+    settled,
+)
 from excit_cli.cli.reading import READING, reading_options, with_reading_options
 
 # Settings calibrate takes from --config and the --coefficients run record (inputs.settle):
@@ -79,9 +86,7 @@ def calibrate(
             plots=plots,
             config=config,
         )
-        outcome = run_calibrate(request, plotter)
-    for note in outcome.report["warnings"]:
-        warn(note)
+        outcome = run_calibrate(request, ConsoleEvents(), plotter=plotter)
     if json_out:
         print_json(outcome.report)
         return

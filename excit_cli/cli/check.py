@@ -9,6 +9,7 @@ from excit_cli.cli import options as opt
 from excit_cli.cli import views
 from excit_cli.cli.console import (
     ROBOT_SETTINGS,
+    ConsoleEvents,
     err_console,
     out_console,
     print_json,
@@ -43,7 +44,7 @@ def check(
             model=got.get("model") or "body",  # not an option: a run record's, if any
             hold=got["hold"],
         )
-        outcome = run_check(request)
+        outcome = run_check(request, ConsoleEvents())
     result, joint_limits = outcome.result, outcome.limits
     if json_out:
         print_json(outcome.document())

@@ -1,6 +1,6 @@
 """What every ``excit`` command shares on the command line: the two consoles, an error as one
-line and its exit code, warnings, JSON on stdout, and the settings taken from --config and the
-run record.
+line and its exit code, warnings and the commands' events, JSON on stdout, and the settings
+taken from --config and the run record.
 
 Exit codes (docs/manual.md): 0 done; 1 internal error (a bug); 2 bad input (nothing written);
 3 a quality gate missed (files written).
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, NoReturn
@@ -20,6 +20,7 @@ from rich.console import Console
 from rich.markup import escape
 
 from excit_cli.errors import EXIT_INTERNAL, ExcitError
+from excit_cli.events import Events
 
 out_console = Console()
 err_console = Console(stderr=True)
@@ -54,6 +55,35 @@ def reported() -> Iterator[None]:
 def warn(note: str) -> None:
     """Print a warning on stderr."""
     err_console.print(f"[yellow]warning:[/] {escape(note)}", highlight=False, soft_wrap=True)
+
+
+class ConsoleEvents(Events):
+    """A command's events on the command line, the one implementation every command is given.
+
+    Each warning is one line ``warning: TEXT`` on stderr (:func:`warn`); the stages and the
+    progress go to the command's view of them (a transient bar of :mod:`excit_cli.cli.views`,
+    benchmark's lines), and nowhere for a command that shows none.
+    """
+
+    def __init__(
+        self,
+        *,
+        stage: Callable[[str], None] | None = None,
+        progress: Callable[[int, int, str], None] | None = None,
+    ) -> None:
+        self._stage = stage
+        self._progress = progress
+
+    def warning(self, text: str) -> None:
+        warn(text)
+
+    def stage(self, name: str) -> None:
+        if self._stage is not None:
+            self._stage(name)
+
+    def progress(self, done: int, total: int, detail: str) -> None:
+        if self._progress is not None:
+            self._progress(done, total, detail)
 
 
 def print_json(doc: Any) -> None:

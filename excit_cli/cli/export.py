@@ -5,7 +5,7 @@ from __future__ import annotations
 import typer
 
 from excit_cli.cli import options as opt
-from excit_cli.cli.console import out_console, reported, settled
+from excit_cli.cli.console import ConsoleEvents, out_console, reported, settled
 
 # Settings export takes from --config and its coefficients' run record (inputs.settle): the
 # robot's, as check, and what optimize made its moves and CSVs with
@@ -66,5 +66,5 @@ def export(
             lookahead_time=lookahead_time,
             gain=gain,
         )
-        outcome = run_export(request)
+        outcome = run_export(request, ConsoleEvents())
     out_console.print(outcome.summary(), highlight=False, soft_wrap=True, markup=False)

@@ -13,12 +13,12 @@ from excit_cli.cli import options as opt
 from excit_cli.cli import views
 from excit_cli.cli.console import (
     ROBOT_SETTINGS,
+    ConsoleEvents,
     err_console,
     out_console,
     print_json,
     reported,
     settled,
-    warn,
 )
 from excit_cli.cli.reading import READING, reading_options, with_reading_options
 from excit_cli.errors import EXIT_QUALITY_GATE
@@ -97,9 +97,7 @@ def identify(
         )
         steps = len(logs) + len(unloaded) + (validate is not None) + 2  # reading each, solve, write
         with views.stage_progress(err_console, steps, not json_out) as stage:
-            outcome = run_identify(request, stage, plotter)
-    for note in [*outcome.report["inputs"]["urdf"]["warnings"], *outcome.report["warnings"]]:
-        warn(note)
+            outcome = run_identify(request, ConsoleEvents(stage=stage), plotter=plotter)
     if json_out:
         print_json(outcome.report)
     else:

@@ -11,12 +11,12 @@ from excit_cli.cli import options as opt
 from excit_cli.cli import views
 from excit_cli.cli.console import (
     ROBOT_SETTINGS,
+    ConsoleEvents,
     err_console,
     out_console,
     print_json,
     reported,
     settled,
-    warn,
 )
 from excit_cli.errors import EXIT_QUALITY_GATE
 
@@ -94,12 +94,9 @@ def optimize(
             plots=plots,
         )
         label = search.chosen.label
-        with views.tlbo_progress(
-            err_console, search.evaluations, criterion, label=label, shown=not json_out
-        ) as advance:
-            outcome = run_optimize(request, warn, advance, started, plotter)
-    for warning in [*outcome.report["peak_torque_warnings"], *outcome.report["cond_warnings"]]:
-        warn(warning)
+        with views.tlbo_progress(err_console, label=label, shown=not json_out) as advance:
+            events = ConsoleEvents(progress=advance)
+            outcome = run_optimize(request, events, started=started, plotter=plotter)
     if json_out:
         print_json(outcome.report)
     else:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import typer
 
 from excit_cli.cli import options as opt
-from excit_cli.cli.console import ROBOT_SETTINGS, err_console, reported, settled, warn
+from excit_cli.cli.console import ROBOT_SETTINGS, ConsoleEvents, err_console, reported, settled
 
 
 def simulate(
@@ -78,7 +78,7 @@ def simulate(
             derivatives=derivatives,
             field_log=field_log,
         )
-        outcome = run_simulate(request, warn)
+        outcome = run_simulate(request, ConsoleEvents())
     log = outcome.log
     err_console.print(
         f"wrote {out}: {len(log.t)} samples at {rate:g} Hz, {periods} periods; torque noise std "

@@ -20,33 +20,34 @@ from rich.text import Text
 
 @contextmanager
 def tlbo_progress(
-    console: Console, total: int, criterion: str, *, label: str = "TLBO", shown: bool = True
-) -> Iterator[Callable[[int, float], None]]:
-    """A progress bar on ``console``, shown from the first evaluation; yields its update.
+    console: Console, *, label: str = "TLBO", shown: bool = True
+) -> Iterator[Callable[[int, int, str], None]]:
+    """A progress bar on ``console``, shown from the first evaluation; yields its update
+    (:meth:`excit_cli.events.Events.progress`: evaluations, budget, the best value).
 
     Not shown unless ``shown`` (False with ``--json``) and ``console`` is a terminal.
 
     Args:
-        total: the evaluation budget; label: the optimiser's name (TLBO, CMA-ES).
+        label: the optimiser's name (TLBO, CMA-ES).
     """
     progress = Progress(
         TextColumn(f"[bold]{label}"),
         BarColumn(),
         MofNCompleteColumn(),
-        TextColumn("best {task.fields[best]}"),
+        TextColumn("{task.fields[detail]}"),
         TimeElapsedColumn(),
         console=console,
         transient=True,
     )
-    task = progress.add_task("tlbo", total=total, best="-")
+    task = progress.add_task("tlbo", total=None, detail="best -")
     started = False
 
-    def advance(count: int, best: float) -> None:
+    def advance(count: int, total: int, detail: str) -> None:
         nonlocal started
+        progress.update(task, completed=count, total=total, detail=detail)
         if not started and shown and console.is_terminal:  # from the first evaluation
             progress.start()
             started = True
-        progress.update(task, completed=count, best=f"{criterion} {best:.4g}")
 
     try:
         yield advance

@@ -6,7 +6,6 @@ the shape of every command: a request in, an outcome out, its files written (all
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -20,6 +19,7 @@ from excit_cli.comparison.benchmark import (
     write_benchmark,
 )
 from excit_cli.comparison.runs import check_processes
+from excit_cli.events import NO_EVENTS, Events
 from excit_cli.files.outfolder import claim_output_dir
 
 
@@ -60,15 +60,13 @@ class BenchmarkOutcome:
     files: tuple[Path, ...]
 
 
-def run_benchmark(
-    request: BenchmarkRequest,
-    on_run: Callable[[str, int, bool, float], None] | None = None,
-) -> BenchmarkOutcome:
+def run_benchmark(request: BenchmarkRequest, events: Events | None = None) -> BenchmarkOutcome:
     """Check the request, run every method ``request.runs`` times and write the files.
 
     Args:
-        on_run: told (method, seed, continuous success, cond) after every run, in the order
-            they finish.
+        events: told the progress after every run, in the order they finish (runs done of
+            runs x methods; ``detail``: 'METHOD seed SEED: feasible BOOL, cond COND', the
+            continuous-time success and cond(H_b)).
 
     Raises:
         UnknownChoiceError: an unknown scenario or method.
@@ -77,9 +75,17 @@ def run_benchmark(
     """
     benchmark_scenario(request.scenario, request.runs, request.methods)
     check_processes(request.processes)
+    told = NO_EVENTS if events is None else events
+    total, done = request.runs * len(request.methods), 0
+
+    def ran(method: str, seed: int, feasible: bool, cond: float) -> None:
+        nonlocal done
+        done += 1
+        told.progress(done, total, f"{method} seed {seed}: feasible {feasible}, cond {cond:.4g}")
+
     with claim_output_dir(request.out):  # a folder it cannot write fails now, not after the run
         result = compare_methods(
-            request.scenario, request.runs, request.methods, on_run, request.processes
+            request.scenario, request.runs, request.methods, ran, request.processes
         )
         files = write_benchmark(result, request.out)
     return BenchmarkOutcome(result, benchmark_document(result), tuple(files))

@@ -26,6 +26,7 @@ from excit_cli.commands.identify_inputs import Inputs, check_request, load_input
 from excit_cli.commands.identify_payload import paired_data
 from excit_cli.commands.reading import ReadingOptions
 from excit_cli.dynamics.payload import payload_frame
+from excit_cli.events import NO_EVENTS, Events
 from excit_cli.files.calibration import CALIBRATION_UNITS, calibration_yaml, robot_record
 from excit_cli.files.identify_report import alignment_report, input_files, per_joint
 from excit_cli.files.outfolder import atomic_outputs, claim_output_dir
@@ -152,11 +153,14 @@ class CalibrateOutcome:
     files: tuple[Path, ...]
 
 
-def run_calibrate(request: CalibrateRequest, plotter: Plotter | None = None) -> CalibrateOutcome:
+def run_calibrate(
+    request: CalibrateRequest, events: Events | None = None, *, plotter: Plotter | None = None
+) -> CalibrateOutcome:
     """Pair, fit the gains and write calibration.yaml, report.json, torques.png (all or nothing).
 
-    ``plotter`` draws torques.png (default: in this process; the command line's is a child
-    process started early, :mod:`excit_cli.plots.process`).
+    ``events`` is told the report's ``warnings`` once the files are written. ``plotter``
+    draws torques.png (default: in this process; the command line's is a child process
+    started early, :mod:`excit_cli.plots.process`): a handle the run draws with, not an event.
 
     Offset differences are fitted only with ``request.offsets`` (``--offsets``; off by
     default, unlike identify's difference fit). Over a calibration
@@ -176,7 +180,10 @@ def run_calibrate(request: CalibrateRequest, plotter: Plotter | None = None) -> 
     check_request(reading)
     inputs = load_inputs(reading)  # every input checked that can be before the logs are read
     with claim_output_dir(reading.out):  # a folder it cannot write fails now, not after the fit
-        return _calibrate(request, reading, inputs, com, (started, plotter or draw_here))
+        outcome = _calibrate(request, reading, inputs, com, (started, plotter or draw_here))
+    for note in outcome.report["warnings"]:
+        (NO_EVENTS if events is None else events).warning(note)
+    return outcome
 
 
 def _calibrate(

@@ -20,6 +20,7 @@ import numpy as np
 from excit_cli.arrays import FloatArray
 from excit_cli.domain.limits import JointLimits
 from excit_cli.errors import LogError
+from excit_cli.events import Events
 from excit_cli.files.outputs import margins_table, read_coefficients
 from excit_cli.regular import require_regular
 from excit_cli.trajectory.constraints import BOUND_TOL, START_TOL, Margins, margins
@@ -256,8 +257,11 @@ class CheckOutcome:
         }
 
 
-def run_check(request: CheckRequest) -> CheckOutcome:
+def run_check(request: CheckRequest, events: Events | None = None) -> CheckOutcome:
     """Load the robot and limits and check the trajectory file against them.
+
+    Args:
+        events: the shape of every command; a check tells none (its findings are the outcome).
 
     Raises:
         ExcitError: a bad robot, limits or trajectory file (robot errors name the default).

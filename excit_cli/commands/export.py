@@ -16,6 +16,7 @@ from pathlib import Path
 
 from excit_cli.commands.check import check_coefficients
 from excit_cli.errors import SettingsError
+from excit_cli.events import Events
 from excit_cli.files.outfolder import atomic_outputs, claim_output_dir
 from excit_cli.files.outputs import read_coefficients
 from excit_cli.formats.export_format import ExportFormat, ExportOptions
@@ -96,8 +97,12 @@ class ExportOutcome:
         )
 
 
-def run_export(request: ExportRequest) -> ExportOutcome:
+def run_export(request: ExportRequest, events: Events | None = None) -> ExportOutcome:
     """Check the trajectory against its limits, sample it, and write it in the format asked.
+
+    Args:
+        events: the shape of every command; an export tells none (a trajectory outside its
+            limits is refused, not warned about).
 
     Raises:
         ExcitError: bad options, a trajectory outside its limits, or an unwritable output.

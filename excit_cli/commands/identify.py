@@ -28,6 +28,7 @@ from excit_cli.commands.identify_payload import (
 )
 from excit_cli.commands.reading import ReadingOptions
 from excit_cli.dynamics.robot import Robot
+from excit_cli.events import NO_EVENTS, Events
 from excit_cli.files.identify_report import (
     alignment_report,
     identify_report,
@@ -157,23 +158,32 @@ class IdentifyOutcome:
 
 def run_identify(
     request: IdentifyRequest,
-    on_stage: Callable[[str], None] | None = None,
+    events: Events | None = None,
+    *,
     plotter: Plotter | None = None,
 ) -> IdentifyOutcome:
     """Read, preprocess, identify, validate and write every output (all or nothing).
 
     Args:
-        on_stage: told each step as it starts: 'reading NAME' per log, 'solving', 'writing'.
+        events: told each step as it starts ('reading NAME' per log, 'solving (ESTIMATOR)',
+            'writing'), then, once the files are written, the report's warnings: the URDF's
+            (``inputs.urdf.warnings``) and ``warnings``.
         plotter: draws the figures (default: in this process); the command line's starts a
-            child process early (:mod:`excit_cli.plots.process`).
+            child process early (:mod:`excit_cli.plots.process`). Not an event: a handle the
+            run draws with.
     """
+    events = NO_EVENTS if events is None else events
     started = time.perf_counter()
     check_request(request)
     inputs = load_inputs(request)
     # Claimed before the long part: a busy or unwritable --out fails now. A log refused
     # below still leaves no folder (the claim removes the folders it made).
     with claim_output_dir(request.out):
-        return _identify(request, inputs, on_stage or (lambda _: None), plotter, started)
+        outcome = _identify(request, inputs, events.stage, plotter, started)
+    report = outcome.report
+    for note in (*report["inputs"]["urdf"]["warnings"], *report["warnings"]):
+        events.warning(note)
+    return outcome
 
 
 class _Logs(NamedTuple):

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -28,6 +27,7 @@ from excit_cli.commands.optimize_report import build_report
 from excit_cli.domain.limits import JointLimits
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import SettingsError
+from excit_cli.events import NO_EVENTS, Events
 from excit_cli.excitation import search as optimisers
 from excit_cli.excitation.problem import (
     ExcitationProblem,
@@ -145,30 +145,35 @@ class _Inputs:
 
 def run_optimize(
     request: OptimizeRequest,
-    on_warning: Callable[[str], None] | None = None,
-    on_evaluation: Callable[[int, float], None] | None = None,
+    events: Events | None = None,
+    *,
     started: float | None = None,
     plotter: Plotter | None = None,
 ) -> OptimizeOutcome:
     """Optimise, check, and write every output file (all or nothing).
 
     Args:
-        on_warning: told each warning of the robot and limits files, before the search.
-        on_evaluation: told (evaluations made, best value) as the search goes.
+        events: told the robot's and the limits file's warnings before the search, the
+            search's progress (evaluations of the budget, the best value), then the
+            trajectory's warnings (peak torques, cond) once its files are written.
         started: ``time.perf_counter()`` at the start of the run (default: now), for
-            report.json's ``total_time_s``.
+            report.json's ``total_time_s``: the command line's is before its imports.
         plotter: draws the figures (default: in this process); the command line's starts a
-            child process early (:mod:`excit_cli.plots.process`).
+            child process early (:mod:`excit_cli.plots.process`). Neither is an event: both
+            are handles the run uses, not news it tells.
     """
+    events = NO_EVENTS if events is None else events
     started = time.perf_counter() if started is None else started
     robot, limits = resolve_inputs(
         request.robot, request.urdf, request.limits, request.settings.model, request.hold
     )
     for note in (*robot.warnings, *limits.warnings):
-        if on_warning is not None:
-            on_warning(note)
+        events.warning(note)
     inputs = _Inputs(robot, limits, _checked_output_period(request, limits))
-    return _optimize_into(request, inputs, on_evaluation, started, plotter or draw_here)
+    outcome = _optimize_into(request, inputs, events, started, plotter or draw_here)
+    for note in (*outcome.report["peak_torque_warnings"], *outcome.report["cond_warnings"]):
+        events.warning(note)
+    return outcome
 
 
 def _checked_output_period(request: OptimizeRequest, limits: JointLimits) -> float:
@@ -206,7 +211,7 @@ def _checked_output_period(request: OptimizeRequest, limits: JointLimits) -> flo
 def _optimize_into(
     request: OptimizeRequest,
     inputs: _Inputs,
-    on_evaluation: Callable[[int, float], None] | None,
+    events: Events,
     started: float,
     plotter: Plotter,
 ) -> OptimizeOutcome:
@@ -221,7 +226,7 @@ def _optimize_into(
         )
     # The inputs passed: only now is the folder made, and held until the files are in.
     with claim_output_dir(request.out) as out:
-        result = _search(request, problem, on_evaluation)
+        result = _search(request, problem, events)
         report = build_report(
             request, (inputs.robot, inputs.limits, inputs.output_period), problem, result
         )
@@ -233,15 +238,20 @@ def _optimize_into(
 def _search(
     request: OptimizeRequest,
     problem: ExcitationProblem,
-    on_evaluation: Callable[[int, float], None] | None,
+    events: Events,
 ) -> ExcitationResult:
     """Run the optimiser; a result that violates a bound is a bug (Algorithm 1): nothing written."""
+    total, criterion = request.search.evaluations, request.settings.criterion
+
+    def evaluated(count: int, best: float) -> None:
+        events.progress(count, total, f"best {criterion} {best:.4g}")
+
     result = optimisers.run_search(
         problem,
         request.search,
         request.seed,
         request.time_budget,
-        on_evaluation,
+        evaluated,
         processes=request.processes,
     )
     if not result.feasible:

@@ -9,7 +9,6 @@ Gaussian noise. This is how users without a robot try the tool, and how tests kn
 from __future__ import annotations
 
 import io
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TextIO
@@ -29,6 +28,7 @@ from excit_cli.dynamics.drives import DriveValues
 from excit_cli.dynamics.inertia import URDF_NAMES, matrix_from_urdf
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import SettingsError
+from excit_cli.events import NO_EVENTS, Events
 from excit_cli.files.outputs import read_coefficients
 from excit_cli.inputs import resolve_drives, resolve_robot
 from excit_cli.options import (
@@ -318,19 +318,17 @@ class SimulateOutcome:
     noise_floor: float
 
 
-def run_simulate(
-    request: SimulateRequest, on_warning: Callable[[str], None] | None = None
-) -> SimulateOutcome:
+def run_simulate(request: SimulateRequest, events: Events | None = None) -> SimulateOutcome:
     """Check every input, make the log's folder, then simulate and write the log (atomically).
 
     Args:
-        on_warning: told each warning of the robot's URDF, before anything else is read.
+        events: told each warning of the robot's URDF, before anything else is read.
     """
+    events = NO_EVENTS if events is None else events
     _check_options(request)
     robot, shipped = resolve_robot(request.robot, request.urdf)
     for note in robot.warnings:
-        if on_warning is not None:
-            on_warning(note)
+        events.warning(note)
     drives, _ = resolve_drives(robot, request.drives, shipped)
     coeffs = read_coefficients(request.coefficients, robot.joint_names)
     payload = _payload(request, robot)
