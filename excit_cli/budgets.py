@@ -4,12 +4,17 @@ Every size a command will allocate or write grows with its options (period / sam
 cycles, dry-run scale, population, rate x periods). Each is estimated once, from the options
 alone, and refused up front when it is above its limit, with a message giving the size and the
 limit, instead of a MemoryError after minutes and gigabytes. The limits are generous for real
-use; each says why it is what it is.
+use; each says why it is what it is. A write that runs out of room all the same (a full disk, a
+quota, a file size limit) is reported with the room there was (:func:`write_failure`).
 """
 
 from __future__ import annotations
 
+import errno
 import math
+import resource
+import shutil
+from pathlib import Path
 
 from excit_cli.errors import SettingsError
 
@@ -181,3 +186,28 @@ def check_log_rows(rate: float, periods: int, period: float, columns: int) -> No
         MAX_LOG_ROWS,
         table_bytes(rows, columns),
     )
+
+
+# What a write refused for want of room reports: the disk full, a quota, the file size limit.
+NO_ROOM = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
+
+
+def room_left(folder: Path) -> str:
+    """Why a write into ``folder`` may have run out of room: the file size limit (``ulimit
+    -f``) if one is set, else the free space of its file system ('' if neither is known)."""
+    limit = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
+    if limit != resource.RLIM_INFINITY:
+        return f"the file size limit (ulimit -f) is {human_bytes(limit)}"
+    try:
+        free = shutil.disk_usage(folder).free
+    except OSError:
+        return ""
+    return f"{human_bytes(free)} free on its file system"
+
+
+def write_failure(exc: OSError, folder: Path) -> str:
+    """The reason of a failed write for a message: the system's, and for a write refused for
+    want of room (:data:`NO_ROOM`) what room there is (:func:`room_left`)."""
+    reason = exc.strerror or str(exc)
+    room = room_left(folder) if exc.errno in NO_ROOM else ""
+    return f"{reason}; {room}" if room else reason

@@ -35,6 +35,7 @@ from excit_cli.excitation.problem import (
     ExcitationSettings,
     build_problem,
 )
+from excit_cli.files.limits import HoldSpec
 from excit_cli.files.outfolder import atomic_outputs, claim_output_dir
 from excit_cli.files.outputs import (
     coefficients_yaml,
@@ -92,7 +93,7 @@ class OptimizeRequest:
     robot: str | None = None
     urdf: Path | None = None
     limits: Path | None = None
-    hold: str | None = None
+    hold: HoldSpec | None = None
     out: Path = Path("excit-out")
     seed: int = 0
     settings: ExcitationSettings = field(default_factory=ExcitationSettings)

@@ -10,16 +10,22 @@ is cheap (the command line builds its options from it).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from excit_cli.choices import DEFAULT_TOPIC
+
+if TYPE_CHECKING:  # the annotations only: importing this module stays cheap
+    from excit_cli.files.calibration import TorqueScaleSpec
+    from excit_cli.formats.log_columns import ColumnsSpec
 
 
 @dataclass(frozen=True)
 class ReadingOptions:
     """How the logs are read and processed (each field is the option of its name).
 
-    ``columns`` and ``torque_scale`` are the option texts; they are parsed once the robot is
-    known, so their errors come after those of the robot and the coefficients.
+    ``columns`` and ``torque_scale`` are the option texts, or typed (a cell config's mapping,
+    gains or calibration path); they are parsed once the robot is known, so their errors come
+    after those of the robot and the coefficients.
 
     Attributes:
         log_format: the logs' format, a name of :data:`excit_cli.formats.logs.LOG_READERS`
@@ -39,8 +45,8 @@ class ReadingOptions:
 
     log_format: str | None = None
     units: str = "rad"
-    columns: str | None = None
-    torque_scale: str | None = None
+    columns: ColumnsSpec | None = None
+    torque_scale: TorqueScaleSpec | None = None
     topic: str = DEFAULT_TOPIC
     start: float | None = None
     end: float | None = None

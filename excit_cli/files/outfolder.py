@@ -24,8 +24,9 @@ from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from excit_cli.budgets import write_failure
 from excit_cli.errors import OutputError
-from excit_cli.signals_held import raise_if_interrupted, signals_held
+from excit_cli.signals_held import note_written, raise_if_interrupted, signals_held
 
 LOCK_NAME = ".excit-lock"
 STAGE, ASIDE, TRASH = ".excit-stage-", ".excit-aside-", ".excit-trash-"
@@ -36,7 +37,7 @@ _claimed: dict[Path, int] = {}  # folders this process holds the lock of -> lock
 
 
 def _cannot(out: Path, exc: OSError) -> OutputError:
-    return OutputError(f"{out}: cannot write the output directory ({exc.strerror})")
+    return OutputError(f"{out}: cannot write the output directory ({write_failure(exc, out)})")
 
 
 def _make_dirs(out: Path) -> list[Path]:
@@ -185,7 +186,9 @@ def _remove_leftovers(out: Path) -> None:
 
 
 @contextmanager
-def atomic_outputs(out: Path, managed: Iterable[str] = ()) -> Iterator[Path]:
+def atomic_outputs(
+    out: Path, managed: Iterable[str] = (), shown: Path | None = None
+) -> Iterator[Path]:
     """Yield a staging folder; on success switch its files into ``out`` as one set.
 
     Claims ``out`` (see :func:`claim_output_dir`) unless the caller already did.
@@ -195,6 +198,7 @@ def atomic_outputs(out: Path, managed: Iterable[str] = ()) -> Iterator[Path]:
             by this run's set (the ones this run did not write are removed), so no file of an
             earlier run (an approach move to an older trajectory's start, say) is left beside
             the new ones. Other files in ``out`` are left alone.
+        shown: what messages name (export's one file); default ``out``.
 
     Raises:
         OutputError: the files cannot be written or switched in (the previous set stays).
@@ -213,8 +217,11 @@ def atomic_outputs(out: Path, managed: Iterable[str] = ()) -> Iterator[Path]:
             with signals_held():
                 raise_if_interrupted()  # a signal whose KeyboardInterrupt was dropped
                 _switch(out, stage, written, old)
+                note_written(out if shown is None else shown)  # before a held signal comes
         except OSError as exc:
-            raise OutputError(f"{out}: cannot write the outputs ({exc.strerror})") from exc
+            reason = write_failure(exc, out)
+            what = out if shown is None else shown
+            raise OutputError(f"{what}: cannot write the outputs ({reason})") from exc
         finally:
             shutil.rmtree(stage, ignore_errors=True)
 

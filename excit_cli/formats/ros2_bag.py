@@ -10,6 +10,7 @@ topic. Both use the names, the topic check and the message definitions here.
 
 from __future__ import annotations
 
+import errno
 import re
 import struct
 from collections.abc import Callable, Sequence
@@ -20,7 +21,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from excit_cli.budgets import human_bytes
+from excit_cli.budgets import human_bytes, room_left
 from excit_cli.choices import DEFAULT_TOPIC
 from excit_cli.errors import OutputError, SettingsError, UnknownChoiceError
 from excit_cli.formats.export_format import DEFAULT_PERIOD, ExportOptions
@@ -78,8 +79,15 @@ def write_trajectory_bag(path: Path, playback: Playback, topic: str, storage: st
     """Write ``playback`` as one JointTrajectory message on ``topic`` into the bag ``path``.
 
     Raises:
-        OutputError: the bag cannot be written.
+        OSError: the file system refused a write (a full disk, a file size limit), SQLite's
+            errors among them (a full disk is its "database or disk is full", a file size
+            limit its "disk I/O error"), with the room there is
+            (:func:`~excit_cli.budgets.room_left`): the output folder reports it (it names
+            the bag the user asked for, not its staging path).
+        OutputError: rosbags refused the bag.
     """
+    import sqlite3
+
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.rosbag2.errors import WriterError
 
@@ -90,8 +98,11 @@ def write_trajectory_bag(path: Path, playback: Playback, topic: str, storage: st
         with Writer(path, version=BAG_VERSION, storage_plugin=plugin) as writer:
             connection = writer.add_connection(topic, TRAJECTORY, typestore=store)
             writer.write(connection, 0, memoryview(data))
-    except (WriterError, OSError) as exc:
-        raise OutputError(f"{path}: cannot write the bag ({exc})") from exc
+    except sqlite3.Error as exc:  # raised by the commit as the writer closes
+        room = room_left(path.parent)
+        raise OSError(errno.EIO, f"SQLite: {exc}" + (f"; {room}" if room else "")) from exc
+    except WriterError as exc:
+        raise OutputError(f"{path.name}: cannot write the bag ({exc})") from exc
 
 
 def message_bytes(rows: int, joint_names: Sequence[str]) -> int:
