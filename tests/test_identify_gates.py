@@ -22,7 +22,7 @@ from excit_cli.files.parameters import meaningful_rel_std, prior_set
 from excit_cli.formats.log_reader import read_log
 from excit_cli.identification.estimators import PRIOR_WEIGHT, identify_body, relative_error
 from excit_cli.identification.friction import position_noise_std, velocity_noise
-from excit_cli.identification.gates import quality_warnings
+from excit_cli.identification.gates import FitQuality, quality_warnings
 from excit_cli.identification.lmi import prior_scale
 from excit_cli.identification.preprocess import process_periodic
 from excit_cli.inputs import resolve_inputs
@@ -218,12 +218,10 @@ def test_every_joint_fits_within_1_3x_its_noise_floor_on_co605s_identification_l
 
 def test_quality_warnings_name_high_eps_r_an_outlier_joint_and_a_high_cond():
     """eps_r 12 %, one joint 6x the others' median, cond 2e3: three exact warnings."""
-    report = {
-        "eps_r": 0.12,
-        "eps_r_per_joint": {"j1": 0.01, "j2": 0.012, "j3": 0.07},
-        "cond": 2000.0,
-    }
-    assert quality_warnings(report) == [
+    quality = FitQuality(
+        eps_r=0.12, eps_r_per_joint={"j1": 0.01, "j2": 0.012, "j3": 0.07}, cond=2000.0
+    )
+    assert quality_warnings(quality) == [
         "eps_r of the identification data is 12.0 %, above 10 %: the model does not explain "
         "the torques (units, torque scale, drives, period?)",
         "j3: eps_r of the identification data is 7.00 %, more than 5x the other joints' "

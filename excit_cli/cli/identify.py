@@ -113,7 +113,7 @@ def identify(
     if outcome.gate_failed:
         from excit_cli.identification.gates import worst_eps_r
 
-        worst = worst_eps_r(outcome.report)
+        worst = worst_eps_r(outcome.quality)
         shown = "unknown" if worst is None else f"{worst:.4g}"
         err_console.print(
             f"[bold red]quality gate:[/] eps_r = {shown} is above "

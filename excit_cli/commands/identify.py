@@ -48,6 +48,7 @@ from excit_cli.identification.estimators import (
 )
 from excit_cli.identification.friction import coulomb_width
 from excit_cli.identification.gates import (
+    FitQuality,
     eps_r_gate_failed,
     model_error_warnings,
     quality_warnings,
@@ -147,6 +148,7 @@ class IdentifyOutcome:
         payload: the payload identification (model 'payload'), else None.
         report: the contents of report.json.
         files: paths written.
+        quality: what the quality gates judged (eps_r of the fit and of the validation, cond).
         gate_failed: ``max_eps_r`` was missed (exit code 3; the files are written).
     """
 
@@ -154,6 +156,7 @@ class IdentifyOutcome:
     payload: PayloadIdentification | None
     report: dict[str, Any]
     files: tuple[Path, ...]
+    quality: FitQuality
     gate_failed: bool = False
 
 
@@ -216,16 +219,32 @@ def _identify(
     measured, predicted, fitted = torques
     scores = (Score.of(measured, predicted), Score.of(measured[fitted], predicted[fitted]))
     report = _report(request, inputs, logs, estimate, scores)
+    # the validation log scored on every row: nothing of it is fitted, so none is left out
+    validated = None if logs.validation is None else _stacked([logs.validation], estimate)
+    difference = estimate.payload is not None and estimate.payload.method == "difference"
+    quality = FitQuality.of(
+        inputs.robot.joint_names,
+        scores[0],
+        estimate.fit.cond,
+        None if validated is None else Score.of(validated.measured, validated.predicted),
+        difference,
+    )
     stage("writing")
     files = _write_outputs(
-        request, inputs, estimate, (logs, torques), report, (started, plotter or draw_here)
+        request,
+        inputs,
+        estimate,
+        (logs, torques, validated),
+        (report, quality),
+        (started, plotter or draw_here),
     )
     return IdentifyOutcome(
         estimate.body,
         estimate.payload,
         report,
         tuple(request.out / f for f in files),
-        eps_r_gate_failed(report, request.max_eps_r),
+        quality,
+        eps_r_gate_failed(quality, request.max_eps_r),
     )
 
 
@@ -358,28 +377,31 @@ def _write_outputs(
     request: IdentifyRequest,
     inputs: Inputs,
     estimate: Estimate,
-    logs: tuple[_Logs, _Torques],
-    report: dict[str, Any],
+    logs: tuple[_Logs, _Torques, _Torques | None],
+    judged: tuple[dict[str, Any], FitQuality],
     run: tuple[float, Plotter],
 ) -> list[str]:
-    """Write every output at once; ``report`` gains the validation's entry.
+    """Write every output at once; the report gains the validation's entry and the warnings
+    of the quality gates.
 
     Args:
-        logs: the processed logs, and the identification logs' torques (:func:`_stacked`,
-            or :func:`_difference` of a difference fit).
+        logs: the processed logs, the identification logs' torques (:func:`_stacked`, or
+            :func:`_difference` of a difference fit), and the validation log's, if any.
+        judged: report.json's content so far, and the fit's quality (the gates' input).
         run: the run's start (``time.perf_counter()``) and the plotter drawing its figures.
 
     Returns:
         The names of the files written.
     """
     robot, drives, body = inputs.robot, inputs.drives, estimate.body
-    processed, torques = logs
+    processed, torques, validated = logs
+    report, quality = judged
     plots = ["torques.png", "parameters.png"] if request.plots else []
     files = ["parameters.yaml", "report.json", *plots]
     with atomic_outputs(request.out, IDENTIFY_FILES) as stage:
         validation = None
-        if processed.validation is not None:
-            validation = _validate(request, robot, estimate, processed.validation, stage)
+        if processed.validation is not None and validated is not None:
+            validation = _validate(request, robot, processed.validation, validated, stage)
             report["validation"] = validation[0]
         jobs: list[PlotJob] = []
         if request.plots:
@@ -399,7 +421,7 @@ def _write_outputs(
                     identified_drives(robot, body.fit.standard, drives)
                 )
                 files += ["identified.urdf", "identified.drives.yaml"]
-            report["warnings"] = [*report.get("warnings", []), *quality_warnings(report)]
+            report["warnings"] = [*report.get("warnings", []), *quality_warnings(quality)]
         report["total_time_s"] = time.perf_counter() - run[0]
         (stage / "report.json").write_text(report_json(report))
     return files
@@ -438,12 +460,13 @@ def _figures(
 def _validate(
     request: IdentifyRequest,
     robot: Robot,
-    estimate: Estimate,
     validation: ProcessedData,
+    torques: _Torques,
     stage: Path,
 ) -> tuple[dict[str, Any], PlotJob]:
-    """The validation's score on every sample, and the job drawing torques_validation.png."""
-    measured, predicted, _ = _stacked([validation], estimate)
+    """The validation's score on every sample (``torques``: its measured and predicted), and
+    the job drawing torques_validation.png."""
+    measured, predicted, _ = torques
     title = f"validation log {request.validate}"
     dt = validation.dt
     path = stage / "torques_validation.png"

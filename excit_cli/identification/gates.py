@@ -19,8 +19,8 @@ report's ``eps_r``: on every sample, the rows the fit left out included.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable
-from typing import Any
+from collections.abc import Callable, Mapping
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -30,7 +30,7 @@ from excit_cli.dynamics.drives import DriveValues
 from excit_cli.dynamics.regressor import DriveModel
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import ExcitError, SettingsError
-from excit_cli.identification.estimators import Held, identify_body, relative_error
+from excit_cli.identification.estimators import Held, Score, identify_body, relative_error
 from excit_cli.identification.preprocess import ProcessedData
 from excit_cli.identification.uncertainty import Uncertainty, residual_structure
 from excit_cli.options import PRIOR_WEIGHT
@@ -42,11 +42,48 @@ UNITS_BETTER = 1.0 / 3.0  # [-] the other unit's eps_r relative to ours, to hint
 LOAD_SHARE = 0.1  # [-] a residual this much explained by |tau| sign(qd) names the load friction
 
 
+class FitQuality(NamedTuple):
+    """What the gates judge of an identification (report.json's ``eps_r``,
+    ``eps_r_per_joint``, ``cond`` and ``validation``, before they are written).
+
+    Attributes:
+        eps_r: the fit's eps_r on every sample of the identification logs [-] (NaN: unknown).
+        eps_r_per_joint: the same by joint name (NaN: a joint not fitted).
+        cond: cond(H_b) of the data [-] (NaN: unknown).
+        validation: the validation log's score, or None without one.
+        difference: a payload difference fit (its eps_r has its own warning, with the causes
+            that fit has).
+    """
+
+    eps_r: float
+    eps_r_per_joint: Mapping[str, float]
+    cond: float
+    validation: tuple[float, Mapping[str, float]] | None = None
+    difference: bool = False
+
+    @classmethod
+    def of(
+        cls,
+        names: tuple[str, ...],
+        fit: Score,
+        cond: float,
+        validation: Score | None = None,
+        difference: bool = False,
+    ) -> FitQuality:
+        """The quality of a fit's score over ``names`` and of the validation's, if any."""
+
+        def by_joint(score: Score) -> dict[str, float]:
+            return dict(zip(names, map(float, score.eps_r_per_joint), strict=True))
+
+        checked = None if validation is None else (validation.eps_r, by_joint(validation))
+        return cls(fit.eps_r, by_joint(fit), cond, checked, difference)
+
+
 def _finite(value: Any) -> float | None:
     return float(value) if isinstance(value, int | float) and np.isfinite(value) else None
 
 
-def _eps_warnings(what: str, eps: Any, per_joint: dict[str, Any]) -> list[str]:
+def _eps_warnings(what: str, eps: Any, per_joint: Mapping[str, Any]) -> list[str]:
     out = []
     overall = _finite(eps)
     if overall is not None and overall > EPS_R_WARNING:
@@ -57,7 +94,7 @@ def _eps_warnings(what: str, eps: Any, per_joint: dict[str, Any]) -> list[str]:
     return out + joint_outlier_warnings(what, per_joint)
 
 
-def joint_outlier_warnings(what: str, per_joint: dict[str, Any]) -> list[str]:
+def joint_outlier_warnings(what: str, per_joint: Mapping[str, Any]) -> list[str]:
     """A warning per joint whose eps_r is above :data:`JOINT_OUTLIER` times the median of the
     others' (``per_joint``: eps_r by joint name, None for a joint not fitted)."""
     out = []
@@ -76,20 +113,16 @@ def joint_outlier_warnings(what: str, per_joint: dict[str, Any]) -> list[str]:
     return out
 
 
-def quality_warnings(report: dict[str, Any]) -> list[str]:
-    """The eps_r and cond warnings of a finished report (identification and validation)."""
-    payload = report.get("payload") or {}
-    # a difference fit's eps_r has its own warning, with the causes that fit has
-    difference = payload.get("method") == "difference"
+def quality_warnings(quality: FitQuality) -> list[str]:
+    """The eps_r and cond warnings of a finished fit (identification and validation)."""
     out = (
         []
-        if difference
-        else _eps_warnings("identification data", report.get("eps_r"), report["eps_r_per_joint"])
+        if quality.difference
+        else _eps_warnings("identification data", quality.eps_r, quality.eps_r_per_joint)
     )
-    validation = report.get("validation")
-    if validation is not None:
-        out += _eps_warnings("validation", validation["eps_r"], validation["eps_r_per_joint"])
-    cond = _finite(report.get("cond"))
+    if quality.validation is not None:
+        out += _eps_warnings("validation", *quality.validation)
+    cond = _finite(quality.cond)
     if cond is not None and cond > COND_WARNING:
         out.append(
             f"cond of the data's H_b is {cond:.3g}, above {COND_WARNING:.0e}: some parameters "
@@ -98,20 +131,20 @@ def quality_warnings(report: dict[str, Any]) -> list[str]:
     return out
 
 
-def worst_eps_r(report: dict[str, Any]) -> float | None:
+def worst_eps_r(quality: FitQuality) -> float | None:
     """The larger of the fit's and the validation's eps_r (None if neither is known)."""
-    values = [_finite(report.get("eps_r"))]
-    if report.get("validation") is not None:
-        values.append(_finite(report["validation"]["eps_r"]))
+    values = [_finite(quality.eps_r)]
+    if quality.validation is not None:
+        values.append(_finite(quality.validation[0]))
     known = [v for v in values if v is not None]
     return max(known) if known else None
 
 
-def eps_r_gate_failed(report: dict[str, Any], max_eps_r: float | None) -> bool:
+def eps_r_gate_failed(quality: FitQuality, max_eps_r: float | None) -> bool:
     """``--max-eps-r``: True when the worst eps_r is above it (or unknown)."""
     if max_eps_r is None:
         return False
-    worst = worst_eps_r(report)
+    worst = worst_eps_r(quality)
     return worst is None or worst > max_eps_r
 
 
