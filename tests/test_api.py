@@ -220,3 +220,11 @@ def test_events_passed_through_the_api_are_told_each_warning_once_each_stage_and
     ]  # fmt: skip
     assert told["identify"].warned.count(urdf_warnings[0]) == 1
     assert told["identify"].stages == ["reading log.csv", "solving (lmi)", "writing"]
+
+
+def test_the_api_reference_documents_every_public_name():
+    """docs/api.md has a ``::: excit_cli.NAME`` block for each name of ``__all__``."""
+    import re
+
+    documented = re.findall(r"^::: excit_cli\.(\w+)$", (ROOT / "docs" / "api.md").read_text(), re.M)
+    assert set(excit_cli.__all__) - {"__version__"} <= set(documented)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -12,6 +14,7 @@ from excit_cli.excitation.problem import ExcitationSettings, build_problem
 from excit_cli.excitation.random_search import RandomSettings, random_search
 from excit_cli.excitation.search import register, run_search, search_settings
 from excit_cli.files.outputs import coefficients_yaml
+from excit_cli.registry import Registry
 
 
 class _Teaching(type(tlbo.OPTIMIZER)):
@@ -20,9 +23,16 @@ class _Teaching(type(tlbo.OPTIMIZER)):
     name = "teaching"
 
 
+def _only_tlbo() -> Registry[Any]:
+    """A registry of TLBO alone, in place of the shipped one."""
+    registry: Registry[Any] = Registry("optimizer")
+    registry.register(tlbo.OPTIMIZER)
+    return registry
+
+
 def test_an_unknown_optimizer_lists_every_registered_one(monkeypatch):
     """A registry of 'tlbo' and 'teaching': a misspelt name is shown both, the closest first."""
-    monkeypatch.setattr(search, "OPTIMIZERS", {"tlbo": tlbo.OPTIMIZER})
+    monkeypatch.setattr(search, "OPTIMIZERS", _only_tlbo())
     register(_Teaching())
     with pytest.raises(UnknownChoiceError) as caught:
         search_settings("teachin", None, None, None)
@@ -33,7 +43,7 @@ def test_an_unknown_optimizer_lists_every_registered_one(monkeypatch):
 
 def test_a_name_is_registered_once(monkeypatch):
     """Registering a second optimiser under 'tlbo' is refused; the first one stays."""
-    monkeypatch.setattr(search, "OPTIMIZERS", {"tlbo": tlbo.OPTIMIZER})
+    monkeypatch.setattr(search, "OPTIMIZERS", _only_tlbo())
     with pytest.raises(ValueError, match="'tlbo' is already registered"):
         register(type(tlbo.OPTIMIZER)())
     assert search.OPTIMIZERS["tlbo"] is tlbo.OPTIMIZER

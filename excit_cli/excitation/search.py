@@ -17,7 +17,6 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-from excit_cli.errors import UnknownChoiceError
 from excit_cli.excitation import cmaes, random_search, tlbo
 from excit_cli.excitation.optimizer import (
     DEFAULT_INIT_RANGE,
@@ -27,18 +26,17 @@ from excit_cli.excitation.optimizer import (
     SearchOptions,
 )
 from excit_cli.excitation.problem import ExcitationProblem, ExcitationResult
+from excit_cli.registry import Registry
 
 # Every registered optimiser by its --optimizer name, in the order of registration.
-OPTIMIZERS: dict[str, Optimizer[Any]] = {}
+OPTIMIZERS: Registry[Optimizer[Any]] = Registry("optimizer")
 # The paper's, the default of ``excit optimize`` and ``ours`` in the benchmark.
 DEFAULT_OPTIMIZER = tlbo.TLBO
 
 
 def register(optimizer: Optimizer[Any]) -> None:
-    """Make ``optimizer`` a choice of ``--optimizer`` under its name."""
-    if optimizer.name in OPTIMIZERS:
-        raise ValueError(f"an optimizer named {optimizer.name!r} is already registered")
-    OPTIMIZERS[optimizer.name] = optimizer
+    """Make ``optimizer`` a choice of ``--optimizer`` under its name (ValueError: taken)."""
+    OPTIMIZERS.register(optimizer)
 
 
 def get_optimizer(name: str) -> Optimizer[Any]:
@@ -47,9 +45,7 @@ def get_optimizer(name: str) -> Optimizer[Any]:
     Raises:
         UnknownChoiceError: no optimiser has that name (the message lists those there are).
     """
-    if name not in OPTIMIZERS:
-        raise UnknownChoiceError("optimizer", name, OPTIMIZERS)
-    return OPTIMIZERS[name]
+    return OPTIMIZERS.named(name)
 
 
 def _default_settings() -> OptimizerSettings:

@@ -10,7 +10,7 @@ from __future__ import annotations
 from excit_cli.errors import SettingsError
 from excit_cli.formats import ros2_bag, ros2_trajectory, urscript
 from excit_cli.formats.export_format import ExportFormat, ExportOptions
-from excit_cli.formats.registry import Registry
+from excit_cli.registry import Registry
 
 # Every registered format by its --format name, in the order of registration.
 EXPORT_FORMATS: Registry[ExportFormat] = Registry("format")

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from excit_cli.formats import csv_log, flobaroid, ros2_bag_log, rtde
 from excit_cli.formats.log_samples import LogQuery, LogReader, LogSamples
-from excit_cli.formats.registry import Registry
+from excit_cli.registry import Registry
 
 # Every registered reader by its --log-format name, in the order of registration.
 LOG_READERS: Registry[LogReader] = Registry("log format")

@@ -1,9 +1,9 @@
-"""A registry of named extensions: the log readers and the export formats.
+"""A registry of named extensions: the optimisers, the log readers and the export formats.
 
-Each keeps one :class:`Registry` (``formats.logs.LOG_READERS``,
+Each keeps one :class:`Registry` (``excitation.search.OPTIMIZERS``, ``formats.logs.LOG_READERS``,
 ``formats.exports.EXPORT_FORMATS``), filled by one ``register(...)`` line per extension at the
-end of its module; the rest of excit asks it and never names an extension. (The optimisers'
-registry, ``excitation.search.OPTIMIZERS``, is a plain dict with the same two functions.)
+end of its module; the rest of excit asks it and never names an extension. A bottom-layer
+module, so the math's registries and the formats' are one class.
 """
 
 from __future__ import annotations
