@@ -531,3 +531,32 @@ def test_a_calibration_with_another_urdf_of_the_robot_is_read_with_a_warning(
         f"{edited}: calibrated with another URDF of co605 (sha256 000000000000..., this one "
         f"{sha}...): its gains are taken, the joints being the same"
     ]
+
+
+def test_a_gain_whose_joint_the_payload_gives_no_torque_is_not_determined_from_noise_free_runs(
+    tmp_path,
+):
+    """scara4's payload on joint4's axis: joint4's difference is round-off, its residual too,
+    so its stated std is ~0 at any gain; it is reported as not determined (nominal kept)."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from excit_cli.cli.app import app
+    from tests.test_disk_full import _coefficients
+
+    (tmp_path / "c.yaml").write_text(_coefficients())
+    common = ["--robot", "scara4", "--coefficients", str(tmp_path / "c.yaml")]
+    runner = CliRunner()
+    for name, extra in (("logp.csv", ["--payload-mass", "1"]), ("log.csv", [])):
+        made = runner.invoke(app, ["simulate", *common, *extra, "--out", str(tmp_path / name)])
+        assert made.exit_code == 0, made.stderr
+    args = [str(tmp_path / "logp.csv"), "--unloaded-log", str(tmp_path / "log.csv")]
+    result = runner.invoke(
+        app,
+        ["calibrate", *args, "--payload-mass", "1", *common, "--no-plots", "--out",
+         str(tmp_path / "cal")],
+    )  # fmt: skip
+    assert result.exit_code == 0, result.stderr
+    report = json.loads((tmp_path / "cal" / "report.json").read_text())
+    assert report["determined"] == {"joint1": True, "joint2": True, "joint3": True, "joint4": False}

@@ -49,6 +49,9 @@ from excit_cli.identification.payload_fit import (
 from excit_cli.identification.preprocess import ProcessedData
 
 GAIN_STD_LIMIT = 0.05  # a gain with a larger relative std is not determined by the data
+# A joint's difference torque at most this fraction of its loaded torque (RMS) is round-off:
+# the payload gives the joint no torque, far below any drive's resolution (~1e-4).
+ROUND_OFF = 1e-9
 
 
 @dataclass(frozen=True)
@@ -168,6 +171,14 @@ def calibrate_gains(
     factor[rows], factor_std[rows] = x[:r], std[:r]
     payload = known.copy()
     payload[free] = x[r : r + len(free)]
+    # rows are sample-major per pair, the pairs one after the other (weighted_regression)
+    measured = np.vstack([on.tau - off.tau for on, off in zip(loaded, unloaded, strict=True)])
+    torque = np.vstack([on.tau for on in loaded])
+    # Noise-free runs leave a residual of round-off, which scales every stated std to ~0: a
+    # gain fitted to a difference of round-off (no payload torque on its joint) would pass as
+    # determined at any value; it is free, as its std says when the runs have noise.
+    nothing = _rms(measured[:, rows]) <= ROUND_OFF * _rms(torque[:, rows])
+    factor_std[rows[nothing]] = np.inf
     friction, offset = None, None
     k = r + len(free)
     names = tuple(robot.joint_names[j] for j in rows)
@@ -178,12 +189,15 @@ def calibrate_gains(
         k += (3 if load else 2) * r
     if offsets:
         offset = OffsetDifference(names, x[k : k + r], std[k : k + r])
-    # rows are sample-major per pair, the pairs one after the other (weighted_regression)
-    measured = np.vstack([on.tau - off.tau for on, off in zip(loaded, unloaded, strict=True)])
     fitted = np.full_like(measured, np.nan)
     fitted[:, rows] = fitted_rows.reshape(-1, r)
     difference = DifferenceTorques(measured, fitted)
     return GainCalibration(factor, factor_std, payload, friction, eps, cond, offset, difference)
+
+
+def _rms(values: FloatArray) -> FloatArray:
+    """(r,) the RMS of each column of ``values`` (M, r)."""
+    return np.asarray(np.sqrt(np.mean(values**2, axis=0)))
 
 
 def _refined(
