@@ -103,7 +103,7 @@ def test_unknown_scenario_and_method_are_refused():
     assert bad.stderr.strip() == (
         "error: unknown scenario 'single' (did you mean "
         "'single-step'?); valid: multistep, payload-1s, payload-20s, "
-        "payload-5s, quick, single-step"
+        "payload-20s-wall, payload-5s, quick, single-step"
     )
     bad = runner.invoke(app, ["benchmark", "--quick", "--methods", "ours,D1"])
     assert bad.exit_code == 2
@@ -222,7 +222,7 @@ def test_two_processes_give_the_same_results_as_one_on_the_quick_scenario():
 
 
 def test_every_run_records_its_cpu_time_beside_its_wall_time(tmp_path):
-    """benchmark.json: cpu_s and cost_s per run; the csv has max_cpu_s; the table shows CPU."""
+    """benchmark.json: cpu_s and cost_s per run, not the csv (seeds only); the table: CPU."""
     result = runner.invoke(
         app,
         [
@@ -242,7 +242,8 @@ def test_every_run_records_its_cpu_time_beside_its_wall_time(tmp_path):
     for method in doc["methods"]:
         assert method["max_cpu_s"] == max(r["cpu_s"] for r in method["runs_detail"])
         assert all(r["cpu_s"] > 0 and r["cost_s"] > 0 for r in method["runs_detail"])
-    assert "max_cpu_s" in (tmp_path / "benchmark.csv").read_text().splitlines()[0].split(",")
+    header = (tmp_path / "benchmark.csv").read_text().splitlines()[0].split(",")
+    assert "max_cpu_s" not in header and "max_cost_s" not in header
     assert "| opti.cost max (CPU) [s] |" in (tmp_path / "benchmark.md").read_text()
 
 

@@ -20,6 +20,8 @@ from excit_cli.comparison.benchmark import (
     write_benchmark,
 )
 from excit_cli.comparison.runs import check_processes
+from excit_cli.errors import SettingsError
+from excit_cli.executors import executor_for
 from excit_cli.files.outfolder import claim_output_dir
 
 
@@ -33,8 +35,11 @@ class BenchmarkRequest:
         runs: runs per method, from seeds 0..runs-1.
         methods: the methods compared (:data:`excit_cli.comparison.benchmark.ALL_METHODS`),
             each once.
-        processes: runs at a time; the results do not depend on it, except where a time
-            budget stops a run.
+        processes: runs at a time on this machine; the results do not depend on it, except
+            where a time budget stops a run.
+        scheduler: address of a running dask.distributed scheduler (e.g.
+            'tcp://10.0.0.5:8786'): every run is one task there, instead of ``processes``
+            here; the same results (needs the ``cluster`` extra).
         out: output directory (benchmark.md, .csv, .json, .png, margins_<method>.csv).
     """
 
@@ -42,6 +47,7 @@ class BenchmarkRequest:
     runs: int = 20
     methods: tuple[str, ...] = ALL_METHODS
     processes: int = 1
+    scheduler: str | None = None
     out: Path = Path("excit-benchmark")
 
 
@@ -72,14 +78,20 @@ def run_benchmark(
 
     Raises:
         UnknownChoiceError: an unknown scenario or method.
-        SettingsError: runs < 1, no method or a method twice, processes < 1.
+        SettingsError: runs < 1, no method or a method twice, processes < 1, or processes
+            with a scheduler.
+        SchedulerError: the scheduler does not answer (before any run).
         OutputError: ``request.out`` cannot be written (before any run).
     """
     benchmark_scenario(request.scenario, request.runs, request.methods)
     check_processes(request.processes)
-    with claim_output_dir(request.out):  # a folder it cannot write fails now, not after the run
+    if request.scheduler is not None and request.processes != 1:
+        raise SettingsError("--processes and --scheduler: give one (the scheduler's workers run)")
+    executor = executor_for(request.processes, request.scheduler)
+    # connected first, and the folder claimed: either failing stops it before any run
+    with executor, claim_output_dir(request.out):
         result = compare_methods(
-            request.scenario, request.runs, request.methods, on_run, request.processes
+            request.scenario, request.runs, request.methods, on_run, executor=executor
         )
         files = write_benchmark(result, request.out)
     return BenchmarkOutcome(result, benchmark_document(result), tuple(files))

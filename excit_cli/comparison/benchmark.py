@@ -11,7 +11,6 @@ paper's figures beside ours on request (``excit_cli.comparison.paper``).
 from __future__ import annotations
 
 import csv
-import functools
 import io
 import json
 import platform
@@ -27,18 +26,19 @@ from numpy.typing import NDArray
 from excit_cli import __version__
 from excit_cli.arrays import FloatArray
 from excit_cli.choices import Model
-from excit_cli.comparison.baselines import METHODS, run_baseline
-from excit_cli.comparison.judge import CRITERIA, SAMPLED_TOL, Trajectory
+from excit_cli.comparison.baselines import METHODS
+from excit_cli.comparison.judge import CRITERIA, SAMPLED_TOL
 from excit_cli.comparison.paper import PAPER, paper_cell, paper_note
 from excit_cli.comparison.runs import (
     OPTIMIZER_OF,
     RunRecord,
     check_processes,
-    optimizer_run,
-    run_all,
+    scenario_problem,
+    scenario_run,
 )
 from excit_cli.errors import SettingsError, UnknownChoiceError
-from excit_cli.excitation.problem import ExcitationProblem, ExcitationSettings, build_problem
+from excit_cli.excitation.problem import ExcitationProblem
+from excit_cli.executors import Executor, LocalExecutor
 from excit_cli.files.limits import JointLimits
 from excit_cli.files.outfolder import atomic_outputs
 from excit_cli.files.outputs import finite_or_none, margins_csv
@@ -61,7 +61,8 @@ class Scenario:
         model: 'body' (Table I limits) or 'payload' (Table XIII).
         population, iterations: our TLBO settings.
         evaluations: the baselines' MaxFunctionEvaluations (None: time budget only).
-        time_budget: wall-clock budget of every method [s] (None: evaluations only).
+        time_budget: wall-clock budget of every method [s] (None: evaluations only); its
+            results depend on the machine and its load.
         sample_period: dt of H_b [s].
     """
 
@@ -78,7 +79,12 @@ SCENARIOS = {
     "multistep": Scenario("body", 15, 10, 4200),
     "payload-1s": Scenario("payload", 6, 2, 30),
     "payload-5s": Scenario("payload", 30, 2, 140),
-    "payload-20s": Scenario("payload", 30, 100000, None, 20.0),
+    # The paper's 20 s as evaluations (docs/manual.md, "Machine-independent budgets"): its 1 s
+    # and 5 s budgets are 30 and 140-150 evaluations, 28-30 a second, so 20 s is 4 x 140 = 560
+    # for the baselines and N_iter 9 (30 x 19 = 570) for ours at its 5 s N_pop.
+    "payload-20s": Scenario("payload", 30, 9, 560),
+    # The same on the wall clock, as in the paper: 20 s for every method, whatever it gets done.
+    "payload-20s-wall": Scenario("payload", 30, 100000, None, 20.0),
 }
 # Small enough for the test suite, still every method: coarse samples, one iteration.
 QUICK = Scenario("payload", 2, 1, 4, sample_period=0.05)
@@ -156,17 +162,11 @@ class BenchmarkResult:
     wall_time_s: float
     limits: JointLimits
     processes: int = 1
+    executor: str = "1 process on this machine"
 
 
 def _problem(scenario: Scenario) -> ExcitationProblem:
-    from excit_cli.inputs import resolve_inputs
-
-    robot, limits = resolve_inputs("co605", None, None, scenario.model)
-    return build_problem(
-        robot,
-        limits,
-        ExcitationSettings(model=scenario.model, sample_period=scenario.sample_period),
-    )
+    return scenario_problem(scenario)
 
 
 def parse_methods(text: str) -> tuple[str, ...]:
@@ -216,12 +216,15 @@ def compare_methods(
     methods: tuple[str, ...] = DEFAULT_METHODS,
     on_run: Callable[[str, int, bool, float], None] | None = None,
     processes: int = 1,
+    executor: Executor | None = None,
 ) -> BenchmarkResult:
-    """Run a scenario (or 'quick') for the given methods, ``processes`` runs at a time.
+    """Run a scenario (or 'quick') for the given methods on ``executor``.
 
-    ``on_run(method, seed, continuous success, cond)`` is called after every run (in the
-    order they finish). The results do not depend on ``processes`` (see
-    ``excit_cli.comparison.runs``), except where a time budget stops a run.
+    Every (scenario, method, seed) run is one task (``runs.scenario_run``); without an
+    executor, ``processes`` runs at a time on this machine (``executors.LocalExecutor``); an
+    executor given is entered already. ``on_run(method, seed, continuous success, cond)`` is
+    called after every run (in the order they finish). The results do not depend on the
+    executor or its workers, except where a time budget stops a run (payload-20s-wall).
 
     Raises:
         UnknownChoiceError: an unknown scenario or method.
@@ -229,17 +232,22 @@ def compare_methods(
     """
     scenario = benchmark_scenario(name, runs, methods)
     check_processes(processes)
-    problem = _problem(scenario)
+    problem = _problem(scenario)  # here first: a forked worker inherits it
+    runner = executor if executor is not None else LocalExecutor(processes)
     start = time.perf_counter()
-    jobs = [(method, seed) for method in methods for seed in range(runs)]
-    done: dict[tuple[str, int], RunRecord] = {}
-    for record in run_all(problem, functools.partial(_one_run, scenario=scenario), jobs, processes):
-        done[record.method, record.seed] = record
+    jobs = [(scenario, method, seed) for method in methods for seed in range(runs)]
+
+    def done(_: int, record: RunRecord) -> None:
         if on_run is not None:
             on_run(record.method, record.seed, record.feasible, record.cond)
-    collected = [_method_runs(method, [done[method, k] for k in range(runs)]) for method in methods]
+
+    records = runner.run(scenario_run, jobs, done)
+    by_job = {(r.method, r.seed): r for r in records}
+    collected = [_method_runs(m, [by_job[m, k] for k in range(runs)]) for m in methods]
     wall = time.perf_counter() - start
-    return BenchmarkResult(name, scenario, collected, wall, problem.limits, processes)
+    return BenchmarkResult(
+        name, scenario, collected, wall, problem.limits, runner.workers, runner.describe()
+    )
 
 
 def _method_runs(method: str, records: list[RunRecord]) -> MethodRuns:
@@ -254,16 +262,6 @@ def _method_runs(method: str, records: list[RunRecord]) -> MethodRuns:
         records[0].margins,
         tuple(r.worst for r in records),
     )
-
-
-def _one_run(
-    problem: ExcitationProblem, method: str, seed: int, scenario: Scenario
-) -> tuple[Trajectory, float, int, float]:
-    """One optimisation: its trajectory, cond(H_b), evaluations and cost [s]."""
-    if method in OPTIMIZER_OF:
-        return optimizer_run(problem, method, scenario, seed)
-    base = run_baseline(problem, method, seed, scenario.evaluations, scenario.time_budget)
-    return base.trajectory, base.cond, base.evaluations, base.wall_time_s
 
 
 def _fmt(value: float | None, digits: int = 2) -> str:
@@ -324,7 +322,8 @@ def markdown(result: BenchmarkResult) -> str:
         "SLSQP (A1, B1, C1) one per joint, bound and sample; trust-constr (A2, B2, C2) the "
         "extrema per joint (max q, -min q, max |qd|, max |qdd|). opti.cost is each run's CPU "
         "time (its process's, around the optimisation; one BLAS thread per run); its wall "
-        f"time is in benchmark.json / .csv. Runs made {result.processes} at a time.",
+        f"time is in benchmark.json. Runs made {result.processes} at a time "
+        f"({result.executor}).",
         f"Machine: {platform.machine()}, Python {platform.python_version()}, excit "
         f"{__version__}; total {result.wall_time_s:.1f} s.",
         "",
@@ -342,8 +341,13 @@ def markdown(result: BenchmarkResult) -> str:
     return "\n".join(lines)
 
 
+# The timings: in benchmark.json and .md, not in benchmark.csv, which holds only what the
+# seeds decide (the same for any executor and number of workers).
+TIMES = ("max_cost_s", "max_cpu_s")
+
+
 def csv_text(result: BenchmarkResult) -> str:
-    rows = [m.row() for m in result.methods]
+    rows = [{k: v for k, v in m.row().items() if k not in TIMES} for m in result.methods]
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
     writer.writeheader()
@@ -371,6 +375,7 @@ def benchmark_document(result: BenchmarkResult) -> dict[str, Any]:
         "seeds": list(range(len(result.methods[0].conds))),
         "wall_time_s": result.wall_time_s,
         "processes": result.processes,
+        "executor": result.executor,
         "criteria": CRITERIA,
         "methods": [m.row() | {"runs_detail": m.run_records()} for m in result.methods],
         "paper": PAPER[result.scenario].__dict__ if result.scenario in PAPER else None,

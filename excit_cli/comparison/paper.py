@@ -85,6 +85,8 @@ PAPER = {
         },
     ),
 }
+# The wall-clock variant of the 20 s scenario is the same table.
+PAPER["payload-20s-wall"] = PAPER["payload-20s"]
 METHOD_ORDER = ("ours", "A1", "A2", "B1", "B2", "C1", "C2")
 
 

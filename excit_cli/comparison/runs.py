@@ -1,25 +1,27 @@
-"""The independent (method, seed) runs of a benchmark, judged, on one or several processes.
+"""The independent (scenario, method, seed) runs of a benchmark, each judged and timed.
 
 Each run is timed inside itself: its wall time [s] and its CPU time [s]
 (``time.process_time`` of the process that ran it, around the optimisation only). On a shared
 machine the CPU time is the run's own cost; the wall time also counts the time other programs
 held the core. Every run has one BLAS thread (``excit_cli.excitation.blas``), whatever the
 number of processes, so its numbers (cond, verdicts, evaluations) do not depend on it; a
-time-budgeted run (payload-20s) stops on the clock, and there they may.
+time-budgeted run (payload-20s-wall) stops on the clock, and there they may.
 
-With ``processes`` > 1 the runs go to a pool of forked workers (Linux; elsewhere they run
-here): a worker starts with the problem already built, and only the run's record travels back.
+:func:`scenario_run` is one run as a task of ``excit_cli.executors``: it takes only the
+scenario, the method and the seed (a few bytes to send to a worker) and builds the scenario's
+problem once per process (a forked worker inherits the one built here); only the run's record
+travels back.
 """
 
 from __future__ import annotations
 
-import multiprocessing
-import signal
+import functools
 import time
-from collections.abc import Callable, Iterator
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections.abc import Callable
 from typing import Any, NamedTuple, Protocol
 
+from excit_cli.choices import Model
+from excit_cli.comparison.baselines import run_baseline
 from excit_cli.comparison.judge import (
     SAMPLED_TOL,
     Trajectory,
@@ -27,8 +29,7 @@ from excit_cli.comparison.judge import (
     worst_violation,
 )
 from excit_cli.excitation.blas import one_blas_thread
-from excit_cli.excitation.parallel import can_fork
-from excit_cli.excitation.problem import ExcitationProblem
+from excit_cli.excitation.problem import ExcitationProblem, ExcitationSettings, build_problem
 from excit_cli.excitation.search import (
     DEFAULT_OPTIMIZER,
     OPTIMIZERS,
@@ -59,6 +60,18 @@ class OursBudget(Protocol):
     def iterations(self) -> int: ...
     @property
     def time_budget(self) -> float | None: ...
+
+
+class RunBudget(OursBudget, Protocol):
+    """A benchmark scenario (``benchmark.Scenario``, hashable): its problem and every budget."""
+
+    @property
+    def model(self) -> Model: ...
+    @property
+    def evaluations(self) -> int | None: ...
+    @property
+    def sample_period(self) -> float: ...
+    def __hash__(self) -> int: ...
 
 
 def optimizer_run(
@@ -138,46 +151,30 @@ def check_processes(processes: int) -> int:
     return processes
 
 
-# The worker's problem and run function, set by the pool's initializer (inherited by fork).
-_WORKER: tuple[ExcitationProblem, OneRun] | None = None
+@functools.lru_cache(maxsize=4)
+def scenario_problem(scenario: RunBudget) -> ExcitationProblem:
+    """co605's problem of a scenario, built once per process."""
+    from excit_cli.inputs import resolve_inputs
+
+    robot, limits = resolve_inputs("co605", None, None, scenario.model)
+    return build_problem(
+        robot,
+        limits,
+        ExcitationSettings(model=scenario.model, sample_period=scenario.sample_period),
+    )
 
 
-def _init_worker(problem: ExcitationProblem, one_run: OneRun) -> None:
-    """The worker ignores Ctrl-C (the main process ends it) and dies on SIGTERM."""
-    global _WORKER
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    _WORKER = (problem, one_run)
+def run_method(
+    problem: ExcitationProblem, method: str, seed: int, scenario: RunBudget
+) -> tuple[Trajectory, float, int, float]:
+    """One optimisation: its trajectory, cond(H_b), evaluations and cost [s]."""
+    if method in OPTIMIZER_OF:
+        return optimizer_run(problem, method, scenario, seed)
+    base = run_baseline(problem, method, seed, scenario.evaluations, scenario.time_budget)
+    return base.trajectory, base.cond, base.evaluations, base.wall_time_s
 
 
-def _work(method: str, seed: int) -> RunRecord:
-    assert _WORKER is not None
-    return judged_run(_WORKER[0], _WORKER[1], method, seed)
-
-
-def run_all(
-    problem: ExcitationProblem,
-    one_run: OneRun,
-    jobs: list[tuple[str, int]],
-    processes: int = 1,
-) -> Iterator[RunRecord]:
-    """Every (method, seed) job judged, yielded as it finishes (in job order on one process)."""
-    check_processes(processes)
-    if processes == 1 or len(jobs) == 1 or not can_fork():
-        for method, seed in jobs:
-            yield judged_run(problem, one_run, method, seed)
-        return
-    context = multiprocessing.get_context("fork")
-    pool = ProcessPoolExecutor(min(processes, len(jobs)), context, _init_worker, (problem, one_run))
-    try:
-        futures = [pool.submit(_work, method, seed) for method, seed in jobs]
-        for future in as_completed(futures):
-            yield future.result()
-    except BaseException:
-        # Interrupted or failed: the runs still going are ended, not waited for.
-        workers = list(getattr(pool, "_processes", {}).values())
-        pool.shutdown(wait=False, cancel_futures=True)
-        for worker in workers:
-            worker.terminate()
-        raise
-    pool.shutdown()
+def scenario_run(scenario: RunBudget, method: str, seed: int) -> RunRecord:
+    """One (scenario, method, seed) run, judged: a task for any ``excit_cli.executors``."""
+    run = functools.partial(run_method, scenario=scenario)
+    return judged_run(scenario_problem(scenario), run, method, seed)

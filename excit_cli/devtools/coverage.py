@@ -26,9 +26,14 @@ std gives 99.7 %). Scenarios (each run draws its own noise, jitter and payload f
   whose body fit has no load-friction term (a model error; ``--friction-load`` would fit it).
 
     nice -n 10 python -m excit_cli.devtools.coverage --seeds 60 --out coverage-out
+    python -m excit_cli.devtools.coverage --seeds 60 --scheduler tcp://HOST:8786
 
-Writes ``coverage-out/runs.jsonl`` (one line per run) and ``coverage-out/coverage.md`` (the
-tables). Not part of the test suite: it takes tens of minutes (``make bench-coverage``).
+Each (scenario, seed) run is one task of ``excit_cli.executors`` (``--processes N`` here, or
+``--scheduler ADDRESS`` for a dask.distributed cluster): a process makes the study's
+trajectories once (a forked worker inherits them; a cluster's worker makes the same, seeded)
+and writes its logs in a folder of its own. Writes ``coverage-out/runs.jsonl`` (one line per
+run, in run order) and ``coverage-out/coverage.md`` (the tables). Not part of the test suite:
+it takes tens of minutes (``make bench-coverage``).
 """
 
 from __future__ import annotations
@@ -36,8 +41,10 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 import re
 import statistics
+import sys
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -60,6 +67,7 @@ from excit_cli.commands.simulate_field import FieldSettings
 from excit_cli.dynamics.drives import DriveValues, load_drives
 from excit_cli.dynamics.regressor import standard_parameters
 from excit_cli.dynamics.robot import Robot
+from excit_cli.executors import executor_for, run_in_order
 from excit_cli.files.outputs import read_coefficients
 from excit_cli.files.resources import data_dir
 from excit_cli.inputs import resolve_robot
@@ -128,7 +136,7 @@ class Scenarios:
 
     def __init__(self, work: Path) -> None:
         self.work = work
-        self._pairs: dict[tuple[int, float, str | None], tuple[Path, Path, Any]] = {}
+        self._pairs: dict[tuple[int, int, float, str | None], tuple[Path, Path, Any]] = {}
         limits = work / "ur5_payload.yaml"
         limits.write_text(UR5_PAYLOAD_LIMITS)
         self.ur5_coefficients = _optimize(
@@ -147,6 +155,10 @@ class Scenarios:
             work / "co605_opt",
         )
 
+    def _mine(self) -> Path:
+        """This process's folder for its logs (workers forked from one share ``work``)."""
+        return self.work / f"process_{os.getpid()}"
+
     def _simulate(self, out: Path, seed: int, **kwargs: Any) -> Path:
         field = FieldSettings(
             jitter=JITTER,
@@ -160,7 +172,7 @@ class Scenarios:
         return out
 
     def _pair(self, seed: int, load: float, gains: str | None = None) -> tuple[Path, Path, Any]:
-        key = (seed, load, gains)
+        key = (os.getpid(), seed, load, gains)  # a forked worker inherits the dict
         if key not in self._pairs:  # two scenarios fit the same logs
             self._pairs = {key: self._simulate_pair(seed, load, gains)}
         return self._pairs[key]
@@ -170,7 +182,7 @@ class Scenarios:
         mass, com, inertia = _payload(rng)
         common = {"coefficients": self.ur5_coefficients, "robot": "ur5"}
         common["drives"] = self.ur5_drives
-        d = self.work / f"ur5_{seed}_{load:g}_{gains is not None}"
+        d = self._mine() / f"ur5_{seed}_{load:g}_{gains is not None}"
         loaded = self._simulate(
             d / "loaded.csv",
             2 * seed,
@@ -256,7 +268,7 @@ class Scenarios:
         q, qd, qdd = sim.q_true, sim.qd_true, sim.qdd_true
         rigid = robot_torques(robot, q, qd, qdd, zeros) + drives.armature * qdd
         sim = dataclasses.replace(sim, tau=sim.tau + load * np.abs(rigid) * np.sign(qd))
-        d = self.work / f"scara4_{seed}"
+        d = self._mine() / f"scara4_{seed}"
         d.mkdir(parents=True, exist_ok=True)
         with (d / "log.csv").open("w") as f:
             write_log_csv(f, sim, robot.joint_names)
@@ -272,7 +284,7 @@ class Scenarios:
     def body(self, seed: int) -> list[Row]:
         rng = np.random.default_rng(20_000 + seed)
         robot, _ = resolve_robot("co605", None)
-        d = self.work / f"co605_{seed}"
+        d = self._mine() / f"co605_{seed}"
         d.mkdir(parents=True, exist_ok=True)
         urdf = d / "truth.urdf"
         scales = rng.uniform(0.8, 1.2, robot.n_joints)
@@ -425,37 +437,64 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--tables-from", type=Path, help="a runs.jsonl of a study: only write its tables"
     )
+    parser.add_argument("--processes", type=int, default=1, help="runs at a time here")
+    parser.add_argument("--scheduler", help="a dask.distributed scheduler's address")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     if args.tables_from is not None:
         found = [json.loads(line) for line in args.tables_from.read_text().splitlines()]
         _write_tables(found, list(dict.fromkeys(r["scenario"] for r in found)), args.out)
         return
-    rows: list[Row] = []
+    names = args.scenarios.split(",")
+    # seeds outermost: a study cut short is balanced
+    tasks = [(name, seed) for seed in range(args.seeds) for name in names]
     with tempfile.TemporaryDirectory() as work, (args.out / "runs.jsonl").open("w") as lines:
-        scenarios = Scenarios(Path(work))
-        runs: dict[str, Callable[[int], list[Row]]] = {
-            "payload-ur5-load": lambda s: scenarios.payload(s, LOAD_FRICTION),
-            "payload-ur5-model-error": lambda s: scenarios.payload(s, LOAD_FRICTION, False),
-            "payload-ur5": lambda s: scenarios.payload(s, 0.0),
-            "calibrate-ur5-load": scenarios.calibrate,
-            "body-co605": scenarios.body,
-            "body-scara4-load": scenarios.body_load,
-        }
-        names = args.scenarios.split(",")
-        for seed in range(args.seeds):  # seeds outermost: a study cut short is balanced
-            for name in names:
-                try:
-                    found = [{"scenario": name, "seed": seed, **r} for r in runs[name](seed)]
-                except Exception as exc:  # a refusal is a result of the study, not its end
-                    found = [
-                        {"scenario": name, "seed": seed, "failed": f"{type(exc).__name__}: {exc}"}
-                    ]
-                for row in found:
-                    lines.write(json.dumps(row) + "\n")
-                lines.flush()
-                rows += found
-    _write_tables(rows, names, args.out)
+        _scenarios(Path(work))  # here first: forked workers inherit the trajectories
+
+        def take(_: int, found: list[Row]) -> None:
+            for row in found:
+                lines.write(json.dumps(row) + "\n")
+            lines.flush()
+
+        with executor_for(args.processes, args.scheduler) as executor:
+            done = run_in_order(coverage_run, tasks, take, executor, _tell)
+    _write_tables([row for found in done for row in found], names, args.out)
+
+
+def _tell(line: str) -> None:
+    print(line, file=sys.stderr, flush=True)
+
+
+# This process's trajectories: made once (by the first run on a cluster's worker, in a
+# temporary folder it keeps while it lives).
+_SCENARIOS: list[Scenarios] = []
+_KEPT: list[tempfile.TemporaryDirectory[str]] = []
+
+
+def _scenarios(work: Path | None = None) -> Scenarios:
+    if not _SCENARIOS:
+        if work is None:
+            _KEPT.append(tempfile.TemporaryDirectory(prefix="excit-coverage-"))
+            work = Path(_KEPT[0].name)
+        _SCENARIOS.append(Scenarios(work))
+    return _SCENARIOS[0]
+
+
+def coverage_run(name: str, seed: int) -> list[Row]:
+    """One (scenario, seed) run's rows: a task for any executor (a refusal is a row too)."""
+    scenarios = _scenarios()
+    runs: dict[str, Callable[[int], list[Row]]] = {
+        "payload-ur5-load": lambda s: scenarios.payload(s, LOAD_FRICTION),
+        "payload-ur5-model-error": lambda s: scenarios.payload(s, LOAD_FRICTION, False),
+        "payload-ur5": lambda s: scenarios.payload(s, 0.0),
+        "calibrate-ur5-load": scenarios.calibrate,
+        "body-co605": scenarios.body,
+        "body-scara4-load": scenarios.body_load,
+    }
+    try:
+        return [{"scenario": name, "seed": seed, **r} for r in runs[name](seed)]
+    except Exception as exc:  # a refusal is a result of the study, not its end
+        return [{"scenario": name, "seed": seed, "failed": f"{type(exc).__name__}: {exc}"}]
 
 
 def _write_tables(rows: list[Row], names: list[str], out: Path) -> None:

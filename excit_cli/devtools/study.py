@@ -10,8 +10,13 @@ run: whether lmi failed, the validation eps_r and the validation log's noise flo
 ||b - b_true|| / ||b_true|| recorded.
 
     nice -n 10 python -m excit_cli.devtools.study --seeds 50 --out study-out
+    python -m excit_cli.devtools.study --seeds 50 --scheduler tcp://HOST:8786
 
-Writes ``study-out/runs.jsonl`` (one line per run, as it goes) and ``study-out/study.md`` (the
+Each (robot, seed, noise) run is one task of ``excit_cli.executors``: ``--processes N`` runs N
+at a time here, ``--scheduler ADDRESS`` sends them to a dask.distributed cluster; a run takes
+only its settings and the two trajectories' coefficients (text) and works in its own temporary
+folder, so the rows are the same wherever it ran. Writes ``study-out/runs.jsonl`` (one line per
+run, in run order, as soon as every run before it is done) and ``study-out/study.md`` (the
 tables). Not part of the test suite: it takes tens of minutes.
 """
 
@@ -20,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
+import sys
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -30,6 +36,8 @@ from excit_cli.commands.identify import IdentifyRequest, run_identify
 from excit_cli.commands.simulate import SimulationSettings, simulate_log
 from excit_cli.dynamics.regressor import standard_parameters
 from excit_cli.errors import ExcitError
+from excit_cli.excitation.blas import one_blas_thread
+from excit_cli.executors import executor_for, run_in_order
 from excit_cli.files.outputs import read_coefficients
 from excit_cli.files.resources import _package_share, data_dir
 from excit_cli.inputs import resolve_drives, resolve_robot
@@ -180,34 +188,64 @@ def _table(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def study_run(
+    name: str, seed: int, noisy: bool, wls: bool, plans: tuple[str, str]
+) -> dict[str, Any]:
+    """One (robot, seed, noise) run in a folder of its own: a task for any executor.
+
+    Args:
+        plans: the identification and the validation trajectory (coefficients.yaml text).
+    """
+    with tempfile.TemporaryDirectory() as work, one_blas_thread():
+        tmp = Path(work)
+        spec = _robots(tmp)[name]
+        paths = (tmp / "plan_id.yaml", tmp / "plan_val.yaml")
+        for path, text in zip(paths, plans, strict=True):
+            path.write_text(text)
+        return _run(name, spec, paths, seed, noisy, tmp, wls)
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=50)
     parser.add_argument("--wls-seeds", type=int, default=10)
     parser.add_argument("--robots", default="co605,ur10,panda,z1")
     parser.add_argument("--out", type=Path, default=Path("study-out"))
+    parser.add_argument("--processes", type=int, default=1, help="runs at a time here")
+    parser.add_argument("--scheduler", help="a dask.distributed scheduler's address")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
-    rows: list[dict[str, Any]] = []
-    with tempfile.TemporaryDirectory() as work, (args.out / "runs.jsonl").open("w") as lines:
+    names = args.robots.split(",")
+    with tempfile.TemporaryDirectory() as work:
         tmp = Path(work)
         specs = _robots(tmp)
-        names = args.robots.split(",")
         plans = {
-            name: tuple(_optimize(*specs[name], tmp / f"{name}_opt{s}", s) for s in (0, 1))
+            name: tuple(
+                _optimize(*specs[name], tmp / f"{name}_opt{s}", s).read_text() for s in (0, 1)
+            )
             for name in names
         }
-        # seeds outermost: a study cut short has every robot at the same number of seeds
-        runs = [(0, False)] + [(s, True) for s in range(args.seeds)]
-        for seed, noisy in runs:
-            for name in names:
-                wls = name == "co605" and noisy and seed < args.wls_seeds
-                row = _run(name, specs[name], plans[name], seed, noisy, tmp, wls)  # type: ignore[arg-type]
-                rows.append(row)
-                lines.write(json.dumps(row) + "\n")
-                lines.flush()
+    # seeds outermost: a study cut short has every robot at the same number of seeds
+    runs = [(0, False)] + [(s, True) for s in range(args.seeds)]
+    tasks = [
+        (name, seed, noisy, name == "co605" and noisy and seed < args.wls_seeds, plans[name])
+        for seed, noisy in runs
+        for name in names
+    ]
+    with (args.out / "runs.jsonl").open("w") as lines:
+
+        def take(_: int, row: dict[str, Any]) -> None:
+            lines.write(json.dumps(row) + "\n")
+            lines.flush()
+
+        with executor_for(args.processes, args.scheduler) as executor:
+            rows = run_in_order(study_run, tasks, take, executor, _tell)
     (args.out / "study.md").write_text(_table(rows))
     print(_table(rows))
+
+
+def _tell(line: str) -> None:
+    print(line, file=sys.stderr, flush=True)
 
 
 if __name__ == "__main__":
