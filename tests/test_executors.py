@@ -3,14 +3,21 @@ schedulers."""
 
 from __future__ import annotations
 
+import json
 import logging
 import os
+import socket
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
+from typer.testing import CliRunner
 
-from excit_cli.commands.benchmark import BenchmarkRequest, run_benchmark
-from excit_cli.executors import DaskExecutor, Progress, SchedulerError
+from excit_cli.cli.app import app
+from excit_cli.executors import DaskExecutor, InOrder, Progress
+
+runner = CliRunner()
 
 
 @pytest.fixture(scope="module")
@@ -31,15 +38,15 @@ def scheduler():
 
 def test_a_quick_benchmark_through_a_scheduler_writes_the_same_csv_as_one_here(scheduler, tmp_path):
     """Two workers, runs finishing in any order: benchmark.csv byte for byte the same."""
-    request = BenchmarkRequest("quick", runs=2, methods=("ours", "A1"), out=tmp_path / "here")
-    here = run_benchmark(request)
-    there = run_benchmark(
-        BenchmarkRequest("quick", 2, ("ours", "A1"), scheduler=scheduler, out=tmp_path / "dask")
-    )
+    args = ["benchmark", "--quick", "--methods", "ours,A1", "--json", "--out"]
+    here = runner.invoke(app, [*args, str(tmp_path / "here")])
+    there = runner.invoke(app, [*args, str(tmp_path / "dask"), "--scheduler", scheduler])
+    assert here.exit_code == 0 and there.exit_code == 0, there.output
     csv = (tmp_path / "here" / "benchmark.csv").read_text()
     assert (tmp_path / "dask" / "benchmark.csv").read_text() == csv
-    assert there.report["processes"] == 2 and scheduler in there.report["executor"]
-    assert here.report["executor"] == "1 process on this machine"
+    report = json.loads(there.stdout)
+    assert report["processes"] == 2 and scheduler in report["executor"]
+    assert json.loads(here.stdout)["executor"] == "1 process on this machine"
 
 
 def test_a_worker_that_dies_loses_only_its_task_which_runs_again(scheduler, tmp_path):
@@ -59,16 +66,36 @@ def test_a_worker_that_dies_loses_only_its_task_which_runs_again(scheduler, tmp_
     assert results[1][1] != int(Path(marker).read_text())  # not the process that died
 
 
-def test_an_unreachable_scheduler_is_refused_before_any_folder_is_made(tmp_path):
-    """A closed port on 127.0.0.1: SchedulerError (exit 2) with the address, nothing written."""
-    out = tmp_path / "out"
-    request = BenchmarkRequest("quick", 1, ("ours",), scheduler="tcp://127.0.0.1:9", out=out)
-    with pytest.raises(SchedulerError) as refused:
-        run_benchmark(request)
-    assert refused.value.exit_code == 2
-    assert str(refused.value).startswith("--scheduler tcp://127.0.0.1:9: no Dask scheduler")
-    assert "\n" not in str(refused.value)
+def _closed_port() -> int:
+    """A port on 127.0.0.1 nothing listens on (bound by the system, then let go)."""
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def test_an_unreachable_scheduler_is_one_line_and_exit_2_before_any_folder(tmp_path):
+    """A closed port on 127.0.0.1, as the console script runs: the address, no traceback."""
+    out, address = tmp_path / "out", f"tcp://127.0.0.1:{_closed_port()}"
+    excit = Path(sys.executable).with_name("excit")
+    args = [excit, "benchmark", "--quick", "--scheduler", address, "--out", out]
+    done = subprocess.run(args, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2
+    assert done.stderr.splitlines() == [
+        f"error: --scheduler {address}: no Dask scheduler answered ([Errno 111] Connection "
+        "refused); start one (`dask scheduler`, then `dask worker ADDRESS`) or leave "
+        "--scheduler out to run on this machine"
+    ]
     assert not out.exists()
+
+
+def test_processes_and_a_scheduler_together_are_refused(tmp_path):
+    """--processes 2 --scheduler: exit 2, one line (which of them would run is not guessed)."""
+    args = ["benchmark", "--quick", "--processes", "2", "--scheduler", "tcp://127.0.0.1:9"]
+    bad = runner.invoke(app, [*args, "--out", str(tmp_path / "out")])
+    assert bad.exit_code == 2
+    assert bad.stderr.strip() == (
+        "error: --processes and --scheduler: give one (the scheduler's workers run)"
+    )
 
 
 def test_progress_tells_the_time_left_at_the_pace_so_far():
@@ -83,3 +110,30 @@ def test_progress_tells_the_time_left_at_the_pace_so_far():
     assert progress.tick() == "3/4, ETA 43 s"
     now[0] = 200.0
     assert progress.tick() == "4/4, 200 s"
+
+
+def test_results_finishing_out_of_order_are_handed_on_in_task_order():
+    """InOrder: 2 then 0 then 1 finish; 0 as soon as it is in, then 1 and 2."""
+    taken = []
+    ordered = InOrder(lambda k, result: taken.append((k, result)))
+    ordered(2, "c")
+    assert taken == []
+    ordered(0, "a")
+    assert taken == [(0, "a")]
+    ordered(1, "b")
+    assert taken == [(0, "a"), (1, "b"), (2, "c")]
+
+
+def test_a_run_that_loads_scipy_on_the_way_has_one_blas_thread_from_its_start():
+    """with_scipy: scipy's OpenBLAS too is at one thread in a fresh process (a run's first)."""
+    probe = (
+        "from excit_cli.excitation.blas import _loaded_openblas, one_blas_thread\n"
+        "with one_blas_thread(with_scipy=True):\n"
+        "    print([get() for _, get in _loaded_openblas()])\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    done = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, env=env, timeout=60
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["[1,", "1]"]  # numpy's and scipy's

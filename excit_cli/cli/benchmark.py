@@ -16,18 +16,14 @@ def benchmark(
     quick: opt.Quick = False,
     paper: opt.Paper = False,
     processes: opt.BenchmarkProcesses = 1,
+    scheduler: opt.Scheduler = None,
     out: opt.Out = Path("excit-benchmark"),
     json_out: opt.Json = False,
 ) -> None:
-    """Reproduce the paper's comparison (Tables III, XI, XIV) on this machine."""
+    """Reproduce the paper's comparison (Tables III, XI, XIV), here or on a Dask cluster."""
     from excit_cli.commands.benchmark import BenchmarkRequest, run_benchmark
     from excit_cli.comparison.benchmark import parse_methods, table_rows
-
-    def progress(method: str, seed: int, feasible: bool, cond: float) -> None:
-        if not json_out:
-            err_console.print(
-                f"{method} seed {seed}: feasible {feasible}, cond {cond:.4g}", highlight=False
-            )
+    from excit_cli.executors import Progress
 
     with reported():
         request = BenchmarkRequest(
@@ -35,8 +31,19 @@ def benchmark(
             runs=2 if quick and runs == 20 else runs,  # --quick's own default: 2 runs
             methods=parse_methods(methods),
             processes=processes,
+            scheduler=scheduler,
             out=out,
         )
+        runs_done = Progress(request.runs * len(request.methods))
+
+        def progress(method: str, seed: int, feasible: bool, cond: float) -> None:
+            told = runs_done.tick()
+            if not json_out:
+                err_console.print(
+                    f"{method} seed {seed}: feasible {feasible}, cond {cond:.4g} ({told})",
+                    highlight=False,
+                )
+
         outcome = run_benchmark(request, progress)
     if json_out:
         print_json(outcome.report)

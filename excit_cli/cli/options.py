@@ -299,7 +299,10 @@ CheckLimits = Annotated[
 ]
 Scenario = Annotated[
     str,
-    typer.Option(help="single-step | multistep | payload-1s | payload-5s | payload-20s."),
+    typer.Option(
+        help="single-step | multistep | payload-1s | payload-5s | payload-20s (the paper's 20 s "
+        "as evaluations) | payload-20s-wall (20 s of wall clock)."
+    ),
 ]
 Runs = Annotated[int, typer.Option(help="Seeded runs per method.")]
 Methods = Annotated[str, typer.Option(help="Comma-separated: ours,cma-es,A1,A2,B1,B2,C1,C2.")]
@@ -353,7 +356,17 @@ BenchmarkProcesses = Annotated[
     typer.Option(
         "--processes",
         help="Independent (method, seed) runs at a time, one process each (default 1); the "
-        "results are the same for any number, except on a time budget (payload-20s).",
+        "results are the same for any number, except on a time budget (payload-20s-wall).",
+    ),
+]
+Scheduler = Annotated[
+    str | None,
+    typer.Option(
+        "--scheduler",
+        help="Address of a running dask.distributed scheduler (tcp://HOST:8786): every "
+        "(method, seed) run is one task on its workers, with the same results "
+        "(pip install 'excit[cluster]').",
+        metavar="ADDRESS",
     ),
 ]
 Topic = Annotated[

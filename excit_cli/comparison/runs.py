@@ -125,7 +125,7 @@ class RunRecord(NamedTuple):
 
 def judged_run(problem: ExcitationProblem, one_run: OneRun, method: str, seed: int) -> RunRecord:
     """Run one optimisation with one BLAS thread, time it and judge its result."""
-    with one_blas_thread():
+    with one_blas_thread(with_scipy=True):
         cpu = time.process_time()
         trajectory, cond, n_eval, wall = one_run(problem, method, seed)
         cpu = time.process_time() - cpu

@@ -67,6 +67,7 @@ from excit_cli.commands.simulate_field import FieldSettings
 from excit_cli.dynamics.drives import DriveValues, load_drives
 from excit_cli.dynamics.regressor import standard_parameters
 from excit_cli.dynamics.robot import Robot
+from excit_cli.excitation.blas import one_blas_thread
 from excit_cli.executors import executor_for, run_in_order
 from excit_cli.files.outputs import read_coefficients
 from excit_cli.files.resources import data_dir
@@ -492,7 +493,8 @@ def coverage_run(name: str, seed: int) -> list[Row]:
         "body-scara4-load": scenarios.body_load,
     }
     try:
-        return [{"scenario": name, "seed": seed, **r} for r in runs[name](seed)]
+        with one_blas_thread(with_scipy=True):  # the same bits in any process
+            return [{"scenario": name, "seed": seed, **r} for r in runs[name](seed)]
     except Exception as exc:  # a refusal is a result of the study, not its end
         return [{"scenario": name, "seed": seed, "failed": f"{type(exc).__name__}: {exc}"}]
 

@@ -196,7 +196,7 @@ def study_run(
     Args:
         plans: the identification and the validation trajectory (coefficients.yaml text).
     """
-    with tempfile.TemporaryDirectory() as work, one_blas_thread():
+    with tempfile.TemporaryDirectory() as work, one_blas_thread(with_scipy=True):
         tmp = Path(work)
         spec = _robots(tmp)[name]
         paths = (tmp / "plan_id.yaml", tmp / "plan_val.yaml")

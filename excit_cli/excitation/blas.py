@@ -59,8 +59,18 @@ def _openblas_controls(scipy_loaded: bool) -> list[tuple[Any, Any]]:
 
 
 @contextmanager
-def one_blas_thread() -> Iterator[None]:
-    """Run the block with one OpenBLAS thread; the previous counts are restored after."""
+def one_blas_thread(with_scipy: bool = False) -> Iterator[None]:
+    """Run the block with one OpenBLAS thread; the previous counts are restored after.
+
+    Args:
+        with_scipy: load scipy's OpenBLAS first. A block that loads it on the way (a baseline's
+            solver, an identification) would otherwise run it at its default count, so the
+            first such run in a process would get other last bits than the next (a long SLSQP
+            run then ends elsewhere: multistep A1 seed 1 at 800 evaluations, cond 169.2 vs
+            81.3).
+    """
+    if with_scipy:
+        import scipy.linalg  # noqa: F401
     controls = _loaded_openblas()
     before = [getter() for _, getter in controls]
     for setter, _ in controls:
