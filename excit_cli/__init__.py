@@ -10,7 +10,8 @@ typed request and returning a typed outcome, as the ``excit`` command line calls
 - :func:`optimize`: :class:`OptimizeRequest` -> :class:`OptimizeOutcome`
 - :func:`simulate`: :class:`SimulateRequest` -> :class:`SimulateOutcome`
 - :func:`identify`: :class:`IdentifyRequest` -> :class:`IdentifyOutcome`
-- :func:`calibrate`: :class:`CalibrateRequest` -> :class:`CalibrateOutcome`
+- :func:`calibrate`: :class:`CalibrateRequest` -> :class:`CalibrateOutcome` (both read their
+  logs as a :class:`ReadingOptions` says)
 - :func:`check`: :class:`CheckRequest` -> :class:`CheckOutcome`
 - :func:`export`: :class:`ExportRequest` -> :class:`ExportOutcome`
 - :func:`benchmark`: :class:`BenchmarkRequest` -> :class:`BenchmarkOutcome`
@@ -52,6 +53,7 @@ if TYPE_CHECKING:
     from excit_cli.commands.optimize import OptimizeOutcome as OptimizeOutcome
     from excit_cli.commands.optimize import OptimizeRequest as OptimizeRequest
     from excit_cli.commands.optimize import run_optimize as optimize
+    from excit_cli.commands.reading import ReadingOptions as ReadingOptions
     from excit_cli.commands.simulate import SimulateOutcome as SimulateOutcome
     from excit_cli.commands.simulate import SimulateRequest as SimulateRequest
     from excit_cli.commands.simulate import SimulationSettings as SimulationSettings
@@ -79,6 +81,7 @@ _API = {
     "identify": ("excit_cli.commands.identify", "run_identify"),
     "IdentifyRequest": ("excit_cli.commands.identify", "IdentifyRequest"),
     "IdentifyOutcome": ("excit_cli.commands.identify", "IdentifyOutcome"),
+    "ReadingOptions": ("excit_cli.commands.reading", "ReadingOptions"),
     "calibrate": ("excit_cli.commands.calibrate", "run_calibrate"),
     "CalibrateRequest": ("excit_cli.commands.calibrate", "CalibrateRequest"),
     "CalibrateOutcome": ("excit_cli.commands.calibrate", "CalibrateOutcome"),
@@ -111,6 +114,7 @@ __all__ = [
     "IdentifyRequest",
     "OptimizeOutcome",
     "OptimizeRequest",
+    "ReadingOptions",
     "SearchSettings",
     "SimulateOutcome",
     "SimulateRequest",
@@ -127,21 +131,6 @@ __all__ = [
 ]
 
 
-_known: list[str] = []
-
-
-def _version() -> str:
-    # importlib.metadata costs tens of ms: read only when the version is asked for
-    from importlib.metadata import PackageNotFoundError, version
-
-    if not _known:
-        try:
-            _known.append(version("excit"))
-        except PackageNotFoundError:  # running from a source tree that was never installed
-            _known.append("0.0.0+unknown")
-    return _known[0]
-
-
 def __dir__() -> list[str]:
     return sorted({*globals(), *__all__})
 
@@ -150,7 +139,9 @@ if not TYPE_CHECKING:  # hidden from type checkers: a misspelt name stays an err
 
     def __getattr__(name: str) -> Any:
         if name == "__version__":
-            return _version()
+            from excit_cli.version import __version__
+
+            return __version__
         if name in _API:
             import importlib
 

@@ -18,7 +18,7 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 from excit_cli.errors import SettingsError
-from excit_cli.files.yamlio import quote
+from excit_cli.yamlio import quote
 
 MAX_SEED = 2**32 - 1
 
@@ -32,10 +32,16 @@ def option_name(value: object) -> str:
     another control character would split a message or a CSV header; spaces at either end
     would be stripped.
     """
+    if isinstance(value, str) and any(c in ",=" for c in value):
+        return "',' and '=' separate the option's items"
+    return printable_name(value)
+
+
+def printable_name(value: object) -> str:
+    """Why ``value`` cannot be a name in a message or a CSV header ('' if it can): not a
+    non-empty text, a line break or another control character, spaces at either end."""
     if not isinstance(value, str) or not value.strip():
         return "expected a non-empty text"
-    if any(c in ",=" for c in value):
-        return "',' and '=' separate the option's items"
     if not value.isprintable():
         return "it holds a line break or another control character"
     if value != value.strip():
@@ -182,3 +188,16 @@ LOAD_FRICTION = Bound(0.0, 10.0)
 RATE = Bound(1.0, 1e5, "Hz")
 CUTOFF = Bound(0.01, 1e5, "Hz")
 DECIMATION = Bound(1, 10_000)
+# Tolerances of checks that refuse data contradicting the inputs: past these the check passes
+# anything and is off (--pair-tolerance 1e300 paired any two runs). Paired runs may differ by
+# at most a tenth of each joint's range RMS (two unrelated motions differ by about half of it;
+# a tenth already passes a sinusoid shifted by 4.5 % of its period); a held joint may be logged
+# at most 0.1 rad (5.7 deg) or 0.1 m from its hold (its gravity torque already turned by up to
+# 10 %, sin 0.1).
+PAIRING = Bound(0.0, 0.1, "fraction of each joint's range", above_low=True)
+HOLD_DISTANCE = Bound(0.0, 0.1, "rad; m if prismatic", above_low=True)
+HOLD_DISTANCE_DEG = Bound(0.0, round(math.degrees(0.1), 2), "deg; m if prismatic", above_low=True)
+# lmi's prior weight w (identification.lmi.prior_scale): along the data's weakest seen direction
+# the prior takes w / (1 + w) of the way to the URDF; at 1e3 the data keep a thousandth there, and
+# past it the fit is the URDF whatever the log says (1e300 overflowed the solver's scaling).
+PRIOR_WEIGHT = Bound(0.0, 1e3)

@@ -14,20 +14,29 @@ and whose errors it drops (a ``__del__``, or a Cython module's start-up, which r
 types with ``collections.abc`` and ignores any failure: numpy.random and lxml, imported
 mid-run). So the command line's handler (:func:`interrupt`) also records the signal, and
 :func:`raise_if_interrupted` raises it again before anything is committed.
+
+A signal held over the switch is delivered once the new set is in place (after the commit): the
+command then ends as an interrupted one (exit 130) with its files complete. The writers note
+what they committed (:func:`note_written`), and the command line's :func:`interrupt_reported`
+says in its one line which of the two it was: nothing written, or the files complete.
 """
 
 from __future__ import annotations
 
 import signal
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from pathlib import Path
 from types import FrameType
 from typing import Any
 
 HELD = (signal.SIGINT, signal.SIGTERM)
 
 _received: list[int] = []  # the signals :func:`interrupt` has taken in this process
+_written: list[Path] = []  # the outputs committed in this process (:func:`note_written`)
+_said: list[str] = []  # the interrupt lines :func:`interrupt_reported` printed
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports a run ended by Ctrl-C
 
 
 def interrupt(signum: int, frame: FrameType | None) -> None:
@@ -93,3 +102,43 @@ def signals_held() -> Iterator[None]:
             signal.pthread_sigmask(signal.SIG_SETMASK, previous)
         if noted:
             signal.raise_signal(noted[0])  # the real handler now, in this thread
+
+
+def note_written(path: Path) -> None:
+    """Record that ``path`` (an output folder's set, or a file) was committed whole."""
+    _written.append(path)
+
+
+def interrupt_line(first: int = 0) -> str:
+    """What an interrupt left, in one line: nothing written, or the outputs committed since
+    the ``first`` noted one (:func:`note_written`), complete."""
+    done = _written[first:]
+    if not done:
+        return "interrupted; nothing was written (the previous files are kept)"
+    shown = ", ".join(str(path) for path in done)
+    verb = "was" if len(done) == 1 else "were"
+    return f"interrupted after {shown} {verb} written: its files are this run's complete set"
+
+
+@contextmanager
+def interrupt_reported(say: Callable[[str], None]) -> Iterator[None]:
+    """Around a command: an interrupt (Ctrl-C, SIGTERM) says in one line, through ``say``,
+    whether the command's outputs were committed before it came (:func:`interrupt_line`), then
+    goes on (exit 130).
+
+    Raises:
+        KeyboardInterrupt: the interrupt, again.
+    """
+    first = len(_written)
+    try:
+        yield
+    except KeyboardInterrupt:
+        _said.append(interrupt_line(first))
+        say(_said[-1])
+        raise
+
+
+def unsaid_interrupt() -> str:
+    """The line of an interrupt that came outside :func:`interrupt_reported` (after a
+    command's body: as it prints its tables), '' once one was said."""
+    return "" if _said else interrupt_line()

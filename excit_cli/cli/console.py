@@ -20,6 +20,7 @@ from rich.console import Console
 from rich.markup import escape
 
 from excit_cli.errors import EXIT_INTERNAL, ExcitError
+from excit_cli.signals_held import interrupt_reported
 
 out_console = Console()
 err_console = Console(stderr=True)
@@ -29,7 +30,10 @@ state = {"debug": False}
 
 # Settings the commands take from --config and the run record (inputs.settle).
 ROBOT_SETTINGS = ("robot", "urdf")
-LOG_FORMAT = ("columns", "units", "torque_scale", "calibration")
+
+
+def _say(line: str) -> None:
+    err_console.print(f"excit: {escape(line)}", highlight=False, soft_wrap=True)
 
 
 def fail(exc: ExcitError) -> NoReturn:
@@ -41,9 +45,11 @@ def fail(exc: ExcitError) -> NoReturn:
 @contextmanager
 def reported() -> Iterator[None]:
     """A command's body: an :class:`ExcitError` ends in one line and its exit code (a bug's,
-    exit 1, keeps its traceback)."""
+    exit 1, keeps its traceback); an interrupt in one line saying whether the outputs were
+    complete (exit 130, :func:`~excit_cli.signals_held.interrupt_reported`)."""
     try:
-        yield
+        with interrupt_reported(_say):
+            yield
     except ExcitError as exc:
         if exc.exit_code == EXIT_INTERNAL:
             raise  # a programming error: its traceback, exit 1
@@ -69,7 +75,7 @@ def settled(
     coefficients: Path | None = None,
 ) -> dict[str, Any]:
     """The options, those not given filled from --config and the run record (printed: which);
-    an --out over an input or another command's files refused (files/overwrite.py)."""
+    an --out over an input or another command's files refused (commands/overwrite.py)."""
     from excit_cli.inputs import settle
 
     sources = {name: getattr(ctx.get_parameter_source(name), "name", None) for name in ctx.params}
@@ -79,7 +85,7 @@ def settled(
         err_console.print(f"settings {escape(result.notes)}", highlight=False, soft_wrap=True)
     for note in result.warnings:
         warn(note)
-    from excit_cli.files.overwrite import check_outputs
+    from excit_cli.commands.overwrite import check_outputs
 
     check_outputs(ctx.info_name or "", result.options, ctx.command.params)
     return result.options

@@ -29,9 +29,9 @@ from typing import TYPE_CHECKING, TextIO
 import numpy as np
 
 from excit_cli.arrays import FloatArray
+from excit_cli.budgets import MAX_LOG_ROWS, check_rows, table_bytes
 from excit_cli.dynamics.drives import DriveValues
 from excit_cli.errors import SettingsError
-from excit_cli.files.budgets import MAX_LOG_ROWS, check_rows, table_bytes
 from excit_cli.options import GAIN, LOAD_FRICTION, POSITION_NOISE, VELOCITY_NOISE, parse_numbers
 from excit_cli.trajectory.fourier import FourierCoefficients
 from excit_cli.trajectory.sampling import whole_count
@@ -49,8 +49,8 @@ class FieldSettings:
     """How a field controller logs; every value at its default gives the plain simulated log.
 
     Attributes:
-        jitter: each sample instant is its nominal one plus a uniform draw in [-jitter, jitter]
-            [s], stamped with its actual time; below half a sample period.
+        jitter: each sample instant is its nominal one plus a draw uniform between -jitter
+            and jitter [s], stamped with its actual time; below half a sample period.
         position_quantum: resolution of the logged positions [rad or m] (0: none).
         gains: ``k1,k2,...`` drive gains as given: the torque columns hold torque / k_j.
         load_friction: g, the fraction by which the payload raises Coulomb friction on average.

@@ -20,11 +20,13 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import TextIO
 
+from excit_cli.budgets import write_failure
 from excit_cli.errors import OutputError
+from excit_cli.signals_held import note_written, signals_held
 
 
 def _cannot(path: Path, exc: OSError) -> OutputError:
-    return OutputError(f"{path}: cannot write the log ({exc.strerror})")
+    return OutputError(f"{path}: cannot write the log ({write_failure(exc, path.parent)})")
 
 
 @contextmanager
@@ -51,7 +53,9 @@ def log_file(path: Path) -> Iterator[TextIO]:
         try:
             with os.fdopen(fd, "w") as f:
                 yield f
-            os.replace(tmp, path)
+            with signals_held():  # a signal at the rename comes after the log is noted
+                os.replace(tmp, path)
+                note_written(path)
         except BaseException as exc:
             with contextlib.suppress(OSError):
                 tmp.unlink()

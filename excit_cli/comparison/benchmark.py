@@ -23,7 +23,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from excit_cli import __version__
 from excit_cli.arrays import FloatArray
 from excit_cli.choices import Model
 from excit_cli.comparison.baselines import METHODS
@@ -36,15 +35,16 @@ from excit_cli.comparison.runs import (
     scenario_problem,
     scenario_run,
 )
+from excit_cli.domain.limits import JointLimits
 from excit_cli.errors import SettingsError, UnknownChoiceError
 from excit_cli.excitation.problem import ExcitationProblem
 from excit_cli.executors import Executor, LocalExecutor
-from excit_cli.files.limits import JointLimits
 from excit_cli.files.outfolder import atomic_outputs
 from excit_cli.files.outputs import finite_or_none, margins_csv
-from excit_cli.files.plots import plot_conds
 from excit_cli.options import empty_item
+from excit_cli.plots.optimize import plot_conds
 from excit_cli.trajectory.constraints import Margins
+from excit_cli.version import __version__
 
 # Every method --methods takes: each registered optimiser ('ours' is the default one) and
 # the baselines of the paper.

@@ -3,7 +3,7 @@
 Each run is timed inside itself: its wall time [s] and its CPU time [s]
 (``time.process_time`` of the process that ran it, around the optimisation only). On a shared
 machine the CPU time is the run's own cost; the wall time also counts the time other programs
-held the core. Every run has one BLAS thread (``excit_cli.excitation.blas``), whatever the
+held the core. Every run has one BLAS thread (``excit_cli.blas``), whatever the
 number of processes, so its numbers (cond, verdicts, evaluations) do not depend on it; a
 time-budgeted run (payload-20s-wall) stops on the clock, and there they may.
 
@@ -20,6 +20,8 @@ import time
 from collections.abc import Callable
 from typing import Any, NamedTuple, Protocol
 
+from excit_cli.blas import one_blas_thread
+from excit_cli.budgets import check_processes as check_budget_processes
 from excit_cli.choices import Model
 from excit_cli.comparison.baselines import run_baseline
 from excit_cli.comparison.judge import (
@@ -28,7 +30,6 @@ from excit_cli.comparison.judge import (
     continuous_margins,
     worst_violation,
 )
-from excit_cli.excitation.blas import one_blas_thread
 from excit_cli.excitation.problem import ExcitationProblem, ExcitationSettings, build_problem
 from excit_cli.excitation.search import (
     DEFAULT_OPTIMIZER,
@@ -37,7 +38,6 @@ from excit_cli.excitation.search import (
     run_search,
     search_settings,
 )
-from excit_cli.files.budgets import check_processes as check_budget_processes
 from excit_cli.trajectory.constraints import Margins
 
 # One optimisation (problem, method, seed) -> (trajectory, cond(H_b), evaluations, wall [s]).

@@ -53,8 +53,10 @@ from typing import Any
 import numpy as np
 import yaml
 
+from excit_cli.blas import one_blas_thread
 from excit_cli.commands.calibrate import CalibrateRequest, run_calibrate
 from excit_cli.commands.identify import IdentifyOutcome, IdentifyRequest, run_identify
+from excit_cli.commands.reading import ReadingOptions
 from excit_cli.commands.simulate import (
     SimulateRequest,
     SimulationSettings,
@@ -67,7 +69,6 @@ from excit_cli.commands.simulate_field import FieldSettings
 from excit_cli.dynamics.drives import DriveValues, load_drives
 from excit_cli.dynamics.regressor import standard_parameters
 from excit_cli.dynamics.robot import Robot
-from excit_cli.excitation.blas import one_blas_thread
 from excit_cli.executors import executor_for, run_in_order
 from excit_cli.files.outputs import read_coefficients
 from excit_cli.files.resources import data_dir
@@ -237,8 +238,18 @@ class Scenarios:
         gains = rng.uniform(0.7, 1.3, len(UR5_JOINTS))
         nominal = gains * rng.choice([0.9, 1.1], len(UR5_JOINTS))
         loaded, unloaded, (mass, com) = self._pair(seed, LOAD_FRICTION, _text(gains))
-        reading = self._paired(loaded, unloaded, "cal", torque_scale=_text(nominal))
-        outcome = run_calibrate(CalibrateRequest(reading, mass, _text(com)))
+        request = CalibrateRequest(
+            loaded,
+            unloaded,
+            mass,
+            _text(com),
+            reading=ReadingOptions(torque_scale=_text(nominal)),
+            robot="ur5",
+            coefficients=self.ur5_coefficients,
+            plots=False,
+            out=loaded.parent / "cal",
+        )
+        outcome = run_calibrate(request)
         cal = outcome.calibration
         rows = []
         for j, name in enumerate(UR5_JOINTS):

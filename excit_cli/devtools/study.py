@@ -32,11 +32,11 @@ from typing import Any
 
 import numpy as np
 
+from excit_cli.blas import one_blas_thread
 from excit_cli.commands.identify import IdentifyRequest, run_identify
 from excit_cli.commands.simulate import SimulationSettings, simulate_log
 from excit_cli.dynamics.regressor import standard_parameters
 from excit_cli.errors import ExcitError
-from excit_cli.excitation.blas import one_blas_thread
 from excit_cli.executors import executor_for, run_in_order
 from excit_cli.files.outputs import read_coefficients
 from excit_cli.files.resources import _package_share, data_dir

@@ -20,7 +20,7 @@ from excit_cli.dynamics.urdf_check import check_urdf
 from excit_cli.dynamics.urdf_rounding import snap_right_angles
 from excit_cli.errors import UrdfError
 from excit_cli.fdcapture import stderr_captured
-from excit_cli.files.regular import require_regular
+from excit_cli.regular import require_regular
 
 JointKind = Literal["revolute", "continuous", "prismatic"]
 
@@ -70,12 +70,16 @@ class Robot:
     def index(self, joint: str) -> int:
         return self.joint_names.index(joint)
 
+    def total_mass(self) -> float:
+        """The sum of its links' masses [kg], as the URDF gives them (the base's excluded)."""
+        return float(sum(self.model.inertias[j].mass for j in range(1, self.model.njoints)))
+
     def is_prismatic(self) -> NDArray[np.bool_]:
         """(n,) True for prismatic joints (always in metres)."""
         return np.array([k == "prismatic" for k in self.kinds])
 
     def sha256(self) -> str:
-        from excit_cli.files.run_record import file_sha256  # files build on dynamics
+        from excit_cli.regular import file_sha256  # files build on dynamics
 
         return file_sha256(self.path)
 

@@ -13,17 +13,16 @@ given.
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from excit_cli.choices import MODELS
 from excit_cli.errors import ConfigError
-from excit_cli.files.limits import parse_hold
+from excit_cli.files.limits import HoldSpec, parse_hold
 from excit_cli.files.resources import DEFAULT_ROBOT
-from excit_cli.files.yamlio import quote, read_yaml
 from excit_cli.options import option_name
+from excit_cli.yamlio import quote, read_yaml
 
 RUN_KEYS = (
     "robot",
@@ -77,21 +76,6 @@ class RunRecord:
     output_period: float | None = None
 
 
-def hash_file(digest: Any, path: Path) -> None:
-    """Feed a file's bytes to ``digest`` (a hashlib object) in blocks: a file may be larger
-    than the memory the process may use (a 6 GB --urdf was a MemoryError read whole)."""
-    with path.open("rb") as f:
-        while block := f.read(1 << 20):
-            digest.update(block)
-
-
-def file_sha256(path: Path) -> str:
-    """The sha256 (hex) of a file's bytes."""
-    digest = hashlib.sha256()
-    hash_file(digest, path)
-    return digest.hexdigest()
-
-
 @dataclass(frozen=True)
 class Motion:
     """What an optimize run's moves and CSVs were made with (its options of these names).
@@ -113,7 +97,7 @@ def run_document(
     report: dict[str, Any],
     robot: str | None,
     urdf: Path | None,
-    hold: str | None,
+    hold: HoldSpec | None,
     motion: Motion | None = None,
 ) -> dict[str, Any]:
     """The ``run`` section for an optimize run, from its report (``inputs``, ``model``).
@@ -240,7 +224,7 @@ def _hold(path: Path, value: Any) -> dict[str, float]:
     )
     if not ok:
         raise ConfigError(path, f"run.hold: expected joint: value pairs, got {quote(value)}")
-    for joint in value:  # the holds go back into --hold text (excit_cli.inputs.settle)
+    for joint in value:  # joint names: as a URDF's (dynamics.urdf_check), none holds , or =
         problem = option_name(joint)
         if problem:
             raise ConfigError(path, f"run.hold: {quote(joint)} is not a joint name ({problem})")

@@ -4,18 +4,19 @@ Every size a command will allocate or write grows with its options (period / sam
 cycles, dry-run scale, population, rate x periods). Each is estimated once, from the options
 alone, and refused up front when it is above its limit, with a message giving the size and the
 limit, instead of a MemoryError after minutes and gigabytes. The limits are generous for real
-use; each says why it is what it is.
+use; each says why it is what it is. A write that runs out of room all the same (a full disk, a
+quota, a file size limit) is reported with the room there was (:func:`write_failure`).
 """
 
 from __future__ import annotations
 
+import errno
 import math
-from typing import TYPE_CHECKING
+import resource
+import shutil
+from pathlib import Path
 
 from excit_cli.errors import SettingsError
-
-if TYPE_CHECKING:
-    from excit_cli.excitation.problem import ExcitationSettings
 
 # Rows of H_b (samples per period x moving joints). The paper's runs have 750 x 6 = 4500 rows;
 # 500 000 rows is a 1 kHz grid over an 83 s period for 6 joints (100x the paper). Measured at
@@ -58,6 +59,10 @@ MAX_PROCESSES = 64
 # one process (15 min on the default two): 444 444 evaluations at the default rows, 1400x the
 # paper's 315. --evaluations 1e9 would have taken about 40 days.
 MAX_ROW_EVALUATIONS = 2_000_000_000
+
+# Rows evaluated and formatted at once: a long file is written in bounded memory. The default
+# run's files (750 rows) are one chunk, so their bytes are those of an unchunked evaluation.
+CHUNK_ROWS = 100_000
 
 # An upper estimate of one value written with '%.17g' and its separator:
 # '-1.2345678901234567e-05,' is 24 characters.
@@ -167,57 +172,6 @@ def check_evaluations(evaluations: int, hb_rows: float, cause: str) -> None:
         )
 
 
-def check_optimize_sizes(
-    settings: ExcitationSettings,
-    population: int,
-    cycles: int,
-    dry_run_scale: float | None,
-    output_period: float,
-    joints: tuple[int, int],
-    budget: tuple[int, str] | None = None,
-) -> None:
-    """Every size ``excit optimize`` allocates or writes, and its work, against its limit.
-
-    Args:
-        output_period: row spacing of trajectory.csv [s].
-        joints: (moving, all) joint counts: H_b has rows for the moving ones, the files
-            columns for all.
-        budget: the search's evaluations and the options that set them, or None.
-
-    Raises:
-        SettingsError: a size is above its limit.
-    """
-    period, (n_moving, n_joints) = settings.period, joints
-    samples = steps(period, settings.sample_period)
-    check_rows(
-        f"--sample-period {settings.sample_period:g} s over a period of {period:g} s",
-        samples * n_moving,
-        f"H_b ({count(samples)} samples x {n_moving} moving joints)",
-        MAX_HB_ROWS,
-    )
-    check_population(population)
-    if budget is not None:
-        check_evaluations(budget[0], samples * n_moving, budget[1])
-    columns = 1 + 3 * n_joints
-    rows = steps(period, output_period) * cycles
-    size = table_bytes(rows, columns)
-    check_rows(
-        f"--output-period {output_period:g} s over {cycles} cycle{'s' if cycles != 1 else ''} "
-        f"of {period:g} s",
-        rows,
-        "trajectory.csv",
-        MAX_OUTPUT_ROWS,
-        size,
-    )
-    if dry_run_scale is not None and math.isfinite(dry_run_scale):
-        slow = steps(period, output_period) * dry_run_scale
-        slow_size = table_bytes(slow, columns)
-        check_rows(
-            f"--dry-run-scale {dry_run_scale:g}", slow, "dry_run.csv", MAX_OUTPUT_ROWS, slow_size
-        )
-        check_total_bytes(size + slow_size, "trajectory.csv and dry_run.csv")
-
-
 def check_log_rows(rate: float, periods: int, period: float, columns: int) -> None:
     """The rows of a simulated log (``rate`` [Hz] over ``periods`` of ``period`` [s]).
 
@@ -232,3 +186,28 @@ def check_log_rows(rate: float, periods: int, period: float, columns: int) -> No
         MAX_LOG_ROWS,
         table_bytes(rows, columns),
     )
+
+
+# What a write refused for want of room reports: the disk full, a quota, the file size limit.
+NO_ROOM = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
+
+
+def room_left(folder: Path) -> str:
+    """Why a write into ``folder`` may have run out of room: the file size limit (``ulimit
+    -f``) if one is set, else the free space of its file system ('' if neither is known)."""
+    limit = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
+    if limit != resource.RLIM_INFINITY:
+        return f"the file size limit (ulimit -f) is {human_bytes(limit)}"
+    try:
+        free = shutil.disk_usage(folder).free
+    except OSError:
+        return ""
+    return f"{human_bytes(free)} free on its file system"
+
+
+def write_failure(exc: OSError, folder: Path) -> str:
+    """The reason of a failed write for a message: the system's, and for a write refused for
+    want of room (:data:`NO_ROOM`) what room there is (:func:`room_left`)."""
+    reason = exc.strerror or str(exc)
+    room = room_left(folder) if exc.errno in NO_ROOM else ""
+    return f"{reason}; {room}" if room else reason

@@ -1,4 +1,5 @@
-"""Figures written next to the trajectory (matplotlib, imported only here)."""
+"""optimize's figures, written next to the trajectory, and the Agg set-up every figure shares
+(matplotlib is imported only here)."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli.arrays import FloatArray
-from excit_cli.files.limits import JointLimits
+from excit_cli.domain.limits import JointLimits
 from excit_cli.trajectory.fourier import FourierCoefficients
 
 
