@@ -155,7 +155,7 @@ class DaskExecutor:
     def workers(self) -> int:
         if self._client is None:
             return 0
-        return sum(w["nthreads"] for w in self._client.scheduler_info()["workers"].values())
+        return int(sum(self._client.nthreads().values()))
 
     def describe(self) -> str:
         return f"the Dask scheduler at {self.address} ({self.workers} worker threads)"

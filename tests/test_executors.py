@@ -29,7 +29,8 @@ def scheduler():
         processes=True,
         threads_per_worker=1,
         host="127.0.0.1",
-        dashboard_address=None,
+        dashboard_address="127.0.0.1:0",  # its HTTP server on the loopback too
+        worker_dashboard_address="127.0.0.1:0",
         silence_logs=logging.ERROR,
     )
     yield cluster.scheduler_address
@@ -94,7 +95,8 @@ def test_processes_and_a_scheduler_together_are_refused(tmp_path):
     bad = runner.invoke(app, [*args, "--out", str(tmp_path / "out")])
     assert bad.exit_code == 2
     assert bad.stderr.strip() == (
-        "error: --processes and --scheduler: give one (the scheduler's workers run)"
+        "error: --processes and --scheduler: give one (with --scheduler its workers decide how "
+        "many runs go at a time)"
     )
 
 
@@ -127,7 +129,7 @@ def test_results_finishing_out_of_order_are_handed_on_in_task_order():
 def test_a_run_that_loads_scipy_on_the_way_has_one_blas_thread_from_its_start():
     """with_scipy: scipy's OpenBLAS too is at one thread in a fresh process (a run's first)."""
     probe = (
-        "from excit_cli.excitation.blas import _loaded_openblas, one_blas_thread\n"
+        "from excit_cli.blas import _loaded_openblas, one_blas_thread\n"
         "with one_blas_thread(with_scipy=True):\n"
         "    print([get() for _, get in _loaded_openblas()])\n"
     )

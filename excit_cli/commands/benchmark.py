@@ -86,7 +86,10 @@ def run_benchmark(
     benchmark_scenario(request.scenario, request.runs, request.methods)
     check_processes(request.processes)
     if request.scheduler is not None and request.processes != 1:
-        raise SettingsError("--processes and --scheduler: give one (the scheduler's workers run)")
+        raise SettingsError(
+            "--processes and --scheduler: give one (with --scheduler its workers decide how "
+            "many runs go at a time)"
+        )
     executor = executor_for(request.processes, request.scheduler)
     # connected first, and the folder claimed: either failing stops it before any run
     with executor, claim_output_dir(request.out):
