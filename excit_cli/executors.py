@@ -21,6 +21,7 @@ from __future__ import annotations
 import multiprocessing
 import signal
 import socket
+import sys
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -276,6 +277,11 @@ def run_in_order(
         ordered(index, result)
 
     return executor.run(fn, tasks, done)
+
+
+def to_stderr(line: str) -> None:
+    """A study's ``tell``: the progress line on stderr, at once."""
+    print(line, file=sys.stderr, flush=True)
 
 
 class Progress:

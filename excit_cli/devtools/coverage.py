@@ -44,7 +44,6 @@ import json
 import os
 import re
 import statistics
-import sys
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -69,7 +68,7 @@ from excit_cli.commands.simulate_field import FieldSettings
 from excit_cli.dynamics.drives import DriveValues, load_drives
 from excit_cli.dynamics.regressor import standard_parameters
 from excit_cli.dynamics.robot import Robot
-from excit_cli.executors import executor_for, run_in_order
+from excit_cli.executors import executor_for, run_in_order, to_stderr
 from excit_cli.files.outputs import read_coefficients
 from excit_cli.files.resources import data_dir
 from excit_cli.inputs import resolve_robot
@@ -469,12 +468,8 @@ def main(argv: list[str] | None = None) -> None:
             lines.flush()
 
         with executor_for(args.processes, args.scheduler) as executor:
-            done = run_in_order(coverage_run, tasks, take, executor, _tell)
+            done = run_in_order(coverage_run, tasks, take, executor, to_stderr)
     _write_tables([row for found in done for row in found], names, args.out)
-
-
-def _tell(line: str) -> None:
-    print(line, file=sys.stderr, flush=True)
 
 
 # This process's trajectories: made once (by the first run on a cluster's worker, in a

@@ -25,7 +25,6 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
-import sys
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -37,7 +36,7 @@ from excit_cli.commands.identify import IdentifyRequest, run_identify
 from excit_cli.commands.simulate import SimulationSettings, simulate_log
 from excit_cli.dynamics.regressor import standard_parameters
 from excit_cli.errors import ExcitError
-from excit_cli.executors import executor_for, run_in_order
+from excit_cli.executors import executor_for, run_in_order, to_stderr
 from excit_cli.files.outputs import read_coefficients
 from excit_cli.files.resources import _package_share, data_dir
 from excit_cli.inputs import resolve_drives, resolve_robot
@@ -239,13 +238,9 @@ def main(argv: list[str] | None = None) -> None:
             lines.flush()
 
         with executor_for(args.processes, args.scheduler) as executor:
-            rows = run_in_order(study_run, tasks, take, executor, _tell)
+            rows = run_in_order(study_run, tasks, take, executor, to_stderr)
     (args.out / "study.md").write_text(_table(rows))
     print(_table(rows))
-
-
-def _tell(line: str) -> None:
-    print(line, file=sys.stderr, flush=True)
 
 
 if __name__ == "__main__":
