@@ -6,7 +6,7 @@ from pathlib import Path
 
 from excit_cli.cli import options as opt
 from excit_cli.cli import views
-from excit_cli.cli.console import err_console, out_console, print_json, reported
+from excit_cli.cli.console import ConsoleEvents, err_console, out_console, print_json, reported
 
 
 def benchmark(
@@ -36,15 +36,12 @@ def benchmark(
         )
         runs_done = Progress(request.runs * len(request.methods))
 
-        def progress(method: str, seed: int, feasible: bool, cond: float) -> None:
+        def ran(done: int, total: int, detail: str) -> None:  # a line per run, with the ETA
             told = runs_done.tick()
             if not json_out:
-                err_console.print(
-                    f"{method} seed {seed}: feasible {feasible}, cond {cond:.4g} ({told})",
-                    highlight=False,
-                )
+                err_console.print(f"{detail} ({told})", highlight=False)
 
-        outcome = run_benchmark(request, progress)
+        outcome = run_benchmark(request, ConsoleEvents(progress=ran))
     if json_out:
         print_json(outcome.report)
         return
