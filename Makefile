@@ -36,13 +36,13 @@ bench: $(STAMP)
 	$(BIN)/python -m excit_cli.devtools.startup
 
 # Does the stated std cover the error? Simulated field logs with a known truth (tens of
-# minutes; docs/manual.md, "Uncertainty"). COVERAGE_SEEDS runs per scenario.
+# minutes; docs/files.md, "Uncertainty"). COVERAGE_SEEDS runs per scenario.
 COVERAGE_SEEDS ?= 60
 COVERAGE_OUT ?= coverage-out
 bench-coverage: $(STAMP)
 	$(BIN)/python -m excit_cli.devtools.coverage --seeds $(COVERAGE_SEEDS) --out $(COVERAGE_OUT)
 
-# Public real-robot data (docs/manual.md, "Real data"): DATA = local copies of the data sets'
+# Public real-robot data (docs/files.md, "Real data"): DATA = local copies of the data sets'
 # repositories, or a folder of them; nothing is downloaded, and without DATA it only says so.
 REAL_OUT ?= real-data-out
 IDENTIFY_ARGS ?=
@@ -54,7 +54,7 @@ bench-real: $(STAMP)
 			--identify-args "$(IDENTIFY_ARGS)"; \
 	fi
 
-# The manual (docs/manual.md, docs/design.md, and docs/api.md from the docstrings) as a site in
+# The manual (docs/*.md, and docs/api.md from the docstrings) as a site in
 # site/ (mkdocs --strict: links and docstrings checked; CI builds it).
 docs: $(STAMP)
 	$(BIN)/python -m pip install -q -e '.[docs]'

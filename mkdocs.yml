@@ -22,6 +22,12 @@ plugins:
             filters: ["!^_"]
             heading_level: 3
 nav:
-  - Manual: manual.md
+  - The commands: manual.md
+  - To the robot and back: robots.md
+  - Python API: python-api.md
+  - Files and units: files.md
+  - Exit codes: exit-codes.md
+  - Performance: performance.md
+  - Development: development.md
   - Design notes: design.md
   - API reference: api.md

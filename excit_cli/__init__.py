@@ -1,6 +1,6 @@
 """excit: feasible-by-construction excitation trajectories and robot dynamic identification.
 
-The library API (docs/manual.md, "Python API"): one function per command, each taking a
+The library API (docs/python-api.md, "Python API"): one function per command, each taking a
 typed request and returning a typed outcome, as the ``excit`` command line calls them::
 
     import excit_cli as e

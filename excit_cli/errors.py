@@ -1,8 +1,8 @@
 """One error hierarchy for everything the user can get wrong.
 
 Every error the command line can report derives from :class:`ExcitError`; its ``exit_code``
-is the documented process exit code (docs/manual.md, "Exit codes"). Subclasses carry the data needed
-to say what was wrong and what the valid choices are.
+is the documented process exit code (docs/exit-codes.md). Subclasses carry the data needed to say
+what was wrong and what the valid choices are.
 """
 
 from __future__ import annotations

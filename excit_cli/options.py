@@ -7,7 +7,7 @@ every message names the option and the item. Seeds are checked here too, and the
 file puts into option text (:func:`option_name`), and so are the physical magnitudes
 (:class:`Bound`): masses, lengths, inertias, noise, gains, rates, cutoffs are accepted within
 ranges no robot leaves, so that nothing derived from them overflows or degenerates (a payload
-of 1e300 kg looped inside LAPACK, one of 1e-300 kg broke the solver's start); docs/manual.md
+of 1e300 kg looped inside LAPACK, one of 1e-300 kg broke the solver's start); docs/exit-codes.md
 ("Bounds") lists them.
 """
 

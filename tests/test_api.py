@@ -25,7 +25,7 @@ runner = CliRunner()
 
 def api_example() -> str:
     """The code of the block between the manual's python-api markers."""
-    text = (ROOT / "docs" / "manual.md").read_text()
+    text = (ROOT / "docs" / "python-api.md").read_text()
     block = text.split("<!-- python-api -->\n", 1)[1].split("<!-- /python-api -->", 1)[0]
     lines = block.strip().splitlines()
     assert lines[0] == "```python" and lines[-1] == "```"
@@ -40,7 +40,7 @@ def test_the_manual_example_runs_optimize_simulate_identify_down_to_the_noise_fl
     floor ||noise|| / ||tau||."""
     monkeypatch.chdir(tmp_path)
     names: dict[str, object] = {}
-    exec(compile(api_example(), "docs/manual.md (python-api)", "exec"), names)
+    exec(compile(api_example(), "docs/python-api.md", "exec"), names)
     run, log, found = names["run"], names["log"], names["found"]
     assert isinstance(run, excit_cli.OptimizeOutcome) and run.result.feasible
     assert isinstance(log, excit_cli.SimulateOutcome)

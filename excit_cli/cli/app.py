@@ -1,7 +1,7 @@
 """The ``excit`` command line: the Typer app, its commands (one module each in this package)
 registered in the order ``excit --help`` lists them, and :func:`main`.
 
-Exit codes (docs/manual.md): 0 done; 1 internal error (a bug); 2 bad input (nothing written);
+Exit codes (docs/exit-codes.md): 0 done; 1 internal error (a bug); 2 bad input (nothing written);
 3 a quality gate missed (files written).
 """
 

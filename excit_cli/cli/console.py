@@ -2,7 +2,7 @@
 line and its exit code, warnings and the commands' events, JSON on stdout, and the settings
 taken from --config and the run record.
 
-Exit codes (docs/manual.md): 0 done; 1 internal error (a bug); 2 bad input (nothing written);
+Exit codes (docs/exit-codes.md): 0 done; 1 internal error (a bug); 2 bad input (nothing written);
 3 a quality gate missed (files written).
 """
 

@@ -38,7 +38,8 @@ def simulate(
 ) -> None:
     """Write a synthetic robot log (RNEA + drives + noise) for a trajectory.
 
-    The field-log options write what a real controller records (docs/manual.md, "Field logs").
+    The field-log options write what a real controller records (docs/files.md, "Field logs and
+    single runs").
     """
     options = dict(locals())
     from excit_cli.commands.simulate import SimulateRequest, SimulationSettings, run_simulate

@@ -1,6 +1,6 @@
 """report.json of ``excit optimize``: the run's inputs, settings, result and its margins.
 
-Keys and units are documented in docs/manual.md ("Files and units").
+Keys and units are documented in docs/files.md ("Files and units").
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ def build_report(
     problem: ExcitationProblem,
     result: ExcitationResult,
 ) -> dict[str, Any]:
-    """The run report (keys documented in docs/manual.md).
+    """The run report (keys documented in docs/files.md).
 
     Args:
         run: the robot, its limits and the output period [s] of the trajectory files.

@@ -79,9 +79,10 @@ SCENARIOS = {
     "multistep": Scenario("body", 15, 10, 4200),
     "payload-1s": Scenario("payload", 6, 2, 30),
     "payload-5s": Scenario("payload", 30, 2, 140),
-    # The paper's 20 s as evaluations (docs/manual.md, "Machine-independent budgets"): its 1 s
-    # and 5 s budgets are 30 and 140-150 evaluations, 28-30 a second, so 20 s is 4 x 140 = 560
-    # for the baselines and N_iter 9 (30 x 19 = 570) for ours at its 5 s N_pop.
+    # The paper's 20 s as evaluations (docs/performance.md, "Budgets that do not depend on the
+    # machine"): its 1 s and 5 s budgets are 30 and 140-150 evaluations, 28-30 a second, so
+    # 20 s is 4 x 140 = 560 for the baselines and N_iter 9 (30 x 19 = 570) for ours at its 5 s
+    # N_pop.
     "payload-20s": Scenario("payload", 30, 9, 560),
     # The same on the wall clock, as in the paper: 20 s for every method, whatever it gets done.
     "payload-20s-wall": Scenario("payload", 30, 100000, None, 20.0),
@@ -366,7 +367,7 @@ BENCHMARK_FILES = (
 
 
 def benchmark_document(result: BenchmarkResult) -> dict[str, Any]:
-    """The contents of benchmark.json (schema excit.benchmark/1, docs/manual.md)."""
+    """The contents of benchmark.json (schema excit.benchmark/1, docs/files.md)."""
     return {
         "schema": "excit.benchmark/1",
         "excit_version": __version__,

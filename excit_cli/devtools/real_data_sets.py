@@ -163,7 +163,7 @@ def per_joint_relative(measured: FloatArray, predicted: FloatArray) -> FloatArra
 
 # Every data set logs its robot's own velocity estimate (encoders at the controller's rate and
 # true instants); on all three it predicts the validation torques better than differentiating
-# the logged positions (docs/manual.md, "Real data").
+# the logged positions (docs/files.md, "Real data").
 LOGGED = ("--velocities", "logged")
 
 # --- KUKA LWR4+ (FloBaRoID) ---------------------------------------------------------------

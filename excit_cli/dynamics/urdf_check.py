@@ -6,7 +6,7 @@ with two parents: a segfault). These checks run on the structure yourdfpy parsed
 its protections against external entities and entity bombs) and refuse such files in one line
 that names the link or joint and the value.
 
-Rules (docs/manual.md, "Files and units"):
+Rules (docs/files.md, "Files and units"):
 
 - joint names hold no ',', '=', line break or other control character, nor spaces at either
   end (they go into CSV headers, ``--hold`` and ``--columns``), link names no line break;

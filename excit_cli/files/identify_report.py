@@ -1,4 +1,4 @@
-"""``report.json`` of ``excit identify`` (schema excit.identify-report/1; keys: docs/manual.md)."""
+"""``report.json`` of ``excit identify`` (schema excit.identify-report/1; keys: docs/files.md)."""
 
 from __future__ import annotations
 

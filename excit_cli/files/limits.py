@@ -1,6 +1,6 @@
 """Joint limits for an excitation task (paper Tables I and XIII), read from YAML.
 
-File format (docs/manual.md, "Files and units"; docs/design.md, "Files, units and exit codes")::
+File format (docs/files.md, "Files and units"; docs/design.md, "Files, units and exit codes")::
 
     schema: excit.limits/1        # optional
     units: deg                    # deg or rad; revolute joints only, prismatic are always m

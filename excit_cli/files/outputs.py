@@ -1,4 +1,4 @@
-"""Output files of ``excit optimize`` (formats in docs/manual.md and docs/design.md).
+"""Output files of ``excit optimize`` (formats in docs/files.md and docs/design.md).
 
 Every file is first written into a staging folder inside the output directory and switched
 into place as one set when all of them are complete (:mod:`excit_cli.files.outfolder`), so a failed

@@ -1,6 +1,6 @@
 """excit's log CSV: columns found by name in the header (or by index), read in bounded memory.
 
-The format is documented in :mod:`excit_cli.formats.log_reader` (docs/manual.md "Log
+The format is documented in :mod:`excit_cli.formats.log_reader` (docs/files.md "Log
 files"): ``t``, ``q_<joint>``, ``tau_<joint>`` and, when present for every joint,
 ``qd_<joint>`` and ``qdd_<joint>``; ``--columns`` maps these names to others. The file is
 parsed by :mod:`excit_cli.formats.log_file`, its columns resolved by

@@ -1,7 +1,7 @@
 """What an export format is: the protocol each one implements, and the options it is given.
 
 An export format is one module with one object that satisfies :class:`ExportFormat`,
-registered in :mod:`excit_cli.formats.exports` (docs/manual.md "Adding an export format").
+registered in :mod:`excit_cli.formats.exports` (docs/robots.md "Adding an export format").
 ``excit export`` checks the trajectory, samples it once (:mod:`excit_cli.formats.playback`,
 on the format's period unless ``--output-period`` is given) and hands the samples to the
 format's :meth:`ExportFormat.write`, into a staging folder moved into place when complete.

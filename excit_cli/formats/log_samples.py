@@ -1,7 +1,7 @@
 """What a log reader is: the protocol each one implements, what it is asked and what it returns.
 
 A log reader is one module with one object that satisfies :class:`LogReader`, registered in
-:mod:`excit_cli.formats.logs` (docs/manual.md "Adding a log format"). It says how sure it is
+:mod:`excit_cli.formats.logs` (docs/robots.md "Adding a log format"). It says how sure it is
 that a file is its format (:meth:`LogReader.sniff`) and reads the file's samples as logged
 (:meth:`LogReader.read`) into :class:`LogSamples`. Every check of time, window, gaps,
 magnitudes, grid, units and drive gains comes after, in

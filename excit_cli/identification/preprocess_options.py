@@ -47,7 +47,7 @@ def velocity_source(log: JointLog, velocities: str | None) -> tuple[bool, tuple[
 
     The default (None) differentiates the positions: on a 100 Hz field log with 1e-4 rad
     positions, logged qd as good as 1e-3 rad/s gave the same validation eps_r and noisier
-    ones a worse one (docs/manual.md, "Field logs").
+    ones a worse one (docs/files.md, "Field logs and single runs").
     """
     if velocities is not None and velocities not in VELOCITIES:
         raise UnknownChoiceError("velocities", velocities, VELOCITIES)
