@@ -121,7 +121,7 @@ def test_a_signal_at_the_commit_of_the_switch_ends_the_run_saying_its_files_are_
     """Exit 130 once the switch is done, one line saying so: the new set in place, no trash
     or staging left."""
     out = tmp_path / "out"
-    small = ("--model", "payload", "--population", "2", "--iterations", "1")
+    small = ("--model", "payload", "--population", "2", "--iterations", "1", "--no-plots")
     done = _run(AT_COMMIT, out, *small, signum=signum)
     assert "delivering" in done.stderr, done.stderr
     assert done.returncode == 130, done.stderr
@@ -136,7 +136,7 @@ def test_a_signal_as_the_tables_are_printed_says_the_files_are_complete(tmp_path
     """After the command's body (the set in place, its tables being printed): exit 130 and the
     same line, said by the command line's main."""
     out = tmp_path / "out"
-    small = ("--model", "payload", "--population", "2", "--iterations", "1")
+    small = ("--model", "payload", "--population", "2", "--iterations", "1", "--no-plots")
     done = _run(AT_THE_TABLES, out, *small)
     assert "delivering" in done.stderr, done.stderr
     assert done.returncode == 130, done.stderr
