@@ -136,7 +136,9 @@ def test_simulate_and_identify_through_the_cli(tmp_path):
                 "--seed",
                 "3",
                 "--rate",
-                "250",
+                "125",
+                "--periods",
+                "3",
             ],
         )
         assert result.exit_code == 0, result.stderr
