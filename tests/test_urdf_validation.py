@@ -30,6 +30,7 @@ from tests.bad_inputs_urdf import (
 from tests.conftest import ROOT
 
 BODY = ROOT / "configs" / "co605_body.yaml"
+EXCIT = [sys.executable, "-m", "excit_cli"]
 LINK3_INERTIA = 'ixx="0.0219042" ixy="0" ixz="0" iyy="0.004375" iyz="-0.0008" izz="0.0219042"'
 # Principal moments 0.001, 0.001, 0.01: PSD but Ixx + Iyy < Izz (pr2's sensor_mount_link).
 THIN_DISC = 'ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.01"'
@@ -88,7 +89,8 @@ def test_kinematic_loop_exits_2_in_a_subprocess_without_a_segfault(tmp_path):
     """The link with two parents (a pinocchio segfault, exit 139) is exit 2 with one line."""
     path = _edited(tmp_path, ("</robot>", LOOP))
     run = subprocess.run(
-        [sys.executable, "-m", "excit_cli", "optimize", "--urdf", str(path), "--limits", str(BODY)],
+        # --no-plots: no plot child Python starts beside it (the error comes before any figure)
+        [*EXCIT, "optimize", "--urdf", str(path), "--limits", str(BODY), "--no-plots"],
         capture_output=True,
         text=True,
         cwd=tmp_path,
