@@ -223,7 +223,7 @@ def test_a_bad_input_makes_no_parent_folders(tmp_path):
 def test_simulate_writes_its_log_with_the_umask_and_removes_stale_temporaries(tmp_path):
     """The log is 0644 under umask 022; a killed run's temporary file is removed."""
     coeffs = tmp_path / "c"
-    assert runner.invoke(app, [*TINY, "--out", str(coeffs)]).exit_code == 0
+    assert runner.invoke(app, [*TINY, "--no-plots", "--out", str(coeffs)]).exit_code == 0
     stale = tmp_path / ".log.csv.excit-999999.tmp"
     stale.write_text("half a log")
     old = os.umask(0o022)

@@ -149,7 +149,8 @@ def test_a_signal_as_the_tables_are_printed_says_the_files_are_complete(tmp_path
 def test_sigint_whose_keyboard_interrupt_was_dropped_still_ends_the_run_unwritten(tmp_path):
     """The interrupt raised (and dropped) in a __del__ mid-run: exit 130, no folder."""
     out = tmp_path / "out"
-    done = _run(IN_A_DEL, out, "--model", "payload", "--population", "2", "--iterations", "1")
+    small = ("--model", "payload", "--population", "2", "--iterations", "1", "--no-plots")
+    done = _run(IN_A_DEL, out, *small)
     assert "delivering" in done.stderr, done.stderr
     assert "Exception ignored" in done.stderr  # dropped where it was raised
     assert done.returncode == 130, done.stderr

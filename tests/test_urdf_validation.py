@@ -153,7 +153,7 @@ def test_inconsistent_inertia_of_a_moving_link_is_a_one_line_warning(tmp_path):
     )
     out = tmp_path / "out"
     args = ["optimize", "--urdf", str(path), "--limits", str(BODY), "--out", str(out)]
-    result = runner.invoke(app, [*args, "--population", "2", "--iterations", "1"])
+    result = runner.invoke(app, [*args, "--population", "2", "--iterations", "1", "--no-plots"])
     assert result.exit_code == 0, result.stderr
     assert f"warning: {warning}\n" in result.stderr
 
