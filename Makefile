@@ -22,8 +22,11 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/excit optimize --out $(DEMO_OUT)
 
+# Bytecode written even where PYTHONDONTWRITEBYTECODE is set: without it every test process and
+# every command the tests start compiles excit_cli again, and pytest rewrites every test
+# module's asserts again, on each run (__pycache__ is ignored by git).
 test: $(STAMP)
-	EXCIT_HYPOTHESIS_PROFILE=$(HYPOTHESIS_PROFILE) $(BIN)/python -m pytest -n $(TEST_WORKERS) $(TEST_SELECT)
+	PYTHONDONTWRITEBYTECODE= EXCIT_HYPOTHESIS_PROFILE=$(HYPOTHESIS_PROFILE) $(BIN)/python -m pytest -n $(TEST_WORKERS) $(TEST_SELECT)
 
 lint: $(STAMP)
 	$(BIN)/ruff check excit_cli tests
