@@ -34,7 +34,7 @@ from excit_cli.files.outputs import finite_or_none, report_json
 from excit_cli.identification.alignment import PAIR_TOLERANCE, Alignment, alignment_warnings
 from excit_cli.identification.estimators import Score
 from excit_cli.identification.gains import GAIN_STD_LIMIT, GainCalibration, calibrate_gains
-from excit_cli.identification.gates import EPS_R_WARNING, joint_outlier_warnings
+from excit_cli.identification.gates import EPS_R_WARNING, by_joint, joint_outlier_warnings
 from excit_cli.identification.payload_checks import (
     check_gain_signs,
     com_reach,
@@ -352,7 +352,7 @@ def _report(
             for i, n in enumerate(o.joints)
         }
     checks = payload_check_warnings(x, frame, reach, request.payload_com is not None)
-    outliers = joint_outlier_warnings("calibration fit", report["eps_r_per_joint"])
+    outliers = joint_outlier_warnings("calibration fit", by_joint(names, score))
     notes = [*inputs.warnings, *checks, *outliers]
     report["warnings"] = _warnings(cal, alignments, names, doc["kept_nominal"], notes)
     return report

@@ -71,19 +71,20 @@ class FitQuality(NamedTuple):
         difference: bool = False,
     ) -> FitQuality:
         """The quality of a fit's score over ``names`` and of the validation's, if any."""
+        checked = None if validation is None else (validation.eps_r, by_joint(names, validation))
+        return cls(fit.eps_r, by_joint(names, fit), cond, checked, difference)
 
-        def by_joint(score: Score) -> dict[str, float]:
-            return dict(zip(names, map(float, score.eps_r_per_joint), strict=True))
 
-        checked = None if validation is None else (validation.eps_r, by_joint(validation))
-        return cls(fit.eps_r, by_joint(fit), cond, checked, difference)
+def by_joint(names: tuple[str, ...], score: Score) -> dict[str, float]:
+    """A score's eps_r [-] by joint name (NaN: a joint not fitted)."""
+    return dict(zip(names, map(float, score.eps_r_per_joint), strict=True))
 
 
 def _finite(value: Any) -> float | None:
     return float(value) if isinstance(value, int | float) and np.isfinite(value) else None
 
 
-def _eps_warnings(what: str, eps: Any, per_joint: Mapping[str, Any]) -> list[str]:
+def _eps_warnings(what: str, eps: float, per_joint: Mapping[str, float]) -> list[str]:
     out = []
     overall = _finite(eps)
     if overall is not None and overall > EPS_R_WARNING:
@@ -94,9 +95,9 @@ def _eps_warnings(what: str, eps: Any, per_joint: Mapping[str, Any]) -> list[str
     return out + joint_outlier_warnings(what, per_joint)
 
 
-def joint_outlier_warnings(what: str, per_joint: Mapping[str, Any]) -> list[str]:
+def joint_outlier_warnings(what: str, per_joint: Mapping[str, float]) -> list[str]:
     """A warning per joint whose eps_r is above :data:`JOINT_OUTLIER` times the median of the
-    others' (``per_joint``: eps_r by joint name, None for a joint not fitted)."""
+    others' (``per_joint``: eps_r [-] by joint name, NaN for a joint not fitted)."""
     out = []
     values = {k: _finite(v) for k, v in per_joint.items()}
     seen = {k: v for k, v in values.items() if v is not None}
