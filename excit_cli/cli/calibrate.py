@@ -90,5 +90,5 @@ def calibrate(
     if json_out:
         print_json(outcome.report)
         return
-    out_console.print(views.gains_table(outcome.report))
+    out_console.print(views.gains_table(outcome))
     out_console.print(views.written_to(outcome.files[0].parent), soft_wrap=True)

@@ -303,29 +303,29 @@ def robots_listing(entries: Sequence[Any]) -> Group:
     return Group(*lines)
 
 
-def gains_table(report: dict[str, Any]) -> Table:
+def gains_table(outcome: Any) -> Table:
     """excit calibrate's gains: nominal, fitted (std), whether the data determined them, and
     per joint the fit's eps_r and RMS residual [N m or N]; the fitted payload below."""
-    table = Table(title=f"drive gains (payload {report['payload_mass']:g} kg)")
+    payload = outcome.payload
+    table = Table(title=f"drive gains (payload {payload.mass:g} kg)")
     for name in ("joint", "nominal k", "k", "std", "determined", "eps_r %", "RMS resid."):
         table.add_column(name, justify="left" if name == "joint" else "right")
-    for joint, k in report["torque_scale"].items():
-        std = report["torque_scale_std"][joint]
-        eps, rms = report["eps_r_per_joint"][joint], report["rms_error_per_joint"][joint]
+    score, determined = outcome.score, outcome.calibration.determined
+    for j, joint in enumerate(outcome.joints):
+        std, eps, rms = outcome.gains_std[j], score.eps_r_per_joint[j], score.rms_per_joint[j]
         table.add_row(
             joint,
-            f"{report['nominal_torque_scale'][joint]:.5g}",
-            f"{k:.5g}",
-            "-" if std is None else f"{std:.2g}",
-            "yes" if report["determined"][joint] else "no (nominal kept)",
-            "-" if eps is None else f"{100 * eps:.2f}",
-            "-" if rms is None else f"{rms:.3g}",
+            f"{outcome.nominal[j]:.5g}",
+            f"{outcome.gains[j]:.5g}",
+            f"{std:.2g}" if math.isfinite(std) else "-",
+            "yes" if determined[j] else "no (nominal kept)",
+            f"{100 * eps:.2f}" if math.isfinite(eps) else "-",
+            f"{rms:.3g}" if math.isfinite(rms) else "-",
         )
-    payload = report["payload"]
-    consistent = "yes" if payload["physically_consistent"] else "NO"
+    consistent = "yes" if payload.physically_consistent else "NO"
     table.caption = (
-        f"eps_r of the difference torques {100 * report['eps_r']:.2f} %; payload com "
-        f"{1000 * payload['com_distance']:.0f} mm from {payload['frame']}, physically "
+        f"eps_r of the difference torques {100 * outcome.calibration.eps_r:.2f} %; payload com "
+        f"{1000 * payload.com_distance:.0f} mm from {payload.frame}, physically "
         f"consistent: {consistent}"
     )
     return table

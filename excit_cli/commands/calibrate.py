@@ -17,7 +17,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -134,6 +134,22 @@ class CalibrateRequest:
         )
 
 
+class FittedPayload(NamedTuple):
+    """The payload the calibration fitted with the gains (report.json's ``payload``, in part).
+
+    Attributes:
+        mass: the known mass it was given [kg].
+        frame: the frame carrying it.
+        com_distance: its fitted com's distance from the frame's origin [m].
+        physically_consistent: its fitted parameters are a physical body.
+    """
+
+    mass: float
+    frame: str
+    com_distance: float
+    physically_consistent: bool
+
+
 @dataclass(frozen=True)
 class CalibrateOutcome:
     """The gains: nominal, fitted, kept; the report; the files written.
@@ -144,6 +160,10 @@ class CalibrateOutcome:
         calibration: the fit (gain factors, payload, friction differences, their std).
         report: the contents of report.json.
         files: paths written.
+        joints: (n,) the robot's joint names.
+        gains_std: (n,) the fitted gains' std [-] (not finite: not fitted).
+        score: the difference torques' fit per joint (eps_r [-], RMS residual [N m or N]).
+        payload: the fitted payload.
     """
 
     nominal: tuple[float, ...]
@@ -151,6 +171,10 @@ class CalibrateOutcome:
     calibration: GainCalibration
     report: dict[str, Any]
     files: tuple[Path, ...]
+    joints: tuple[str, ...]
+    gains_std: tuple[float, ...]
+    score: Score
+    payload: FittedPayload
 
 
 def run_calibrate(
@@ -221,7 +245,18 @@ def _calibrate(
     doc = {"robot": robot_record(robot)} | _calibration_doc(
         robot.joint_names, nominal, gains, cal, paired.alignments, inputs.gains
     )
-    report = _report(reading, inputs, (request, frame.name), doc, cal, paired.alignments)
+    x = cal.payload
+    assert cal.difference is not None  # calibrate_gains keeps it
+    fit = (
+        Score.of(cal.difference.measured, cal.difference.fitted),
+        FittedPayload(
+            request.payload_mass,
+            frame.name,
+            float(np.linalg.norm(x[1:4] / x[0])),
+            not consistency_problem(x),
+        ),
+    )
+    report = _report(reading, inputs, request, doc, (cal, *fit), paired.alignments)
     # as identify's report counts them (a difference fit leaves no row out)
     report["preprocessing"] = {
         "rows": [row_counts(d) for d in paired.loaded],
@@ -237,7 +272,10 @@ def _calibrate(
             report["total_time_s"] = time.perf_counter() - run[0]
             (stage / "report.json").write_text(report_json(report))
     files = tuple(reading.out / f for f in names)
-    return CalibrateOutcome(tuple(nominal), tuple(gains), cal, report, files)
+    std = tuple(map(float, cal.factor_std * nominal))
+    return CalibrateOutcome(
+        tuple(nominal), tuple(gains), cal, report, files, robot.joint_names, std, *fit
+    )
 
 
 def _torques_job(
@@ -297,18 +335,16 @@ def _plain(value: Any) -> Any:
 def _report(
     reading: IdentifyRequest,
     inputs: Any,
-    asked: tuple[CalibrateRequest, str],
+    request: CalibrateRequest,
     doc: dict[str, Any],
-    cal: GainCalibration,
+    fit: tuple[GainCalibration, Score, FittedPayload],
     alignments: list[Alignment],
 ) -> dict[str, Any]:
-    """report.json's content but the preprocessing and the time (``asked``: the request and
-    the payload frame's name)."""
-    request, frame = asked
+    """report.json's content but the preprocessing and the time (``fit``: the calibration,
+    its score and its payload)."""
+    cal, score, fitted = fit
     names = inputs.robot.joint_names
     x = cal.payload
-    assert cal.difference is not None  # calibrate_gains keeps it
-    score = Score.of(cal.difference.measured, cal.difference.fitted)
     reach = com_reach(request.payload_mass, request.max_com_distance)
     sources = input_files(
         inputs.robot, reading.logs, reading.unloaded_logs, reading.coefficients, None, None
@@ -326,13 +362,13 @@ def _report(
         "gain_factor_std": per_joint(names, cal.factor_std),
         "cond": cal.cond,
         "payload": {
-            "frame": frame,
+            "frame": fitted.frame,
             "mass": float(x[0]),
             "com": (x[1:4] / x[0]).tolist(),
-            "com_distance": float(np.linalg.norm(x[1:4] / x[0])),
+            "com_distance": fitted.com_distance,
             "com_reach": reach,
             "parameters": [float(v) for v in x],
-            "physically_consistent": not consistency_problem(x),
+            "physically_consistent": fitted.physically_consistent,
         },
         "total_time_s": None,
     } | doc
@@ -351,7 +387,7 @@ def _report(
             n: {"offset": float(o.offset[i]), "offset_std": float(o.offset_std[i])}
             for i, n in enumerate(o.joints)
         }
-    checks = payload_check_warnings(x, frame, reach, request.payload_com is not None)
+    checks = payload_check_warnings(x, fitted.frame, reach, request.payload_com is not None)
     outliers = joint_outlier_warnings("calibration fit", by_joint(names, score))
     notes = [*inputs.warnings, *checks, *outliers]
     report["warnings"] = _warnings(cal, alignments, names, doc["kept_nominal"], notes)
