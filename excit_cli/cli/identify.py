@@ -105,10 +105,10 @@ def identify(
             out_console.print(views.payload_table(outcome.payload))
         elif outcome.body is not None:
             out_console.print(views.base_table(outcome.body))
-            note = views.prior_note(outcome.body, tuple(outcome.report["eps_r_per_joint"]))
+            note = views.prior_note(outcome.body, outcome.scores.joints)
             if note is not None:
                 out_console.print(note, soft_wrap=True)
-        out_console.print(views.identification_summary(outcome.report))
+        out_console.print(views.identification_summary(outcome))
         out_console.print(views.written_to(outcome.files[0].parent), soft_wrap=True)
     if outcome.gate_failed:
         from excit_cli.identification.gates import worst_eps_r

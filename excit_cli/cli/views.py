@@ -191,57 +191,51 @@ def prior_note(body: Any, joint_names: Sequence[str]) -> Text | None:
     return Text(f"In parameters.yaml's links, {listed} are {PRIOR_WHY}.")
 
 
-def identification_summary(report: dict[str, Any]) -> Group:
-    """Estimator, cond, eps_r and consistency of an identification (its report.json), and per
-    joint eps_r with the RMS error [N m or N] of the fit and of the validation."""
+def identification_summary(outcome: Any) -> Group:
+    """Estimator, cond, eps_r and consistency of an identification, and per joint eps_r with
+    the RMS error [N m or N] of the fit and of the validation."""
+    fit, scores = outcome.fit, outcome.scores
     summary = Table(show_header=False, box=None)
-    summary.add_row(
-        "estimator",
-        f"{report['estimator']} ({report['solver']['status']}, "
-        f"{report['solver']['solve_time_s']:.3f} s)",
-    )
-    cond = report["cond"]  # None: infinite, report.json has no inf
+    summary.add_row("estimator", f"{fit.estimator} ({fit.solver_status}, {fit.solve_time_s:.3f} s)")
     summary.add_row(
         "cond of the data's H_b",
-        "not defined (H_b is rank deficient: some parameters move no torque of these logs)"
-        if cond is None
-        else f"{cond:.4g}",
+        f"{fit.cond:.4g}"
+        if math.isfinite(fit.cond)
+        else "not defined (H_b is rank deficient: some parameters move no torque of these logs)",
     )
-    if report.get("eps_r") is not None:
-        line = f"{100 * report['eps_r']:.2f} % (every sample)"
-        left_out = sum(r["rows_left_out"] for r in report["preprocessing"]["rows"])
-        fitted = report.get("eps_r_fitted_rows", {}).get("eps_r")
-        if left_out and fitted is not None:
-            line += f"; {100 * fitted:.2f} % on the rows fitted ({left_out} left out)"
+    if math.isfinite(scores.every_sample.eps_r):
+        line = f"{100 * scores.every_sample.eps_r:.2f} % (every sample)"
+        fitted = scores.fitted_rows.eps_r
+        if scores.rows_left_out and math.isfinite(fitted):
+            line += f"; {100 * fitted:.2f} % on the rows fitted ({scores.rows_left_out} left out)"
         summary.add_row("eps_r (identification data)", line)
-    if "validation" in report:
+    if scores.validation is not None:
         summary.add_row(
-            "eps_r (validation)", f"{100 * report['validation']['eps_r']:.2f} % (every sample)"
+            "eps_r (validation)", f"{100 * scores.validation.eps_r:.2f} % (every sample)"
         )
-    if "physically_consistent" in report:
-        summary.add_row("physically consistent", "yes" if report["physically_consistent"] else "NO")
-    return Group(summary, *_joint_scores(report))
+    if outcome.body is not None:
+        summary.add_row("physically consistent", "yes" if outcome.body.consistent else "NO")
+    return Group(summary, *_joint_scores(scores))
 
 
-def _joint_scores(report: dict[str, Any]) -> list[Table]:
+def _joint_scores(scores: Any) -> list[Table]:
     """Per joint: eps_r and RMS error of the identification data and of the validation."""
-    units = report.get("torque_units", {})
-    scores = [("identification", report)]
-    if "validation" in report:
-        scores.append(("validation", report["validation"]))
-    if all(all(v is None for v in s["rms_error_per_joint"].values()) for _, s in scores):
+    shown = [("identification", scores.every_sample)]
+    if scores.validation is not None:
+        shown.append(("validation", scores.validation))
+    if not any(math.isfinite(v) for _, s in shown for v in s.rms_per_joint):
         return []  # no joint predicted: no per-joint score
     table = Table(title="Per joint, on every sample")
     table.add_column("joint")
-    for what, _ in scores:
+    for what, _ in shown:
         table.add_column(f"eps_r {what}", justify="right")
         table.add_column(f"RMS error {what}", justify="right")
-    for name in report["eps_r_per_joint"]:
+    for j, name in enumerate(scores.joints):
         cells = [name]
-        for _, score in scores:
-            eps, rms = score["eps_r_per_joint"][name], score["rms_error_per_joint"][name]
-            cells.append("-" if eps is None else f"{100 * eps:.2f} %")
-            cells.append("-" if rms is None else f"{rms:.4g} {units.get(name, 'N m')}")
+        for _, score in shown:
+            eps, rms = score.eps_r_per_joint[j], score.rms_per_joint[j]
+            cells.append(f"{100 * eps:.2f} %" if math.isfinite(eps) else "-")
+            cells.append(f"{rms:.4g} {scores.torque_units[j]}" if math.isfinite(rms) else "-")
         table.add_row(*cells)
     return [table]
 

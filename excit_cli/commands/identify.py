@@ -44,6 +44,7 @@ from excit_cli.identification.estimators import (
     PRIOR_WEIGHT,
     BodyIdentification,
     Score,
+    Scores,
     identify_body,
 )
 from excit_cli.identification.friction import coulomb_width
@@ -54,6 +55,7 @@ from excit_cli.identification.gates import (
     quality_warnings,
     units_warnings,
 )
+from excit_cli.identification.least_squares import Fit
 from excit_cli.identification.payload_fit import PayloadIdentification
 from excit_cli.identification.preprocess import ProcessedData
 from excit_cli.identification.preprocess_options import row_counts
@@ -149,6 +151,7 @@ class IdentifyOutcome:
         report: the contents of report.json.
         files: paths written.
         quality: what the quality gates judged (eps_r of the fit and of the validation, cond).
+        scores: eps_r and RMS error per joint of the fit and of the validation.
         gate_failed: ``max_eps_r`` was missed (exit code 3; the files are written).
     """
 
@@ -157,7 +160,15 @@ class IdentifyOutcome:
     report: dict[str, Any]
     files: tuple[Path, ...]
     quality: FitQuality
+    scores: Scores
     gate_failed: bool = False
+
+    @property
+    def fit(self) -> Fit:
+        """The fit (the body's, else the payload's): its values, cond, estimator and solver."""
+        identified = self.body if self.body is not None else self.payload
+        assert identified is not None  # one of them, by the model
+        return identified.fit
 
 
 def run_identify(
@@ -222,13 +233,9 @@ def _identify(
     # the validation log scored on every row: nothing of it is fitted, so none is left out
     validated = None if logs.validation is None else _stacked([logs.validation], estimate)
     difference = estimate.payload is not None and estimate.payload.method == "difference"
-    quality = FitQuality.of(
-        inputs.robot.joint_names,
-        scores[0],
-        estimate.fit.cond,
-        None if validated is None else Score.of(validated.measured, validated.predicted),
-        difference,
-    )
+    checked = None if validated is None else Score.of(validated.measured, validated.predicted)
+    names = inputs.robot.joint_names
+    quality = FitQuality.of(names, scores[0], estimate.fit.cond, checked, difference)
     stage("writing")
     files = _write_outputs(
         request,
@@ -244,6 +251,13 @@ def _identify(
         report,
         tuple(request.out / f for f in files),
         quality,
+        Scores(
+            names,
+            tuple("N" if p else "N m" for p in inputs.robot.is_prismatic()),
+            *scores,
+            sum(d.rows_left_out for d in data),
+            checked,
+        ),
         eps_r_gate_failed(quality, request.max_eps_r),
     )
 

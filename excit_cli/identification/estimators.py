@@ -349,3 +349,24 @@ class Score(NamedTuple):
     def unknown(cls, n: int) -> Score:
         """No score (NaN) for n joints."""
         return cls(float("nan"), np.full(n, np.nan), np.full(n, np.nan))
+
+
+class Scores(NamedTuple):
+    """An identification's scores, as the terminal and report.json give them.
+
+    Attributes:
+        joints: (n,) the joint names.
+        torque_units: (n,) each joint's torque unit ('N m', or 'N' for a prismatic joint).
+        every_sample: the fit on every sample of the identification logs (a difference
+            fit: of the difference torques).
+        fitted_rows: the same on the samples of the rows the fit used.
+        rows_left_out: the rows the fit left out, over every identification log.
+        validation: the validation log's on every sample (None: no validation log).
+    """
+
+    joints: tuple[str, ...]
+    torque_units: tuple[str, ...]
+    every_sample: Score
+    fitted_rows: Score
+    rows_left_out: int
+    validation: Score | None = None
