@@ -102,7 +102,7 @@ def optimize(
     else:
         out_console.print(*views.optimize_tables(outcome))
         out_console.print(views.written_to(outcome.files[0].parent), soft_wrap=True)
-        err_console.print(views.next_steps(outcome.report, outcome.files[0].parent), soft_wrap=True)
+        err_console.print(views.next_steps(outcome, outcome.files[0].parent), soft_wrap=True)
     if outcome.gate_failed:
         err_console.print(
             f"[bold red]quality gate:[/] cond(H_b) = {outcome.result.cond:.4g} is above "

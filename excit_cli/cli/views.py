@@ -105,20 +105,19 @@ def optimize_tables(outcome: Any) -> tuple[Table, Table]:
         problem.limits,
         "Margins (Table IV)",
     )
-    report = outcome.report
+    run = outcome.run
     summary = Table(show_header=False, box=None)
     summary.add_row("cond(H_b)", f"{result.cond:.4f}")
     summary.add_row(f"criterion ({result.criterion})", f"{result.value:.6g}")
     summary.add_row("base parameters", str(problem.base.n_base))
     summary.add_row(
         "model",
-        report["model"]
-        + (f" (frame {report['payload_frame']})" if report["payload_frame"] else ""),
+        problem.settings.model + (f" (frame {run.payload_frame})" if run.payload_frame else ""),
     )
     stopped = " (time budget reached)" if result.stopped_early else ""
     summary.add_row("evaluations", f"{result.evaluations}{stopped}")
     summary.add_row(escape("optimisation time [s]"), f"{result.wall_time_s:.3f}")
-    summary.add_row(escape("total time [s]"), f"{report['total_time_s']:.3f}")
+    summary.add_row(escape("total time [s]"), f"{run.total_time_s:.3f}")
     summary.add_row("feasible (continuous time)", "yes" if result.feasible else "NO")
     summary.add_row("seed", str(result.seed))
     return margins, summary
@@ -329,22 +328,21 @@ def gains_table(outcome: Any) -> Table:
 SUGGESTED_MARGIN = 0.05
 
 
-def next_steps(report: dict[str, Any], folder: Path) -> Text:
+def next_steps(outcome: Any, folder: Path) -> Text:
     """What to do after ``excit optimize``: check, dry run, how long to record, then identify.
 
     Identification drops the first (settling) period and needs two whole periods after it, so
     at least 3 periods must be recorded; 5 average the noise down further.
     """
-    settings = report["settings"]
-    period, cycles = settings["period"], settings["cycles"]
+    settings, run = outcome.problem.settings, outcome.run
+    period, cycles = settings.period, run.cycles
     coefficients = folder / "coefficients.yaml"
-    dry = report.get("dry_run")
     dry_line = (
-        f"dry run: play {folder / 'dry_run.csv'} ({dry['scale']:g}x slower) first"
-        if dry
+        f"dry run: play {folder / 'dry_run.csv'} ({run.dry_run_scale:g}x slower) first"
+        if run.dry_run_scale is not None
         else "dry run: --dry-run-scale 4 also writes the trajectory 4x slower, to play first"
     )
-    margin = settings["margin"]
+    margin = settings.margin
     margin_line = (
         f"margin: --margin {margin:g} keeps {100 * margin:g} % of each bound in reserve"
         if margin > 0
@@ -352,7 +350,7 @@ def next_steps(report: dict[str, Any], folder: Path) -> Text:
         f"--margin {SUGGESTED_MARGIN:g} keeps {100 * SUGGESTED_MARGIN:g} % of each bound for "
         "tracking error"
     )
-    model = " --model payload" if report["model"] == "payload" else ""
+    model = " --model payload" if settings.model == "payload" else ""
     lines = [
         f"  1. excit check {coefficients}",
         f"  2. {dry_line}",

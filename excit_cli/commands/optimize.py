@@ -6,7 +6,7 @@ import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -25,6 +25,7 @@ from excit_cli.budgets import (
 )
 from excit_cli.commands.optimize_report import build_report
 from excit_cli.domain.limits import JointLimits
+from excit_cli.dynamics.payload import PayloadPlan
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import SettingsError
 from excit_cli.events import NO_EVENTS, Events
@@ -111,16 +112,33 @@ class OptimizeRequest:
         check_seed(self.seed)
 
 
+class OptimizeRun(NamedTuple):
+    """What a run wrote beside the trajectory, as the terminal tells it.
+
+    Attributes:
+        payload_frame: the frame carrying the payload (None: model 'body').
+        cycles: periods written to trajectory.csv.
+        dry_run_scale: the slow-down of dry_run.csv [-] (None: no dry run written).
+        total_time_s: the run's wall time, its outputs written [s].
+    """
+
+    payload_frame: str | None
+    cycles: int
+    dry_run_scale: float | None
+    total_time_s: float
+
+
 @dataclass(frozen=True)
 class OptimizeOutcome:
     """What a run produced.
 
     Attributes:
         result: the optimised trajectory.
-        problem: the problem it solved.
+        problem: the problem it solved (its ``settings``: the period, margin and model).
         report: the contents of report.json.
         files: paths written.
         gate_failed: a quality gate (``max_cond``) was missed (exit code 3).
+        run: its payload frame, cycles, dry run and total time.
     """
 
     result: ExcitationResult
@@ -128,6 +146,7 @@ class OptimizeOutcome:
     report: dict[str, Any]
     files: tuple[Path, ...]
     gate_failed: bool
+    run: OptimizeRun
 
 
 @dataclass(frozen=True)
@@ -231,9 +250,14 @@ def _optimize_into(
         report = build_report(
             request, (inputs.robot, inputs.limits, inputs.output_period), problem, result
         )
-        files = _write_outputs(request, inputs, result, from_pose, report, out, started, plotter)
+        files, total = _write_outputs(
+            request, inputs, result, from_pose, report, out, started, plotter
+        )
     gate_failed = request.max_cond is not None and not result.cond <= request.max_cond
-    return OptimizeOutcome(result, problem, report, tuple(out / f for f in files), gate_failed)
+    frame = problem.plan.frame.name if isinstance(problem.plan, PayloadPlan) else None
+    run = OptimizeRun(frame, request.cycles, request.dry_run_scale, total)
+    paths = tuple(out / f for f in files)
+    return OptimizeOutcome(result, problem, report, paths, gate_failed, run)
 
 
 def _search(
@@ -272,11 +296,12 @@ def _write_outputs(
     out: Path,
     started: float,
     plotter: Plotter,
-) -> list[str]:
+) -> tuple[list[str], float]:
     """Write every output into ``out`` at once; ``report`` gains the optional files' entries.
 
     Returns:
-        The names of the files written.
+        The names of the files written, and the run's total time [s] (``started``: its
+        ``time.perf_counter()``).
     """
     robot, limits, output_period = inputs.robot, inputs.limits, inputs.output_period
     coeffs = result.coefficients
@@ -301,9 +326,9 @@ def _write_outputs(
             if request.dry_run_scale is not None:
                 report["dry_run"] = _write_dry_run(stage, inputs, coeffs, request.dry_run_scale)
                 files += ["dry_run.csv", "dry_run_margins.csv"]
-        report["total_time_s"] = time.perf_counter() - started
+        report["total_time_s"] = total = time.perf_counter() - started
         (stage / "report.json").write_text(report_json(report))
-    return files
+    return files, total
 
 
 def convergence_curve(result: ExcitationResult) -> ConvergenceCurve:
