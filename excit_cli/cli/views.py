@@ -105,20 +105,19 @@ def optimize_tables(outcome: Any) -> tuple[Table, Table]:
         problem.limits,
         "Margins (Table IV)",
     )
-    report = outcome.report
+    run = outcome.run
     summary = Table(show_header=False, box=None)
     summary.add_row("cond(H_b)", f"{result.cond:.4f}")
     summary.add_row(f"criterion ({result.criterion})", f"{result.value:.6g}")
     summary.add_row("base parameters", str(problem.base.n_base))
     summary.add_row(
         "model",
-        report["model"]
-        + (f" (frame {report['payload_frame']})" if report["payload_frame"] else ""),
+        problem.settings.model + (f" (frame {run.payload_frame})" if run.payload_frame else ""),
     )
     stopped = " (time budget reached)" if result.stopped_early else ""
     summary.add_row("evaluations", f"{result.evaluations}{stopped}")
     summary.add_row(escape("optimisation time [s]"), f"{result.wall_time_s:.3f}")
-    summary.add_row(escape("total time [s]"), f"{report['total_time_s']:.3f}")
+    summary.add_row(escape("total time [s]"), f"{run.total_time_s:.3f}")
     summary.add_row("feasible (continuous time)", "yes" if result.feasible else "NO")
     summary.add_row("seed", str(result.seed))
     return margins, summary
@@ -191,57 +190,51 @@ def prior_note(body: Any, joint_names: Sequence[str]) -> Text | None:
     return Text(f"In parameters.yaml's links, {listed} are {PRIOR_WHY}.")
 
 
-def identification_summary(report: dict[str, Any]) -> Group:
-    """Estimator, cond, eps_r and consistency of an identification (its report.json), and per
-    joint eps_r with the RMS error [N m or N] of the fit and of the validation."""
+def identification_summary(outcome: Any) -> Group:
+    """Estimator, cond, eps_r and consistency of an identification, and per joint eps_r with
+    the RMS error [N m or N] of the fit and of the validation."""
+    fit, scores = outcome.fit, outcome.scores
     summary = Table(show_header=False, box=None)
-    summary.add_row(
-        "estimator",
-        f"{report['estimator']} ({report['solver']['status']}, "
-        f"{report['solver']['solve_time_s']:.3f} s)",
-    )
-    cond = report["cond"]  # None: infinite, report.json has no inf
+    summary.add_row("estimator", f"{fit.estimator} ({fit.solver_status}, {fit.solve_time_s:.3f} s)")
     summary.add_row(
         "cond of the data's H_b",
-        "not defined (H_b is rank deficient: some parameters move no torque of these logs)"
-        if cond is None
-        else f"{cond:.4g}",
+        f"{fit.cond:.4g}"
+        if math.isfinite(fit.cond)
+        else "not defined (H_b is rank deficient: some parameters move no torque of these logs)",
     )
-    if report.get("eps_r") is not None:
-        line = f"{100 * report['eps_r']:.2f} % (every sample)"
-        left_out = sum(r["rows_left_out"] for r in report["preprocessing"]["rows"])
-        fitted = report.get("eps_r_fitted_rows", {}).get("eps_r")
-        if left_out and fitted is not None:
-            line += f"; {100 * fitted:.2f} % on the rows fitted ({left_out} left out)"
+    if math.isfinite(scores.every_sample.eps_r):
+        line = f"{100 * scores.every_sample.eps_r:.2f} % (every sample)"
+        fitted = scores.fitted_rows.eps_r
+        if scores.rows_left_out and math.isfinite(fitted):
+            line += f"; {100 * fitted:.2f} % on the rows fitted ({scores.rows_left_out} left out)"
         summary.add_row("eps_r (identification data)", line)
-    if "validation" in report:
+    if scores.validation is not None:
         summary.add_row(
-            "eps_r (validation)", f"{100 * report['validation']['eps_r']:.2f} % (every sample)"
+            "eps_r (validation)", f"{100 * scores.validation.eps_r:.2f} % (every sample)"
         )
-    if "physically_consistent" in report:
-        summary.add_row("physically consistent", "yes" if report["physically_consistent"] else "NO")
-    return Group(summary, *_joint_scores(report))
+    if outcome.body is not None:
+        summary.add_row("physically consistent", "yes" if outcome.body.consistent else "NO")
+    return Group(summary, *_joint_scores(scores))
 
 
-def _joint_scores(report: dict[str, Any]) -> list[Table]:
+def _joint_scores(scores: Any) -> list[Table]:
     """Per joint: eps_r and RMS error of the identification data and of the validation."""
-    units = report.get("torque_units", {})
-    scores = [("identification", report)]
-    if "validation" in report:
-        scores.append(("validation", report["validation"]))
-    if all(all(v is None for v in s["rms_error_per_joint"].values()) for _, s in scores):
+    shown = [("identification", scores.every_sample)]
+    if scores.validation is not None:
+        shown.append(("validation", scores.validation))
+    if not any(math.isfinite(v) for _, s in shown for v in s.rms_per_joint):
         return []  # no joint predicted: no per-joint score
     table = Table(title="Per joint, on every sample")
     table.add_column("joint")
-    for what, _ in scores:
+    for what, _ in shown:
         table.add_column(f"eps_r {what}", justify="right")
         table.add_column(f"RMS error {what}", justify="right")
-    for name in report["eps_r_per_joint"]:
+    for j, name in enumerate(scores.joints):
         cells = [name]
-        for _, score in scores:
-            eps, rms = score["eps_r_per_joint"][name], score["rms_error_per_joint"][name]
-            cells.append("-" if eps is None else f"{100 * eps:.2f} %")
-            cells.append("-" if rms is None else f"{rms:.4g} {units.get(name, 'N m')}")
+        for _, score in shown:
+            eps, rms = score.eps_r_per_joint[j], score.rms_per_joint[j]
+            cells.append(f"{100 * eps:.2f} %" if math.isfinite(eps) else "-")
+            cells.append(f"{rms:.4g} {scores.torque_units[j]}" if math.isfinite(rms) else "-")
         table.add_row(*cells)
     return [table]
 
@@ -303,29 +296,29 @@ def robots_listing(entries: Sequence[Any]) -> Group:
     return Group(*lines)
 
 
-def gains_table(report: dict[str, Any]) -> Table:
+def gains_table(outcome: Any) -> Table:
     """excit calibrate's gains: nominal, fitted (std), whether the data determined them, and
     per joint the fit's eps_r and RMS residual [N m or N]; the fitted payload below."""
-    table = Table(title=f"drive gains (payload {report['payload_mass']:g} kg)")
+    payload = outcome.payload
+    table = Table(title=f"drive gains (payload {payload.mass:g} kg)")
     for name in ("joint", "nominal k", "k", "std", "determined", "eps_r %", "RMS resid."):
         table.add_column(name, justify="left" if name == "joint" else "right")
-    for joint, k in report["torque_scale"].items():
-        std = report["torque_scale_std"][joint]
-        eps, rms = report["eps_r_per_joint"][joint], report["rms_error_per_joint"][joint]
+    score, determined = outcome.score, outcome.calibration.determined
+    for j, joint in enumerate(outcome.joints):
+        std, eps, rms = outcome.gains_std[j], score.eps_r_per_joint[j], score.rms_per_joint[j]
         table.add_row(
             joint,
-            f"{report['nominal_torque_scale'][joint]:.5g}",
-            f"{k:.5g}",
-            "-" if std is None else f"{std:.2g}",
-            "yes" if report["determined"][joint] else "no (nominal kept)",
-            "-" if eps is None else f"{100 * eps:.2f}",
-            "-" if rms is None else f"{rms:.3g}",
+            f"{outcome.nominal[j]:.5g}",
+            f"{outcome.gains[j]:.5g}",
+            f"{std:.2g}" if math.isfinite(std) else "-",
+            "yes" if determined[j] else "no (nominal kept)",
+            f"{100 * eps:.2f}" if math.isfinite(eps) else "-",
+            f"{rms:.3g}" if math.isfinite(rms) else "-",
         )
-    payload = report["payload"]
-    consistent = "yes" if payload["physically_consistent"] else "NO"
+    consistent = "yes" if payload.physically_consistent else "NO"
     table.caption = (
-        f"eps_r of the difference torques {100 * report['eps_r']:.2f} %; payload com "
-        f"{1000 * payload['com_distance']:.0f} mm from {payload['frame']}, physically "
+        f"eps_r of the difference torques {100 * outcome.calibration.eps_r:.2f} %; payload com "
+        f"{1000 * payload.com_distance:.0f} mm from {payload.frame}, physically "
         f"consistent: {consistent}"
     )
     return table
@@ -335,22 +328,21 @@ def gains_table(report: dict[str, Any]) -> Table:
 SUGGESTED_MARGIN = 0.05
 
 
-def next_steps(report: dict[str, Any], folder: Path) -> Text:
+def next_steps(outcome: Any, folder: Path) -> Text:
     """What to do after ``excit optimize``: check, dry run, how long to record, then identify.
 
     Identification drops the first (settling) period and needs two whole periods after it, so
     at least 3 periods must be recorded; 5 average the noise down further.
     """
-    settings = report["settings"]
-    period, cycles = settings["period"], settings["cycles"]
+    settings, run = outcome.problem.settings, outcome.run
+    period, cycles = settings.period, run.cycles
     coefficients = folder / "coefficients.yaml"
-    dry = report.get("dry_run")
     dry_line = (
-        f"dry run: play {folder / 'dry_run.csv'} ({dry['scale']:g}x slower) first"
-        if dry
+        f"dry run: play {folder / 'dry_run.csv'} ({run.dry_run_scale:g}x slower) first"
+        if run.dry_run_scale is not None
         else "dry run: --dry-run-scale 4 also writes the trajectory 4x slower, to play first"
     )
-    margin = settings["margin"]
+    margin = settings.margin
     margin_line = (
         f"margin: --margin {margin:g} keeps {100 * margin:g} % of each bound in reserve"
         if margin > 0
@@ -358,7 +350,7 @@ def next_steps(report: dict[str, Any], folder: Path) -> Text:
         f"--margin {SUGGESTED_MARGIN:g} keeps {100 * SUGGESTED_MARGIN:g} % of each bound for "
         "tracking error"
     )
-    model = " --model payload" if report["model"] == "payload" else ""
+    model = " --model payload" if settings.model == "payload" else ""
     lines = [
         f"  1. excit check {coefficients}",
         f"  2. {dry_line}",
