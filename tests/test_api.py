@@ -189,7 +189,7 @@ def test_events_passed_through_the_api_are_told_each_warning_once_each_stage_and
         urdf=urdf, limits=limits, out=run, search=search, plots=False
     )
     told = {name: Told() for name in ("optimize", "simulate", "identify")}
-    report = excit_cli.optimize(request, told["optimize"]).report
+    warnings = excit_cli.optimize(request, told["optimize"]).warnings
     settings = excit_cli.SimulationSettings(rate=125.0, periods=3, torque_noise=0.01, seed=1)
     log = excit_cli.simulate(
         excit_cli.SimulateRequest(
@@ -204,13 +204,12 @@ def test_events_passed_through_the_api_are_told_each_warning_once_each_stage_and
         ),
         told["identify"],
     )  # fmt: skip
-    urdf_warnings = report["inputs"]["urdf"]["warnings"]
+    urdf_warnings = list(warnings.urdf)
     assert (
         len(urdf_warnings) == 1 and "link 'link2' has a physically inconsistent" in urdf_warnings[0]
     )
     assert told["optimize"].warned == [
-        *urdf_warnings, *report["limits_warnings"], *report["peak_torque_warnings"],
-        *report["cond_warnings"],
+        *urdf_warnings, *warnings.limits, *warnings.peak_torque, *warnings.cond,
     ]  # fmt: skip
     assert told["optimize"].done == [(k, 6) for k in range(1, 7)]
     assert told["simulate"].warned == urdf_warnings

@@ -98,7 +98,7 @@ def optimize(
             events = ConsoleEvents(progress=advance)
             outcome = run_optimize(request, events, started=started, plotter=plotter)
     if json_out:
-        print_json(outcome.report)
+        print_json(outcome.document())
     else:
         out_console.print(*views.optimize_tables(outcome))
         out_console.print(views.written_to(outcome.files[0].parent), soft_wrap=True)

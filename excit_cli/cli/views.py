@@ -338,8 +338,8 @@ def next_steps(outcome: Any, folder: Path) -> Text:
     period, cycles = settings.period, run.cycles
     coefficients = folder / "coefficients.yaml"
     dry_line = (
-        f"dry run: play {folder / 'dry_run.csv'} ({run.dry_run_scale:g}x slower) first"
-        if run.dry_run_scale is not None
+        f"dry run: play {folder / 'dry_run.csv'} ({run.dry_run.scale:g}x slower) first"
+        if run.dry_run is not None
         else "dry run: --dry-run-scale 4 also writes the trajectory 4x slower, to play first"
     )
     margin = settings.margin

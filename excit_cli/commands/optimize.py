@@ -6,7 +6,6 @@ import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -23,7 +22,15 @@ from excit_cli.budgets import (
     steps,
     table_bytes,
 )
-from excit_cli.commands.optimize_report import build_report
+from excit_cli.commands.optimize_report import (
+    Approach,
+    DryRun,
+    OptimizeOutcome,
+    OptimizeRun,
+    input_files,
+    peak_torques,
+    run_warnings,
+)
 from excit_cli.domain.limits import JointLimits
 from excit_cli.dynamics.payload import PayloadPlan
 from excit_cli.dynamics.robot import Robot
@@ -112,43 +119,6 @@ class OptimizeRequest:
         check_seed(self.seed)
 
 
-class OptimizeRun(NamedTuple):
-    """What a run wrote beside the trajectory, as the terminal tells it.
-
-    Attributes:
-        payload_frame: the frame carrying the payload (None: model 'body').
-        cycles: periods written to trajectory.csv.
-        dry_run_scale: the slow-down of dry_run.csv [-] (None: no dry run written).
-        total_time_s: the run's wall time, its outputs written [s].
-    """
-
-    payload_frame: str | None
-    cycles: int
-    dry_run_scale: float | None
-    total_time_s: float
-
-
-@dataclass(frozen=True)
-class OptimizeOutcome:
-    """What a run produced.
-
-    Attributes:
-        result: the optimised trajectory.
-        problem: the problem it solved (its ``settings``: the period, margin and model).
-        report: the contents of report.json.
-        files: paths written.
-        gate_failed: a quality gate (``max_cond``) was missed (exit code 3).
-        run: its payload frame, cycles, dry run and total time.
-    """
-
-    result: ExcitationResult
-    problem: ExcitationProblem
-    report: dict[str, Any]
-    files: tuple[Path, ...]
-    gate_failed: bool
-    run: OptimizeRun
-
-
 @dataclass(frozen=True)
 class _Inputs:
     """A request's inputs, loaded and checked.
@@ -191,7 +161,7 @@ def run_optimize(
         events.warning(note)
     inputs = _Inputs(robot, limits, _checked_output_period(request, limits))
     outcome = _optimize_into(request, inputs, events, started, plotter or draw_here)
-    for note in (*outcome.report["peak_torque_warnings"], *outcome.report["cond_warnings"]):
+    for note in (*outcome.warnings.peak_torque, *outcome.warnings.cond):
         events.warning(note)
     return outcome
 
@@ -247,17 +217,7 @@ def _optimize_into(
     # The inputs passed: only now is the folder made, and held until the files are in.
     with claim_output_dir(request.out) as out:
         result = _search(request, problem, events)
-        report = build_report(
-            request, (inputs.robot, inputs.limits, inputs.output_period), problem, result
-        )
-        files, total = _write_outputs(
-            request, inputs, result, from_pose, report, out, started, plotter
-        )
-    gate_failed = request.max_cond is not None and not result.cond <= request.max_cond
-    frame = problem.plan.frame.name if isinstance(problem.plan, PayloadPlan) else None
-    run = OptimizeRun(frame, request.cycles, request.dry_run_scale, total)
-    paths = tuple(out / f for f in files)
-    return OptimizeOutcome(result, problem, report, paths, gate_failed, run)
+        return _write_outputs(request, inputs, (problem, result), from_pose, out, started, plotter)
 
 
 def _search(
@@ -290,24 +250,28 @@ def _search(
 def _write_outputs(
     request: OptimizeRequest,
     inputs: _Inputs,
-    result: ExcitationResult,
+    found: tuple[ExcitationProblem, ExcitationResult],
     from_pose: NDArray[np.float64] | None,
-    report: dict[str, Any],
     out: Path,
     started: float,
     plotter: Plotter,
-) -> tuple[list[str], float]:
-    """Write every output into ``out`` at once; ``report`` gains the optional files' entries.
+) -> OptimizeOutcome:
+    """Write every output into ``out`` at once, report.json last, from the outcome.
 
-    Returns:
-        The names of the files written, and the run's total time [s] (``started``: its
-        ``time.perf_counter()``).
+    Args:
+        found: the problem and the search's result.
+        started: the run's ``time.perf_counter()`` at its start, for its total time.
     """
     robot, limits, output_period = inputs.robot, inputs.limits, inputs.output_period
+    problem, result = found
     coeffs = result.coefficients
+    peak = peak_torques(problem, result)
+    frame = problem.plan.frame.name if isinstance(problem.plan, PayloadPlan) else None
+    files_read = input_files(robot, limits)
     files = list(OUTPUT_FILES)
     if not request.plots:
         files = [f for f in files if not f.endswith(".png")]
+    approach, dry_run = None, None
     with atomic_outputs(out, OUTPUT_FILES + OPTIONAL_FILES) as stage:
         # the figures first: a plot process draws them while the files below are written
         jobs = _plot_jobs(result, limits, stage) if request.plots else []
@@ -317,18 +281,33 @@ def _write_outputs(
             motion = Motion(
                 request.settings.margin, request.from_pose, request.cycles, request.output_period
             )
-            run = run_document(report, request.robot, request.urdf, request.hold, motion)
+            model = request.settings.model
+            run = run_document(
+                files_read, model, frame, request.robot, request.urdf, request.hold, motion
+            )
             (stage / "coefficients.yaml").write_text(coefficients_yaml(coeffs, limits, run))
             (stage / "margins.csv").write_text(margins_csv(result.margins, limits))
             if from_pose is not None:
-                report["approach"] = _write_moves(stage, inputs, coeffs, from_pose, request)
+                approach = _write_moves(stage, inputs, coeffs, from_pose, request)
                 files += ["approach.csv", "retreat.csv"]
             if request.dry_run_scale is not None:
-                report["dry_run"] = _write_dry_run(stage, inputs, coeffs, request.dry_run_scale)
+                dry_run = _write_dry_run(stage, inputs, coeffs, request.dry_run_scale)
                 files += ["dry_run.csv", "dry_run_margins.csv"]
-        report["total_time_s"] = total = time.perf_counter() - started
-        (stage / "report.json").write_text(report_json(report))
-    return files, total
+        total = time.perf_counter() - started
+        outcome = OptimizeOutcome(
+            result=result,
+            problem=problem,
+            files=tuple(out / f for f in files),
+            gate_failed=request.max_cond is not None and not result.cond <= request.max_cond,
+            run=OptimizeRun(frame, request.cycles, output_period, approach, dry_run, total),
+            request=request,
+            inputs=files_read,
+            search=optimisers.search_summary(request.search, problem),
+            peak_torque=peak,
+            warnings=run_warnings(problem, result, peak),
+        )
+        (stage / "report.json").write_text(report_json(outcome.document()))
+    return outcome
 
 
 def convergence_curve(result: ExcitationResult) -> ConvergenceCurve:
@@ -352,7 +331,7 @@ def _write_moves(
     coeffs: FourierCoefficients,
     from_pose: NDArray[np.float64],
     request: OptimizeRequest,
-) -> dict[str, Any]:
+) -> Approach:
     """approach.csv and retreat.csv: rest-to-rest moves between ``from_pose`` and the start."""
     limits, output_period = inputs.limits, inputs.output_period
     start_pose = coeffs.position()(0.0)
@@ -368,12 +347,12 @@ def _write_moves(
     for name, move in (("approach.csv", approach), ("retreat.csv", retreat)):
         with (stage / name).open("w") as f:  # in blocks of rows: a long move is never whole
             write_move_csv(f, move, inputs.robot.joint_names, output_period)
-    return {"duration_s": approach.duration, "from_pose": list(from_pose)}
+    return Approach(approach.duration, tuple(map(float, from_pose)))
 
 
 def _write_dry_run(
     stage: Path, inputs: _Inputs, coeffs: FourierCoefficients, scale: float
-) -> dict[str, Any]:
+) -> DryRun:
     """dry_run.csv and its margins: the trajectory slowed down by ``scale``."""
     limits, output_period = inputs.limits, inputs.output_period
     slow = slowed(coeffs, scale, output_period)
@@ -381,7 +360,7 @@ def _write_dry_run(
     with (stage / "dry_run.csv").open("w") as f:
         write_trajectory_csv(f, slow, inputs.robot.joint_names, output_period, 1)
     (stage / "dry_run_margins.csv").write_text(margins_csv(slow_margins, limits))
-    return {"scale": scale, "period_s": slow.period, "feasible": slow_margins.feasible}
+    return DryRun(scale, slow.period, slow_margins.feasible)
 
 
 def check_optimize_sizes(

@@ -32,6 +32,7 @@ from excit_cli.excitation.optimizer import (
     Optimizer,
     RunControls,
     SearchOptions,
+    SearchSummary,
     solve_with,
 )
 from excit_cli.excitation.parallel import Pool
@@ -290,17 +291,19 @@ class _CMAES:
 
         return solve_with(problem, search, settings.evaluations, seed, controls, CMA_ES)
 
-    def report(self, settings: CMAESSettings, problem: ExcitationProblem) -> dict[str, Any]:
+    def summary(self, settings: CMAESSettings, problem: ExcitationProblem) -> SearchSummary:
         """lambda as the run chose it, sigma0, the start range, the budget and what it searched."""
         n_dims = 2 * problem.settings.harmonics * problem.n_moving
-        return {
-            "name": CMA_ES,
-            "population": settings.population_for(n_dims),
-            "sigma0": settings.step,
-            "init_range": settings.init_range,
-            "budget": settings.evaluations,
-            "searched": f"a_1..a_L, b_1..b_L of each moving joint ({n_dims} values)",
-        }
+        return SearchSummary(
+            CMA_ES,
+            {
+                "population": settings.population_for(n_dims),
+                "sigma0": settings.step,
+                "init_range": settings.init_range,
+            },
+            settings.evaluations,
+            f"a_1..a_L, b_1..b_L of each moving joint ({n_dims} values)",
+        )
 
 
 OPTIMIZER: Optimizer[CMAESSettings] = _CMAES()

@@ -12,7 +12,7 @@ Algorithm 1 (``problem.evaluate_many``), so whatever the optimiser, every answer
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar, Protocol, TypeVar
 
@@ -96,6 +96,29 @@ class OptimizerSettings(Protocol):
 S = TypeVar("S", bound=OptimizerSettings)
 
 
+@dataclass(frozen=True)
+class SearchSummary:
+    """What a run's optimiser searched with: report.json's ``optimizer`` entry.
+
+    Attributes:
+        name: the optimiser's name.
+        settings: its own settings as the run used them, by name, JSON-ready (each optimiser
+            has its own: TLBO its fields, CMA-ES lambda as the run chose it and sigma0).
+        budget: the evaluations the run may make.
+        searched: what it varies, in words (None: not told).
+    """
+
+    name: str
+    settings: Mapping[str, Any]
+    budget: int
+    searched: str | None = None
+
+    def document(self) -> dict[str, Any]:
+        """The ``optimizer`` entry: name, settings, budget and, if told, what it searched."""
+        searched = {} if self.searched is None else {"searched": self.searched}
+        return {"name": self.name, **self.settings, "budget": self.budget, **searched}
+
+
 class Optimizer(Protocol[S]):
     """An optimiser of the excitation problem; ``--optimizer NAME`` picks one."""
 
@@ -128,8 +151,8 @@ class Optimizer(Protocol[S]):
         """Minimise the problem's criterion; every random choice from ``seed``."""
         ...
 
-    def report(self, settings: S, problem: ExcitationProblem) -> dict[str, Any]:
-        """report.json's ``optimizer``: its name, settings and budget."""
+    def summary(self, settings: S, problem: ExcitationProblem) -> SearchSummary:
+        """What it searches with on this problem (report.json's ``optimizer``)."""
         ...
 
 

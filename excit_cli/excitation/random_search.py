@@ -14,7 +14,6 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
-from typing import Any
 
 import numpy as np
 
@@ -28,6 +27,7 @@ from excit_cli.excitation.optimizer import (
     Optimizer,
     RunControls,
     SearchOptions,
+    SearchSummary,
     solve_with,
 )
 from excit_cli.excitation.parallel import Pool
@@ -145,14 +145,14 @@ class _Random:
 
         return solve_with(problem, search, settings.evaluations, seed, controls, RANDOM)
 
-    def report(self, settings: RandomSettings, problem: ExcitationProblem) -> dict[str, Any]:
+    def summary(self, settings: RandomSettings, problem: ExcitationProblem) -> SearchSummary:
         """Its settings, the budget and what it drew."""
-        return {
-            "name": RANDOM,
-            **asdict(settings),
-            "budget": settings.evaluations,
-            "searched": f"the whole decision vector ({problem.n_vars} values), uniform",
-        }
+        return SearchSummary(
+            RANDOM,
+            asdict(settings),
+            settings.evaluations,
+            f"the whole decision vector ({problem.n_vars} values), uniform",
+        )
 
 
 OPTIMIZER: Optimizer[RandomSettings] = _Random()

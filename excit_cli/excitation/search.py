@@ -24,6 +24,7 @@ from excit_cli.excitation.optimizer import (
     OptimizerSettings,
     RunControls,
     SearchOptions,
+    SearchSummary,
 )
 from excit_cli.excitation.problem import ExcitationProblem, ExcitationResult
 from excit_cli.registry import Registry
@@ -130,9 +131,9 @@ def run_search(
     return search.chosen.run(problem, search.settings, seed, controls)
 
 
-def report_entry(search: SearchSettings, problem: ExcitationProblem) -> dict[str, Any]:
-    """report.json's ``optimizer``: its name, settings and budget."""
-    return search.chosen.report(search.settings, problem)
+def search_summary(search: SearchSettings, problem: ExcitationProblem) -> SearchSummary:
+    """What the search's optimiser searches with on a problem (report.json's ``optimizer``)."""
+    return search.chosen.summary(search.settings, problem)
 
 
 def describe(search: SearchSettings) -> str:

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
-from typing import Any
 
 import numpy as np
 
@@ -25,6 +24,7 @@ from excit_cli.excitation.optimizer import (
     Optimizer,
     RunControls,
     SearchOptions,
+    SearchSummary,
     solve_with,
 )
 from excit_cli.excitation.parallel import Pool
@@ -312,9 +312,10 @@ class _TLBO:
 
         return solve_with(problem, search, settings.evaluations, seed, controls, TLBO)
 
-    def report(self, settings: TLBOSettings, problem: ExcitationProblem) -> dict[str, Any]:
+    def summary(self, settings: TLBOSettings, problem: ExcitationProblem) -> SearchSummary:
         """Its settings by field name, ``budget`` the run's (also when N_iter gave it)."""
-        return {"name": TLBO, **asdict(settings), "budget": settings.evaluations}
+        fields = {k: v for k, v in asdict(settings).items() if k != "budget"}
+        return SearchSummary(TLBO, fields, settings.evaluations)
 
 
 OPTIMIZER: Optimizer[TLBOSettings] = _TLBO()

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 from excit_cli.choices import MODELS
 from excit_cli.errors import ConfigError
@@ -40,10 +40,22 @@ RUN_KEYS = (
 
 @dataclass(frozen=True)
 class FileRef:
-    """A file an optimize run read: absolute path and sha256 (hex) of its bytes then."""
+    """A file an optimize run read: path (absolute in a run record), sha256 (hex) of its bytes."""
 
     path: Path
     sha256: str
+
+
+class InputFiles(NamedTuple):
+    """The files an optimize run read, their paths as given.
+
+    Attributes:
+        urdf: the URDF file.
+        limits: the limits file (None: limits read from no file).
+    """
+
+    urdf: FileRef
+    limits: FileRef | None
 
 
 @dataclass(frozen=True)
@@ -94,34 +106,37 @@ class Motion:
 
 
 def run_document(
-    report: dict[str, Any],
+    files: InputFiles,
+    model: str,
+    payload_frame: str | None,
     robot: str | None,
     urdf: Path | None,
     hold: HoldSpec | None,
     motion: Motion | None = None,
 ) -> dict[str, Any]:
-    """The ``run`` section for an optimize run, from its report (``inputs``, ``model``).
+    """The ``run`` section for an optimize run.
 
     Args:
+        files: the URDF and limits files it read.
+        model, payload_frame: its model ('body' or 'payload') and payload frame (None: body).
         robot, urdf, hold: the run's ``--robot``, ``--urdf`` and ``--hold`` (text).
         motion: its margin, pose, cycles and output period (default: the options' defaults).
     """
     motion = motion or Motion()
-    inputs = report["inputs"]
     held = parse_hold(hold) if hold else {}
 
-    def ref(entry: dict[str, Any]) -> dict[str, str] | None:
-        if entry["path"] in (None, "None"):
+    def ref(entry: FileRef | None) -> dict[str, str] | None:
+        if entry is None:
             return None
-        return {"path": str(Path(entry["path"]).resolve()), "sha256": entry["sha256"]}
+        return {"path": str(entry.path.resolve()), "sha256": entry.sha256}
 
     return {
         "robot": None if urdf is not None else robot or DEFAULT_ROBOT,
-        "urdf": ref(inputs["urdf"]),
-        "limits": ref(inputs["limits"]),
+        "urdf": ref(files.urdf),
+        "limits": ref(files.limits),
         "hold": held,
-        "model": report["model"],
-        "payload_frame": report["payload_frame"],
+        "model": model,
+        "payload_frame": payload_frame,
         "margin": motion.margin,
         "from_pose": None
         if motion.from_pose is None
