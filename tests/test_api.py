@@ -91,6 +91,21 @@ def test_check_through_the_api_gives_the_document_of_check_json(tmp_path):
     assert checked.ok
 
 
+def test_report_json_is_the_optimize_outcome_document(tmp_path):
+    """report.json (written once, at the end) is ``OptimizeOutcome.document()``, serialised from
+    the outcome's typed fields: its moves and dry run are the ``run`` records."""
+    search = excit_cli.search_settings("tlbo", 2, 1, None, 3.0)
+    request = excit_cli.OptimizeRequest(
+        robot="scara4", out=tmp_path / "run", search=search, plots=False,
+        from_pose="10,20,-0.1,0", dry_run_scale=2.0,
+    )  # fmt: skip
+    outcome = excit_cli.optimize(request)
+    report = json.loads((tmp_path / "run" / "report.json").read_text())
+    assert report == json.loads(json.dumps(outcome.document()))
+    assert report["dry_run"] == outcome.run.dry_run._asdict()
+    assert report["approach"]["duration_s"] == outcome.run.approach.duration_s
+
+
 REQUEST_TYPES = {
     cls.__name__: cls
     for cls in (
