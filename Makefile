@@ -35,15 +35,15 @@ lint: $(STAMP)
 	$(BIN)/lint-imports
 
 bench: $(STAMP)
-	$(BIN)/python -m excit_cli.devtools.speed
-	$(BIN)/python -m excit_cli.devtools.startup
+	$(BIN)/python -m excit_cli.benchmarks.speed
+	$(BIN)/python -m excit_cli.benchmarks.startup
 
 # Does the stated std cover the error? Simulated field logs with a known truth (tens of
 # minutes; docs/files.md, "Uncertainty"). COVERAGE_SEEDS runs per scenario.
 COVERAGE_SEEDS ?= 60
 COVERAGE_OUT ?= coverage-out
 bench-coverage: $(STAMP)
-	$(BIN)/python -m excit_cli.devtools.coverage --seeds $(COVERAGE_SEEDS) --out $(COVERAGE_OUT)
+	$(BIN)/python -m excit_cli.benchmarks.coverage --seeds $(COVERAGE_SEEDS) --out $(COVERAGE_OUT)
 
 # Public real-robot data (docs/files.md, "Real data"): DATA = local copies of the data sets'
 # repositories, or a folder of them; nothing is downloaded, and without DATA it only says so.
@@ -53,7 +53,7 @@ bench-real: $(STAMP)
 	@if [ -z "$(DATA)" ]; then \
 		echo "bench-real: skipped, no DATA=DIR (local copies of the data sets' repositories)"; \
 	else \
-		$(BIN)/python -m excit_cli.devtools.real_data --source "$(DATA)" --out "$(REAL_OUT)" \
+		$(BIN)/python -m excit_cli.benchmarks.real_data --source "$(DATA)" --out "$(REAL_OUT)" \
 			--identify-args "$(IDENTIFY_ARGS)"; \
 	fi
 

@@ -39,9 +39,9 @@ if TYPE_CHECKING:
     from typing import Any
 
     __version__: str
-    from excit_cli.commands.benchmark import BenchmarkOutcome as BenchmarkOutcome
-    from excit_cli.commands.benchmark import BenchmarkRequest as BenchmarkRequest
-    from excit_cli.commands.benchmark import run_benchmark as benchmark
+    from excit_cli.benchmarks.comparison.command import BenchmarkOutcome as BenchmarkOutcome
+    from excit_cli.benchmarks.comparison.command import BenchmarkRequest as BenchmarkRequest
+    from excit_cli.benchmarks.comparison.command import run_benchmark as benchmark
     from excit_cli.commands.calibrate import CalibrateOutcome as CalibrateOutcome
     from excit_cli.commands.calibrate import CalibrateRequest as CalibrateRequest
     from excit_cli.commands.calibrate import run_calibrate as calibrate
@@ -96,9 +96,9 @@ _API = {
     "export": ("excit_cli.commands.export", "run_export"),
     "ExportRequest": ("excit_cli.commands.export", "ExportRequest"),
     "ExportOutcome": ("excit_cli.commands.export", "ExportOutcome"),
-    "benchmark": ("excit_cli.commands.benchmark", "run_benchmark"),
-    "BenchmarkRequest": ("excit_cli.commands.benchmark", "BenchmarkRequest"),
-    "BenchmarkOutcome": ("excit_cli.commands.benchmark", "BenchmarkOutcome"),
+    "benchmark": ("excit_cli.benchmarks.comparison.command", "run_benchmark"),
+    "BenchmarkRequest": ("excit_cli.benchmarks.comparison.command", "BenchmarkRequest"),
+    "BenchmarkOutcome": ("excit_cli.benchmarks.comparison.command", "BenchmarkOutcome"),
     "ExcitError": ("excit_cli.errors", "ExcitError"),
     "Events": ("excit_cli.events", "Events"),
 }

@@ -9,21 +9,21 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from excit_cli.cli.app import app
-from excit_cli.comparison.baselines import (
+from excit_cli.benchmarks.comparison.baselines import (
     PER_SAMPLE,
     HybridTrajectory,
     _bound_constraints,
     run_baseline,
 )
-from excit_cli.comparison.benchmark import (
+from excit_cli.benchmarks.comparison.judge import SAMPLED_TOL, continuous_margins, worst_violation
+from excit_cli.benchmarks.comparison.paper import PAPER
+from excit_cli.benchmarks.comparison.tables import (
     QUICK,
     _problem,
     compare_methods,
     table_rows,
 )
-from excit_cli.comparison.judge import SAMPLED_TOL, continuous_margins, worst_violation
-from excit_cli.comparison.paper import PAPER
+from excit_cli.cli.app import app
 from excit_cli.excitation.tlbo import TLBOSettings, solve
 from excit_cli.trajectory.constraints import margins
 

@@ -10,9 +10,9 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
+from excit_cli.benchmarks.study import Z1_LIMITS
 from excit_cli.cli.app import app
 from excit_cli.commands.identify import IdentifyRequest, run_identify
-from excit_cli.devtools.study import Z1_LIMITS
 from excit_cli.domain.logs import JointLog
 from excit_cli.errors import SettingsError
 from excit_cli.files.resources import _package_share

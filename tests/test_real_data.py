@@ -1,6 +1,6 @@
 """The real-data benchmark's converters and option mapping, on tiny files made up here.
 
-The data sets themselves are never in the project (devtools.real_data fetches nothing and
+The data sets themselves are never in the project (benchmarks.real_data fetches nothing and
 ships nothing); these files only have their authors' formats.
 """
 
@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from excit_cli.devtools.real_data import find_sources, main, request_from_args
-from excit_cli.devtools.real_data_sets import (
+from excit_cli.benchmarks.real_data import find_sources, main, request_from_args
+from excit_cli.benchmarks.real_data_sets import (
     LFS_POINTER,
     PANDA_ARM,
     UR_JOINTS,

@@ -2,7 +2,7 @@
 filled by numpy is rosbags' serialisation to the byte, approach.csv written in blocks is the text
 written whole, the row count refused before sampling is the playback's, a bag read into arrays
 sized by its metadata holds every message even when the metadata undercounts, and a JointState
-naming a joint twice is refused. (Peak memory is measured in devtools, not here.)"""
+naming a joint twice is refused. (Peak memory is measured in benchmarks/memory.py, not here.)"""
 
 from __future__ import annotations
 

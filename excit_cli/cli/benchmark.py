@@ -21,8 +21,8 @@ def benchmark(
     json_out: opt.Json = False,
 ) -> None:
     """Reproduce the paper's comparison (Tables III, XI, XIV), here or on a Dask cluster."""
-    from excit_cli.commands.benchmark import BenchmarkRequest, run_benchmark
-    from excit_cli.comparison.benchmark import parse_methods, table_rows
+    from excit_cli.benchmarks.comparison.command import BenchmarkRequest, run_benchmark
+    from excit_cli.benchmarks.comparison.tables import parse_methods, table_rows
     from excit_cli.executors import Progress
 
     with reported():

@@ -251,7 +251,7 @@ def benchmark_table(
 
     The caption says what the cond rows are over and, with ``paper``, what 'ours / paper' is.
     """
-    from excit_cli.comparison.paper import paper_note
+    from excit_cli.benchmarks.comparison.paper import paper_note
 
     caption = "cond: over the runs that pass the sampled judge."
     if paper:

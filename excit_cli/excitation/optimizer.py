@@ -41,7 +41,7 @@ class SearchOptions:
         iterations: ``--iterations``.
         evaluations: ``--evaluations``, the budget.
         init_range: ``--init-range``: start points are uniform in [-init_range, init_range].
-        sigma0: CMA-ES's initial step (the library and ``devtools.speed`` only).
+        sigma0: CMA-ES's initial step (the library and ``benchmarks.speed`` only).
     """
 
     population: int | None = None

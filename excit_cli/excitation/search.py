@@ -1,7 +1,7 @@
 """The optimisers ``--optimizer`` chooses from, and the search settings of a run.
 
 :data:`OPTIMIZERS` is filled by :func:`register`, one line per optimiser at the end of this
-module; everything else (``excit optimize``, its report, the benchmark, ``devtools.speed``)
+module; everything else (``excit optimize``, its report, the benchmark, ``benchmarks.speed``)
 asks it and never names an optimiser (the protocol: :mod:`excit_cli.excitation.optimizer`).
 
 ``--evaluations N`` is honoured exactly by every optimiser: TLBO runs N_iter = ceil((N -

@@ -20,16 +20,16 @@ import time
 from collections.abc import Callable
 from typing import Any, NamedTuple, Protocol
 
-from excit_cli.blas import one_blas_thread
-from excit_cli.budgets import check_processes as check_budget_processes
-from excit_cli.choices import Model
-from excit_cli.comparison.baselines import run_baseline
-from excit_cli.comparison.judge import (
+from excit_cli.benchmarks.comparison.baselines import run_baseline
+from excit_cli.benchmarks.comparison.judge import (
     SAMPLED_TOL,
     Trajectory,
     continuous_margins,
     worst_violation,
 )
+from excit_cli.blas import one_blas_thread
+from excit_cli.budgets import check_processes as check_budget_processes
+from excit_cli.choices import Model
 from excit_cli.excitation.problem import ExcitationProblem, ExcitationSettings, build_problem
 from excit_cli.excitation.search import (
     DEFAULT_OPTIMIZER,

@@ -1,6 +1,6 @@
 """Peak memory of the large inputs and outputs (issue 26, item 10), each in a fresh process.
 
-``python -m excit_cli.devtools.memory [--messages N] [--rows N] [--points N]`` measures the peak
+``python -m excit_cli.benchmarks.memory [--messages N] [--rows N] [--points N]`` measures the peak
 RSS (resource.getrusage, ru_maxrss) of:
 
 - reading a ROS 2 bag of N 6-joint JointState messages at 1 kHz through ``read_log`` (the bag

@@ -9,8 +9,8 @@ run: whether lmi failed, the validation eps_r and the validation log's noise flo
 ``--wls-seeds`` seeds are also identified by wls and both base-parameter errors
 ||b - b_true|| / ||b_true|| recorded.
 
-    nice -n 10 python -m excit_cli.devtools.study --seeds 50 --out study-out
-    python -m excit_cli.devtools.study --seeds 50 --scheduler tcp://HOST:8786
+    nice -n 10 python -m excit_cli.benchmarks.study --seeds 50 --out study-out
+    python -m excit_cli.benchmarks.study --seeds 50 --scheduler tcp://HOST:8786
 
 Each (robot, seed, noise) run is one task of ``excit_cli.executors``: ``--processes N`` runs N
 at a time here, ``--scheduler ADDRESS`` sends them to a dask.distributed cluster; a run takes
@@ -33,9 +33,11 @@ import numpy as np
 
 from excit_cli.blas import one_blas_thread
 from excit_cli.commands.identify import IdentifyRequest, run_identify
+from excit_cli.commands.optimize import OptimizeRequest, run_optimize
 from excit_cli.commands.simulate import SimulationSettings, simulate_log
 from excit_cli.dynamics.regressor import standard_parameters
 from excit_cli.errors import ExcitError
+from excit_cli.excitation.search import search_settings
 from excit_cli.executors import executor_for, run_in_order, to_stderr
 from excit_cli.files.outputs import read_coefficients
 from excit_cli.files.resources import _package_share, data_dir
@@ -76,14 +78,17 @@ def _robots(folder: Path) -> dict[str, tuple[str | None, Path | None, Path]]:
 
 
 def _optimize(robot: str | None, urdf: Path | None, limits: Path, out: Path, seed: int) -> Path:
-    from typer.testing import CliRunner
-
-    from excit_cli.cli.app import app
-
-    args = ["optimize", "--limits", str(limits), "--out", str(out), "--seed", str(seed)]
-    args += ["--robot", robot] if robot else ["--urdf", str(urdf)]
-    result = CliRunner().invoke(app, [*args, "--population", "2", "--iterations", "1", "--json"])
-    assert result.exit_code == 0, result.output
+    """A short single-step run (TLBO, N_pop 2, N_iter 1) through the library: its coefficients."""
+    request = OptimizeRequest(
+        robot=robot,
+        urdf=urdf,
+        limits=limits,
+        out=out,
+        seed=seed,
+        search=search_settings("tlbo", population=2, iterations=1, evaluations=None),
+        plots=False,
+    )
+    run_optimize(request)
     return out / "coefficients.yaml"
 
 

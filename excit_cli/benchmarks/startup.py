@@ -5,8 +5,8 @@ production line runs it, and timed from spawn to exit; the figure is the median 
 ``--baseline PATH`` another ``excit`` (e.g. an older checkout's) runs the same commands,
 alternating with this one in one loop, so a loaded machine slows both alike.
 
-    python -m excit_cli.devtools.startup
-    python -m excit_cli.devtools.startup --baseline /path/to/other/.venv/bin/excit
+    python -m excit_cli.benchmarks.startup
+    python -m excit_cli.benchmarks.startup --baseline /path/to/other/.venv/bin/excit
 
 Targets (idle machine): --help 0.4 s, check 0.8 s, single-step optimize 1.5 s, payload 1.8 s;
 the figures of a payload identification (30,000 samples) at most 0.5 s more than --no-plots.
@@ -114,7 +114,7 @@ def startup(repeats: int = 5, baseline: str | None = None) -> dict[str, dict[str
 
 
 def main(argv: list[str]) -> None:
-    parser = argparse.ArgumentParser(prog="python -m excit_cli.devtools.startup")
+    parser = argparse.ArgumentParser(prog="python -m excit_cli.benchmarks.startup")
     parser.add_argument("--baseline", help="another excit executable, timed alternately")
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args(argv)

@@ -1,11 +1,12 @@
 """``excit benchmark``: the paper's comparison (Tables III, XI, XIV) on this machine.
 
 Every method runs ``runs`` times from seeds 0..runs-1; every result is judged twice, by the same
-judges for every method (``excit_cli.comparison.judge``): in continuous time and, as the paper
-does, at the samples of H_b within fmincon's default ConstraintTolerance. The table reports
-both success rates, function evaluations, the maximum optimisation cost and the max / min /
-mean cond(H_b) among the results that pass the sampled judge, in the paper's layout; with the
-paper's figures beside ours on request (``excit_cli.comparison.paper``).
+judges for every method (:mod:`~excit_cli.benchmarks.comparison.judge`): in continuous time
+and, as the paper does, at the samples of H_b within fmincon's default ConstraintTolerance.
+The table reports both success rates, function evaluations, the maximum optimisation cost and
+the max / min / mean cond(H_b) among the results that pass the sampled judge, in the paper's
+layout; with the paper's figures beside ours on request
+(:mod:`~excit_cli.benchmarks.comparison.paper`).
 """
 
 from __future__ import annotations
@@ -24,17 +25,17 @@ import numpy as np
 from numpy.typing import NDArray
 
 from excit_cli.arrays import FloatArray
-from excit_cli.choices import Model
-from excit_cli.comparison.baselines import METHODS
-from excit_cli.comparison.judge import CRITERIA, SAMPLED_TOL
-from excit_cli.comparison.paper import PAPER, paper_cell, paper_note
-from excit_cli.comparison.runs import (
+from excit_cli.benchmarks.comparison.baselines import METHODS
+from excit_cli.benchmarks.comparison.judge import CRITERIA, SAMPLED_TOL
+from excit_cli.benchmarks.comparison.paper import PAPER, paper_cell, paper_note
+from excit_cli.benchmarks.comparison.runs import (
     OPTIMIZER_OF,
     RunRecord,
     check_processes,
     scenario_problem,
     scenario_run,
 )
+from excit_cli.choices import Model
 from excit_cli.domain.limits import JointLimits
 from excit_cli.errors import SettingsError, UnknownChoiceError
 from excit_cli.excitation.problem import ExcitationProblem
@@ -275,7 +276,7 @@ def table_rows(result: BenchmarkResult, paper: bool = False) -> list[tuple[str, 
     """The paper's layout: one row per item, one column per method.
 
     With ``paper``, a cell the paper has a figure for reads 'ours / paper' (see
-    :data:`excit_cli.comparison.paper.PAPER`).
+    :data:`excit_cli.benchmarks.comparison.paper.PAPER`).
     """
     rows = [m.row() for m in result.methods]
     table = [

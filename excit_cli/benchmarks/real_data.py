@@ -1,6 +1,6 @@
 """Real-data benchmark (issue 23): excit against plain least squares and the data's authors.
 
-Each public data set of :mod:`excit_cli.devtools.real_data_sets` is read from a local copy of
+Each public data set of :mod:`excit_cli.benchmarks.real_data_sets` is read from a local copy of
 its authors' repository (``--source``: a bare git directory or a checkout; a folder of such
 copies is searched two levels deep), converted into excit log CSVs in ``--cache`` (outside the
 project), identified by ``excit identify`` with the options a user would give plus
@@ -13,7 +13,7 @@ project), identified by ``excit identify`` with the options a user would give pl
 - the authors' published figure, and their metric computed on our prediction (scored as they
   score).
 
-    python -m excit_cli.devtools.real_data --source /path/to/copies --out real-out \
+    python -m excit_cli.benchmarks.real_data --source /path/to/copies --out real-out \
         [--only kuka-lwr4,panda-fit] [--identify-args "--prior-weight 1e-2"] [--diagnose]
 
 Prints one table per case and writes ``real-out/results.json`` (schema excit.real-data/1,
@@ -32,6 +32,8 @@ from typing import Any
 
 import numpy as np
 
+from excit_cli.benchmarks.real_data_fits import Metric, Scored, least_squares_scores, score
+from excit_cli.benchmarks.real_data_sets import DATA_SETS, Case, DataSet, DataSetError, Source
 from excit_cli.commands.identify import IdentifyRequest, run_identify
 from excit_cli.commands.identify_inputs import (
     Inputs,
@@ -41,8 +43,6 @@ from excit_cli.commands.identify_inputs import (
     smoothed_log,
 )
 from excit_cli.commands.reading import ReadingOptions
-from excit_cli.devtools.real_data_fits import Metric, Scored, least_squares_scores, score
-from excit_cli.devtools.real_data_sets import DATA_SETS, Case, DataSet, DataSetError, Source
 from excit_cli.errors import ExcitError, SettingsError
 from excit_cli.identification.estimators import BodyIdentification, identify_body
 from excit_cli.identification.friction import coulomb_smoothing

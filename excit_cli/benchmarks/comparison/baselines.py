@@ -16,8 +16,8 @@ min q - q_min, qd_max - max |qd|, qdd_max - max |qdd|) (see PER_SAMPLE). scipy h
 cap, so the objective is wrapped and counted (finite-difference calls included) and the solver
 is stopped at the first iteration boundary after the budget is spent, as fmincon's
 MaxFunctionEvaluations does. Success is judged afterwards by the same two judges for every
-method (``excit_cli.comparison.judge``): in continuous time, and at the samples within fmincon's
-default ConstraintTolerance (the constraints above, as the solver sees them).
+method (:mod:`~excit_cli.benchmarks.comparison.judge`): in continuous time, and at the samples
+within fmincon's default ConstraintTolerance (the constraints above, as the solver sees them).
 """
 
 from __future__ import annotations

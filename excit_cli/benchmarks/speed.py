@@ -5,11 +5,11 @@ in one process, next to a baseline measured in the same process: the straightfor
 evaluation (pinocchio's regressor once per sample into the full standard regressor, rows and
 base columns sliced out, cond from a Householder QR), so the ratio is read off one run.
 
-    python -m excit_cli.devtools.speed                        # speed tables (co605 body, payload)
-    python -m excit_cli.devtools.speed study --runs 20        # Table XI setting, body model
-    python -m excit_cli.devtools.speed study --model payload  # Table XIV (N_pop 6, N_iter 2)
-    python -m excit_cli.devtools.speed study --optimizer cma-es --evaluations 3000
-    python -m excit_cli.devtools.speed compare --evaluations 315 --out both.png  # one plot
+    python -m excit_cli.benchmarks.speed                        # speed tables (co605 body, payload)
+    python -m excit_cli.benchmarks.speed study --runs 20        # Table XI setting, body model
+    python -m excit_cli.benchmarks.speed study --model payload  # Table XIV (N_pop 6, N_iter 2)
+    python -m excit_cli.benchmarks.speed study --optimizer cma-es --evaluations 3000
+    python -m excit_cli.benchmarks.speed compare --evaluations 315 --out both.png  # one plot
 """
 
 from __future__ import annotations
@@ -270,7 +270,7 @@ def _cpu_time() -> float:
 def main(argv: list[str]) -> None:
     import argparse
 
-    parser = argparse.ArgumentParser(prog="python -m excit_cli.devtools.speed")
+    parser = argparse.ArgumentParser(prog="python -m excit_cli.benchmarks.speed")
     sub = parser.add_subparsers(dest="command")
     study_args = sub.add_parser("study", help="seeded runs: feasibility and cond statistics")
     study_args.add_argument("--runs", type=int, default=20)

@@ -25,8 +25,8 @@ std gives 99.7 %). Scenarios (each run draws its own noise, jitter and payload f
   c_j |tau_rigid,j| sign(qd_j), c_j 0.05-0.15 (a harmonic drive's): identified at the defaults,
   whose body fit has no load-friction term (a model error; ``--friction-load`` would fit it).
 
-    nice -n 10 python -m excit_cli.devtools.coverage --seeds 60 --out coverage-out
-    python -m excit_cli.devtools.coverage --seeds 60 --scheduler tcp://HOST:8786
+    nice -n 10 python -m excit_cli.benchmarks.coverage --seeds 60 --out coverage-out
+    python -m excit_cli.benchmarks.coverage --seeds 60 --scheduler tcp://HOST:8786
 
 Each (scenario, seed) run is one task of ``excit_cli.executors`` (``--processes N`` here, or
 ``--scheduler ADDRESS`` for a dask.distributed cluster): a process makes the study's
@@ -55,6 +55,7 @@ import yaml
 from excit_cli.blas import one_blas_thread
 from excit_cli.commands.calibrate import CalibrateRequest, run_calibrate
 from excit_cli.commands.identify import IdentifyOutcome, IdentifyRequest, run_identify
+from excit_cli.commands.optimize import OptimizeRequest, run_optimize
 from excit_cli.commands.reading import ReadingOptions
 from excit_cli.commands.simulate import (
     SimulateRequest,
@@ -68,6 +69,8 @@ from excit_cli.commands.simulate_field import FieldSettings
 from excit_cli.dynamics.drives import DriveValues, load_drives
 from excit_cli.dynamics.regressor import standard_parameters
 from excit_cli.dynamics.robot import Robot
+from excit_cli.excitation.problem import ExcitationSettings
+from excit_cli.excitation.search import search_settings
 from excit_cli.executors import executor_for, run_in_order, to_stderr
 from excit_cli.files.outputs import read_coefficients
 from excit_cli.files.resources import data_dir
@@ -108,14 +111,18 @@ def _drives_yaml(names: tuple[str, ...], viscous: Any, coulomb: Any, armature: A
     return yaml.safe_dump({"schema": "excit.drives/1", "units": "SI", "joints": joints})
 
 
-def _optimize(args: list[str], out: Path, seed: int = 0) -> Path:
-    from typer.testing import CliRunner
-
-    from excit_cli.cli.app import app
-
-    base = ["optimize", *args, "--out", str(out), "--seed", str(seed), "--json"]
-    result = CliRunner().invoke(app, [*base, "--population", "4", "--iterations", "2"])
-    assert result.exit_code == 0, result.output
+def _optimize(robot: str, limits: Path, out: Path, model: str = "body", seed: int = 0) -> Path:
+    """A short run (TLBO, N_pop 4, N_iter 2) through the library: its coefficients."""
+    request = OptimizeRequest(
+        robot=robot,
+        limits=limits,
+        out=out,
+        seed=seed,
+        settings=ExcitationSettings(model=model),
+        search=search_settings("tlbo", population=4, iterations=2, evaluations=None),
+        plots=False,
+    )
+    run_optimize(request)
     return out / "coefficients.yaml"
 
 
@@ -140,20 +147,17 @@ class Scenarios:
         self._pairs: dict[tuple[int, int, float, str | None], tuple[Path, Path, Any]] = {}
         limits = work / "ur5_payload.yaml"
         limits.write_text(UR5_PAYLOAD_LIMITS)
-        self.ur5_coefficients = _optimize(
-            ["--robot", "ur5", "--limits", str(limits), "--model", "payload"], work / "ur5_opt"
-        )
+        self.ur5_coefficients = _optimize("ur5", limits, work / "ur5_opt", model="payload")
         self.ur5_drives = work / "ur5.drives.yaml"
         self.ur5_drives.write_text(
             _drives_yaml(UR5_JOINTS, UR5_VISCOUS, UR5_COULOMB, np.zeros(len(UR5_JOINTS)))
         )
+        configs = data_dir("configs")
         self.scara4_coefficients = _optimize(
-            ["--robot", "scara4", "--limits", str(data_dir("configs") / "scara4_body.yaml")],
-            work / "scara4_opt",
+            "scara4", configs / "scara4_body.yaml", work / "scara4_opt"
         )
         self.co605_coefficients = _optimize(
-            ["--robot", "co605", "--limits", str(data_dir("configs") / "co605_body.yaml")],
-            work / "co605_opt",
+            "co605", configs / "co605_body.yaml", work / "co605_opt"
         )
 
     def _mine(self) -> Path:

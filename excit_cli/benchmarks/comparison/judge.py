@@ -20,7 +20,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from excit_cli.arrays import FloatArray
-from excit_cli.comparison.baselines import HybridTrajectory
+from excit_cli.benchmarks.comparison.baselines import HybridTrajectory
 from excit_cli.domain.limits import JointLimits
 from excit_cli.trajectory.constraints import Margins
 from excit_cli.trajectory.fourier import FourierCoefficients

@@ -1,7 +1,8 @@
 """``excit benchmark`` as a library call: the paper's comparison run, judged and written.
 
-The computation is :func:`excit_cli.comparison.benchmark.compare_methods`; this module gives it
-the shape of every command: a request in, an outcome out, its files written (all or nothing).
+The computation is :func:`~excit_cli.benchmarks.comparison.tables.compare_methods`; this
+module gives it the shape of every command: a request in, an outcome out, its files written
+(all or nothing).
 """
 
 from __future__ import annotations
@@ -10,7 +11,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from excit_cli.comparison.benchmark import (
+from excit_cli.benchmarks.comparison.runs import check_processes
+from excit_cli.benchmarks.comparison.tables import (
     ALL_METHODS,
     BenchmarkResult,
     benchmark_document,
@@ -18,7 +20,6 @@ from excit_cli.comparison.benchmark import (
     compare_methods,
     write_benchmark,
 )
-from excit_cli.comparison.runs import check_processes
 from excit_cli.errors import SettingsError
 from excit_cli.events import NO_EVENTS, Events
 from excit_cli.executors import executor_for
@@ -30,10 +31,10 @@ class BenchmarkRequest:
     """Everything ``excit benchmark`` is asked to do.
 
     Attributes:
-        scenario: one of :data:`excit_cli.comparison.benchmark.SCENARIOS`, or 'quick' (every
+        scenario: one of :data:`excit_cli.benchmarks.comparison.tables.SCENARIOS`, or 'quick' (every
             method on a small problem, for a first look).
         runs: runs per method, from seeds 0..runs-1.
-        methods: the methods compared (:data:`excit_cli.comparison.benchmark.ALL_METHODS`),
+        methods: the methods compared (:data:`excit_cli.benchmarks.comparison.tables.ALL_METHODS`),
             each once.
         processes: runs at a time on this machine; the results do not depend on it, except
             where a time budget stops a run.

@@ -1,1 +1,0 @@
-"""Tools for developers, not for users: the speed benchmarks behind ``make bench``."""
