@@ -96,6 +96,14 @@ def test_quick_benchmark_runs_every_method_and_ours_always_succeeds(tmp_path):
     assert "| succ.rate (sampled) [%] | 100 |" in (tmp_path / "benchmark.md").read_text()
 
 
+def test_the_json_printed_is_the_benchmark_json_written(tmp_path):
+    """--json prints benchmark.json's document, serialised from the same outcome."""
+    args = ["benchmark", "--quick", "--methods", "ours", "--runs", "1", "--json"]
+    result = runner.invoke(app, [*args, "--out", str(tmp_path)])
+    assert result.exit_code == 0, result.stderr
+    assert json.loads(result.stdout) == json.loads((tmp_path / "benchmark.json").read_text())
+
+
 def test_unknown_scenario_and_method_are_refused():
     """Bad --scenario / --methods exit 2 with the valid choices."""
     bad = runner.invoke(app, ["benchmark", "--scenario", "single"])

@@ -43,7 +43,7 @@ def benchmark(
 
         outcome = run_benchmark(request, ConsoleEvents(progress=ran))
     if json_out:
-        print_json(outcome.report)
+        print_json(outcome.document())
         return
     result = outcome.result
     out_console.print(views.benchmark_table(result, table_rows(result, paper), paper))

@@ -58,13 +58,15 @@ class BenchmarkOutcome:
 
     Attributes:
         result: every method's runs, judged.
-        report: the contents of benchmark.json (schema excit.benchmark/1).
         files: paths written.
     """
 
     result: BenchmarkResult
-    report: dict[str, Any]
     files: tuple[Path, ...]
+
+    def document(self) -> dict[str, Any]:
+        """benchmark.json's contents (schema excit.benchmark/1), as ``--json`` prints them."""
+        return benchmark_document(self.result)
 
 
 def run_benchmark(request: BenchmarkRequest, events: Events | None = None) -> BenchmarkOutcome:
@@ -104,4 +106,4 @@ def run_benchmark(request: BenchmarkRequest, events: Events | None = None) -> Be
             request.scenario, request.runs, request.methods, ran, executor=executor
         )
         files = write_benchmark(result, request.out)
-    return BenchmarkOutcome(result, benchmark_document(result), tuple(files))
+    return BenchmarkOutcome(result, tuple(files))
