@@ -8,7 +8,8 @@ seeded). ``on_done(index, result)`` is told of each as it finishes (progress).
 
 - :class:`LocalExecutor`: ``processes`` runs at a time in forked workers (Linux; elsewhere, or
   with 1, in this process). A fork starts with whatever this process has built (the cache of
-  the task function's module), so only the task and its result are pickled.
+  the task function's module), so only the task and its result are pickled. A worker that
+  dies breaks the pool: the runs in flight go again in a new one, ``retries`` times at most.
 - :class:`DaskExecutor`: every task is one Dask task on a running dask.distributed scheduler
   (``--scheduler ADDRESS``). dask is imported only here, only when it is asked for (the
   ``cluster`` extra). A worker that dies loses only the task it ran: the scheduler gives that
@@ -25,6 +26,7 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from types import TracebackType
 from typing import Any, Protocol, TypeVar
 
@@ -37,7 +39,8 @@ OnDone = Callable[[int, Any], None]
 # How long a scheduler may take to answer before it counts as unreachable [s].
 CONNECT_TIMEOUT_S = 5.0
 # How often a task that raised is tried again on a cluster (a worker's death is not counted:
-# the scheduler reschedules that task itself, up to distributed's allowed-failures).
+# the scheduler reschedules that task itself, up to distributed's allowed-failures); here, how
+# many worker deaths a run may be in flight at before it is given up.
 RETRIES = 2
 
 
@@ -94,10 +97,17 @@ def _init_worker() -> None:
 
 
 class LocalExecutor:
-    """``processes`` runs at a time on this machine, in forked workers (1: in this process)."""
+    """``processes`` runs at a time on this machine, in forked workers (1: in this process).
 
-    def __init__(self, processes: int = 1) -> None:
+    A worker process that dies (killed, out of memory) breaks its pool: the runs that were in
+    flight go again in a new pool (seeded, so with the same results); a run in flight at more
+    than ``retries`` deaths is given up (:class:`WorkerError`). A run that raises is not
+    retried: it would raise again.
+    """
+
+    def __init__(self, processes: int = 1, retries: int = RETRIES) -> None:
         self.processes = processes
+        self.retries = retries
 
     @property
     def workers(self) -> int:
@@ -125,23 +135,41 @@ class LocalExecutor:
                     on_done(k, results[k])
             return [results[k] for k in range(len(tasks))]
         context = multiprocessing.get_context("fork")
-        pool = ProcessPoolExecutor(min(self.processes, len(tasks)), context, _init_worker)
-        try:
-            futures = {pool.submit(fn, *task): k for k, task in enumerate(tasks)}
-            for future in as_completed(futures):
-                k = futures[future]
-                results[k] = future.result()
-                if on_done is not None:
-                    on_done(k, results[k])
-        except BaseException:
-            # Interrupted or failed: the runs still going are ended, not waited for.
-            workers = list(getattr(pool, "_processes", {}).values())
-            pool.shutdown(wait=False, cancel_futures=True)
-            for worker in workers:
-                worker.terminate()
-            raise
-        pool.shutdown()
+        strikes = dict.fromkeys(range(len(tasks)), 0)
+        pending = list(range(len(tasks)))
+        while pending:
+            pool = ProcessPoolExecutor(min(self.processes, len(pending)), context, _init_worker)
+            try:
+                futures = {pool.submit(fn, *tasks[k]): k for k in pending}
+                for future in as_completed(futures):
+                    k = futures[future]
+                    try:
+                        results[k] = future.result()
+                    except BrokenProcessPool:
+                        continue  # a worker died: this run goes again in a new pool
+                    if on_done is not None:
+                        on_done(k, results[k])
+            except BaseException:
+                _end(pool)  # interrupted or failed: the runs still going are ended
+                raise
+            pool.shutdown()
+            pending = [k for k in pending if k not in results]
+            for k in pending:
+                strikes[k] += 1
+                if strikes[k] > self.retries:
+                    raise WorkerError(
+                        f"run {k + 1} of {len(tasks)} was in flight each time a worker process "
+                        f"died ({strikes[k]} times; killed, or out of memory?) and was given up"
+                    )
         return [results[k] for k in range(len(tasks))]
+
+
+def _end(pool: ProcessPoolExecutor) -> None:
+    """End a pool's workers now, without waiting for their runs."""
+    workers = list(getattr(pool, "_processes", {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for worker in workers:
+        worker.terminate()
 
 
 class DaskExecutor:

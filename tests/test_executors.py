@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import logging
 import os
+import signal
 import socket
 import subprocess
 import sys
@@ -14,8 +15,10 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
+from excit_cli import executors
 from excit_cli.cli.app import app
-from excit_cli.executors import DaskExecutor, InOrder, Progress
+from excit_cli.errors import WorkerError
+from excit_cli.executors import DaskExecutor, InOrder, LocalExecutor, Progress, SchedulerError
 
 runner = CliRunner()
 
@@ -65,6 +68,44 @@ def test_a_worker_that_dies_loses_only_its_task_which_runs_again(scheduler, tmp_
         results = executor.run(square_once_killing_the_worker, [(marker, k) for k in range(4)])
     assert [value for value, _ in results] == [0, 1, 4, 9]
     assert results[1][1] != int(Path(marker).read_text())  # not the process that died
+
+
+def _square_killing_its_process(marker: str, k: int, always: bool) -> tuple[int, int]:
+    """k squared and the pid that computed it; run k == 1 kills its process once (always)."""
+    if k == 1 and (always or not os.path.exists(marker)):
+        Path(marker).write_text(str(os.getpid()))
+        os.kill(os.getpid(), signal.SIGKILL)  # as the out-of-memory killer would
+    return k * k, os.getpid()
+
+
+def test_a_forked_worker_that_dies_costs_only_the_runs_in_flight_which_run_again(tmp_path):
+    """Two forked workers, one SIGKILLed in the middle of a run: every result, in task order."""
+    marker = str(tmp_path / "died")
+    tasks = [(marker, k, False) for k in range(4)]
+    results = LocalExecutor(2).run(_square_killing_its_process, tasks)
+    assert [value for value, _ in results] == [0, 1, 4, 9]
+    assert results[1][1] != int(Path(marker).read_text())  # not the process that died
+
+
+def test_a_run_that_kills_every_forked_worker_it_runs_on_is_given_up(tmp_path):
+    """A run in flight at more deaths than the retries allow: a WorkerError naming it."""
+    tasks = [(str(tmp_path / "died"), k, True) for k in range(3)]
+    with pytest.raises(WorkerError, match=r"run 2 of 3 was in flight each time .* \(2 times"):
+        LocalExecutor(2, retries=1).run(_square_killing_its_process, tasks)
+
+
+def test_a_scheduler_without_workers_is_refused_before_any_run(monkeypatch):
+    """A scheduler that answers but has no worker would hold the runs forever: refused."""
+    distributed = pytest.importorskip("distributed")
+    monkeypatch.setattr(executors, "CONNECT_TIMEOUT_S", 0.5)
+    cluster = distributed.LocalCluster(
+        n_workers=0, host="127.0.0.1", dashboard_address=None, silence_logs=logging.ERROR
+    )
+    try:
+        with pytest.raises(SchedulerError, match=r"the scheduler has no worker after 0\.5 s"):
+            DaskExecutor(cluster.scheduler_address).__enter__()
+    finally:
+        cluster.close()
 
 
 def _closed_port() -> int:
