@@ -14,11 +14,13 @@ seeded). ``on_done(index, result)`` is told of each as it finishes (progress).
   (``--scheduler ADDRESS``). dask is imported only here, only when it is asked for (the
   ``cluster`` extra). A worker that dies loses only the task it ran: the scheduler gives that
   task to another worker; a task that raises is retried ``retries`` times. The workers need
-  excit installed (the same version), as the task functions travel by name.
+  this very excit installed, as the task functions travel by name: its version and a digest of
+  its source are compared with every worker's on connecting (:class:`WorkerBuildError`).
 """
 
 from __future__ import annotations
 
+import hashlib
 import multiprocessing
 import signal
 import socket
@@ -27,6 +29,7 @@ import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
+from pathlib import Path
 from types import TracebackType
 from typing import Any, Protocol, TypeVar
 
@@ -209,10 +212,13 @@ class DaskExecutor:
             raise SchedulerError(self.address, _first_line(exc)) from None
         try:  # a scheduler without workers would hold the runs forever
             self._client.wait_for_workers(1, timeout=CONNECT_TIMEOUT_S)
+            check_workers_build(self._client, self.address, excit_build())
         except (OSError, TimeoutError) as exc:
-            self._client.close()
-            self._client = None
+            self.__exit__()
             raise SchedulerError(self.address, "", answered=True) from exc
+        except WorkerBuildError:
+            self.__exit__()
+            raise
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -241,6 +247,49 @@ class DaskExecutor:
             self._client.cancel(futures)
             raise
         return [results[k] for k in range(len(tasks))]
+
+
+class WorkerBuildError(ExcitError):
+    """The scheduler's workers run another excit than this one, or none (exit code 2: the
+    cluster is the user's to set up). Tasks travel by name, so another build would run other
+    code, or fail to find it, in the middle of a benchmark."""
+
+    def __init__(self, address: str, worker: str, theirs: str, ours: str) -> None:
+        super().__init__(
+            f"--scheduler {address}: worker {worker} runs {theirs}, this is {ours}; install "
+            "this excit on every worker (pip install 'excit[cluster]' from the same source)"
+        )
+        self.address = address
+        self.worker = worker
+
+
+def excit_build() -> str:
+    """This excit, in words a worker's can be compared with: its version and a digest of its
+    source (sha256 of every module's path and bytes; a version stays 0.1.0 across commits)."""
+    from excit_cli.version import __version__
+
+    root = Path(__file__).parent
+    digest = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes())
+    return f"excit {__version__} (source {digest.hexdigest()[:12]})"
+
+
+def check_workers_build(client: Any, address: str, ours: str) -> None:
+    """Every worker of ``client`` runs the excit described by ``ours``.
+
+    Raises:
+        WorkerBuildError: one runs another (or has no excit: the call cannot find it).
+    """
+    try:
+        theirs: dict[str, str] = client.run(excit_build)
+    except Exception as exc:  # raised on a worker: e.g. no excit_cli to import there
+        raise WorkerBuildError(
+            address, "(one of them)", f"no usable excit ({_first_line(exc)})", ours
+        ) from None
+    for worker, build in sorted(theirs.items()):
+        if build != ours:
+            raise WorkerBuildError(address, worker, build, ours)
 
 
 def _result(future: Any) -> Any:

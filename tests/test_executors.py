@@ -18,7 +18,16 @@ from typer.testing import CliRunner
 from excit_cli import executors
 from excit_cli.cli.app import app
 from excit_cli.errors import WorkerError
-from excit_cli.executors import DaskExecutor, InOrder, LocalExecutor, Progress, SchedulerError
+from excit_cli.executors import (
+    DaskExecutor,
+    InOrder,
+    LocalExecutor,
+    Progress,
+    SchedulerError,
+    WorkerBuildError,
+    check_workers_build,
+    excit_build,
+)
 
 runner = CliRunner()
 
@@ -106,6 +115,26 @@ def test_a_scheduler_without_workers_is_refused_before_any_run(monkeypatch):
             DaskExecutor(cluster.scheduler_address).__enter__()
     finally:
         cluster.close()
+
+
+def test_workers_running_this_excit_pass_the_build_check(scheduler):
+    """The cluster's workers import the same source: their build is this one's."""
+    distributed = pytest.importorskip("distributed")
+    with distributed.Client(scheduler, set_as_default=False) as client:
+        check_workers_build(client, scheduler, excit_build())  # raises if not
+
+
+def test_workers_running_another_excit_are_refused_naming_a_worker(scheduler):
+    """Another build on the workers (here: this one's description altered): one line, exit 2."""
+    distributed = pytest.importorskip("distributed")
+    other = "excit 0.0.9 (source 0123456789ab)"
+    client = distributed.Client(scheduler, set_as_default=False)
+    with client, pytest.raises(WorkerBuildError) as refused:
+        check_workers_build(client, scheduler, other)
+    message = str(refused.value)
+    assert message.startswith(f"--scheduler {scheduler}: worker tcp://127.0.0.1:")
+    assert f"runs {excit_build()}, this is {other}; install this excit" in message
+    assert refused.value.exit_code == 2 and "\n" not in message
 
 
 def _closed_port() -> int:
