@@ -9,21 +9,21 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from excit_cli.cli.app import app
-from excit_cli.comparison.baselines import (
+from excit_cli.benchmarks.comparison.baselines import (
     PER_SAMPLE,
     HybridTrajectory,
     _bound_constraints,
     run_baseline,
 )
-from excit_cli.comparison.benchmark import (
+from excit_cli.benchmarks.comparison.judge import SAMPLED_TOL, continuous_margins, worst_violation
+from excit_cli.benchmarks.comparison.paper import PAPER
+from excit_cli.benchmarks.comparison.tables import (
     QUICK,
     _problem,
     compare_methods,
     table_rows,
 )
-from excit_cli.comparison.judge import SAMPLED_TOL, continuous_margins, worst_violation
-from excit_cli.comparison.paper import PAPER
+from excit_cli.cli.app import app
 from excit_cli.excitation.tlbo import TLBOSettings, solve
 from excit_cli.trajectory.constraints import margins
 
@@ -94,6 +94,14 @@ def test_quick_benchmark_runs_every_method_and_ours_always_succeeds(tmp_path):
         "margins_C2.csv",
     } <= names
     assert "| succ.rate (sampled) [%] | 100 |" in (tmp_path / "benchmark.md").read_text()
+
+
+def test_the_json_printed_is_the_benchmark_json_written(tmp_path):
+    """--json prints benchmark.json's document, serialised from the same outcome."""
+    args = ["benchmark", "--quick", "--methods", "ours", "--runs", "1", "--json"]
+    result = runner.invoke(app, [*args, "--out", str(tmp_path)])
+    assert result.exit_code == 0, result.stderr
+    assert json.loads(result.stdout) == json.loads((tmp_path / "benchmark.json").read_text())
 
 
 def test_unknown_scenario_and_method_are_refused():
