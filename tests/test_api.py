@@ -91,6 +91,21 @@ def test_check_through_the_api_gives_the_document_of_check_json(tmp_path):
     assert checked.ok
 
 
+def test_report_json_is_the_optimize_outcome_document(tmp_path):
+    """report.json (written once, at the end) is ``OptimizeOutcome.document()``, serialised from
+    the outcome's typed fields: its moves and dry run are the ``run`` records."""
+    search = excit_cli.search_settings("tlbo", 2, 1, None, 3.0)
+    request = excit_cli.OptimizeRequest(
+        robot="scara4", out=tmp_path / "run", search=search, plots=False,
+        from_pose="10,20,-0.1,0", dry_run_scale=2.0,
+    )  # fmt: skip
+    outcome = excit_cli.optimize(request)
+    report = json.loads((tmp_path / "run" / "report.json").read_text())
+    assert report == json.loads(json.dumps(outcome.document()))
+    assert report["dry_run"] == outcome.run.dry_run._asdict()
+    assert report["approach"]["duration_s"] == outcome.run.approach.duration_s
+
+
 REQUEST_TYPES = {
     cls.__name__: cls
     for cls in (
@@ -189,7 +204,7 @@ def test_events_passed_through_the_api_are_told_each_warning_once_each_stage_and
         urdf=urdf, limits=limits, out=run, search=search, plots=False
     )
     told = {name: Told() for name in ("optimize", "simulate", "identify")}
-    report = excit_cli.optimize(request, told["optimize"]).report
+    warnings = excit_cli.optimize(request, told["optimize"]).warnings
     settings = excit_cli.SimulationSettings(rate=125.0, periods=3, torque_noise=0.01, seed=1)
     log = excit_cli.simulate(
         excit_cli.SimulateRequest(
@@ -204,13 +219,12 @@ def test_events_passed_through_the_api_are_told_each_warning_once_each_stage_and
         ),
         told["identify"],
     )  # fmt: skip
-    urdf_warnings = report["inputs"]["urdf"]["warnings"]
+    urdf_warnings = list(warnings.urdf)
     assert (
         len(urdf_warnings) == 1 and "link 'link2' has a physically inconsistent" in urdf_warnings[0]
     )
     assert told["optimize"].warned == [
-        *urdf_warnings, *report["limits_warnings"], *report["peak_torque_warnings"],
-        *report["cond_warnings"],
+        *urdf_warnings, *warnings.limits, *warnings.peak_torque, *warnings.cond,
     ]  # fmt: skip
     assert told["optimize"].done == [(k, 6) for k in range(1, 7)]
     assert told["simulate"].warned == urdf_warnings
