@@ -10,6 +10,7 @@ import os
 # Subprocesses the tests start inherit it. Set it yourself to test with more threads.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+import copy
 import functools
 from pathlib import Path
 
@@ -18,6 +19,7 @@ import pytest
 import typer.testing
 from hypothesis import settings
 
+from excit_cli import yamlio
 from excit_cli.domain.limits import JointLimits
 from excit_cli.dynamics.robot import Robot, load_robot
 from excit_cli.files.limits import load_limits
@@ -29,6 +31,28 @@ from excit_cli.trajectory.fourier import FourierCoefficients
 # app never changes during a session, so it is built once.
 if hasattr(typer.testing, "_get_command"):
     typer.testing._get_command = functools.cache(typer.testing._get_command)
+
+_parse_yaml = yamlio.parse_yaml
+_parsed: dict[tuple[str, int, int, int], object] = {}
+
+
+def _parse_yaml_once(text: str, where: object) -> object:
+    """yamlio.parse_yaml, each document parsed once per test process: every command a test
+    runs reads its YAML files again, mostly the same few (a module's coefficients.yaml, the
+    shipped limits and drives), and PyYAML in Python takes about 6 ms a document (a tenth of
+    make test's CPU time). What it returned is handed out again as a deep copy (no caller sees
+    another's changes), under the same limits only; a refusal is never kept, so every error
+    is computed anew, and so is a document of more than 64 KiB."""
+    key = (text, yamlio.MAX_BYTES, yamlio.MAX_DEPTH, yamlio.MAX_NODES)
+    if key not in _parsed:
+        data = _parse_yaml(text, where)
+        if len(text) > 65536:
+            return data
+        _parsed[key] = copy.deepcopy(data)
+    return copy.deepcopy(_parsed[key])
+
+
+yamlio.parse_yaml = _parse_yaml_once
 
 ROOT = Path(__file__).resolve().parents[1]
 ASSETS = Path(__file__).parent / "assets"
