@@ -67,9 +67,12 @@ settings.load_profile(os.environ.get("EXCIT_HYPOTHESIS_PROFILE", "dev"))
 LONG_RUNS = os.environ.get("EXCIT_HYPOTHESIS_PROFILE") == "ci"
 
 
-def examples(quick: int) -> int:
-    """An expensive property test's example count: ``quick`` in make test, 10x that in CI."""
-    return 10 * quick if LONG_RUNS else quick
+def examples(quick: int, ci: int | None = None) -> int:
+    """An expensive property test's example count: ``quick`` in make test, ``ci`` (default
+    10x ``quick``) in CI."""
+    if LONG_RUNS:
+        return 10 * quick if ci is None else ci
+    return quick
 
 
 def random_coefficients(

@@ -135,7 +135,7 @@ def _assert_feasible(coeffs: FourierCoefficients, bounds: MovingBounds) -> None:
     assert np.all(np.abs(qdd(0.0)) <= START_TOL * bounds.qdd_max)
 
 
-@settings(max_examples=examples(40))
+@settings(max_examples=examples(15, ci=400))
 @given(
     harmonics=st.one_of(st.integers(2, 16), st.integers(17, MAX_HARMONICS), st.just(MAX_HARMONICS)),
     joints=st.integers(1, 2),
@@ -168,7 +168,7 @@ def _verdicts(result) -> set[str]:
     return {v.split(" bound exceeded")[0].split(" is ")[0] for v in result.violations()}
 
 
-@settings(max_examples=examples(10))
+@settings(max_examples=examples(4, ci=100))
 @given(
     harmonics=st.one_of(st.integers(2, 16), st.integers(17, MAX_HARMONICS)),
     seed=st.integers(0, 2**32 - 1),

@@ -136,7 +136,7 @@ def test_simulate_and_identify_through_the_cli(tmp_path):
                 "--seed",
                 "3",
                 "--rate",
-                "125",
+                "50",
                 "--periods",
                 "3",
             ],
