@@ -34,10 +34,10 @@ def main(folder: Path) -> None:
     error = 100 * (np.array(cal.gains) / GAINS - 1)
     print("calibrate 2.8 kg: gain error [%] per joint", np.round(error, 2))
     print("  std [% of k]", np.round(100 * cal.calibration.factor_std, 2))
-    print("  eps_r", round(cal.calibration.eps_r, 4), "lag_s", cal.report["alignment"]["lag_s"])
-    _checks("  checks", cal.report)
+    print("  eps_r", round(cal.calibration.eps_r, 4), "lag_s", cal.document()["alignment"]["lag_s"])
+    _checks("  checks", cal.document())
     swapped = calibrate_request(logs["cal_unloaded"], logs["cal_loaded"], folder / "swapped")
-    _checks("calibrate with the logs swapped", run_calibrate(swapped).report)
+    _checks("calibrate with the logs swapped", run_calibrate(swapped).document())
     scale = str(cal.files[0])
     base = None
     for name, unloaded, gains in (
@@ -52,7 +52,7 @@ def main(folder: Path) -> None:
             **READING,
             reading=ReadingOptions(torque_scale=gains, decimation=1, **SINGLE_RUN),
         )
-        report = run_identify(request).report
+        report = run_identify(request).document()
         p = report["payload"]
         base = p["mass"] if base is None else base
         com = 1000 * np.linalg.norm(np.array(p["com"]) - SECOND.com)

@@ -47,7 +47,7 @@ def test_the_manual_example_runs_optimize_simulate_identify_down_to_the_noise_fl
     assert isinstance(found, excit_cli.IdentifyOutcome) and found.body is not None
     for path in [*run.files, log.path, *found.files]:
         assert (tmp_path / path).is_file(), path
-    assert abs(found.report["eps_r"] - log.noise_floor) < 0.15 * log.noise_floor
+    assert abs(found.scores.every_sample.eps_r - log.noise_floor) < 0.15 * log.noise_floor
 
 
 def test_import_excit_cli_loads_no_command_until_a_name_is_used():
@@ -214,10 +214,7 @@ def test_events_passed_through_the_api_are_told_each_warning_once_each_stage_and
     ]  # fmt: skip
     assert told["optimize"].done == [(k, 6) for k in range(1, 7)]
     assert told["simulate"].warned == urdf_warnings
-    identified = found.report
-    assert told["identify"].warned == [
-        *identified["inputs"]["urdf"]["warnings"], *identified["warnings"]
-    ]  # fmt: skip
+    assert told["identify"].warned == [*found.inputs.urdf_warnings, *found.warnings]
     assert told["identify"].warned.count(urdf_warnings[0]) == 1
     assert told["identify"].stages == ["reading log.csv", "solving (lmi)", "writing"]
 

@@ -128,7 +128,7 @@ def _identify(logs, unloaded: str, scale: str, out: Path) -> dict:
         **READING,
         reading=ReadingOptions(torque_scale=scale, decimation=1, **SINGLE_RUN),
     )
-    return run_identify(request).report
+    return run_identify(request).document()
 
 
 def test_calibration_recovers_the_moving_joints_gains_within_two_percent(calibrated):
@@ -136,8 +136,8 @@ def test_calibration_recovers_the_moving_joints_gains_within_two_percent(calibra
     gains = np.array(calibrated.gains)
     np.testing.assert_allclose(gains[2:], GAINS[2:], rtol=0.02)
     np.testing.assert_allclose(gains[:2], NOMINAL[:2], rtol=1e-5)  # the nominal, as given
-    assert calibrated.report["kept_nominal"] == ["joint1", "joint2"]
-    assert calibrated.report["warnings"] == [
+    assert calibrated.document()["kept_nominal"] == ["joint1", "joint2"]
+    assert calibrated.document()["warnings"] == [
         "the data do not determine the gain of joint1, joint2 (std above 5 %, or the joint does "
         "not move or carry the payload): kept the nominal value"
     ]
@@ -145,7 +145,7 @@ def test_calibration_recovers_the_moving_joints_gains_within_two_percent(calibra
 
 def test_the_good_calibration_s_payload_is_consistent_and_within_reach(calibrated):
     """2.8 kg with its com 106 mm out: consistent, com within the 188 mm reach, no warning."""
-    payload = calibrated.report["payload"]
+    payload = calibrated.document()["payload"]
     assert payload["physically_consistent"]
     assert payload["com_distance"] == pytest.approx(np.linalg.norm(KNOWN.com), abs=0.01)
     assert payload["com_reach"] == pytest.approx((3 * 2.8 / (4 * np.pi * 100.0)) ** (1 / 3))
@@ -154,7 +154,7 @@ def test_the_good_calibration_s_payload_is_consistent_and_within_reach(calibrate
 
 def test_the_report_gives_each_fitted_joint_s_eps_r_and_rms_residual(calibrated):
     """Per joint: eps_r and RMS [N m] of the difference fit, null for the held joints 1-2."""
-    report = calibrated.report
+    report = calibrated.document()
     eps, rms = report["eps_r_per_joint"], report["rms_error_per_joint"]
     assert eps["joint1"] is None and rms["joint2"] is None
     assert all(0 < eps[f"joint{k}"] < 0.1 and 0 < rms[f"joint{k}"] < 1.0 for k in range(3, 7))
@@ -171,7 +171,7 @@ def test_the_torques_plot_shows_the_eps_r_per_joint_the_report_gives(calibrated,
     (job,) = drawn
     assert job.args[-1].name == "torques.png"
     shown = [float(e) if np.isfinite(e) else None for e in job.args[6]]
-    assert shown == list(calibrated.report["eps_r_per_joint"].values())
+    assert shown == list(calibrated.document()["eps_r_per_joint"].values())
     assert job.args[7] == ("loaded - unloaded", "fitted difference")
     assert (calibrated.files[0].parent / "torques.png").is_file()
 
@@ -197,7 +197,7 @@ def test_a_payload_frame_before_the_payload_gives_both_payload_warnings(logs, tm
         payload_frame="joint5",
         plots=False,
     )
-    report = run_calibrate(request).report
+    report = run_calibrate(request).document()
     assert report["payload"]["physically_consistent"] is False
     assert report["warnings"] == [
         "the fitted payload is not physically consistent: a principal moment of inertia about "
@@ -222,7 +222,7 @@ def test_calibrate_and_the_paired_identify_count_every_log_s_rows_and_leave_none
     calibrated, second
 ):
     """Loaded and unloaded runs: the same rows one for one, every one fitted and scored."""
-    for report in (calibrated.report, second):
+    for report in (calibrated.document(), second):
         counts = report["preprocessing"]
         (loaded,), (unloaded,) = counts["rows"], counts["unloaded_rows"]
         assert loaded["rows"] == unloaded["rows"] == loaded["samples"] > 1000
@@ -451,7 +451,7 @@ def test_the_unloaded_logs_own_window_cuts_it_in_its_clock(calibrated, second, l
             **SINGLE_RUN,
         ),
     )
-    report = run_identify(request).report
+    report = run_identify(request).document()
     lag = report["alignment"]["lag_s"]
     assert report["alignment"]["window_s"][0] == pytest.approx(
         8.0 - lag, abs=0.03

@@ -184,7 +184,7 @@ def test_the_payload_figure_shows_the_difference_fit_with_the_reports_eps_r(tmp_
         ),
     )
     jobs: list[PlotJob] = []
-    report = run_identify(request, plotter=lambda j: (jobs.extend(j), draw_here([]))[1]).report
+    report = run_identify(request, plotter=lambda j: (jobs.extend(j), draw_here([]))[1]).document()
     torques = next(j for j in jobs if j.args[-1].name == "torques.png")
     eps_joint, legend = torques.args[6], torques.args[7]
     shown = dict(zip(torques.args[4], eps_joint, strict=True))

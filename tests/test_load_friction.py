@@ -48,7 +48,7 @@ def reports(tmp_path_factory):
                 torque_scale=",".join(f"{k:.17g}" for k in GAINS),
             ),
         )
-        out[on] = run_identify(request).report
+        out[on] = run_identify(request).document()
     return out
 
 

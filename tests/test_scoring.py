@@ -86,7 +86,7 @@ def test_the_validation_eps_r_is_the_relative_error_over_every_sample_of_a_log_w
 ):
     """Every line of the validation CSV is scored (its 4 s rest too): eps_r as computed by hand."""
     lines, measured, predicted = _by_hand(outcome, logs[1])
-    validation = outcome.report["validation"]
+    validation = outcome.document()["validation"]
     assert measured.shape[0] == lines == validation["rows"]["samples"]
     assert validation["rows"]["slow_rows"] > 400  # the rest and the lead-in's crawl are in
     eps, per_joint = relative_error(measured, predicted)
@@ -100,7 +100,7 @@ def test_the_rms_error_per_joint_in_report_json_is_the_root_mean_square_residual
     """validation.rms_error_per_joint = sqrt(mean((tau_m - tau_p)^2)) over every sample [N m]."""
     _, measured, predicted = _by_hand(outcome, logs[1])
     rms = np.sqrt(np.mean((measured - predicted) ** 2, axis=0))
-    report = outcome.report
+    report = outcome.document()
     assert list(report["validation"]["rms_error_per_joint"].values()) == pytest.approx(rms)
     assert set(report["torque_units"].values()) == {"N m"}
     assert all(v > 0 for v in report["rms_error_per_joint"].values())
@@ -108,7 +108,7 @@ def test_the_rms_error_per_joint_in_report_json_is_the_root_mean_square_residual
 
 def test_every_log_counts_the_rows_the_fit_leaves_out_and_the_fit_is_scored_both_ways(outcome):
     """Identification: its slow rows left out of the fit; validation: none; eps_r both ways."""
-    report = outcome.report
+    report = outcome.document()
     (rows,) = report["preprocessing"]["rows"]
     assert rows["rows_left_out"] == rows["slow_rows"] > 200 and rows["samples"] == rows["rows"]
     assert report["validation"]["rows"]["rows_left_out"] == 0
@@ -121,19 +121,19 @@ def test_the_terminal_shows_eps_r_and_the_rms_error_per_joint_and_max_eps_r_read
 ):
     """Per joint eps_r and RMS error [N m] are printed; a --max-eps-r between the fitted rows'
     eps_r and every sample's fails the run (exit 3)."""
-    fitted, every = outcome.report["eps_r_fitted_rows"]["eps_r"], outcome.report["eps_r"]
+    fitted, every = outcome.document()["eps_r_fitted_rows"]["eps_r"], outcome.document()["eps_r"]
     run, check = logs
     args = ["identify", str(run), "--non-periodic", "--validate", str(check), "--no-plots"]
     args += ["--estimator", "ols"]
     gate = ["--max-eps-r", f"{(fitted + every) / 2:.6f}", "--out", str(tmp_path / "id")]
     result = runner.invoke(app, [*args, *gate], terminal_width=200)
     assert result.exit_code == 3, result.stderr
-    rms = outcome.report["validation"]["rms_error_per_joint"]["joint2"]
-    eps = outcome.report["validation"]["eps_r_per_joint"]["joint2"]
+    rms = outcome.document()["validation"]["rms_error_per_joint"]["joint2"]
+    eps = outcome.document()["validation"]["eps_r_per_joint"]["joint2"]
     row = next(line for line in result.stdout.splitlines() if "joint2" in line and "N m" in line)
     assert f"{100 * eps:.2f} %" in row and f"{rms:.4g} N m" in row
     line = next(line for line in result.stdout.splitlines() if "eps_r (validation)" in line)
-    assert f"{100 * outcome.report['validation']['eps_r']:.2f} % (every sample)" in line
+    assert f"{100 * outcome.document()['validation']['eps_r']:.2f} % (every sample)" in line
 
 
 def test_slow_rows_keep_fits_every_row_and_is_refused_for_a_periodic_log(logs, tmp_path):

@@ -88,7 +88,7 @@ def calibrate(
         )
         outcome = run_calibrate(request, ConsoleEvents(), plotter=plotter)
     if json_out:
-        print_json(outcome.report)
+        print_json(outcome.document())
         return
     out_console.print(views.gains_table(outcome))
     out_console.print(views.written_to(outcome.files[0].parent), soft_wrap=True)

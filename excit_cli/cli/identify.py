@@ -99,7 +99,7 @@ def identify(
         with views.stage_progress(err_console, steps, not json_out) as stage:
             outcome = run_identify(request, ConsoleEvents(stage=stage), plotter=plotter)
     if json_out:
-        print_json(outcome.report)
+        print_json(outcome.document())
     else:
         if outcome.payload is not None:
             out_console.print(views.payload_table(outcome.payload))

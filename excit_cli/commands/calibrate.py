@@ -14,6 +14,7 @@ or a torque column of the opposite sign: :mod:`excit_cli.identification.payload_
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,7 +29,13 @@ from excit_cli.commands.reading import ReadingOptions
 from excit_cli.dynamics.payload import payload_frame
 from excit_cli.events import NO_EVENTS, Events
 from excit_cli.files.calibration import CALIBRATION_UNITS, calibration_yaml, robot_record
-from excit_cli.files.identify_report import alignment_report, input_files, per_joint
+from excit_cli.files.identify_report import (
+    InputFiles,
+    ProcessedLog,
+    alignment_report,
+    input_files,
+    per_joint,
+)
 from excit_cli.files.outfolder import atomic_outputs, claim_output_dir
 from excit_cli.files.outputs import finite_or_none, report_json
 from excit_cli.identification.alignment import PAIR_TOLERANCE, Alignment, alignment_warnings
@@ -41,7 +48,6 @@ from excit_cli.identification.payload_checks import (
     consistency_problem,
     payload_check_warnings,
 )
-from excit_cli.identification.preprocess_options import row_counts
 from excit_cli.options import COM_DISTANCE, PAYLOAD_COM, PAYLOAD_MASS, parse_numbers
 from excit_cli.plots.identify import torques_job
 from excit_cli.plots.process import PlotJob, Plotter, draw_here, drawing
@@ -135,46 +141,147 @@ class CalibrateRequest:
 
 
 class FittedPayload(NamedTuple):
-    """The payload the calibration fitted with the gains (report.json's ``payload``, in part).
+    """The payload the calibration fitted with the gains (report.json's ``payload``, in part;
+    its parameters: ``GainCalibration.payload``).
 
     Attributes:
         mass: the known mass it was given [kg].
         frame: the frame carrying it.
         com_distance: its fitted com's distance from the frame's origin [m].
         physically_consistent: its fitted parameters are a physical body.
+        com_reach: the com distance beyond which it is warned about [m]
+            (``max_com_distance``, else :func:`~excit_cli.identification.payload_checks.com_reach`).
+        com_given: the known com as given (``payload_com``, "x,y,z" [m]), or None.
     """
 
     mass: float
     frame: str
     com_distance: float
     physically_consistent: bool
+    com_reach: float
+    com_given: str | None
 
 
 @dataclass(frozen=True)
 class CalibrateOutcome:
-    """The gains: nominal, fitted, kept; the report; the files written.
+    """The gains: nominal, fitted, kept; their fit and checks; the files written.
+
+    report.json is :meth:`document` (written once, at the end of the run; ``--json`` prints
+    it), calibration.yaml :meth:`calibration_document`.
 
     Attributes:
         nominal: (n,) the gains the logs were read with (``torque_scale``; 1 without).
         gains: (n,) the gains kept: fitted where the data determine them, else nominal.
         calibration: the fit (gain factors, payload, friction differences, their std).
-        report: the contents of report.json.
         files: paths written.
         joints: (n,) the robot's joint names.
         gains_std: (n,) the fitted gains' std [-] (not finite: not fitted).
         score: the difference torques' fit per joint (eps_r [-], RMS residual [N m or N]).
         payload: the fitted payload.
+        robot: the robot's name (calibration.yaml's ``robot``, with the URDF's sha256).
+        nominal_source: where the nominal gains come from: 'none', 'list' or 'calibration'.
+        inputs: the files read, with their sha256 and the URDF's warnings.
+        loaded_logs, unloaded_logs: each paired run's processing.
+        alignments: how the runs were paired.
+        warnings: the run's warnings, in the report's order.
+        total_time_s: the run's wall time up to report.json [s] (NaN until it is written).
     """
 
     nominal: tuple[float, ...]
     gains: tuple[float, ...]
     calibration: GainCalibration
-    report: dict[str, Any]
     files: tuple[Path, ...]
     joints: tuple[str, ...]
     gains_std: tuple[float, ...]
     score: Score
     payload: FittedPayload
+    robot: str
+    nominal_source: str
+    inputs: InputFiles
+    loaded_logs: tuple[ProcessedLog, ...]
+    unloaded_logs: tuple[ProcessedLog, ...]
+    alignments: tuple[Alignment, ...]
+    warnings: tuple[str, ...]
+    total_time_s: float = float("nan")
+
+    def calibration_document(self) -> dict[str, Any]:
+        """calibration.yaml's content after schema and units (plain floats, joint-keyed)."""
+        names, cal = self.joints, self.calibration
+        nominal = np.array(self.nominal)
+        std = cal.factor_std * nominal
+        kept = _kept(names, cal)
+        given = (
+            "the nominal value given"
+            if self.nominal_source != "none"
+            else "1 (no nominal gain was given)"
+        )
+        return {
+            "robot": robot_record(self.robot, self.inputs.urdf_sha256, names),
+            "torque_scale": {n: float(g) for n, g in zip(names, self.gains, strict=True)},
+            "torque_scale_std": {n: finite_or_none(s) for n, s in zip(names, std, strict=True)},
+            "nominal_torque_scale": {n: float(g) for n, g in zip(names, nominal, strict=True)},
+            "determined": {n: bool(d) for n, d in zip(names, cal.determined, strict=True)},
+            "kept_nominal": kept,
+            "kept_nominal_reason": (
+                f"std above {100 * GAIN_STD_LIMIT:g} % of the gain, or the joint does not move "
+                "or carry the payload: "
+                f"keeps {given}"
+            )
+            if kept
+            else None,
+            "eps_r": cal.eps_r,
+            "alignment": _plain(alignment_report(self.alignments, names)),
+        }
+
+    def document(self) -> dict[str, Any]:
+        """report.json's content (schema excit.calibrate-report/1; keys: docs/manual.md)."""
+        cal, fitted, names, score = self.calibration, self.payload, self.joints, self.score
+        x = cal.payload
+        report: dict[str, Any] = {
+            "schema": CALIBRATE_REPORT_SCHEMA,
+            "excit_version": __version__,
+            "units": {"general": "SI (kg, m, s, N m); eps_r a fraction"}
+            | CALIBRATION_UNITS
+            | {"rms_error_per_joint": "N m (N: prismatic)", "com_distance": "m", "com_reach": "m"},
+            "inputs": self.inputs.entry(),
+            "payload_mass": fitted.mass,
+            "payload_com_given": fitted.com_given,
+            "gain_factor": per_joint(names, cal.factor),
+            "gain_factor_std": per_joint(names, cal.factor_std),
+            "cond": cal.cond,
+            "payload": {
+                "frame": fitted.frame,
+                "mass": float(x[0]),
+                "com": (x[1:4] / x[0]).tolist(),
+                "com_distance": fitted.com_distance,
+                "com_reach": fitted.com_reach,
+                "parameters": [float(v) for v in x],
+                "physically_consistent": fitted.physically_consistent,
+            },
+            "total_time_s": self.total_time_s,
+        } | self.calibration_document()
+        report["eps_r_per_joint"] = per_joint(names, score.eps_r_per_joint)
+        report["rms_error_per_joint"] = per_joint(names, score.rms_per_joint)
+        if cal.friction is not None:
+            f = cal.friction
+            report["friction_difference"] = {
+                n: {"viscous": float(f.viscous[i]), "coulomb": float(f.coulomb[i])}
+                | ({} if f.load is None else {"load": float(f.load[i])})
+                for i, n in enumerate(f.joints)
+            }
+        if cal.offsets is not None:
+            o = cal.offsets
+            report["offset_difference"] = {
+                n: {"offset": float(o.offset[i]), "offset_std": float(o.offset_std[i])}
+                for i, n in enumerate(o.joints)
+            }
+        report["warnings"] = list(self.warnings)
+        # as identify's report counts them (a difference fit leaves no row out)
+        report["preprocessing"] = {
+            "rows": [d.row_counts() for d in self.loaded_logs],
+            "unloaded_rows": [d.row_counts() for d in self.unloaded_logs],
+        }
+        return report
 
 
 def run_calibrate(
@@ -205,7 +312,7 @@ def run_calibrate(
     inputs = load_inputs(reading)  # every input checked that can be before the logs are read
     with claim_output_dir(reading.out):  # a folder it cannot write fails now, not after the fit
         outcome = _calibrate(request, reading, inputs, com, (started, plotter or draw_here))
-    for note in outcome.report["warnings"]:
+    for note in outcome.warnings:
         (NO_EVENTS if events is None else events).warning(note)
     return outcome
 
@@ -242,40 +349,51 @@ def _calibrate(
         np.ones(robot.n_joints) if inputs.torque_scale is None else np.array(inputs.torque_scale)
     )
     gains = np.where(cal.determined, cal.factor * nominal, nominal)
-    doc = {"robot": robot_record(robot)} | _calibration_doc(
-        robot.joint_names, nominal, gains, cal, paired.alignments, inputs.gains
-    )
     x = cal.payload
     assert cal.difference is not None  # calibrate_gains keeps it
-    fit = (
-        Score.of(cal.difference.measured, cal.difference.fitted),
-        FittedPayload(
-            request.payload_mass,
-            frame.name,
-            float(np.linalg.norm(x[1:4] / x[0])),
-            not consistency_problem(x),
-        ),
+    reach = com_reach(request.payload_mass, request.max_com_distance)
+    score = Score.of(cal.difference.measured, cal.difference.fitted)
+    fitted = FittedPayload(
+        request.payload_mass,
+        frame.name,
+        float(np.linalg.norm(x[1:4] / x[0])),
+        not consistency_problem(x),
+        reach,
+        request.payload_com,
     )
-    report = _report(reading, inputs, request, doc, (cal, *fit), paired.alignments)
-    # as identify's report counts them (a difference fit leaves no row out)
-    report["preprocessing"] = {
-        "rows": [row_counts(d) for d in paired.loaded],
-        "unloaded_rows": [row_counts(d) for d in paired.unloaded],
-    }
-    names = CALIBRATE_FILES if reading.plots else CALIBRATE_FILES[:2]
+    names = robot.joint_names
+    checks = payload_check_warnings(x, fitted.frame, reach, request.payload_com is not None)
+    outliers = joint_outlier_warnings("calibration fit", by_joint(names, score))
+    notes = [*inputs.warnings, *checks, *outliers]
+    written = CALIBRATE_FILES if reading.plots else CALIBRATE_FILES[:2]
+    outcome = CalibrateOutcome(
+        tuple(nominal),
+        tuple(gains),
+        cal,
+        tuple(reading.out / f for f in written),
+        names,
+        tuple(map(float, cal.factor_std * nominal)),
+        score,
+        fitted,
+        robot.name,
+        inputs.gains,
+        input_files(robot, reading.logs, reading.unloaded_logs, reading.coefficients, None, None),
+        tuple(ProcessedLog.of(d) for d in paired.loaded),
+        tuple(ProcessedLog.of(d) for d in paired.unloaded),
+        tuple(paired.alignments),
+        tuple(_warnings(cal, paired.alignments, names, _kept(names, cal), notes)),
+    )
     with atomic_outputs(reading.out, CALIBRATE_FILES) as stage:
         jobs = []
         if reading.plots:
             jobs = [_torques_job(reading, robot, cal, paired.loaded[0].dt, stage)]
         with drawing(run[1], jobs):  # drawn while the files below are written
-            (stage / "calibration.yaml").write_text(calibration_yaml(doc))
-            report["total_time_s"] = time.perf_counter() - run[0]
-            (stage / "report.json").write_text(report_json(report))
-    files = tuple(reading.out / f for f in names)
-    std = tuple(map(float, cal.factor_std * nominal))
-    return CalibrateOutcome(
-        tuple(nominal), tuple(gains), cal, report, files, robot.joint_names, std, *fit
-    )
+            (stage / "calibration.yaml").write_text(
+                calibration_yaml(outcome.calibration_document())
+            )
+            outcome = dataclasses.replace(outcome, total_time_s=time.perf_counter() - run[0])
+            (stage / "report.json").write_text(report_json(outcome.document()))
+    return outcome
 
 
 def _torques_job(
@@ -291,34 +409,9 @@ def _torques_job(
     return torques_job(stage / "torques.png", title, d.measured, d.fitted, robot, dt, labels)[0]
 
 
-def _calibration_doc(
-    names: tuple[str, ...],
-    nominal: np.ndarray,
-    gains: np.ndarray,
-    cal: GainCalibration,
-    alignments: list[Alignment],
-    source: str,
-) -> dict[str, Any]:
-    """calibration.yaml's content after schema and units (plain floats, joint-keyed)."""
-    std = cal.factor_std * nominal
-    kept = [n for k, n in enumerate(names) if not cal.determined[k]]
-    given = "the nominal value given" if source != "none" else "1 (no nominal gain was given)"
-    return {
-        "torque_scale": {n: float(g) for n, g in zip(names, gains, strict=True)},
-        "torque_scale_std": {n: finite_or_none(s) for n, s in zip(names, std, strict=True)},
-        "nominal_torque_scale": {n: float(g) for n, g in zip(names, nominal, strict=True)},
-        "determined": {n: bool(d) for n, d in zip(names, cal.determined, strict=True)},
-        "kept_nominal": kept,
-        "kept_nominal_reason": (
-            f"std above {100 * GAIN_STD_LIMIT:g} % of the gain, or the joint does not move or "
-            "carry the payload: "
-            f"keeps {given}"
-        )
-        if kept
-        else None,
-        "eps_r": cal.eps_r,
-        "alignment": _plain(alignment_report(alignments, names)),
-    }
+def _kept(names: tuple[str, ...], cal: GainCalibration) -> list[str]:
+    """The joints whose gain the data do not determine (kept nominal)."""
+    return [n for k, n in enumerate(names) if not cal.determined[k]]
 
 
 def _plain(value: Any) -> Any:
@@ -330,68 +423,6 @@ def _plain(value: Any) -> Any:
     if isinstance(value, (np.floating, np.integer)):
         return float(value)
     return value
-
-
-def _report(
-    reading: IdentifyRequest,
-    inputs: Any,
-    request: CalibrateRequest,
-    doc: dict[str, Any],
-    fit: tuple[GainCalibration, Score, FittedPayload],
-    alignments: list[Alignment],
-) -> dict[str, Any]:
-    """report.json's content but the preprocessing and the time (``fit``: the calibration,
-    its score and its payload)."""
-    cal, score, fitted = fit
-    names = inputs.robot.joint_names
-    x = cal.payload
-    reach = com_reach(request.payload_mass, request.max_com_distance)
-    sources = input_files(
-        inputs.robot, reading.logs, reading.unloaded_logs, reading.coefficients, None, None
-    )
-    report: dict[str, Any] = {
-        "schema": CALIBRATE_REPORT_SCHEMA,
-        "excit_version": __version__,
-        "units": {"general": "SI (kg, m, s, N m); eps_r a fraction"}
-        | CALIBRATION_UNITS
-        | {"rms_error_per_joint": "N m (N: prismatic)", "com_distance": "m", "com_reach": "m"},
-        "inputs": sources,
-        "payload_mass": request.payload_mass,
-        "payload_com_given": request.payload_com,
-        "gain_factor": per_joint(names, cal.factor),
-        "gain_factor_std": per_joint(names, cal.factor_std),
-        "cond": cal.cond,
-        "payload": {
-            "frame": fitted.frame,
-            "mass": float(x[0]),
-            "com": (x[1:4] / x[0]).tolist(),
-            "com_distance": fitted.com_distance,
-            "com_reach": reach,
-            "parameters": [float(v) for v in x],
-            "physically_consistent": fitted.physically_consistent,
-        },
-        "total_time_s": None,
-    } | doc
-    report["eps_r_per_joint"] = per_joint(names, score.eps_r_per_joint)
-    report["rms_error_per_joint"] = per_joint(names, score.rms_per_joint)
-    if cal.friction is not None:
-        f = cal.friction
-        report["friction_difference"] = {
-            n: {"viscous": float(f.viscous[i]), "coulomb": float(f.coulomb[i])}
-            | ({} if f.load is None else {"load": float(f.load[i])})
-            for i, n in enumerate(f.joints)
-        }
-    if cal.offsets is not None:
-        o = cal.offsets
-        report["offset_difference"] = {
-            n: {"offset": float(o.offset[i]), "offset_std": float(o.offset_std[i])}
-            for i, n in enumerate(o.joints)
-        }
-    checks = payload_check_warnings(x, fitted.frame, reach, request.payload_com is not None)
-    outliers = joint_outlier_warnings("calibration fit", by_joint(names, score))
-    notes = [*inputs.warnings, *checks, *outliers]
-    report["warnings"] = _warnings(cal, alignments, names, doc["kept_nominal"], notes)
-    return report
 
 
 def _warnings(

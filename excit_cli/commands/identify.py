@@ -30,10 +30,12 @@ from excit_cli.commands.reading import ReadingOptions
 from excit_cli.dynamics.robot import Robot
 from excit_cli.events import NO_EVENTS, Events
 from excit_cli.files.identify_report import (
+    InputFiles,
+    ProcessedLog,
     alignment_report,
     identify_report,
     input_files,
-    score_entry,
+    validation_entry,
 )
 from excit_cli.files.limits import HoldSpec
 from excit_cli.files.outfolder import atomic_outputs, claim_output_dir
@@ -58,7 +60,6 @@ from excit_cli.identification.gates import (
 from excit_cli.identification.least_squares import Fit
 from excit_cli.identification.payload_fit import PayloadIdentification
 from excit_cli.identification.preprocess import ProcessedData
-from excit_cli.identification.preprocess_options import row_counts
 from excit_cli.plots.identify import parameters_job, torques_job
 from excit_cli.plots.process import PlotJob, Plotter, draw_here, drawing
 
@@ -141,27 +142,50 @@ class IdentifyRequest:
     config: Path | None = None
 
 
+class ValidationLog(NamedTuple):
+    """The validation log: its path as given (a window ``@...`` kept) and its processing."""
+
+    path: Path
+    processed: ProcessedLog
+
+
 @dataclass(frozen=True)
 class IdentifyOutcome:
-    """What a run produced: the estimate, the report and the files written.
+    """What a run produced: the estimate, its scores and checks, the files written.
+
+    report.json is :meth:`document` (written once, at the end of the run; ``--json`` prints it).
 
     Attributes:
         body: the body identification (model 'body'), else None.
         payload: the payload identification (model 'payload'), else None.
-        report: the contents of report.json.
         files: paths written.
         quality: what the quality gates judged (eps_r of the fit and of the validation, cond).
         scores: eps_r and RMS error per joint of the fit and of the validation.
         gate_failed: ``max_eps_r`` was missed (exit code 3; the files are written).
+        model: 'body' or 'payload'.
+        inputs: the files read, with their sha256 and the URDF's warnings.
+        logs: each identification log's processing (a difference fit: the loaded logs').
+        unloaded_logs: each unloaded log's (a difference fit), else empty.
+        alignments: how each loaded log was paired with its unloaded one (a difference fit).
+        validation: the validation log (its score: ``scores.validation``), or None.
+        warnings: the run's warnings (the URDF's are in ``inputs``), in the report's order.
+        total_time_s: the run's wall time up to report.json [s] (NaN until it is written).
     """
 
     body: BodyIdentification | None
     payload: PayloadIdentification | None
-    report: dict[str, Any]
     files: tuple[Path, ...]
     quality: FitQuality
     scores: Scores
-    gate_failed: bool = False
+    gate_failed: bool
+    model: str
+    inputs: InputFiles
+    logs: tuple[ProcessedLog, ...]
+    unloaded_logs: tuple[ProcessedLog, ...]
+    alignments: tuple[Alignment, ...]
+    validation: ValidationLog | None
+    warnings: tuple[str, ...]
+    total_time_s: float = float("nan")
 
     @property
     def fit(self) -> Fit:
@@ -169,6 +193,21 @@ class IdentifyOutcome:
         identified = self.body if self.body is not None else self.payload
         assert identified is not None  # one of them, by the model
         return identified.fit
+
+    def document(self) -> dict[str, Any]:
+        """report.json's content (schema excit.identify-report/1; keys: docs/manual.md)."""
+        names = self.scores.joints
+        report = identify_report(self.inputs, self.model, self.logs, self, self.scores)
+        if self.unloaded_logs:
+            report["preprocessing"]["unloaded_rows"] = [d.row_counts() for d in self.unloaded_logs]
+        if self.alignments:
+            report["alignment"] = alignment_report(self.alignments, names)
+        report["warnings"] = list(self.warnings)
+        if self.validation is not None and self.scores.validation is not None:
+            path, processed = self.validation
+            report["validation"] = validation_entry(path, names, self.scores.validation, processed)
+        report["total_time_s"] = self.total_time_s
+        return report
 
 
 def run_identify(
@@ -195,8 +234,7 @@ def run_identify(
     # below still leaves no folder (the claim removes the folders it made).
     with claim_output_dir(request.out):
         outcome = _identify(request, inputs, events.stage, plotter, started)
-    report = outcome.report
-    for note in (*report["inputs"]["urdf"]["warnings"], *report["warnings"]):
+    for note in (*outcome.inputs.urdf_warnings, *outcome.warnings):
         events.warning(note)
     return outcome
 
@@ -229,27 +267,19 @@ def _identify(
     torques = _stacked(data, estimate) if unloaded is None else _difference(estimate)
     measured, predicted, fitted = torques
     scores = (Score.of(measured, predicted), Score.of(measured[fitted], predicted[fitted]))
-    report = _report(request, inputs, logs, estimate, scores)
     # the validation log scored on every row: nothing of it is fitted, so none is left out
     validated = None if logs.validation is None else _stacked([logs.validation], estimate)
     difference = estimate.payload is not None and estimate.payload.method == "difference"
     checked = None if validated is None else Score.of(validated.measured, validated.predicted)
     names = inputs.robot.joint_names
     quality = FitQuality.of(names, scores[0], estimate.fit.cond, checked, difference)
-    stage("writing")
-    files = _write_outputs(
-        request,
-        inputs,
-        estimate,
-        (logs, torques, validated),
-        (report, quality),
-        (started, plotter or draw_here),
-    )
-    return IdentifyOutcome(
+    validation = None
+    if request.validate is not None and logs.validation is not None:
+        validation = ValidationLog(request.validate, ProcessedLog.of(logs.validation))
+    outcome = IdentifyOutcome(
         estimate.body,
         estimate.payload,
-        report,
-        tuple(request.out / f for f in files),
+        tuple(request.out / f for f in _file_names(request, estimate, validation is not None)),
         quality,
         Scores(
             names,
@@ -259,6 +289,22 @@ def _identify(
             checked,
         ),
         eps_r_gate_failed(quality, request.max_eps_r),
+        request.model,
+        _sources(request, inputs),
+        tuple(ProcessedLog.of(d) for d in data),
+        tuple(ProcessedLog.of(d) for d in logs.unloaded or ()),
+        tuple(logs.alignments),
+        validation,
+        (*_warnings(request, inputs, logs, estimate, scores[0]), *quality_warnings(quality)),
+    )
+    stage("writing")
+    return _write_outputs(
+        request,
+        inputs,
+        estimate,
+        (logs, torques, validated),
+        outcome,
+        (started, plotter or draw_here),
     )
 
 
@@ -286,19 +332,9 @@ def _read_logs(
     return _Logs(data, unloaded, alignments, validation), inputs
 
 
-def _report(
-    request: IdentifyRequest,
-    inputs: Inputs,
-    logs: _Logs,
-    estimate: Estimate,
-    scores: tuple[Score, Score],
-) -> dict[str, Any]:
-    """report.json's content but the validation's entry, the quality warnings and the time.
-
-    Args:
-        scores: the fit's on every sample of the identification logs and on the fitted rows.
-    """
-    sources = input_files(
+def _sources(request: IdentifyRequest, inputs: Inputs) -> InputFiles:
+    """The files the run read (report.json's ``inputs``), hashed now."""
+    return input_files(
         inputs.robot,
         request.logs,
         request.unloaded_logs,
@@ -306,24 +342,34 @@ def _report(
         inputs.drives_path,
         request.body_parameters,
     )
-    data = logs.data
-    report = identify_report(inputs.robot, sources, request.model, data, estimate, scores)
-    names = inputs.robot.joint_names
-    if logs.unloaded is not None:
-        report["preprocessing"]["unloaded_rows"] = [row_counts(d) for d in logs.unloaded]
-    if logs.alignments:
-        report["alignment"] = alignment_report(logs.alignments, names)
+
+
+def _warnings(
+    request: IdentifyRequest, inputs: Inputs, logs: _Logs, estimate: Estimate, score: Score
+) -> list[str]:
+    """The run's warnings but the quality gates' (``score``: the fit's on every sample)."""
+    data, names = logs.data, inputs.robot.joint_names
     validation = [] if logs.validation is None else [logs.validation]
     everything = [*data, *(logs.unloaded or []), *validation]
-    report["warnings"] = [
+    return [
         *inputs.warnings,
         *(w for d in everything for w in d.warnings),
         *payload_warnings(estimate.payload, inputs.gains, logs.alignments, names),
-        *units_warnings(request.model, request.reading.units, scores[0].eps_r, inputs, data),
+        *units_warnings(request.model, request.reading.units, score.eps_r, inputs, data),
         *_asymmetry_warnings(estimate.body, inputs.robot),
         *_model_error_warnings(names, data[0], estimate),
     ]
-    return report
+
+
+def _file_names(request: IdentifyRequest, estimate: Estimate, validated: bool) -> list[str]:
+    """The files the run writes, in the order they are listed."""
+    plots = ["torques.png", "parameters.png"] if request.plots else []
+    files = ["parameters.yaml", "report.json", *plots]
+    files += ["torques_validation.png"] if request.plots and validated else []
+    body = estimate.body
+    if body is not None and body.fit.standard is not None:
+        files += ["identified.urdf", "identified.drives.yaml"]
+    return files
 
 
 def _model_error_warnings(
@@ -392,36 +438,28 @@ def _write_outputs(
     inputs: Inputs,
     estimate: Estimate,
     logs: tuple[_Logs, _Torques, _Torques | None],
-    judged: tuple[dict[str, Any], FitQuality],
+    outcome: IdentifyOutcome,
     run: tuple[float, Plotter],
-) -> list[str]:
-    """Write every output at once; the report gains the validation's entry and the warnings
-    of the quality gates.
+) -> IdentifyOutcome:
+    """Write every output at once, report.json last (:meth:`IdentifyOutcome.document`).
 
     Args:
         logs: the processed logs, the identification logs' torques (:func:`_stacked`, or
             :func:`_difference` of a difference fit), and the validation log's, if any.
-        judged: report.json's content so far, and the fit's quality (the gates' input).
+        outcome: the run's outcome but its time.
         run: the run's start (``time.perf_counter()``) and the plotter drawing its figures.
 
     Returns:
-        The names of the files written.
+        The outcome with the run's time.
     """
     robot, drives, body = inputs.robot, inputs.drives, estimate.body
     processed, torques, validated = logs
-    report, quality = judged
-    plots = ["torques.png", "parameters.png"] if request.plots else []
-    files = ["parameters.yaml", "report.json", *plots]
     with atomic_outputs(request.out, IDENTIFY_FILES) as stage:
-        validation = None
-        if processed.validation is not None and validated is not None:
-            validation = _validate(request, robot, processed.validation, validated, stage)
-            report["validation"] = validation[0]
         jobs: list[PlotJob] = []
         if request.plots:
             jobs = _figures(request, inputs, estimate, (processed.data, torques), stage)
-            jobs += [] if validation is None else [validation[1]]
-            files += [] if validation is None else ["torques_validation.png"]
+            if processed.validation is not None and validated is not None:
+                jobs.append(_validation_job(request, robot, processed.validation, validated, stage))
         # handed first: the plot process draws while the files below are written
         with drawing(run[1], jobs):
             (stage / "parameters.yaml").write_text(
@@ -434,11 +472,9 @@ def _write_outputs(
                 (stage / "identified.drives.yaml").write_text(
                     identified_drives(robot, body.fit.standard, drives)
                 )
-                files += ["identified.urdf", "identified.drives.yaml"]
-            report["warnings"] = [*report.get("warnings", []), *quality_warnings(quality)]
-        report["total_time_s"] = time.perf_counter() - run[0]
-        (stage / "report.json").write_text(report_json(report))
-    return files
+        outcome = dataclasses.replace(outcome, total_time_s=time.perf_counter() - run[0])
+        (stage / "report.json").write_text(report_json(outcome.document()))
+    return outcome
 
 
 def _figures(
@@ -471,25 +507,18 @@ def _figures(
     return [job, parameters_job(stage / "parameters.png", robot, body, estimate.payload, prior)]
 
 
-def _validate(
+def _validation_job(
     request: IdentifyRequest,
     robot: Robot,
     validation: ProcessedData,
     torques: _Torques,
     stage: Path,
-) -> tuple[dict[str, Any], PlotJob]:
-    """The validation's score on every sample (``torques``: its measured and predicted), and
-    the job drawing torques_validation.png."""
+) -> PlotJob:
+    """The job drawing torques_validation.png (``torques``: its measured and predicted)."""
     measured, predicted, _ = torques
     title = f"validation log {request.validate}"
-    dt = validation.dt
     path = stage / "torques_validation.png"
-    entry = {
-        "log": str(request.validate),
-        **score_entry(robot.joint_names, Score.of(measured, predicted)),
-        "rows": row_counts(validation),
-    }
-    return entry, torques_job(path, title, measured, predicted, robot, dt)[0]
+    return torques_job(path, title, measured, predicted, robot, validation.dt)[0]
 
 
 class _Torques(NamedTuple):

@@ -222,11 +222,14 @@ class Scenarios:
         loaded, unloaded, (mass, com) = self._pair(seed, load)
         request = self._paired(loaded, unloaded, f"id_{friction_load}", friction_load=friction_load)
         outcome = run_identify(request)
-        report, warned = outcome.report["payload"], _warned(outcome.report)
+        payload, warned = outcome.payload, _warned(outcome.warnings)
+        assert payload is not None  # a payload identification
+        summary, textbook_std = payload.summary_std(), payload.textbook_std()
+        assert textbook_std is not None  # the fit states its uncertainty
         truth = (mass, *com)
-        values = (report["mass"], *report["com"])
-        std = (report["mass_std"], *report["com_std"])
-        textbook = (report["mass_std_textbook"], *report["com_std_textbook"])
+        values = (payload.mass, *payload.com)
+        std = (*summary["mass"], *summary["com"])
+        textbook = (*textbook_std["mass"], *textbook_std["com"])
         return [
             {"parameter": n, "error": v - t, "std": s, "textbook": b, "truth": t, "warned": warned}
             for n, v, s, b, t in zip(SUMMARY, values, std, textbook, truth, strict=True)
@@ -319,15 +322,15 @@ class Scenarios:
         return _base_rows(run_identify(request), true_robot, true_drives)
 
 
-def _warned(report: dict[str, Any]) -> bool:
+def _warned(warnings: tuple[str, ...]) -> bool:
     """Whether the run warned of a systematic residual (a model error)."""
-    return any("is systematic, not noise" in w for w in report["warnings"])
+    return any("is systematic, not noise" in w for w in warnings)
 
 
 def _base_rows(outcome: IdentifyOutcome, robot: Robot, drives: DriveValues) -> list[Row]:
     """One row per base parameter: the fit's error against the truth's base values (the
     truth's torque offsets are 0)."""
-    body, warned = outcome.body, _warned(outcome.report)
+    body, warned = outcome.body, _warned(outcome.warnings)
     assert body is not None and body.fit.uncertainty is not None
     truth = body.base.regroup @ standard_parameters(robot, body.drives, drives.as_standard())
     n = len(truth)

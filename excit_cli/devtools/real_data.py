@@ -176,7 +176,7 @@ def run_case(data_set: DataSet, case: Case, out: Path, extra: list[str], diagnos
         rows["excit lmi + offset column"] = _lmi_with_offsets(
             request, inputs, outcome.body, fast, validation, data_set.score
         )
-    report = outcome.report
+    checked, first = outcome.scores.validation, outcome.logs[0]
     return {
         "case": case.name,
         "data_set": data_set.name,
@@ -186,12 +186,13 @@ def run_case(data_set: DataSet, case: Case, out: Path, extra: list[str], diagnos
         "split": case.split,
         "command": "excit identify " + shlex.join(argv),
         "joints": list(robot.joint_names),
-        "excit_reported_validation_eps_r": report.get("validation", {}).get("eps_r"),
-        "excit_fit_eps_r": report.get("eps_r"),
-        "preprocessing": {
-            k: v
-            for k, v in report.get("preprocessing", {}).items()
-            if k in ("cutoff_hz", "decimation", "slow_rows_dropped")
+        "excit_reported_validation_eps_r": None if checked is None else checked.eps_r,
+        "excit_fit_eps_r": outcome.scores.every_sample.eps_r,
+        "preprocessing": {}
+        if first.method != "non-periodic"
+        else {
+            "cutoff_hz": [d.cutoff for d in outcome.logs],
+            "decimation": [d.decimation for d in outcome.logs],
         },
         "authors": {
             "figure": case.authors,

@@ -37,7 +37,7 @@ from excit_cli.commands.simulate import SimulationSettings, simulate_log
 from excit_cli.dynamics.regressor import standard_parameters
 from excit_cli.errors import ExcitError
 from excit_cli.executors import executor_for, run_in_order, to_stderr
-from excit_cli.files.outputs import read_coefficients
+from excit_cli.files.outputs import finite_or_none, read_coefficients
 from excit_cli.files.resources import _package_share, data_dir
 from excit_cli.inputs import resolve_drives, resolve_robot
 
@@ -141,13 +141,14 @@ def _run(
         except ExcitError as exc:
             row[f"{estimator}_error"] = str(exc)
             continue
-        report = outcome.report
-        row[f"{estimator}_eps_r_validation"] = report["validation"]["eps_r"]
-        row[f"{estimator}_eps_r"] = report["eps_r"]
-        row[f"{estimator}_status"] = report["solver"]["status"]
-        row[f"{estimator}_attempts"] = len(report["solver"]["attempts"])
+        scores, fit = outcome.scores, outcome.fit
+        assert scores.validation is not None  # validated
+        row[f"{estimator}_eps_r_validation"] = finite_or_none(scores.validation.eps_r)
+        row[f"{estimator}_eps_r"] = finite_or_none(scores.every_sample.eps_r)
+        row[f"{estimator}_status"] = fit.solver_status
+        row[f"{estimator}_attempts"] = len(fit.attempts)
         row[f"{estimator}_base_error"] = _base_error(outcome, spec)
-        row[f"{estimator}_cond"] = report["cond"]
+        row[f"{estimator}_cond"] = finite_or_none(fit.cond)
     return row
 
 

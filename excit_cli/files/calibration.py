@@ -42,9 +42,10 @@ def looks_like_file(text: str) -> bool:
     return item.endswith((".yaml", ".yml")) or Path(item).is_file()
 
 
-def robot_record(robot: Robot) -> dict[str, Any]:
-    """The file's ``robot``: what a reader compares with its own robot."""
-    return {"name": robot.name, "urdf_sha256": robot.sha256(), "joints": list(robot.joint_names)}
+def robot_record(name: str, urdf_sha256: str, joints: Sequence[str]) -> dict[str, Any]:
+    """The file's ``robot``: what a reader compares with its own robot (its name, its URDF's
+    sha256 and its joints)."""
+    return {"name": name, "urdf_sha256": urdf_sha256, "joints": list(joints)}
 
 
 def calibration_yaml(doc: dict[str, Any]) -> str:

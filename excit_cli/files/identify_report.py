@@ -1,11 +1,16 @@
-"""``report.json`` of ``excit identify`` (schema excit.identify-report/1; keys: docs/files.md)."""
+"""``report.json`` of ``excit identify`` (schema excit.identify-report/1; keys: docs/files.md).
+
+The report is serialised from typed records (:class:`InputFiles`, :class:`ProcessedLog`, the
+fit, its scores), once, when it is written; ``excit calibrate``'s report uses the same ones.
+"""
 
 from __future__ import annotations
 
 import hashlib
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
@@ -15,11 +20,10 @@ from excit_cli.files.outputs import finite_or_none
 from excit_cli.files.parameters import inertia_dict
 from excit_cli.formats.log_window import log_file
 from excit_cli.identification.alignment import Alignment
-from excit_cli.identification.estimators import BodyIdentification, Score
+from excit_cli.identification.estimators import BodyIdentification, Score, Scores
 from excit_cli.identification.lmi import pseudo_inertia
 from excit_cli.identification.payload_fit import PayloadIdentification
 from excit_cli.identification.preprocess import ProcessedData
-from excit_cli.identification.preprocess_options import preprocessing_details
 from excit_cli.identification.uncertainty import Uncertainty
 from excit_cli.regular import hash_file
 from excit_cli.version import __version__
@@ -65,6 +69,51 @@ def score_entry(names: tuple[str, ...], score: Score) -> dict[str, Any]:
     }
 
 
+class HashedFile(NamedTuple):
+    """A file a run read: its path as given and the sha256 (hex) of its bytes then."""
+
+    path: Path
+    sha256: str
+
+
+@dataclass(frozen=True)
+class InputFiles:
+    """What a run read (the report's ``inputs``).
+
+    Attributes:
+        urdf: the URDF read; urdf_sha256: of its bytes; urdf_warnings: what its check found.
+        logs, unloaded_logs: each log as given (a window ``@...`` kept) and its sha256 (a
+            ROS 2 bag folder's: of its files' names and bytes in order).
+        coefficients, drives, body_parameters: the files of these options (None: not read).
+    """
+
+    urdf: Path
+    urdf_sha256: str
+    urdf_warnings: tuple[str, ...]
+    logs: tuple[HashedFile, ...]
+    unloaded_logs: tuple[HashedFile, ...]
+    coefficients: Path | None
+    drives: Path | None
+    body_parameters: Path | None
+
+    def entry(self) -> dict[str, Any]:
+        """The report's ``inputs``."""
+        return {
+            "urdf": {
+                "path": str(self.urdf),
+                "sha256": self.urdf_sha256,
+                "warnings": list(self.urdf_warnings),
+            },
+            "logs": [{"path": str(f.path), "sha256": f.sha256} for f in self.logs],
+            "unloaded_logs": [
+                {"path": str(f.path), "sha256": f.sha256} for f in self.unloaded_logs
+            ],
+            "coefficients": str(self.coefficients) if self.coefficients else None,
+            "drives": str(self.drives) if self.drives else None,
+            "body_parameters": str(self.body_parameters) if self.body_parameters else None,
+        }
+
+
 def input_files(
     robot: Robot,
     logs: Sequence[Path],
@@ -72,45 +121,117 @@ def input_files(
     coefficients: Path | None,
     drives: Path | None,
     body_parameters: Path | None,
-) -> dict[str, Any]:
-    """The report's ``inputs``: paths, and sha256 of the URDF and of every log."""
-    return {
-        "urdf": {
-            "path": str(robot.path),
-            "sha256": robot.sha256(),
-            "warnings": list(robot.warnings),
-        },
-        "logs": [{"path": str(p), "sha256": _sha(log_file(p))} for p in logs],
-        "unloaded_logs": [{"path": str(p), "sha256": _sha(log_file(p))} for p in unloaded_logs],
-        "coefficients": str(coefficients) if coefficients else None,
-        "drives": str(drives) if drives else None,
-        "body_parameters": str(body_parameters) if body_parameters else None,
-    }
+) -> InputFiles:
+    """The files a run read, the URDF and every log hashed now."""
+    return InputFiles(
+        robot.path,
+        robot.sha256(),
+        tuple(robot.warnings),
+        tuple(HashedFile(p, _sha(log_file(p))) for p in logs),
+        tuple(HashedFile(p, _sha(log_file(p))) for p in unloaded_logs),
+        coefficients,
+        drives,
+        body_parameters,
+    )
+
+
+@dataclass(frozen=True)
+class ProcessedLog:
+    """What the report says of one processed log (a summary: no arrays but the noise).
+
+    Attributes:
+        method: 'periodic' or 'non-periodic'.
+        periods: whole periods averaged (0 for non-periodic).
+        noise_var: (n,) variance of one raw torque sample per joint [(N m)^2 or N^2].
+        velocities: 'logged' or 'differentiated', where qd came from.
+        cutoff: the low-pass cutoff [Hz] (None: periodic); decimation: samples per kept one.
+        skipped_count, skipped_lines: the log's rows skipped as unreadable, and their lines.
+        samples: raw samples eps_r scores; rows: processed rows; slow_rows: rows slower than
+            the velocity resolution (None: periodic); rows_left_out: of the fit.
+        grid_step: the processed grid's median sample period [s] (NaN: a single row).
+    """
+
+    method: str
+    periods: int
+    noise_var: FloatArray
+    velocities: str
+    cutoff: float | None
+    decimation: int
+    skipped_count: int
+    skipped_lines: tuple[int, ...]
+    samples: int
+    rows: int
+    slow_rows: int | None
+    rows_left_out: int
+    grid_step: float
+
+    @classmethod
+    def of(cls, data: ProcessedData) -> ProcessedLog:
+        """The summary of a processed log."""
+        t = data.t
+        return cls(
+            data.method,
+            data.periods,
+            data.noise_var,
+            data.velocities,
+            data.cutoff,
+            data.decimation,
+            data.skipped_count,
+            tuple(data.skipped_lines),
+            int(data.raw_tau.shape[0]),
+            int(t.shape[0]),
+            data.slow_rows if data.method == "non-periodic" else None,
+            data.rows_left_out,
+            float(np.median(np.diff(t))) if len(t) > 1 else float("nan"),
+        )
+
+    def row_counts(self) -> dict[str, int | None]:
+        """The log's rows: ``samples`` (raw samples scored by eps_r), ``rows`` (processed
+        rows), ``slow_rows`` (null for a periodic log) and ``rows_left_out`` (of the fit)."""
+        return {
+            "samples": self.samples,
+            "rows": self.rows,
+            "slow_rows": self.slow_rows,
+            "rows_left_out": self.rows_left_out,
+        }
+
+
+def preprocessing_details(logs: Sequence[ProcessedLog]) -> dict[str, Any]:
+    """The report's preprocessing entries beyond method and noise: per identification log,
+    the cutoff [Hz] and decimation of a single run, where qd came from, skipped rows, and
+    its rows (:meth:`ProcessedLog.row_counts`)."""
+    details: dict[str, Any] = {"velocities": [d.velocities for d in logs]}
+    if logs and logs[0].method == "non-periodic":
+        details["cutoff_hz"] = [d.cutoff for d in logs]
+        details["decimation"] = [d.decimation for d in logs]
+    details["skipped_rows"] = [
+        {"count": d.skipped_count, "lines": list(d.skipped_lines)} for d in logs
+    ]
+    details["rows"] = [d.row_counts() for d in logs]
+    return details
 
 
 def identify_report(
-    robot: Robot,
-    inputs: dict[str, Any],
+    inputs: InputFiles,
     model: str,
-    data: list[ProcessedData],
+    logs: Sequence[ProcessedLog],
     estimate: Identification,
-    scores: tuple[Score, Score],
+    scores: Scores,
 ) -> dict[str, Any]:
-    """The run report; ``total_time_s`` is None until the caller fills it in.
+    """The run report but its pairing, warnings, validation and time (which the caller adds).
 
     Args:
-        inputs: the :func:`input_files` section.
-        data: the processed identification logs.
+        logs: the processed identification logs.
         estimate: the identification, with its fit (values, cond, residuals, solver).
-        scores: the fit's score on every sample of the identification logs, and on the
-            samples of the rows the fit used.
+        scores: the fit's scores (on every sample of the identification logs, and on the
+            samples of the rows the fit used), with the joints and their torque units.
     """
-    names, fit = robot.joint_names, estimate.fit
+    names, fit = scores.joints, estimate.fit
     report: dict[str, Any] = {
         "schema": IDENTIFY_REPORT_SCHEMA,
         "excit_version": __version__,
         "units": "SI (kg, m, s, N m); eps_r is a fraction",
-        "inputs": inputs,
+        "inputs": inputs.entry(),
         "model": model,
         "estimator": fit.estimator,
         "solver": {
@@ -122,24 +243,23 @@ def identify_report(
             "retried": len(fit.attempts) > 1,
         },
         "preprocessing": {
-            "method": data[0].method,
-            "periods_averaged": [d.periods for d in data],
-            "noise_var_per_joint": [per_joint(names, d.noise_var) for d in data],
-            **preprocessing_details(data),
+            "method": logs[0].method,
+            "periods_averaged": [d.periods for d in logs],
+            "noise_var_per_joint": [per_joint(names, d.noise_var) for d in logs],
+            **preprocessing_details(logs),
         },
         "cond": finite_or_none(fit.cond),
         "n_parameters": len(fit.values),
         "residual_rms_per_joint": per_joint(names, fit.residual_rms),
-        **score_entry(names, scores[0]),
-        "eps_r_fitted_rows": score_entry(names, scores[1]),
-        "torque_units": {
-            n: "N" if p else "N m" for n, p in zip(names, robot.is_prismatic(), strict=True)
-        },
+        **score_entry(names, scores.every_sample),
+        "eps_r_fitted_rows": score_entry(names, scores.fitted_rows),
+        "torque_units": dict(zip(names, scores.torque_units, strict=True)),
         "total_time_s": None,
     }
     if fit.uncertainty is not None:
-        dt = float(np.median(np.diff(data[0].t))) if len(data[0].t) > 1 else float("nan")
-        report["uncertainty"] = uncertainty_entry(fit.uncertainty, names, estimate, dt)
+        report["uncertainty"] = uncertainty_entry(
+            fit.uncertainty, names, estimate, logs[0].grid_step
+        )
     body, payload = estimate.body, estimate.payload
     if body is not None:
         report["physically_consistent"] = body.consistent
@@ -149,6 +269,13 @@ def identify_report(
     if payload is not None:
         report["payload"] = _payload_report(payload)
     return report
+
+
+def validation_entry(
+    path: Path, names: tuple[str, ...], score: Score, processed: ProcessedLog
+) -> dict[str, Any]:
+    """The report's ``validation``: the log, its score on every sample and its rows."""
+    return {"log": str(path), **score_entry(names, score), "rows": processed.row_counts()}
 
 
 def alignment_report(alignments: Sequence[Alignment], names: tuple[str, ...]) -> Any:
@@ -200,8 +327,8 @@ def _payload_report(payload: PayloadIdentification) -> dict[str, Any]:
     out = _payload_values(payload, std)
     if payload.eps_r is not None:
         out["eps_r"] = payload.eps_r
-    if payload.fit.uncertainty is not None:
-        textbook = payload.summary_std(payload.fit.uncertainty.textbook[:10, :10])
+    textbook = payload.textbook_std()
+    if textbook is not None:
         out["mass_std_textbook"] = float(textbook["mass"][0])
         out["com_std_textbook"] = textbook["com"].tolist()
         out["std_note"] = (

@@ -168,6 +168,13 @@ class PayloadIdentification:
         std = np.sqrt(np.maximum(np.diag(cov), 0.0))
         return {"mass": std[0:1], "com": std[1:4], "inertia": std[4:10]}
 
+    def textbook_std(self) -> dict[str, FloatArray] | None:
+        """:meth:`summary_std` of the textbook covariance (independent residuals), without
+        the allowance for a residual correlated in time (None: the fit states no uncertainty)."""
+        if self.fit.uncertainty is None:
+            return None
+        return self.summary_std(self.fit.uncertainty.textbook[:10, :10])
+
     def predict(self, robot: Robot, data: ProcessedData) -> FloatArray:
         """Payload torques (M, n) on processed data, every joint (held ones carry it too)."""
         every = np.arange(robot.n_joints)

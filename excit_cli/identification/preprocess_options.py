@@ -7,7 +7,6 @@ decimation d = max(1, floor(rate / (10 x cutoff))); each may be given instead.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -17,9 +16,6 @@ from excit_cli.domain.logs import JointLog
 from excit_cli.errors import LogError, SettingsError, UnknownChoiceError
 from excit_cli.identification.motion import moving_joints
 from excit_cli.options import CUTOFF, DECIMATION
-
-if TYPE_CHECKING:
-    from excit_cli.identification.preprocess import ProcessedData
 
 # The rule for single runs: cutoff at most 10 Hz (above the bandwidth of joint control, so
 # the motion passes) and at most 0.2 x the processed rate; the processed rate at least 10 x
@@ -133,33 +129,6 @@ def slow_samples(
     resolution = 2 * np.pi * cutoff * np.sqrt(np.mean((q - q_f) ** 2, axis=0))
     moving = moving_joints(q_f)  # a still joint's speed says nothing of friction signs
     return np.asarray(np.any((np.abs(qd) < resolution) & moving, axis=1))
-
-
-def preprocessing_details(data: list[ProcessedData]) -> dict[str, Any]:
-    """The report's preprocessing entries beyond method and noise: per identification log,
-    the cutoff [Hz] and decimation of a single run, where qd came from, skipped rows, and
-    its rows (:func:`row_counts`)."""
-    details: dict[str, Any] = {"velocities": [d.velocities for d in data]}
-    if data and data[0].method == "non-periodic":
-        details["cutoff_hz"] = [d.cutoff for d in data]
-        details["decimation"] = [d.decimation for d in data]
-    details["skipped_rows"] = [
-        {"count": d.skipped_count, "lines": list(d.skipped_lines)} for d in data
-    ]
-    details["rows"] = [row_counts(d) for d in data]
-    return details
-
-
-def row_counts(data: ProcessedData) -> dict[str, int | None]:
-    """A processed log's rows: ``samples`` (raw samples scored by eps_r), ``rows`` (processed
-    rows), ``slow_rows`` (slower than the velocity resolution; null for a periodic log) and
-    ``rows_left_out`` (of the fit)."""
-    return {
-        "samples": int(data.raw_tau.shape[0]),
-        "rows": int(data.t.shape[0]),
-        "slow_rows": data.slow_rows if data.method == "non-periodic" else None,
-        "rows_left_out": data.rows_left_out,
-    }
 
 
 def zero_phase_filter(
