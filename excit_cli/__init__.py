@@ -11,7 +11,7 @@ typed request and returning a typed outcome, as the ``excit`` command line calls
 - :func:`simulate`: :class:`SimulateRequest` -> :class:`SimulateOutcome`
 - :func:`identify`: :class:`IdentifyRequest` -> :class:`IdentifyOutcome`
 - :func:`calibrate`: :class:`CalibrateRequest` -> :class:`CalibrateOutcome` (both read their
-  logs as a :class:`ReadingOptions` says)
+  logs as a :class:`ReadingOptions` says, of the run a :class:`RunSetup` describes)
 - :func:`check`: :class:`CheckRequest` -> :class:`CheckOutcome`
 - :func:`export`: :class:`ExportRequest` -> :class:`ExportOutcome`
 - :func:`benchmark`: :class:`BenchmarkRequest` -> :class:`BenchmarkOutcome`
@@ -58,6 +58,7 @@ if TYPE_CHECKING:
     from excit_cli.commands.optimize import OptimizeRequest as OptimizeRequest
     from excit_cli.commands.optimize import run_optimize as optimize
     from excit_cli.commands.reading import ReadingOptions as ReadingOptions
+    from excit_cli.commands.reading import RunSetup as RunSetup
     from excit_cli.commands.simulate import SimulateOutcome as SimulateOutcome
     from excit_cli.commands.simulate import SimulateRequest as SimulateRequest
     from excit_cli.commands.simulate import SimulationSettings as SimulationSettings
@@ -87,6 +88,7 @@ _API = {
     "IdentifyRequest": ("excit_cli.commands.identify", "IdentifyRequest"),
     "IdentifyOutcome": ("excit_cli.commands.identify", "IdentifyOutcome"),
     "ReadingOptions": ("excit_cli.commands.reading", "ReadingOptions"),
+    "RunSetup": ("excit_cli.commands.reading", "RunSetup"),
     "calibrate": ("excit_cli.commands.calibrate", "run_calibrate"),
     "CalibrateRequest": ("excit_cli.commands.calibrate", "CalibrateRequest"),
     "CalibrateOutcome": ("excit_cli.commands.calibrate", "CalibrateOutcome"),
@@ -122,6 +124,7 @@ __all__ = [
     "OptimizeOutcome",
     "OptimizeRequest",
     "ReadingOptions",
+    "RunSetup",
     "SearchSettings",
     "SimulateOutcome",
     "SimulateRequest",

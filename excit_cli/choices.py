@@ -33,6 +33,11 @@ MAX_HARMONICS = 100
 # The JointState topic a ROS 2 bag log is read from unless --topic names another.
 DEFAULT_TOPIC = "/joint_states"
 
+# The RMS position mismatch allowed between a loaded and an unloaded run unless
+# --pair-tolerance gives another, a fraction of each moving joint's range
+# (identification/alignment.py pairs the runs).
+PAIR_TOLERANCE = 0.01
+
 # The reading options a cell config's ``log:`` mapping fixes (``excit.cell/1``; ``calibration``
 # is its name for a --torque-scale calibration.yaml): the settings identify and calibrate take
 # from it (files/cell_config.py reads them; the mapping also holds ``windows``).

@@ -24,7 +24,15 @@ from excit_cli.commands.identify import IdentifyRequest, run_identify
 from excit_cli.commands.reading import ReadingOptions
 from excit_cli.errors import PairingError
 from tests.field_logs import GAINS
-from tests.test_calibrate import NOMINAL_TEXT, READING, SECOND, SINGLE_RUN, _logs, calibrate_request
+from tests.test_calibrate import (
+    CO605,
+    NOMINAL_TEXT,
+    READING,
+    SECOND,
+    SINGLE_RUN,
+    _logs,
+    calibrate_request,
+)
 
 
 def main(folder: Path) -> None:
@@ -47,6 +55,7 @@ def main(folder: Path) -> None:
     ):
         request = IdentifyRequest(
             (logs["loaded"],),
+            CO605,
             unloaded_logs=(logs[unloaded],),
             out=folder / name.replace(" ", "_"),
             **READING,
@@ -66,6 +75,7 @@ def main(folder: Path) -> None:
         run_identify(
             IdentifyRequest(
                 (logs["loaded"],),
+                CO605,
                 unloaded_logs=(logs["other"],),
                 out=folder / "other",
                 **READING,

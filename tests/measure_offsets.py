@@ -194,7 +194,7 @@ def payload_drift(folder: Path) -> None:
     DRIFT: the difference fit with and without the offset-difference columns, and the same
     pair without drift."""
     from excit_cli.commands.identify import IdentifyRequest, run_identify
-    from excit_cli.commands.reading import ReadingOptions
+    from excit_cli.commands.reading import ReadingOptions, RunSetup
     from tests.field_logs import GAINS, FieldRun, field_log
     from tests.test_load_friction import PAYLOAD
 
@@ -205,12 +205,11 @@ def payload_drift(folder: Path) -> None:
         for offsets in (True, False):
             request = IdentifyRequest(
                 (loaded,),
-                robot="co605",
+                RunSetup(robot="co605", plots=False),
                 model="payload",
                 unloaded_logs=(unloaded,),
                 offsets=offsets,
                 out=folder / f"pay_{drift is not None}_{offsets}",
-                plots=False,
                 reading=ReadingOptions(
                     non_periodic=True,
                     cutoff=4.0,

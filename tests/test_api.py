@@ -199,7 +199,10 @@ def test_events_passed_through_the_api_are_told_each_warning_once_each_stage_and
     )
     found = excit_cli.identify(
         excit_cli.IdentifyRequest(
-            logs=(log.path,), urdf=urdf, coefficients=run / "coefficients.yaml", plots=False,
+            logs=(log.path,),
+            setup=excit_cli.RunSetup(
+                urdf=urdf, coefficients=run / "coefficients.yaml", plots=False
+            ),
             out=tmp_path / "identified",
         ),
         told["identify"],

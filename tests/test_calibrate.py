@@ -23,7 +23,7 @@ from typer.testing import CliRunner
 from excit_cli.cli.app import app
 from excit_cli.commands.calibrate import CalibrateRequest, run_calibrate
 from excit_cli.commands.identify import IdentifyRequest, run_identify
-from excit_cli.commands.reading import ReadingOptions
+from excit_cli.commands.reading import ReadingOptions, RunSetup
 from excit_cli.commands.simulate import Payload
 from excit_cli.files.calibration import read_torque_scale
 from excit_cli.plots.process import draw_here
@@ -36,7 +36,9 @@ SECOND = Payload(2.6, np.array([0.03, -0.02, 0.06]), np.diag([0.011, 0.009, 0.00
 NOMINAL_TEXT = ",".join(f"{k:.6g}" for k in NOMINAL)
 # The runs' torques have no offset drift: identify's offset-difference columns are left out (they
 # cost com precision over Table XIII's small motion; tests/test_offsets.py measures them).
-READING = {"robot": "co605", "model": "payload", "offsets": False}
+READING = {"model": "payload", "offsets": False}
+CO605 = RunSetup(robot="co605")
+CO605_NO_PLOTS = RunSetup(robot="co605", plots=False)
 SINGLE_RUN = {"non_periodic": True, "cutoff": 4.0}  # reading options of every run here
 
 
@@ -59,7 +61,7 @@ def _logs(folder: str) -> dict[str, Path]:
 def calibrate_request(loaded: Path, unloaded: Path, out: Path) -> CalibrateRequest:
     """calibrate on 2.8 kg from the nominal gains, decimation 1 (the 100 Hz rate kept)."""
     reading = ReadingOptions(torque_scale=NOMINAL_TEXT, decimation=1, **SINGLE_RUN)
-    return CalibrateRequest(loaded, unloaded, 2.8, robot="co605", reading=reading, out=out)
+    return CalibrateRequest(loaded, unloaded, 2.8, reading=reading, setup=CO605, out=out)
 
 
 @pytest.fixture(scope="module")
@@ -122,9 +124,9 @@ def second(calibrated, logs, tmp_path_factory) -> dict:
 def _identify(logs, unloaded: str, scale: str, out: Path) -> dict:
     request = IdentifyRequest(
         (logs["loaded"],),
+        CO605_NO_PLOTS,
         unloaded_logs=(logs[unloaded],),
         out=out,
-        plots=False,
         **READING,
         reading=ReadingOptions(torque_scale=scale, decimation=1, **SINGLE_RUN),
     )
@@ -194,8 +196,7 @@ def test_a_payload_frame_before_the_payload_gives_both_payload_warnings(logs, tm
     joint 6, beyond joint5's body, carries none of it and keeps its nominal gain."""
     request = dataclasses.replace(
         calibrate_request(logs["cal_loaded"], logs["cal_unloaded"], tmp_path / "cal"),
-        payload_frame="joint5",
-        plots=False,
+        setup=RunSetup(robot="co605", payload_frame="joint5", plots=False),
     )
     report = run_calibrate(request).document()
     assert report["payload"]["physically_consistent"] is False
@@ -307,6 +308,15 @@ def test_identify_and_calibrate_take_every_reading_option_with_its_default():
     for command in ("identify", "calibrate"):
         params = {p.name: p for p in commands[command].params}
         for option in dataclasses.fields(ReadingOptions):
+            assert params[option.name].default == option.default, (command, option.name)
+
+
+def test_identify_and_calibrate_take_every_run_setup_option_with_its_default():
+    """One RunSetup, one declaration: each field is an option of both commands."""
+    commands = typer.main.get_command(app).commands  # type: ignore[attr-defined]
+    for command in ("identify", "calibrate"):
+        params = {p.name: p for p in commands[command].params}
+        for option in dataclasses.fields(RunSetup):
             assert params[option.name].default == option.default, (command, option.name)
 
 
@@ -439,8 +449,8 @@ def test_the_unloaded_logs_own_window_cuts_it_in_its_clock(calibrated, second, l
     """unloaded_start/end in the unloaded clock (8 s .. 32 s): the window is theirs, shifted."""
     request = IdentifyRequest(
         (logs["loaded"],),
+        CO605_NO_PLOTS,
         unloaded_logs=(logs["unloaded"],),
-        plots=False,
         out=tmp_path / "id",
         **READING,
         reading=ReadingOptions(

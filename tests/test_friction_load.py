@@ -12,6 +12,7 @@ import numpy as np
 import yaml
 
 from excit_cli.commands.identify import IdentifyRequest, run_identify
+from excit_cli.commands.reading import RunSetup
 from excit_cli.commands.simulate import SimulationSettings, robot_torques, simulate, write_log_csv
 from excit_cli.domain.logs import JointLog
 from excit_cli.dynamics.drives import DriveValues, load_drives
@@ -121,11 +122,10 @@ def test_the_cli_option_writes_the_coefficients_with_their_std(tmp_path):
         out = tmp_path / f"out_{on}"
         request = IdentifyRequest(
             (log,),
-            robot="scara4",
-            coefficients=tmp_path / "c.yaml",
+            RunSetup(
+                robot="scara4", coefficients=tmp_path / "c.yaml", plots=False, friction_load=on
+            ),
             out=out,
-            plots=False,
-            friction_load=on,
         )
         run_identify(request)
         docs[on] = yaml.safe_load((out / "parameters.yaml").read_text())["base"]

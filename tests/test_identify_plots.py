@@ -12,7 +12,7 @@ from typer.testing import CliRunner
 
 from excit_cli.cli.app import app
 from excit_cli.commands.identify import IdentifyRequest, run_identify
-from excit_cli.commands.reading import ReadingOptions
+from excit_cli.commands.reading import ReadingOptions, RunSetup
 from excit_cli.commands.simulate import Payload
 from excit_cli.errors import OutputError
 from excit_cli.events import Events
@@ -141,7 +141,7 @@ def test_identify_into_a_busy_folder_stops_before_reading_any_log(tmp_path):
     stages = _Stages()
     log = tmp_path / "never-read.csv"
     log.write_text("not a log: reading it would fail with a LogError\n")
-    request = IdentifyRequest(logs=(log,), period=6.0, out=out)
+    request = IdentifyRequest(logs=(log,), setup=RunSetup(period=6.0), out=out)
     with _held(out), pytest.raises(OutputError) as caught:
         run_identify(request, stages)
     assert str(caught.value) == (
@@ -174,7 +174,7 @@ def test_the_payload_figure_shows_the_difference_fit_with_the_reports_eps_r(tmp_
     unloaded = field_log(tmp_path / "unloaded.csv", FieldRun(delay=5.7, seed=4))
     request = IdentifyRequest(
         (loaded,),
-        robot="co605",
+        RunSetup(robot="co605"),
         model="payload",
         estimator="ols",
         unloaded_logs=(unloaded,),

@@ -12,6 +12,7 @@ from typer.testing import CliRunner
 
 from excit_cli.cli.app import app
 from excit_cli.commands.identify import IdentifyRequest, run_identify
+from excit_cli.commands.reading import RunSetup
 from excit_cli.devtools.study import Z1_LIMITS
 from excit_cli.domain.logs import JointLog
 from excit_cli.errors import SettingsError
@@ -168,13 +169,10 @@ def test_hold_gives_a_log_without_coefficients_the_held_joint_and_its_value(tmp_
     outcome = run_identify(
         IdentifyRequest(
             logs=(log,),
-            urdf=Z1,
-            period=6.0,
+            setup=RunSetup(urdf=Z1, period=6.0, hold="jointGripper=0", plots=False),
             estimator="ols",
             out=tmp_path / "id",
-            hold="jointGripper=0",
             offsets=False,
-            plots=False,
         )
     )
     assert outcome.body is not None
@@ -187,9 +185,9 @@ def test_hold_is_refused_beside_a_coefficients_file(tmp_path, z1_plan):
     log = _simulate(tmp_path, Z1, "125", [], plan)
     request = IdentifyRequest(
         logs=(log,),
-        urdf=Z1,
-        coefficients=plan / "opt" / "coefficients.yaml",
-        hold="jointGripper=0",
+        setup=RunSetup(
+            urdf=Z1, coefficients=plan / "opt" / "coefficients.yaml", hold="jointGripper=0"
+        ),
     )
     with pytest.raises(SettingsError) as error:
         run_identify(request)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from excit_cli.commands.identify import IdentifyRequest, run_identify
-from excit_cli.commands.reading import ReadingOptions
+from excit_cli.commands.reading import ReadingOptions, RunSetup
 from excit_cli.commands.simulate import Payload, SimulationSettings
 from excit_cli.commands.simulate_field import FieldSettings, simulate_field
 from excit_cli.domain.logs import JointLog
@@ -34,12 +34,10 @@ def reports(tmp_path_factory):
     for on in (True, False):
         request = IdentifyRequest(
             (loaded,),
-            robot="co605",
+            RunSetup(robot="co605", load_friction=on, plots=False),
             model="payload",
             unloaded_logs=(unloaded,),
-            load_friction=on,
             offsets=False,  # the friction columns' effect alone (the runs have no offset drift)
-            plots=False,
             out=d / f"out_{on}",
             reading=ReadingOptions(
                 non_periodic=True,

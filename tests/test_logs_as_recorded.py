@@ -253,10 +253,11 @@ def test_without_coefficients_or_hold_the_shipped_limits_file_frees_the_fingers_
     columns; they are read at that position, their torque 0 (not data), and named."""
     from excit_cli.commands.identify import IdentifyRequest
     from excit_cli.commands.identify_inputs import load_inputs, read_checked
+    from excit_cli.commands.reading import RunSetup
 
     _simulate(_coefficients(tmp_path, "panda", 0), tmp_path / "full.csv", *PANDA)
     log = _arm_only(tmp_path / "full.csv", tmp_path / "arm.csv")
-    request = IdentifyRequest(logs=(log,), robot="panda", period=6.0)
+    request = IdentifyRequest(logs=(log,), setup=RunSetup(robot="panda", period=6.0))
     inputs = load_inputs(request)
     assert inputs.unlogged_ok == {"panda_finger_joint1": 0.02, "panda_finger_joint2": 0.02}
     read = read_checked(log, request, inputs, None, None)

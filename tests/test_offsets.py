@@ -15,7 +15,7 @@ from typer.testing import CliRunner
 
 from excit_cli.cli.app import app
 from excit_cli.commands.identify import IdentifyRequest, run_identify
-from excit_cli.commands.reading import ReadingOptions
+from excit_cli.commands.reading import ReadingOptions, RunSetup
 from excit_cli.commands.simulate import SimulationSettings, robot_torques, simulate_log
 from excit_cli.dynamics.drives import DriveValues, load_drives
 from excit_cli.errors import ConfigError
@@ -48,7 +48,7 @@ def _identify(folder: Path, drives: DriveValues, seed: int = 3, **options) -> di
         coefficients.write_text(coefficients_yaml(coeffs, limits))
     out = folder / ("out_" + "_".join(f"{k}{v}" for k, v in options.items()))
     request = IdentifyRequest(
-        (log,), robot="scara4", coefficients=coefficients, out=out, plots=False, **options
+        (log,), RunSetup(robot="scara4", coefficients=coefficients, plots=False), out=out, **options
     )
     run_identify(request)
     return yaml.safe_load((out / "parameters.yaml").read_text())
@@ -191,11 +191,10 @@ def test_the_difference_fit_recovers_an_offset_drift_between_the_runs(tmp_path):
     run = FieldRun(delay=2.0, clock=50.0, payload=PAYLOAD, load_coulomb=1.0, seed=3, offset=drift)
     request = IdentifyRequest(
         (field_log(tmp_path / "loaded.csv", run),),
-        robot="co605",
+        RunSetup(robot="co605", plots=False),
         model="payload",
         unloaded_logs=(field_log(tmp_path / "unloaded.csv", FieldRun(delay=5.7, seed=4)),),
         out=tmp_path / "out",
-        plots=False,
         reading=ReadingOptions(
             non_periodic=True, cutoff=4.0, torque_scale=",".join(f"{k:.17g}" for k in GAINS)
         ),

@@ -162,7 +162,7 @@ def test_identify_options_map_onto_the_request_fields_by_name() -> None:
     )
     assert request.logs == (Path("a.csv"), Path("b.csv"))
     assert request.prior_weight == 0.01 and request.reading.decimation == 3
-    assert request.plots is False and request.reading.non_periodic is True
+    assert request.setup.plots is False and request.reading.non_periodic is True
     assert request.validate == Path("v.csv")
 
 

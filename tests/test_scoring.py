@@ -17,7 +17,7 @@ from typer.testing import CliRunner
 
 from excit_cli.cli.app import app
 from excit_cli.commands.identify import IdentifyOutcome, IdentifyRequest, run_identify
-from excit_cli.commands.reading import ReadingOptions
+from excit_cli.commands.reading import ReadingOptions, RunSetup
 from excit_cli.excitation.problem import ExcitationSettings, build_problem
 from excit_cli.excitation.tlbo import TLBOSettings, solve
 from excit_cli.files.outputs import coefficients_yaml
@@ -63,9 +63,9 @@ def outcome(logs, tmp_path_factory) -> IdentifyOutcome:
     out = tmp_path_factory.mktemp("id") / "id"
     request = IdentifyRequest(
         (run,),
+        RunSetup(plots=False),
         validate=check,
         estimator="ols",
-        plots=False,
         out=out,
         reading=ReadingOptions(non_periodic=True),
     )

@@ -19,7 +19,13 @@ from excit_cli.cli.console import (
     reported,
     settled,
 )
-from excit_cli.cli.reading import READING, reading_options, with_reading_options
+from excit_cli.cli.reading import (
+    READING,
+    SETUP,
+    reading_options,
+    run_setup,
+    with_shared_options,
+)
 
 # Settings calibrate takes from --config and the --coefficients run record (inputs.settle):
 # the robot, the payload frame and how the cell logs. Its model is always payload. A cell's
@@ -30,61 +36,37 @@ from excit_cli.cli.reading import READING, reading_options, with_reading_options
 _CALIBRATE_SETTINGS = (*ROBOT_SETTINGS, "payload_frame", *CELL_LOG_OPTIONS)
 
 
-@with_reading_options
+@with_shared_options
 def calibrate(
     ctx: typer.Context,
     loaded: opt.Loaded,
     unloaded_log: opt.UnloadedRequired,
     payload_mass: opt.PayloadMassKnown,
     payload_com: opt.PayloadComKnown = None,
-    robot: opt.Robot = None,
-    urdf: opt.UrdfAlone = None,
-    coefficients: opt.IdentifyCoefficients = None,
-    period: opt.IdentifyPeriod = None,
-    harmonics: opt.IdentifyHarmonics = 4,
+    setup: Mapping[str, Any] = SETUP,
     reading: Mapping[str, Any] = READING,
-    payload_frame: opt.PayloadFrame = None,
-    hold: opt.IdentifyHold = None,
-    hold_tolerance: opt.HoldTolerance = None,
     out: opt.Out = Path("excit-calibrate"),
-    pair_tolerance: opt.PairTolerance = 0.01,
-    load_friction: opt.LoadFriction = True,
-    friction_load: opt.FrictionLoad = None,
     offsets: opt.Offsets = False,
     max_com_distance: opt.MaxComDistance = None,
-    plots: opt.Plots = True,
-    config: opt.Config = None,
     json_out: opt.Json = False,
 ) -> None:
     """Estimate each drive's gain k (tau = k x logged value) from a payload of known mass."""
-    options = {**locals(), **reading}
+    options = {**locals(), **reading, **setup}
     from excit_cli.commands.calibrate import CalibrateRequest, run_calibrate
     from excit_cli.plots.process import plotter as plot_process
 
-    with plot_process(plots, "excit_cli.plots.identify") as plotter, reported():
-        got = settled(ctx, options, _CALIBRATE_SETTINGS, coefficients)
+    with plot_process(setup["plots"], "excit_cli.plots.identify") as plotter, reported():
+        got = settled(ctx, options, _CALIBRATE_SETTINGS, setup["coefficients"])
         request = CalibrateRequest(
             loaded=loaded,
             unloaded_log=unloaded_log,
             payload_mass=payload_mass,
             payload_com=payload_com,
             reading=reading_options(got),
-            robot=got["robot"],
-            urdf=got["urdf"],
-            coefficients=coefficients,
-            period=period,
-            harmonics=harmonics,
-            payload_frame=got["payload_frame"],
-            hold=hold,
-            hold_tolerance=hold_tolerance,
-            pair_tolerance=pair_tolerance,
-            load_friction=load_friction,
-            friction_load=friction_load,
+            setup=run_setup(got),
             offsets=offsets,
             max_com_distance=max_com_distance,
             out=out,
-            plots=plots,
-            config=config,
         )
         outcome = run_calibrate(request, ConsoleEvents(), plotter=plotter)
     if json_out:

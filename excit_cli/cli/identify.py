@@ -20,80 +20,62 @@ from excit_cli.cli.console import (
     reported,
     settled,
 )
-from excit_cli.cli.reading import READING, reading_options, with_reading_options
+from excit_cli.cli.reading import (
+    READING,
+    SETUP,
+    reading_options,
+    run_setup,
+    with_shared_options,
+)
 from excit_cli.errors import EXIT_QUALITY_GATE
 
 
-@with_reading_options
+@with_shared_options
 def identify(
     ctx: typer.Context,
     logs: opt.Logs,
-    robot: opt.Robot = None,
-    urdf: opt.UrdfAlone = None,
+    setup: Mapping[str, Any] = SETUP,
     model: opt.Model = "body",
-    coefficients: opt.IdentifyCoefficients = None,
-    period: opt.IdentifyPeriod = None,
-    harmonics: opt.IdentifyHarmonics = 4,
     reading: Mapping[str, Any] = READING,
     slow_rows: opt.SlowRows = None,
     validate: opt.Validate = None,
     unloaded_log: opt.UnloadedLog = None,
     body_parameters: opt.BodyParameters = None,
     drives: opt.Drives = None,
-    payload_frame: opt.PayloadFrame = None,
-    hold: opt.IdentifyHold = None,
-    hold_tolerance: opt.HoldTolerance = None,
     estimator: opt.Estimator = "lmi",
     offsets: opt.Offsets = True,
     friction: opt.Friction = "symmetric",
-    friction_load: opt.FrictionLoad = None,
     prior_weight: opt.PriorWeight = 1e-3,
     max_eps_r: opt.MaxEpsR = None,
     out: opt.Out = Path("excit-identify"),
-    pair_tolerance: opt.PairTolerance = 0.01,
-    load_friction: opt.LoadFriction = True,
-    plots: opt.Plots = True,
-    config: opt.Config = None,
     json_out: opt.Json = False,
 ) -> None:
     """Identify body or payload parameters from logged joint data."""
-    options = {**locals(), **reading}
+    options = {**locals(), **reading, **setup}
     from excit_cli.plots.process import plotter as plot_process
 
     unloaded = tuple(unloaded_log or ())
-    with plot_process(plots, "excit_cli.plots.identify") as plotter, reported():
+    with plot_process(setup["plots"], "excit_cli.plots.identify") as plotter, reported():
         from excit_cli.commands.identify import IdentifyRequest, run_identify
 
         wanted = (*ROBOT_SETTINGS, "model", "drives", "payload_frame", *CELL_LOG_OPTIONS)
-        got = settled(ctx, options, wanted, coefficients)
+        got = settled(ctx, options, wanted, setup["coefficients"])
         request = IdentifyRequest(
             logs=tuple(logs),
-            robot=got["robot"],
-            urdf=got["urdf"],
+            setup=run_setup(got),
             model=got["model"],
-            coefficients=coefficients,
-            period=period,
-            harmonics=harmonics,
             slow_rows=slow_rows,
             validate=validate,
             unloaded_logs=unloaded,
             body_parameters=body_parameters,
             drives=got["drives"],
-            payload_frame=got["payload_frame"],
             estimator=estimator,
             offsets=offsets,
             friction=friction,
-            friction_load=friction_load,
             out=out,
             reading=reading_options(got),
-            hold=hold,
-            hold_tolerance=hold_tolerance,
-            pair_tolerance=pair_tolerance,
-            load_friction=load_friction,
             prior_weight=prior_weight,
             max_eps_r=max_eps_r,
-            plots=plots,
-            config=config,
         )
         steps = len(logs) + len(unloaded) + (validate is not None) + 2  # reading each, solve, write
         with views.stage_progress(err_console, steps, not json_out) as stage:

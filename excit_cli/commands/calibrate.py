@@ -25,7 +25,7 @@ import numpy as np
 from excit_cli.commands.identify import IdentifyRequest
 from excit_cli.commands.identify_inputs import Inputs, check_request, load_inputs
 from excit_cli.commands.identify_payload import paired_data
-from excit_cli.commands.reading import ReadingOptions
+from excit_cli.commands.reading import ReadingOptions, RunSetup
 from excit_cli.dynamics.payload import payload_frame
 from excit_cli.events import NO_EVENTS, Events
 from excit_cli.files.calibration import CALIBRATION_UNITS, calibration_yaml, robot_record
@@ -38,7 +38,7 @@ from excit_cli.files.identify_report import (
 )
 from excit_cli.files.outfolder import atomic_outputs, claim_output_dir
 from excit_cli.files.outputs import finite_or_none, report_json
-from excit_cli.identification.alignment import PAIR_TOLERANCE, Alignment, alignment_warnings
+from excit_cli.identification.alignment import Alignment, alignment_warnings
 from excit_cli.identification.estimators import Score
 from excit_cli.identification.gains import GAIN_STD_LIMIT, GainCalibration, calibrate_gains
 from excit_cli.identification.gates import EPS_R_WARNING, by_joint, joint_outlier_warnings
@@ -73,24 +73,15 @@ class CalibrateRequest:
         reading: how the logs are read and processed, as identify's
             (:class:`~excit_cli.commands.reading.ReadingOptions`; its ``torque_scale``: the
             nominal gains, default 1 for every joint).
-        robot, urdf: a shipped robot's name, or a URDF path (which wins); default co605.
-        coefficients: coefficients.yaml of the run (its period, harmonics and holds).
-        period: trajectory period T_f [s], without ``coefficients``.
-        harmonics: harmonics kept with ``period``.
-        payload_frame: the frame carrying the payload (None: the last joint's).
-        hold: ``joint=value,...`` for joints the limits leave out (``reading.units``).
-        hold_tolerance: how far a held joint may be logged from its hold [``reading.units``;
-            m if prismatic] (None: 0.01).
-        pair_tolerance: the runs' RMS position mismatch allowed, a fraction of each range.
-        load_friction: fit per-joint viscous and Coulomb friction differences.
-        friction_load: Coulomb friction c |tau_load| sign(qd), two-step fit (None: off).
+        setup: the robot, the trajectory (its period, harmonics and holds), the payload
+            frame, the pairing, the friction differences (``friction_load`` None: off), the
+            figure (torques.png), the cell config: as identify's
+            (:class:`~excit_cli.commands.reading.RunSetup`).
         offsets: fit a torque offset difference per joint too (off by default, unlike
             identify's difference fit: see :func:`run_calibrate`).
         max_com_distance: the reach [m] beyond which a fitted com is warned about (None: from
             the mass, :func:`excit_cli.identification.payload_checks.com_reach`).
         out: output directory.
-        plots: write torques.png (False: ``--no-plots``).
-        config: the cell config, for its log windows.
     """
 
     loaded: Path
@@ -98,45 +89,21 @@ class CalibrateRequest:
     payload_mass: float
     payload_com: str | None = None
     reading: ReadingOptions = field(default_factory=ReadingOptions)
-    robot: str | None = None
-    urdf: Path | None = None
-    coefficients: Path | None = None
-    period: float | None = None
-    harmonics: int = 4
-    payload_frame: str | None = None
-    hold: str | None = None
-    hold_tolerance: float | None = None
-    pair_tolerance: float = PAIR_TOLERANCE
-    load_friction: bool = True
-    friction_load: bool | None = None
+    setup: RunSetup = field(default_factory=RunSetup)
     offsets: bool = False
     max_com_distance: float | None = None
     out: Path = Path("excit-calibrate")
-    plots: bool = True
-    config: Path | None = None
 
     def identify_request(self) -> IdentifyRequest:
         """The payload difference fit of the two runs, as identify would be asked for it."""
         return IdentifyRequest(
             logs=(self.loaded,),
-            robot=self.robot,
-            urdf=self.urdf,
+            setup=self.setup,
             model="payload",
-            coefficients=self.coefficients,
-            period=self.period,
-            harmonics=self.harmonics,
             unloaded_logs=(self.unloaded_log,),
-            payload_frame=self.payload_frame,
             offsets=self.offsets,
-            friction_load=self.friction_load,
             out=self.out,
             reading=self.reading,
-            hold=self.hold,
-            hold_tolerance=self.hold_tolerance,
-            pair_tolerance=self.pair_tolerance,
-            load_friction=self.load_friction,
-            plots=self.plots,
-            config=self.config,
         )
 
 
@@ -331,7 +298,7 @@ def _calibrate(
     """
     robot = inputs.robot
     paired = paired_data(reading, inputs)
-    frame = payload_frame(robot, reading.payload_frame)
+    frame = payload_frame(robot, reading.setup.payload_frame)
     cal = calibrate_gains(
         robot,
         paired.loaded,
@@ -340,9 +307,9 @@ def _calibrate(
         request.payload_mass,
         com,
         inputs.held,
-        reading.load_friction,
+        reading.setup.load_friction,
         request.offsets,
-        reading.friction_load is True,  # off by default: partly a gain change (docs)
+        reading.setup.friction_load is True,  # off by default: partly a gain change (docs)
     )
     check_gain_signs(cal.factor, cal.factor_std, robot.joint_names)  # before any file
     nominal = (
@@ -365,7 +332,7 @@ def _calibrate(
     checks = payload_check_warnings(x, fitted.frame, reach, request.payload_com is not None)
     outliers = joint_outlier_warnings("calibration fit", by_joint(names, score))
     notes = [*inputs.warnings, *checks, *outliers]
-    written = CALIBRATE_FILES if reading.plots else CALIBRATE_FILES[:2]
+    written = CALIBRATE_FILES if reading.setup.plots else CALIBRATE_FILES[:2]
     outcome = CalibrateOutcome(
         tuple(nominal),
         tuple(gains),
@@ -377,7 +344,9 @@ def _calibrate(
         fitted,
         robot.name,
         inputs.gains,
-        input_files(robot, reading.logs, reading.unloaded_logs, reading.coefficients, None, None),
+        input_files(
+            robot, reading.logs, reading.unloaded_logs, reading.setup.coefficients, None, None
+        ),
         tuple(ProcessedLog.of(d) for d in paired.loaded),
         tuple(ProcessedLog.of(d) for d in paired.unloaded),
         tuple(paired.alignments),
@@ -385,7 +354,7 @@ def _calibrate(
     )
     with atomic_outputs(reading.out, CALIBRATE_FILES) as stage:
         jobs = []
-        if reading.plots:
+        if reading.setup.plots:
             jobs = [_torques_job(reading, robot, cal, paired.loaded[0].dt, stage)]
         with drawing(run[1], jobs):  # drawn while the files below are written
             (stage / "calibration.yaml").write_text(

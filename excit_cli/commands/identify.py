@@ -26,7 +26,7 @@ from excit_cli.commands.identify_payload import (
     paired_data,
     payload_warnings,
 )
-from excit_cli.commands.reading import ReadingOptions
+from excit_cli.commands.reading import ReadingOptions, RunSetup
 from excit_cli.dynamics.robot import Robot
 from excit_cli.events import NO_EVENTS, Events
 from excit_cli.files.identify_report import (
@@ -37,11 +37,10 @@ from excit_cli.files.identify_report import (
     input_files,
     validation_entry,
 )
-from excit_cli.files.limits import HoldSpec
 from excit_cli.files.outfolder import atomic_outputs, claim_output_dir
 from excit_cli.files.outputs import report_json
 from excit_cli.files.parameters import identified_drives, identified_urdf, parameters_yaml
-from excit_cli.identification.alignment import PAIR_TOLERANCE, Alignment
+from excit_cli.identification.alignment import Alignment
 from excit_cli.identification.estimators import (
     PRIOR_WEIGHT,
     BodyIdentification,
@@ -82,64 +81,41 @@ class IdentifyRequest:
         logs: the logs of the excitation (formats: ``formats.logs.LOG_READERS``);
             ``LOG@START:END`` [s] or ``LOG@rows=FIRST:STOP`` reads a window (so do
             ``validate``, ``unloaded_logs``).
-        robot, urdf: a shipped robot's name, or a URDF path (which wins); default co605.
+        setup: the robot, the trajectory, the holds, the payload frame, the pairing, the
+            friction differences, the figures, the cell config (:class:`RunSetup`, as
+            calibrate's).
         model: 'body' (base parameters + drives) or 'payload'.
-        coefficients: coefficients.yaml of the run (its period and harmonics).
-        period: trajectory period T_f [s], without ``coefficients``.
-        harmonics: harmonics kept with ``period``.
         slow_rows: ``reading.non_periodic``: 'drop' | 'keep' the rows slower than the velocity
             resolution in the fit (None: drop).
         validate: a log of another trajectory, for its eps_r.
         unloaded_logs: the same trajectory without the payload (a difference fit).
         body_parameters: parameters.yaml of a body identification (payload model).
         drives: a drives YAML (None: the robot's shipped one, else none).
-        payload_frame: the frame carrying the payload (None: the last joint's).
         estimator: 'lmi' | 'ols' | 'wls'.
         offsets: body: a torque offset per joint [N m or N]; difference fits: its difference.
         friction: body: 'symmetric' | 'asymmetric' Coulomb friction.
-        friction_load: Coulomb friction c |tau_load| sign(qd), two-step fit (None: off for
-            body, on for a difference fit).
         out: output directory.
         reading: how the logs are read and processed (:class:`ReadingOptions`: format, units,
             columns, gains, windows, filtering, velocities).
-        hold: ``joint=value,...`` for joints the limits leave out (``reading.units``).
-        hold_tolerance: how far a held joint may be logged from its hold [``reading.units``; m if
-            prismatic] (None: 0.01).
-        pair_tolerance: paired runs' RMS position mismatch allowed, a fraction of each range.
-        load_friction: difference fits: fit per-joint viscous and Coulomb friction differences.
         prior_weight: lmi's pull towards the URDF, relative to the weakest seen data.
         max_eps_r: quality gate on eps_r (fit or validation), or None.
-        plots: write torques.png and parameters.png (False: ``--no-plots``).
-        config: the cell config, for its log windows (its other settings are in the fields).
     """
 
     logs: tuple[Path, ...]
-    robot: str | None = None
-    urdf: Path | None = None
+    setup: RunSetup = field(default_factory=RunSetup)
     model: str = "body"
-    coefficients: Path | None = None
-    period: float | None = None
-    harmonics: int = 4
     slow_rows: str | None = None
     validate: Path | None = None
     unloaded_logs: tuple[Path, ...] = ()
     body_parameters: Path | None = None
     drives: Path | None = None
-    payload_frame: str | None = None
     estimator: str = "lmi"
     offsets: bool = True
     friction: str = "symmetric"
-    friction_load: bool | None = None
     out: Path = Path("excit-identify")
     reading: ReadingOptions = field(default_factory=ReadingOptions)
-    hold: HoldSpec | None = None
-    hold_tolerance: float | None = None
-    pair_tolerance: float = PAIR_TOLERANCE
-    load_friction: bool = True
     prior_weight: float = PRIOR_WEIGHT
     max_eps_r: float | None = None
-    plots: bool = True
-    config: Path | None = None
 
 
 class ValidationLog(NamedTuple):
@@ -338,7 +314,7 @@ def _sources(request: IdentifyRequest, inputs: Inputs) -> InputFiles:
         inputs.robot,
         request.logs,
         request.unloaded_logs,
-        request.coefficients,
+        request.setup.coefficients,
         inputs.drives_path,
         request.body_parameters,
     )
@@ -363,9 +339,9 @@ def _warnings(
 
 def _file_names(request: IdentifyRequest, estimate: Estimate, validated: bool) -> list[str]:
     """The files the run writes, in the order they are listed."""
-    plots = ["torques.png", "parameters.png"] if request.plots else []
+    plots = ["torques.png", "parameters.png"] if request.setup.plots else []
     files = ["parameters.yaml", "report.json", *plots]
-    files += ["torques_validation.png"] if request.plots and validated else []
+    files += ["torques_validation.png"] if request.setup.plots and validated else []
     body = estimate.body
     if body is not None and body.fit.standard is not None:
         files += ["identified.urdf", "identified.drives.yaml"]
@@ -424,7 +400,7 @@ def _estimate_body(request: IdentifyRequest, inputs: Inputs, data: list[Processe
         inputs.drives,
         inputs.held,
         request.prior_weight,
-        request.model == "body" and request.friction_load is True,
+        request.model == "body" and request.setup.friction_load is True,
     )
 
     def predict(d: ProcessedData) -> FloatArray:
@@ -456,7 +432,7 @@ def _write_outputs(
     processed, torques, validated = logs
     with atomic_outputs(request.out, IDENTIFY_FILES) as stage:
         jobs: list[PlotJob] = []
-        if request.plots:
+        if request.setup.plots:
             jobs = _figures(request, inputs, estimate, (processed.data, torques), stage)
             if processed.validation is not None and validated is not None:
                 jobs.append(_validation_job(request, robot, processed.validation, validated, stage))

@@ -116,20 +116,20 @@ def check_request(request: IdentifyRequest) -> None:
     check_gate_options(request.prior_weight, request.max_eps_r)
     if request.unloaded_logs and len(request.unloaded_logs) != len(request.logs):
         raise SettingsError("give one --unloaded-log per loaded log, in the same order")
-    if request.hold_tolerance is not None:  # in the logs' --units, as --hold
+    if request.setup.hold_tolerance is not None:  # in the logs' --units, as --hold
         bound = HOLD_DISTANCE_DEG if request.reading.units == "deg" else HOLD_DISTANCE
-        bound.check(request.hold_tolerance, "--hold-tolerance")
-    PAIRING.check(request.pair_tolerance, "--pair-tolerance")
-    if request.period is not None:
-        check_period(request.period)
-        check_harmonics_cap(request.harmonics)
+        bound.check(request.setup.hold_tolerance, "--hold-tolerance")
+    PAIRING.check(request.setup.pair_tolerance, "--pair-tolerance")
+    if request.setup.period is not None:
+        check_period(request.setup.period)
+        check_harmonics_cap(request.setup.harmonics)
     _check_windows(request)
 
 
 def _check_mode(request: IdentifyRequest) -> None:
     """One of --coefficients, --period, --non-periodic; --non-periodic may add --coefficients
     (the run record's robot, model and holds; not its period)."""
-    coefficients, period = request.coefficients is not None, request.period is not None
+    coefficients, period = request.setup.coefficients is not None, request.setup.period is not None
     if (period and (coefficients or request.reading.non_periodic)) or not (
         coefficients or period or request.reading.non_periodic
     ):
@@ -162,25 +162,26 @@ def _check_windows(request: IdentifyRequest) -> None:
 
 def load_inputs(request: IdentifyRequest) -> Inputs:
     """The robot, the trajectory's period (from the coefficients if given), drives, options."""
-    robot, shipped_drives = resolve_robot(request.robot, request.urdf)
-    period, harmonics = request.period, request.harmonics
+    setup = request.setup
+    robot, shipped_drives = resolve_robot(setup.robot, setup.urdf)
+    period, harmonics = setup.period, setup.harmonics
     held = None
-    if request.coefficients is not None:
-        coeffs = read_coefficients(request.coefficients, robot.joint_names)
+    if setup.coefficients is not None:
+        coeffs = read_coefficients(setup.coefficients, robot.joint_names)
         if not request.reading.non_periodic:  # a single run: the record's holds, not its period
             period, harmonics = coeffs.period, coeffs.harmonics
         still = np.all(coeffs.a == 0, axis=1) & np.all(coeffs.b == 0, axis=1)
         held = Held(still, np.where(still, coeffs.q0, np.nan))
-    if request.hold is not None:
-        held = _with_hold(robot, request.hold, request.reading.units, held)
+    if setup.hold is not None:
+        held = _with_hold(robot, setup.hold, request.reading.units, held)
     drive_values, drives_path = resolve_drives(robot, request.drives, shipped_drives)
     columns = parse_columns(request.reading.columns) if request.reading.columns else None
     # the count is checked against the joints actually read (log_reader)
     scale, notes, gains = torque_scale_option(request.reading.torque_scale, robot)
     _check_before_reading(request, robot)
-    hold_tolerance(robot, request.hold_tolerance, request.reading.units, held)  # before reading
+    hold_tolerance(robot, setup.hold_tolerance, request.reading.units, held)  # before reading
     unlogged = _unlogged_ok(request, robot, held)
-    windows = {} if request.config is None else cell_windows(request.config)
+    windows = {} if setup.config is None else cell_windows(setup.config)
     body = request.model == "body"
     drives = DriveModel(
         offset=body and request.offsets, asymmetric=body and request.friction == "asymmetric"
@@ -204,8 +205,8 @@ def load_inputs(request: IdentifyRequest) -> Inputs:
 
 def _unlogged_ok(request: IdentifyRequest, robot: Robot, held: Held | None) -> dict[str, float]:
     """The joints a log may lack the columns of, at their held position [rad or m]."""
-    if held is None and request.urdf is None:
-        config = find_robot(request.robot or DEFAULT_ROBOT).body_config
+    if held is None and request.setup.urdf is None:
+        config = find_robot(request.setup.robot or DEFAULT_ROBOT).body_config
         if config is not None:  # the shipped limits file: its fixed joints
             limits = load_limits(config, robot)
             held = Held(limits.fixed, limits.fixed_value)
@@ -218,7 +219,7 @@ def _check_before_reading(request: IdentifyRequest, robot: Robot) -> None:
     """What would otherwise be refused only after the logs are read and processed: the payload
     frame, the ``--body-parameters`` file and every log's path (identify and calibrate)."""
     if request.model == "payload":
-        payload_frame(robot, request.payload_frame)
+        payload_frame(robot, request.setup.payload_frame)
         if request.body_parameters is not None:
             read_body_parameters(request.body_parameters, robot)
     logs = [*request.logs, *request.unloaded_logs]
@@ -332,8 +333,8 @@ def process_read(log: JointLog, request: IdentifyRequest, inputs: Inputs) -> Pro
         check_repeats(log, data, inputs.period, request.reading.settle_periods)
     if inputs.held is not None:
         check_moves(log.path, inputs.robot.joint_names, data, inputs.held.joints)
-        source = "the coefficients file" if request.hold is None else "--hold"
-        limit = hold_tolerance(inputs.robot, request.hold_tolerance, request.reading.units)
+        source = "the coefficients file" if request.setup.hold is None else "--hold"
+        limit = hold_tolerance(inputs.robot, request.setup.hold_tolerance, request.reading.units)
         check_holds(log.path, inputs.robot, data, inputs.held, (limit, source))
     return data
 

@@ -46,7 +46,7 @@ def estimate_payload(
     unloaded: list[ProcessedData] | None,
 ) -> Estimate:
     robot = inputs.robot
-    frame = payload_frame(robot, request.payload_frame)
+    frame = payload_frame(robot, request.setup.payload_frame)
     if request.body_parameters is not None:
         known, drives = read_body_parameters(request.body_parameters, robot)
     else:  # the URDF and the drives file, with its offsets and Coulomb asymmetry if any
@@ -64,9 +64,9 @@ def estimate_payload(
         unloaded,
         request.estimator,
         inputs.held,
-        request.load_friction,
+        request.setup.load_friction,
         offsets=request.offsets,
-        load_torque=request.friction_load is not False,
+        load_torque=request.setup.friction_load is not False,
     )
 
     def predict(d: ProcessedData) -> FloatArray:
@@ -117,7 +117,7 @@ def paired_data(
         )
         _check_distinct(path, other, loaded.tau, empty.tau)
         read = loaded
-        loaded, empty, alignment = pair_runs(loaded, empty, request.pair_tolerance, *cut)
+        loaded, empty, alignment = pair_runs(loaded, empty, request.setup.pair_tolerance, *cut)
         try:
             out.loaded.append(process_read(loaded, request, inputs))
         except TooFewPeriodsError as exc:

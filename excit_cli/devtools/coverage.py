@@ -55,7 +55,7 @@ import yaml
 from excit_cli.blas import one_blas_thread
 from excit_cli.commands.calibrate import CalibrateRequest, run_calibrate
 from excit_cli.commands.identify import IdentifyOutcome, IdentifyRequest, run_identify
-from excit_cli.commands.reading import ReadingOptions
+from excit_cli.commands.reading import ReadingOptions, RunSetup
 from excit_cli.commands.simulate import (
     SimulateRequest,
     SimulationSettings,
@@ -208,14 +208,11 @@ class Scenarios:
         """The UR5 pair's request, as a user gives it (``options``: the scenario's own)."""
         return IdentifyRequest(
             (loaded,),
-            robot="ur5",
+            RunSetup(robot="ur5", coefficients=self.ur5_coefficients, plots=False, **options),
             model="payload",
-            coefficients=self.ur5_coefficients,
             unloaded_logs=(unloaded,),
             drives=self.ur5_drives,
-            plots=False,
             out=loaded.parent / out,
-            **options,
         )
 
     def payload(self, seed: int, load: float, friction_load: bool | None = None) -> list[Row]:
@@ -246,9 +243,7 @@ class Scenarios:
             mass,
             _text(com),
             reading=ReadingOptions(torque_scale=_text(nominal)),
-            robot="ur5",
-            coefficients=self.ur5_coefficients,
-            plots=False,
+            setup=RunSetup(robot="ur5", coefficients=self.ur5_coefficients, plots=False),
             out=loaded.parent / "cal",
         )
         outcome = run_calibrate(request)
@@ -288,9 +283,7 @@ class Scenarios:
             write_log_csv(f, sim, robot.joint_names)
         request = IdentifyRequest(
             (d / "log.csv",),
-            robot="scara4",
-            coefficients=self.scara4_coefficients,
-            plots=False,
+            RunSetup(robot="scara4", coefficients=self.scara4_coefficients, plots=False),
             out=d / "id",
         )
         return _base_rows(run_identify(request), robot, drives)
@@ -315,7 +308,9 @@ class Scenarios:
             d / "log.csv", seed, coefficients=self.co605_coefficients, urdf=urdf, drives=drives
         )
         request = IdentifyRequest(
-            (log,), robot="co605", coefficients=self.co605_coefficients, plots=False, out=d / "id"
+            (log,),
+            RunSetup(robot="co605", coefficients=self.co605_coefficients, plots=False),
+            out=d / "id",
         )
         true_robot, _ = resolve_robot(None, urdf)
         true_drives = load_drives(drives, robot.joint_names)

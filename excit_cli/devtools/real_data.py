@@ -40,7 +40,7 @@ from excit_cli.commands.identify_inputs import (
     read_checked,
     smoothed_log,
 )
-from excit_cli.commands.reading import ReadingOptions
+from excit_cli.commands.reading import ReadingOptions, RunSetup
 from excit_cli.devtools.real_data_fits import Metric, Scored, least_squares_scores, score
 from excit_cli.devtools.real_data_sets import DATA_SETS, Case, DataSet, DataSetError, Source
 from excit_cli.errors import ExcitError, SettingsError
@@ -59,8 +59,9 @@ def request_from_args(argv: list[str]) -> IdentifyRequest:
     ``--no-X`` -> X = False), so options added to identify later work here unchanged.
     """
     reading = {f.name: str(f.type) for f in dataclasses.fields(ReadingOptions)}
-    fields = {f.name: str(f.type) for f in dataclasses.fields(IdentifyRequest)} | reading
-    del fields["reading"]
+    setup = {f.name: str(f.type) for f in dataclasses.fields(RunSetup)}
+    fields = {f.name: str(f.type) for f in dataclasses.fields(IdentifyRequest)} | reading | setup
+    del fields["reading"], fields["setup"]
     values: dict[str, Any] = {"logs": []}
     i = 0
     while i < len(argv):
@@ -90,7 +91,8 @@ def request_from_args(argv: list[str]) -> IdentifyRequest:
         i += 2
     values["logs"] = tuple(values["logs"])
     options = ReadingOptions(**{k: values.pop(k) for k in reading if k in values})
-    return IdentifyRequest(**values, reading=options)
+    run = RunSetup(**{k: values.pop(k) for k in setup if k in values})
+    return IdentifyRequest(**values, reading=options, setup=run)
 
 
 def _typed(kind: str, text: str, before: Any) -> Any:

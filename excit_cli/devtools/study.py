@@ -33,6 +33,7 @@ import numpy as np
 
 from excit_cli.blas import one_blas_thread
 from excit_cli.commands.identify import IdentifyRequest, run_identify
+from excit_cli.commands.reading import RunSetup
 from excit_cli.commands.simulate import SimulationSettings, simulate_log
 from excit_cli.dynamics.regressor import standard_parameters
 from excit_cli.errors import ExcitError
@@ -129,9 +130,7 @@ def _run(
     for estimator in ("lmi", "wls") if wls else ("lmi",):
         request = IdentifyRequest(
             logs=(ident,),
-            robot=spec[0],
-            urdf=spec[1],
-            coefficients=plan[0],
+            setup=RunSetup(robot=spec[0], urdf=spec[1], coefficients=plan[0]),
             validate=valid,
             estimator=estimator,
             out=tmp / f"{name}_{estimator}",

@@ -31,13 +31,13 @@ from scipy.interpolate import CubicSpline
 from scipy.optimize import minimize_scalar
 
 from excit_cli.arrays import FloatArray
+from excit_cli.choices import PAIR_TOLERANCE
 from excit_cli.domain.logs import JointLog
 from excit_cli.errors import LogError, PairingError
 from excit_cli.identification.motion import STILL
 
 ONSET_FRACTION = 0.01  # of a joint's range: the motion has started
 SEARCH_STEPS = 10  # whole samples searched either side of the onsets' difference
-PAIR_TOLERANCE = 0.01  # default RMS position mismatch allowed, a fraction of the range
 NEAR_TOLERANCE = 0.5  # a mismatch above this fraction of the tolerance is warned about
 # Near the onsets' lag, a mean squared mismatch above this (relative to the ranges: 3 % RMS)
 # means an onset was not the motion's (a lead-in cut off): every lag is then searched.
