@@ -24,7 +24,15 @@ from excit_cli.commands.identify import IdentifyRequest, run_identify
 from excit_cli.commands.reading import ReadingOptions
 from excit_cli.errors import PairingError
 from tests.field_logs import GAINS
-from tests.test_calibrate import NOMINAL_TEXT, READING, SECOND, SINGLE_RUN, _logs, calibrate_request
+from tests.test_calibrate import (
+    CO605,
+    NOMINAL_TEXT,
+    READING,
+    SECOND,
+    SINGLE_RUN,
+    _logs,
+    calibrate_request,
+)
 
 
 def main(folder: Path) -> None:
@@ -34,10 +42,10 @@ def main(folder: Path) -> None:
     error = 100 * (np.array(cal.gains) / GAINS - 1)
     print("calibrate 2.8 kg: gain error [%] per joint", np.round(error, 2))
     print("  std [% of k]", np.round(100 * cal.calibration.factor_std, 2))
-    print("  eps_r", round(cal.calibration.eps_r, 4), "lag_s", cal.report["alignment"]["lag_s"])
-    _checks("  checks", cal.report)
+    print("  eps_r", round(cal.calibration.eps_r, 4), "lag_s", cal.document()["alignment"]["lag_s"])
+    _checks("  checks", cal.document())
     swapped = calibrate_request(logs["cal_unloaded"], logs["cal_loaded"], folder / "swapped")
-    _checks("calibrate with the logs swapped", run_calibrate(swapped).report)
+    _checks("calibrate with the logs swapped", run_calibrate(swapped).document())
     scale = str(cal.files[0])
     base = None
     for name, unloaded, gains in (
@@ -47,12 +55,13 @@ def main(folder: Path) -> None:
     ):
         request = IdentifyRequest(
             (logs["loaded"],),
+            CO605,
             unloaded_logs=(logs[unloaded],),
             out=folder / name.replace(" ", "_"),
             **READING,
             reading=ReadingOptions(torque_scale=gains, decimation=1, **SINGLE_RUN),
         )
-        report = run_identify(request).report
+        report = run_identify(request).document()
         p = report["payload"]
         base = p["mass"] if base is None else base
         com = 1000 * np.linalg.norm(np.array(p["com"]) - SECOND.com)
@@ -66,6 +75,7 @@ def main(folder: Path) -> None:
         run_identify(
             IdentifyRequest(
                 (logs["loaded"],),
+                CO605,
                 unloaded_logs=(logs["other"],),
                 out=folder / "other",
                 **READING,

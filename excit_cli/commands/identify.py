@@ -26,20 +26,21 @@ from excit_cli.commands.identify_payload import (
     paired_data,
     payload_warnings,
 )
-from excit_cli.commands.reading import ReadingOptions
+from excit_cli.commands.reading import ReadingOptions, RunSetup
 from excit_cli.dynamics.robot import Robot
 from excit_cli.events import NO_EVENTS, Events
 from excit_cli.files.identify_report import (
+    InputFiles,
+    ProcessedLog,
     alignment_report,
     identify_report,
     input_files,
-    score_entry,
+    validation_entry,
 )
-from excit_cli.files.limits import HoldSpec
 from excit_cli.files.outfolder import atomic_outputs, claim_output_dir
 from excit_cli.files.outputs import report_json
 from excit_cli.files.parameters import identified_drives, identified_urdf, parameters_yaml
-from excit_cli.identification.alignment import PAIR_TOLERANCE, Alignment
+from excit_cli.identification.alignment import Alignment
 from excit_cli.identification.estimators import (
     PRIOR_WEIGHT,
     BodyIdentification,
@@ -58,7 +59,6 @@ from excit_cli.identification.gates import (
 from excit_cli.identification.least_squares import Fit
 from excit_cli.identification.payload_fit import PayloadIdentification
 from excit_cli.identification.preprocess import ProcessedData
-from excit_cli.identification.preprocess_options import row_counts
 from excit_cli.plots.identify import parameters_job, torques_job
 from excit_cli.plots.process import PlotJob, Plotter, draw_here, drawing
 
@@ -81,87 +81,87 @@ class IdentifyRequest:
         logs: the logs of the excitation (formats: ``formats.logs.LOG_READERS``);
             ``LOG@START:END`` [s] or ``LOG@rows=FIRST:STOP`` reads a window (so do
             ``validate``, ``unloaded_logs``).
-        robot, urdf: a shipped robot's name, or a URDF path (which wins); default co605.
+        setup: the robot, the trajectory, the holds, the payload frame, the pairing, the
+            friction differences, the figures, the cell config (:class:`RunSetup`, as
+            calibrate's).
         model: 'body' (base parameters + drives) or 'payload'.
-        coefficients: coefficients.yaml of the run (its period and harmonics).
-        period: trajectory period T_f [s], without ``coefficients``.
-        harmonics: harmonics kept with ``period``.
         slow_rows: ``reading.non_periodic``: 'drop' | 'keep' the rows slower than the velocity
             resolution in the fit (None: drop).
         validate: a log of another trajectory, for its eps_r.
         unloaded_logs: the same trajectory without the payload (a difference fit).
         body_parameters: parameters.yaml of a body identification (payload model).
         drives: a drives YAML (None: the robot's shipped one, else none).
-        payload_frame: the frame carrying the payload (None: the last joint's).
         estimator: 'lmi' | 'ols' | 'wls'.
         offsets: body: a torque offset per joint [N m or N]; difference fits: its difference.
         friction: body: 'symmetric' | 'asymmetric' Coulomb friction.
-        friction_load: Coulomb friction c |tau_load| sign(qd), two-step fit (None: off for
-            body, on for a difference fit).
         out: output directory.
         reading: how the logs are read and processed (:class:`ReadingOptions`: format, units,
             columns, gains, windows, filtering, velocities).
-        hold: ``joint=value,...`` for joints the limits leave out (``reading.units``).
-        hold_tolerance: how far a held joint may be logged from its hold [``reading.units``; m if
-            prismatic] (None: 0.01).
-        pair_tolerance: paired runs' RMS position mismatch allowed, a fraction of each range.
-        load_friction: difference fits: fit per-joint viscous and Coulomb friction differences.
         prior_weight: lmi's pull towards the URDF, relative to the weakest seen data.
         max_eps_r: quality gate on eps_r (fit or validation), or None.
-        plots: write torques.png and parameters.png (False: ``--no-plots``).
-        config: the cell config, for its log windows (its other settings are in the fields).
     """
 
     logs: tuple[Path, ...]
-    robot: str | None = None
-    urdf: Path | None = None
+    setup: RunSetup = field(default_factory=RunSetup)
     model: str = "body"
-    coefficients: Path | None = None
-    period: float | None = None
-    harmonics: int = 4
     slow_rows: str | None = None
     validate: Path | None = None
     unloaded_logs: tuple[Path, ...] = ()
     body_parameters: Path | None = None
     drives: Path | None = None
-    payload_frame: str | None = None
     estimator: str = "lmi"
     offsets: bool = True
     friction: str = "symmetric"
-    friction_load: bool | None = None
     out: Path = Path("excit-identify")
     reading: ReadingOptions = field(default_factory=ReadingOptions)
-    hold: HoldSpec | None = None
-    hold_tolerance: float | None = None
-    pair_tolerance: float = PAIR_TOLERANCE
-    load_friction: bool = True
     prior_weight: float = PRIOR_WEIGHT
     max_eps_r: float | None = None
-    plots: bool = True
-    config: Path | None = None
+
+
+class ValidationLog(NamedTuple):
+    """The validation log: its path as given (a window ``@...`` kept) and its processing."""
+
+    path: Path
+    processed: ProcessedLog
 
 
 @dataclass(frozen=True)
 class IdentifyOutcome:
-    """What a run produced: the estimate, the report and the files written.
+    """What a run produced: the estimate, its scores and checks, the files written.
+
+    report.json is :meth:`document` (written once, at the end of the run; ``--json`` prints it).
 
     Attributes:
         body: the body identification (model 'body'), else None.
         payload: the payload identification (model 'payload'), else None.
-        report: the contents of report.json.
         files: paths written.
         quality: what the quality gates judged (eps_r of the fit and of the validation, cond).
         scores: eps_r and RMS error per joint of the fit and of the validation.
         gate_failed: ``max_eps_r`` was missed (exit code 3; the files are written).
+        model: 'body' or 'payload'.
+        inputs: the files read, with their sha256 and the URDF's warnings.
+        logs: each identification log's processing (a difference fit: the loaded logs').
+        unloaded_logs: each unloaded log's (a difference fit), else empty.
+        alignments: how each loaded log was paired with its unloaded one (a difference fit).
+        validation: the validation log (its score: ``scores.validation``), or None.
+        warnings: the run's warnings (the URDF's are in ``inputs``), in the report's order.
+        total_time_s: the run's wall time up to report.json [s] (NaN until it is written).
     """
 
     body: BodyIdentification | None
     payload: PayloadIdentification | None
-    report: dict[str, Any]
     files: tuple[Path, ...]
     quality: FitQuality
     scores: Scores
-    gate_failed: bool = False
+    gate_failed: bool
+    model: str
+    inputs: InputFiles
+    logs: tuple[ProcessedLog, ...]
+    unloaded_logs: tuple[ProcessedLog, ...]
+    alignments: tuple[Alignment, ...]
+    validation: ValidationLog | None
+    warnings: tuple[str, ...]
+    total_time_s: float = float("nan")
 
     @property
     def fit(self) -> Fit:
@@ -169,6 +169,21 @@ class IdentifyOutcome:
         identified = self.body if self.body is not None else self.payload
         assert identified is not None  # one of them, by the model
         return identified.fit
+
+    def document(self) -> dict[str, Any]:
+        """report.json's content (schema excit.identify-report/1; keys: docs/manual.md)."""
+        names = self.scores.joints
+        report = identify_report(self.inputs, self.model, self.logs, self, self.scores)
+        if self.unloaded_logs:
+            report["preprocessing"]["unloaded_rows"] = [d.row_counts() for d in self.unloaded_logs]
+        if self.alignments:
+            report["alignment"] = alignment_report(self.alignments, names)
+        report["warnings"] = list(self.warnings)
+        if self.validation is not None and self.scores.validation is not None:
+            path, processed = self.validation
+            report["validation"] = validation_entry(path, names, self.scores.validation, processed)
+        report["total_time_s"] = self.total_time_s
+        return report
 
 
 def run_identify(
@@ -195,8 +210,7 @@ def run_identify(
     # below still leaves no folder (the claim removes the folders it made).
     with claim_output_dir(request.out):
         outcome = _identify(request, inputs, events.stage, plotter, started)
-    report = outcome.report
-    for note in (*report["inputs"]["urdf"]["warnings"], *report["warnings"]):
+    for note in (*outcome.inputs.urdf_warnings, *outcome.warnings):
         events.warning(note)
     return outcome
 
@@ -229,27 +243,19 @@ def _identify(
     torques = _stacked(data, estimate) if unloaded is None else _difference(estimate)
     measured, predicted, fitted = torques
     scores = (Score.of(measured, predicted), Score.of(measured[fitted], predicted[fitted]))
-    report = _report(request, inputs, logs, estimate, scores)
     # the validation log scored on every row: nothing of it is fitted, so none is left out
     validated = None if logs.validation is None else _stacked([logs.validation], estimate)
     difference = estimate.payload is not None and estimate.payload.method == "difference"
     checked = None if validated is None else Score.of(validated.measured, validated.predicted)
     names = inputs.robot.joint_names
     quality = FitQuality.of(names, scores[0], estimate.fit.cond, checked, difference)
-    stage("writing")
-    files = _write_outputs(
-        request,
-        inputs,
-        estimate,
-        (logs, torques, validated),
-        (report, quality),
-        (started, plotter or draw_here),
-    )
-    return IdentifyOutcome(
+    validation = None
+    if request.validate is not None and logs.validation is not None:
+        validation = ValidationLog(request.validate, ProcessedLog.of(logs.validation))
+    outcome = IdentifyOutcome(
         estimate.body,
         estimate.payload,
-        report,
-        tuple(request.out / f for f in files),
+        tuple(request.out / f for f in _file_names(request, estimate, validation is not None)),
         quality,
         Scores(
             names,
@@ -259,6 +265,22 @@ def _identify(
             checked,
         ),
         eps_r_gate_failed(quality, request.max_eps_r),
+        request.model,
+        _sources(request, inputs),
+        tuple(ProcessedLog.of(d) for d in data),
+        tuple(ProcessedLog.of(d) for d in logs.unloaded or ()),
+        tuple(logs.alignments),
+        validation,
+        (*_warnings(request, inputs, logs, estimate, scores[0]), *quality_warnings(quality)),
+    )
+    stage("writing")
+    return _write_outputs(
+        request,
+        inputs,
+        estimate,
+        (logs, torques, validated),
+        outcome,
+        (started, plotter or draw_here),
     )
 
 
@@ -286,44 +308,44 @@ def _read_logs(
     return _Logs(data, unloaded, alignments, validation), inputs
 
 
-def _report(
-    request: IdentifyRequest,
-    inputs: Inputs,
-    logs: _Logs,
-    estimate: Estimate,
-    scores: tuple[Score, Score],
-) -> dict[str, Any]:
-    """report.json's content but the validation's entry, the quality warnings and the time.
-
-    Args:
-        scores: the fit's on every sample of the identification logs and on the fitted rows.
-    """
-    sources = input_files(
+def _sources(request: IdentifyRequest, inputs: Inputs) -> InputFiles:
+    """The files the run read (report.json's ``inputs``), hashed now."""
+    return input_files(
         inputs.robot,
         request.logs,
         request.unloaded_logs,
-        request.coefficients,
+        request.setup.coefficients,
         inputs.drives_path,
         request.body_parameters,
     )
-    data = logs.data
-    report = identify_report(inputs.robot, sources, request.model, data, estimate, scores)
-    names = inputs.robot.joint_names
-    if logs.unloaded is not None:
-        report["preprocessing"]["unloaded_rows"] = [row_counts(d) for d in logs.unloaded]
-    if logs.alignments:
-        report["alignment"] = alignment_report(logs.alignments, names)
+
+
+def _warnings(
+    request: IdentifyRequest, inputs: Inputs, logs: _Logs, estimate: Estimate, score: Score
+) -> list[str]:
+    """The run's warnings but the quality gates' (``score``: the fit's on every sample)."""
+    data, names = logs.data, inputs.robot.joint_names
     validation = [] if logs.validation is None else [logs.validation]
     everything = [*data, *(logs.unloaded or []), *validation]
-    report["warnings"] = [
+    return [
         *inputs.warnings,
         *(w for d in everything for w in d.warnings),
         *payload_warnings(estimate.payload, inputs.gains, logs.alignments, names),
-        *units_warnings(request.model, request.reading.units, scores[0].eps_r, inputs, data),
+        *units_warnings(request.model, request.reading.units, score.eps_r, inputs, data),
         *_asymmetry_warnings(estimate.body, inputs.robot),
         *_model_error_warnings(names, data[0], estimate),
     ]
-    return report
+
+
+def _file_names(request: IdentifyRequest, estimate: Estimate, validated: bool) -> list[str]:
+    """The files the run writes, in the order they are listed."""
+    plots = ["torques.png", "parameters.png"] if request.setup.plots else []
+    files = ["parameters.yaml", "report.json", *plots]
+    files += ["torques_validation.png"] if request.setup.plots and validated else []
+    body = estimate.body
+    if body is not None and body.fit.standard is not None:
+        files += ["identified.urdf", "identified.drives.yaml"]
+    return files
 
 
 def _model_error_warnings(
@@ -378,7 +400,7 @@ def _estimate_body(request: IdentifyRequest, inputs: Inputs, data: list[Processe
         inputs.drives,
         inputs.held,
         request.prior_weight,
-        request.model == "body" and request.friction_load is True,
+        request.model == "body" and request.setup.friction_load is True,
     )
 
     def predict(d: ProcessedData) -> FloatArray:
@@ -392,36 +414,28 @@ def _write_outputs(
     inputs: Inputs,
     estimate: Estimate,
     logs: tuple[_Logs, _Torques, _Torques | None],
-    judged: tuple[dict[str, Any], FitQuality],
+    outcome: IdentifyOutcome,
     run: tuple[float, Plotter],
-) -> list[str]:
-    """Write every output at once; the report gains the validation's entry and the warnings
-    of the quality gates.
+) -> IdentifyOutcome:
+    """Write every output at once, report.json last (:meth:`IdentifyOutcome.document`).
 
     Args:
         logs: the processed logs, the identification logs' torques (:func:`_stacked`, or
             :func:`_difference` of a difference fit), and the validation log's, if any.
-        judged: report.json's content so far, and the fit's quality (the gates' input).
+        outcome: the run's outcome but its time.
         run: the run's start (``time.perf_counter()``) and the plotter drawing its figures.
 
     Returns:
-        The names of the files written.
+        The outcome with the run's time.
     """
     robot, drives, body = inputs.robot, inputs.drives, estimate.body
     processed, torques, validated = logs
-    report, quality = judged
-    plots = ["torques.png", "parameters.png"] if request.plots else []
-    files = ["parameters.yaml", "report.json", *plots]
     with atomic_outputs(request.out, IDENTIFY_FILES) as stage:
-        validation = None
-        if processed.validation is not None and validated is not None:
-            validation = _validate(request, robot, processed.validation, validated, stage)
-            report["validation"] = validation[0]
         jobs: list[PlotJob] = []
-        if request.plots:
+        if request.setup.plots:
             jobs = _figures(request, inputs, estimate, (processed.data, torques), stage)
-            jobs += [] if validation is None else [validation[1]]
-            files += [] if validation is None else ["torques_validation.png"]
+            if processed.validation is not None and validated is not None:
+                jobs.append(_validation_job(request, robot, processed.validation, validated, stage))
         # handed first: the plot process draws while the files below are written
         with drawing(run[1], jobs):
             (stage / "parameters.yaml").write_text(
@@ -434,11 +448,9 @@ def _write_outputs(
                 (stage / "identified.drives.yaml").write_text(
                     identified_drives(robot, body.fit.standard, drives)
                 )
-                files += ["identified.urdf", "identified.drives.yaml"]
-            report["warnings"] = [*report.get("warnings", []), *quality_warnings(quality)]
-        report["total_time_s"] = time.perf_counter() - run[0]
-        (stage / "report.json").write_text(report_json(report))
-    return files
+        outcome = dataclasses.replace(outcome, total_time_s=time.perf_counter() - run[0])
+        (stage / "report.json").write_text(report_json(outcome.document()))
+    return outcome
 
 
 def _figures(
@@ -471,25 +483,18 @@ def _figures(
     return [job, parameters_job(stage / "parameters.png", robot, body, estimate.payload, prior)]
 
 
-def _validate(
+def _validation_job(
     request: IdentifyRequest,
     robot: Robot,
     validation: ProcessedData,
     torques: _Torques,
     stage: Path,
-) -> tuple[dict[str, Any], PlotJob]:
-    """The validation's score on every sample (``torques``: its measured and predicted), and
-    the job drawing torques_validation.png."""
+) -> PlotJob:
+    """The job drawing torques_validation.png (``torques``: its measured and predicted)."""
     measured, predicted, _ = torques
     title = f"validation log {request.validate}"
-    dt = validation.dt
     path = stage / "torques_validation.png"
-    entry = {
-        "log": str(request.validate),
-        **score_entry(robot.joint_names, Score.of(measured, predicted)),
-        "rows": row_counts(validation),
-    }
-    return entry, torques_job(path, title, measured, predicted, robot, dt)[0]
+    return torques_job(path, title, measured, predicted, robot, validation.dt)[0]
 
 
 class _Torques(NamedTuple):
