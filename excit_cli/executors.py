@@ -9,7 +9,8 @@ seeded). ``on_done(index, result)`` is told of each as it finishes (progress).
 - :class:`LocalExecutor`: ``processes`` runs at a time in forked workers (Linux; elsewhere, or
   with 1, in this process). A fork starts with whatever this process has built (the cache of
   the task function's module), so only the task and its result are pickled. A worker that
-  dies breaks the pool: the runs in flight go again in a new one, ``retries`` times at most.
+  dies breaks the pool: the runs in flight go again, one at a time, and only a run that kills
+  its worker alone is counted (``retries`` such deaths at most).
 - :class:`DaskExecutor`: every task is one Dask task on a running dask.distributed scheduler
   (``--scheduler ADDRESS``). dask is imported only here, only when it is asked for (the
   ``cluster`` extra). A worker that dies loses only the task it ran: the scheduler gives that
@@ -20,14 +21,16 @@ seeded). ``on_done(index, result)`` is told of each as it finishes (progress).
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import multiprocessing
 import signal
 import socket
 import sys
 import time
+from collections import deque
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from types import TracebackType
@@ -42,8 +45,8 @@ OnDone = Callable[[int, Any], None]
 # How long a scheduler may take to answer before it counts as unreachable [s].
 CONNECT_TIMEOUT_S = 5.0
 # How often a task that raised is tried again on a cluster (a worker's death is not counted:
-# the scheduler reschedules that task itself, up to distributed's allowed-failures); here, how
-# many worker deaths a run may be in flight at before it is given up.
+# the scheduler reschedules that task itself, up to distributed's allowed-failures); in the
+# forked pool, how often a run may kill its worker while alone before it is given up.
 RETRIES = 2
 
 
@@ -102,10 +105,13 @@ def _init_worker() -> None:
 class LocalExecutor:
     """``processes`` runs at a time on this machine, in forked workers (1: in this process).
 
-    A worker process that dies (killed, out of memory) breaks its pool: the runs that were in
-    flight go again in a new pool (seeded, so with the same results); a run in flight at more
-    than ``retries`` deaths is given up (:class:`WorkerError`). A run that raises is not
-    retried: it would raise again.
+    At most ``processes`` runs are handed to the pool at a time, so a run in flight is one a
+    worker holds. A worker process that dies (killed, out of memory) breaks the whole pool
+    (concurrent.futures ends the others): the runs that were in flight go again, one at a time
+    in a pool of their own, then the rest at full width (seeded, so with the same results). A
+    run that kills its worker while alone more than ``retries`` times is given up
+    (:class:`WorkerError`); deaths spread over a long benchmark never add up. A run that
+    raises is not retried: it would raise again.
     """
 
     def __init__(self, processes: int = 1, retries: int = RETRIES) -> None:
@@ -138,33 +144,71 @@ class LocalExecutor:
                     on_done(k, results[k])
             return [results[k] for k in range(len(tasks))]
         context = multiprocessing.get_context("fork")
-        strikes = dict.fromkeys(range(len(tasks)), 0)
-        pending = list(range(len(tasks)))
-        while pending:
-            pool = ProcessPoolExecutor(min(self.processes, len(pending)), context, _init_worker)
-            try:
-                futures = {pool.submit(fn, *tasks[k]): k for k in pending}
-                for future in as_completed(futures):
-                    k = futures[future]
-                    try:
-                        results[k] = future.result()
-                    except BrokenProcessPool:
-                        continue  # a worker died: this run goes again in a new pool
-                    if on_done is not None:
-                        on_done(k, results[k])
-            except BaseException:
-                _end(pool)  # interrupted or failed: the runs still going are ended
-                raise
-            pool.shutdown()
-            pending = [k for k in pending if k not in results]
-            for k in pending:
-                strikes[k] += 1
-                if strikes[k] > self.retries:
+        fresh, suspects = deque(range(len(tasks))), deque[int]()
+        deaths = [0] * len(tasks)
+        while fresh or suspects:
+            # After a death the runs that were in flight go one at a time: a run that kills
+            # its worker alone is the one to blame, and only it is counted.
+            alone = bool(suspects)
+            queue = suspects if alone else fresh
+            width = 1 if alone else min(self.processes, len(fresh))
+            lost = _pool_run(fn, tasks, queue, width, context, on_done, results)
+            if alone and lost:
+                (k,) = lost
+                deaths[k] += 1
+                if deaths[k] > self.retries:
                     raise WorkerError(
-                        f"run {k + 1} of {len(tasks)} was in flight each time a worker process "
-                        f"died ({strikes[k]} times; killed, or out of memory?) and was given up"
+                        f"run {k + 1} of {len(tasks)} killed the worker process running it "
+                        f"alone {deaths[k]} times (killed, or out of memory?) and was given up"
                     )
+                suspects.appendleft(k)
+            else:
+                suspects.extend(sorted(lost))
         return [results[k] for k in range(len(tasks))]
+
+
+def _pool_run(
+    fn: Callable[..., R],
+    tasks: Sequence[Task],
+    queue: deque[int],
+    width: int,
+    context: Any,
+    on_done: OnDone | None,
+    results: dict[int, R],
+) -> list[int]:
+    """Run ``queue``'s tasks in one forked pool, ``width`` in flight at most (so a run in
+    flight is a run a worker holds), until the queue is empty or a worker dies: then the
+    runs in flight are returned (a dead worker breaks the whole pool), the rest stay queued."""
+    pool = ProcessPoolExecutor(width, context, _init_worker)
+    in_flight: dict[Future[R], int] = {}
+    lost: list[int] = []
+    try:
+        while queue or in_flight:
+            while queue and len(in_flight) < width and not lost:
+                k = queue.popleft()
+                try:
+                    in_flight[pool.submit(fn, *tasks[k])] = k
+                except BrokenProcessPool:
+                    lost.append(k)
+            if not in_flight:
+                break
+            done, _ = wait(in_flight, return_when=FIRST_COMPLETED)
+            for future in done:
+                k = in_flight.pop(future)
+                try:
+                    results[k] = future.result()
+                except BrokenProcessPool:
+                    lost.append(k)
+                    continue
+                if on_done is not None:
+                    on_done(k, results[k])
+            if lost and not in_flight:
+                break
+    except BaseException:
+        _end(pool)  # interrupted or failed: the runs still going are ended
+        raise
+    pool.shutdown()
+    return lost
 
 
 def _end(pool: ProcessPoolExecutor) -> None:
@@ -216,7 +260,7 @@ class DaskExecutor:
         except (OSError, TimeoutError) as exc:
             self.__exit__()
             raise SchedulerError(self.address, "", answered=True) from exc
-        except WorkerBuildError:
+        except (WorkerBuildError, SchedulerError):
             self.__exit__()
             raise
         return self
@@ -263,26 +307,56 @@ class WorkerBuildError(ExcitError):
         self.worker = worker
 
 
+# The packages whose versions decide a run's numbers besides excit's own code and data.
+NUMERIC_PACKAGES = ("numpy", "scipy", "pin", "cma", "example-robot-data")
+
+
+@functools.cache
 def excit_build() -> str:
-    """This excit, in words a worker's can be compared with: its version and a digest of its
-    source (sha256 of every module's path and bytes; a version stays 0.1.0 across commits)."""
+    """This excit, in words a worker's can be compared with: its version, a digest of its
+    source and shipped data (sha256 of the path and bytes of every module, robot and config;
+    a version stays 0.1.0 across commits) and the numeric packages' versions.
+
+    Computed once per process, at its first call (in a worker: as the check unpickles it,
+    before any task), so a later reinstall on disk does not hide the code it has loaded.
+    """
+    from importlib.metadata import PackageNotFoundError, version
+
+    from excit_cli.files.resources import data_dir
     from excit_cli.version import __version__
 
     root = Path(__file__).parent
     digest = hashlib.sha256()
-    for path in sorted(root.rglob("*.py")):
-        digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes())
-    return f"excit {__version__} (source {digest.hexdigest()[:12]})"
+    for base, pattern in ((root, "*.py"), (data_dir("robots"), "*"), (data_dir("configs"), "*")):
+        for path in sorted(p for p in base.rglob(pattern) if p.is_file()):
+            name = f"{base.name}/{path.relative_to(base).as_posix()}"
+            if "__pycache__" not in name:
+                digest.update(name.encode() + b"\0" + path.read_bytes())
+    versions = []
+    for package in NUMERIC_PACKAGES:
+        try:
+            versions.append(f"{package} {version(package)}")
+        except PackageNotFoundError:
+            versions.append(f"no {package}")
+    return f"excit {__version__} (source {digest.hexdigest()[:12]}; {', '.join(versions)})"
 
 
 def check_workers_build(client: Any, address: str, ours: str) -> None:
     """Every worker of ``client`` runs the excit described by ``ours``.
 
+    Workers that join after this check are not checked (a cluster is best started whole
+    before ``--scheduler`` connects).
+
     Raises:
-        WorkerBuildError: one runs another (or has no excit: the call cannot find it).
+        WorkerBuildError: one runs another, an older excit without this check, or none.
+        SchedulerError: the scheduler stops answering meanwhile.
     """
     try:
         theirs: dict[str, str] = client.run(excit_build)
+    except (OSError, TimeoutError) as exc:
+        raise SchedulerError(address, _first_line(exc)) from None
+    except AttributeError:  # unpickled by name on a worker whose excit has no excit_build
+        raise WorkerBuildError(address, "(one of them)", "an older excit", ours) from None
     except Exception as exc:  # raised on a worker: e.g. no excit_cli to import there
         raise WorkerBuildError(
             address, "(one of them)", f"no usable excit ({_first_line(exc)})", ours

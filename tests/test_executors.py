@@ -79,27 +79,35 @@ def test_a_worker_that_dies_loses_only_its_task_which_runs_again(scheduler, tmp_
     assert results[1][1] != int(Path(marker).read_text())  # not the process that died
 
 
-def _square_killing_its_process(marker: str, k: int, always: bool) -> tuple[int, int]:
-    """k squared and the pid that computed it; run k == 1 kills its process once (always)."""
-    if k == 1 and (always or not os.path.exists(marker)):
-        Path(marker).write_text(str(os.getpid()))
-        os.kill(os.getpid(), signal.SIGKILL)  # as the out-of-memory killer would
+def _square_killing_its_process(folder: str, k: int, dying: tuple[int, ...], always: bool):
+    """k squared and the pid that computed it; the runs in ``dying`` kill their process once
+    (every time: ``always``), as the out-of-memory killer would."""
+    marker = Path(folder) / f"died_{k}"
+    if k in dying and (always or not marker.exists()):
+        marker.write_text(str(os.getpid()))
+        os.kill(os.getpid(), signal.SIGKILL)
     return k * k, os.getpid()
 
 
 def test_a_forked_worker_that_dies_costs_only_the_runs_in_flight_which_run_again(tmp_path):
     """Two forked workers, one SIGKILLed in the middle of a run: every result, in task order."""
-    marker = str(tmp_path / "died")
-    tasks = [(marker, k, False) for k in range(4)]
+    tasks = [(str(tmp_path), k, (1,), False) for k in range(4)]
     results = LocalExecutor(2).run(_square_killing_its_process, tasks)
     assert [value for value, _ in results] == [0, 1, 4, 9]
-    assert results[1][1] != int(Path(marker).read_text())  # not the process that died
+    assert results[1][1] != int((tmp_path / "died_1").read_text())  # not the process that died
 
 
-def test_a_run_that_kills_every_forked_worker_it_runs_on_is_given_up(tmp_path):
-    """A run in flight at more deaths than the retries allow: a WorkerError naming it."""
-    tasks = [(str(tmp_path / "died"), k, True) for k in range(3)]
-    with pytest.raises(WorkerError, match=r"run 2 of 3 was in flight each time .* \(2 times"):
+def test_deaths_spread_over_many_runs_never_add_up_to_giving_one_up(tmp_path):
+    """Three runs each killing a worker once, more deaths than the retries: all ten done."""
+    tasks = [(str(tmp_path), k, (2, 5, 8), False) for k in range(10)]
+    results = LocalExecutor(2, retries=2).run(_square_killing_its_process, tasks)
+    assert [value for value, _ in results] == [k * k for k in range(10)]
+
+
+def test_the_run_that_kills_every_forked_worker_it_runs_on_is_the_one_given_up(tmp_path):
+    """Run 7 of 8 always kills its worker: the WorkerError names it, not a run beside it."""
+    tasks = [(str(tmp_path), k, (6,), True) for k in range(8)]
+    with pytest.raises(WorkerError, match=r"^run 7 of 8 killed the worker .* alone 2 times"):
         LocalExecutor(2, retries=1).run(_square_killing_its_process, tasks)
 
 
