@@ -56,7 +56,7 @@ from excit_cli.blas import one_blas_thread
 from excit_cli.commands.calibrate import CalibrateRequest, run_calibrate
 from excit_cli.commands.identify import IdentifyOutcome, IdentifyRequest, run_identify
 from excit_cli.commands.optimize import OptimizeRequest, run_optimize
-from excit_cli.commands.reading import ReadingOptions
+from excit_cli.commands.reading import ReadingOptions, RunSetup
 from excit_cli.commands.simulate import (
     SimulateRequest,
     SimulationSettings,
@@ -212,25 +212,25 @@ class Scenarios:
         """The UR5 pair's request, as a user gives it (``options``: the scenario's own)."""
         return IdentifyRequest(
             (loaded,),
-            robot="ur5",
+            RunSetup(robot="ur5", coefficients=self.ur5_coefficients, plots=False, **options),
             model="payload",
-            coefficients=self.ur5_coefficients,
             unloaded_logs=(unloaded,),
             drives=self.ur5_drives,
-            plots=False,
             out=loaded.parent / out,
-            **options,
         )
 
     def payload(self, seed: int, load: float, friction_load: bool | None = None) -> list[Row]:
         loaded, unloaded, (mass, com) = self._pair(seed, load)
         request = self._paired(loaded, unloaded, f"id_{friction_load}", friction_load=friction_load)
         outcome = run_identify(request)
-        report, warned = outcome.report["payload"], _warned(outcome.report)
+        payload, warned = outcome.payload, _warned(outcome.warnings)
+        assert payload is not None  # a payload identification
+        summary, textbook_std = payload.summary_std(), payload.textbook_std()
+        assert textbook_std is not None  # the fit states its uncertainty
         truth = (mass, *com)
-        values = (report["mass"], *report["com"])
-        std = (report["mass_std"], *report["com_std"])
-        textbook = (report["mass_std_textbook"], *report["com_std_textbook"])
+        values = (payload.mass, *payload.com)
+        std = (*summary["mass"], *summary["com"])
+        textbook = (*textbook_std["mass"], *textbook_std["com"])
         return [
             {"parameter": n, "error": v - t, "std": s, "textbook": b, "truth": t, "warned": warned}
             for n, v, s, b, t in zip(SUMMARY, values, std, textbook, truth, strict=True)
@@ -247,9 +247,7 @@ class Scenarios:
             mass,
             _text(com),
             reading=ReadingOptions(torque_scale=_text(nominal)),
-            robot="ur5",
-            coefficients=self.ur5_coefficients,
-            plots=False,
+            setup=RunSetup(robot="ur5", coefficients=self.ur5_coefficients, plots=False),
             out=loaded.parent / "cal",
         )
         outcome = run_calibrate(request)
@@ -289,9 +287,7 @@ class Scenarios:
             write_log_csv(f, sim, robot.joint_names)
         request = IdentifyRequest(
             (d / "log.csv",),
-            robot="scara4",
-            coefficients=self.scara4_coefficients,
-            plots=False,
+            RunSetup(robot="scara4", coefficients=self.scara4_coefficients, plots=False),
             out=d / "id",
         )
         return _base_rows(run_identify(request), robot, drives)
@@ -316,22 +312,24 @@ class Scenarios:
             d / "log.csv", seed, coefficients=self.co605_coefficients, urdf=urdf, drives=drives
         )
         request = IdentifyRequest(
-            (log,), robot="co605", coefficients=self.co605_coefficients, plots=False, out=d / "id"
+            (log,),
+            RunSetup(robot="co605", coefficients=self.co605_coefficients, plots=False),
+            out=d / "id",
         )
         true_robot, _ = resolve_robot(None, urdf)
         true_drives = load_drives(drives, robot.joint_names)
         return _base_rows(run_identify(request), true_robot, true_drives)
 
 
-def _warned(report: dict[str, Any]) -> bool:
+def _warned(warnings: tuple[str, ...]) -> bool:
     """Whether the run warned of a systematic residual (a model error)."""
-    return any("is systematic, not noise" in w for w in report["warnings"])
+    return any("is systematic, not noise" in w for w in warnings)
 
 
 def _base_rows(outcome: IdentifyOutcome, robot: Robot, drives: DriveValues) -> list[Row]:
     """One row per base parameter: the fit's error against the truth's base values (the
     truth's torque offsets are 0)."""
-    body, warned = outcome.body, _warned(outcome.report)
+    body, warned = outcome.body, _warned(outcome.warnings)
     assert body is not None and body.fit.uncertainty is not None
     truth = body.base.regroup @ standard_parameters(robot, body.drives, drives.as_standard())
     n = len(truth)

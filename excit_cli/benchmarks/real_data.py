@@ -42,7 +42,7 @@ from excit_cli.commands.identify_inputs import (
     read_checked,
     smoothed_log,
 )
-from excit_cli.commands.reading import ReadingOptions
+from excit_cli.commands.reading import ReadingOptions, RunSetup
 from excit_cli.errors import ExcitError, SettingsError
 from excit_cli.identification.estimators import BodyIdentification, identify_body
 from excit_cli.identification.friction import coulomb_smoothing
@@ -59,8 +59,9 @@ def request_from_args(argv: list[str]) -> IdentifyRequest:
     ``--no-X`` -> X = False), so options added to identify later work here unchanged.
     """
     reading = {f.name: str(f.type) for f in dataclasses.fields(ReadingOptions)}
-    fields = {f.name: str(f.type) for f in dataclasses.fields(IdentifyRequest)} | reading
-    del fields["reading"]
+    setup = {f.name: str(f.type) for f in dataclasses.fields(RunSetup)}
+    fields = {f.name: str(f.type) for f in dataclasses.fields(IdentifyRequest)} | reading | setup
+    del fields["reading"], fields["setup"]
     values: dict[str, Any] = {"logs": []}
     i = 0
     while i < len(argv):
@@ -90,7 +91,8 @@ def request_from_args(argv: list[str]) -> IdentifyRequest:
         i += 2
     values["logs"] = tuple(values["logs"])
     options = ReadingOptions(**{k: values.pop(k) for k in reading if k in values})
-    return IdentifyRequest(**values, reading=options)
+    run = RunSetup(**{k: values.pop(k) for k in setup if k in values})
+    return IdentifyRequest(**values, reading=options, setup=run)
 
 
 def _typed(kind: str, text: str, before: Any) -> Any:
@@ -176,7 +178,7 @@ def run_case(data_set: DataSet, case: Case, out: Path, extra: list[str], diagnos
         rows["excit lmi + offset column"] = _lmi_with_offsets(
             request, inputs, outcome.body, fast, validation, data_set.score
         )
-    report = outcome.report
+    checked, first = outcome.scores.validation, outcome.logs[0]
     return {
         "case": case.name,
         "data_set": data_set.name,
@@ -186,12 +188,13 @@ def run_case(data_set: DataSet, case: Case, out: Path, extra: list[str], diagnos
         "split": case.split,
         "command": "excit identify " + shlex.join(argv),
         "joints": list(robot.joint_names),
-        "excit_reported_validation_eps_r": report.get("validation", {}).get("eps_r"),
-        "excit_fit_eps_r": report.get("eps_r"),
-        "preprocessing": {
-            k: v
-            for k, v in report.get("preprocessing", {}).items()
-            if k in ("cutoff_hz", "decimation", "slow_rows_dropped")
+        "excit_reported_validation_eps_r": None if checked is None else checked.eps_r,
+        "excit_fit_eps_r": outcome.scores.every_sample.eps_r,
+        "preprocessing": {}
+        if first.method != "non-periodic"
+        else {
+            "cutoff_hz": [d.cutoff for d in outcome.logs],
+            "decimation": [d.decimation for d in outcome.logs],
         },
         "authors": {
             "figure": case.authors,
