@@ -189,3 +189,13 @@ def test_without_a_copy_every_data_set_is_skipped_with_the_repository_to_clone(
     assert "git clone https://github.com/kjyv/FloBaRoID" in said
     assert "git clone https://github.com/shamilmamedov/dynamic_calibration" in said
     assert json.loads((tmp_path / "out" / "results.json").read_text())["cases"] == []
+
+
+def test_a_held_joints_nan_figures_are_null_in_results_json() -> None:
+    """Scored.as_dict: a held joint's eps_r is NaN in the fit; the entry is strict JSON."""
+    from excit_cli.benchmarks.real_data_fits import Scored
+
+    held = Scored(0.1, np.array([0.1, np.nan]), np.array([1.0, np.nan]), 0.2, 0.05, None)
+    entry = json.loads(json.dumps(held.as_dict(), allow_nan=False))
+    assert entry["eps_r_per_joint"] == [0.1, None]
+    assert entry["rms_per_joint"] == [1.0, None]

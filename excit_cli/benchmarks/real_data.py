@@ -44,6 +44,7 @@ from excit_cli.commands.identify_inputs import (
 )
 from excit_cli.commands.reading import ReadingOptions, RunSetup
 from excit_cli.errors import ExcitError, SettingsError
+from excit_cli.files.outputs import finite_or_none
 from excit_cli.identification.estimators import BodyIdentification, identify_body
 from excit_cli.identification.friction import coulomb_smoothing
 from excit_cli.identification.preprocess import ProcessedData, process_nonperiodic
@@ -188,8 +189,10 @@ def run_case(data_set: DataSet, case: Case, out: Path, extra: list[str], diagnos
         "split": case.split,
         "command": "excit identify " + shlex.join(argv),
         "joints": list(robot.joint_names),
-        "excit_reported_validation_eps_r": None if checked is None else checked.eps_r,
-        "excit_fit_eps_r": outcome.scores.every_sample.eps_r,
+        "excit_reported_validation_eps_r": (
+            None if checked is None else finite_or_none(checked.eps_r)
+        ),
+        "excit_fit_eps_r": finite_or_none(outcome.scores.every_sample.eps_r),
         "preprocessing": {}
         if first.method != "non-periodic"
         else {
@@ -246,14 +249,15 @@ def table(result: dict) -> str:
         "   RMS per joint [N m]",
     ]
     for name, s in result["scores"].items():
-        rms = " ".join(f"{v:.3f}" for v in s["rms_per_joint"])
+        rms = " ".join("-" if v is None else f"{v:.3f}" for v in s["rms_per_joint"])
         lines.append(
             f"   {name:<28} {_pct(s['eps_r']):>9} {_pct(s['authors_metric']):>15}"
             f" {_pct(s['eps_r_low_passed']):>14}   {rms}"
         )
     lines.append(f"   {'eps_r per joint':<28} " + " ".join(result["joints"]))
     for name, s in result["scores"].items():
-        lines.append(f"   {name:<28} " + " ".join(f"{100 * v:.2f}" for v in s["eps_r_per_joint"]))
+        per_joint = ("-" if v is None else f"{100 * v:.2f}" for v in s["eps_r_per_joint"])
+        lines.append(f"   {name:<28} " + " ".join(per_joint))
     for name, s in result["scores"].items():
         if s.get("offsets") is not None:
             lines.append(

@@ -19,6 +19,7 @@ from excit_cli.dynamics.base_params import select_base_parameters
 from excit_cli.dynamics.observation import ObservationPlan
 from excit_cli.dynamics.regressor import DriveModel, coulomb_sign
 from excit_cli.dynamics.robot import Robot
+from excit_cli.files.outputs import finite_or_none
 from excit_cli.identification.estimators import BodyIdentification, hold_still, relative_error
 from excit_cli.identification.preprocess import ProcessedData
 
@@ -47,12 +48,13 @@ class Scored:
     offsets: FloatArray | None = None
 
     def as_dict(self) -> dict[str, Any]:
+        """results.json's entry: a figure that is not finite (a held joint's) is null."""
         return {
-            "eps_r": self.eps_r,
-            "eps_r_per_joint": self.eps_r_per_joint.tolist(),
-            "rms_per_joint": self.rms_per_joint.tolist(),
-            "authors_metric": self.authors_metric,
-            "eps_r_low_passed": self.eps_r_low_passed,
+            "eps_r": finite_or_none(self.eps_r),
+            "eps_r_per_joint": [finite_or_none(float(v)) for v in self.eps_r_per_joint],
+            "rms_per_joint": [finite_or_none(float(v)) for v in self.rms_per_joint],
+            "authors_metric": finite_or_none(self.authors_metric),
+            "eps_r_low_passed": finite_or_none(self.eps_r_low_passed),
             "offsets": None if self.offsets is None else self.offsets.tolist(),
         }
 

@@ -28,9 +28,14 @@ from excit_cli.commands.identify_payload import paired_data
 from excit_cli.commands.reading import ReadingOptions, RunSetup
 from excit_cli.dynamics.payload import payload_frame
 from excit_cli.events import NO_EVENTS, Events
-from excit_cli.files.calibration import CALIBRATION_UNITS, calibration_yaml, robot_record
+from excit_cli.files.calibration import (
+    CALIBRATION_UNITS,
+    GainSource,
+    calibration_yaml,
+    robot_record,
+)
 from excit_cli.files.identify_report import (
-    InputFiles,
+    IdentifyInputs,
     ProcessedLog,
     alignment_report,
     input_files,
@@ -163,8 +168,8 @@ class CalibrateOutcome:
     score: Score
     payload: FittedPayload
     robot: str
-    nominal_source: str
-    inputs: InputFiles
+    nominal_source: GainSource
+    inputs: IdentifyInputs
     loaded_logs: tuple[ProcessedLog, ...]
     unloaded_logs: tuple[ProcessedLog, ...]
     alignments: tuple[Alignment, ...]
@@ -201,7 +206,7 @@ class CalibrateOutcome:
         }
 
     def document(self) -> dict[str, Any]:
-        """report.json's content (schema excit.calibrate-report/1; keys: docs/manual.md)."""
+        """report.json's content (schema excit.calibrate-report/1; keys: docs/files.md)."""
         cal, fitted, names, score = self.calibration, self.payload, self.joints, self.score
         x = cal.payload
         report: dict[str, Any] = {

@@ -30,7 +30,7 @@ from excit_cli.commands.reading import ReadingOptions, RunSetup
 from excit_cli.dynamics.robot import Robot
 from excit_cli.events import NO_EVENTS, Events
 from excit_cli.files.identify_report import (
-    InputFiles,
+    IdentifyInputs,
     ProcessedLog,
     alignment_report,
     identify_report,
@@ -155,7 +155,7 @@ class IdentifyOutcome:
     scores: Scores
     gate_failed: bool
     model: str
-    inputs: InputFiles
+    inputs: IdentifyInputs
     logs: tuple[ProcessedLog, ...]
     unloaded_logs: tuple[ProcessedLog, ...]
     alignments: tuple[Alignment, ...]
@@ -171,7 +171,7 @@ class IdentifyOutcome:
         return identified.fit
 
     def document(self) -> dict[str, Any]:
-        """report.json's content (schema excit.identify-report/1; keys: docs/manual.md)."""
+        """report.json's content (schema excit.identify-report/1; keys: docs/files.md)."""
         names = self.scores.joints
         report = identify_report(self.inputs, self.model, self.logs, self, self.scores)
         if self.unloaded_logs:
@@ -308,7 +308,7 @@ def _read_logs(
     return _Logs(data, unloaded, alignments, validation), inputs
 
 
-def _sources(request: IdentifyRequest, inputs: Inputs) -> InputFiles:
+def _sources(request: IdentifyRequest, inputs: Inputs) -> IdentifyInputs:
     """The files the run read (report.json's ``inputs``), hashed now."""
     return input_files(
         inputs.robot,

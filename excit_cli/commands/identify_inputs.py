@@ -17,7 +17,7 @@ from excit_cli.dynamics.payload import payload_frame
 from excit_cli.dynamics.regressor import DriveModel
 from excit_cli.dynamics.robot import Robot
 from excit_cli.errors import LogError, SettingsError, UnknownChoiceError
-from excit_cli.files.calibration import torque_scale_option
+from excit_cli.files.calibration import GainSource, torque_scale_option
 from excit_cli.files.cell_config import cell_windows
 from excit_cli.files.limits import HoldSpec, load_limits, parse_hold
 from excit_cli.files.outputs import read_coefficients
@@ -78,7 +78,7 @@ class Inputs:
     held: Held | None
     columns: Any
     torque_scale: list[float] | None
-    gains: str = "none"
+    gains: GainSource = "none"
     unlogged_ok: dict[str, float] = field(default_factory=dict)
     windows: dict[Path, LogWindow] = field(default_factory=dict)
     warnings: tuple[str, ...] = ()

@@ -14,6 +14,7 @@ from excit_cli.domain.logs import JointLog
 from excit_cli.dynamics.payload import payload_frame
 from excit_cli.dynamics.regressor import DriveModel, standard_parameters
 from excit_cli.errors import LogError, TooFewPeriodsError
+from excit_cli.files.calibration import GainSource
 from excit_cli.files.parameters import read_body_parameters
 from excit_cli.identification.alignment import Alignment, alignment_warnings, pair_runs
 from excit_cli.identification.estimators import (
@@ -171,7 +172,7 @@ BOUNDARY = 10  # min eigenvalue within this many times the LMI's margin: on the 
 
 def payload_warnings(
     payload: PayloadIdentification | None,
-    gains: str,
+    gains: GainSource,
     alignments: list[Alignment],
     names: tuple[str, ...],
 ) -> list[str]:

@@ -19,7 +19,7 @@ from excit_cli.excitation.criteria import column_alone
 from excit_cli.excitation.optimizer import SearchSummary
 from excit_cli.excitation.problem import ExcitationProblem, ExcitationResult
 from excit_cli.files.outputs import REPORT_SCHEMA, finite_or_none
-from excit_cli.files.run_record import FileRef, InputFiles
+from excit_cli.files.run_record import FileRef, OptimizeInputs
 from excit_cli.version import __version__
 
 if TYPE_CHECKING:
@@ -129,7 +129,7 @@ class OptimizeOutcome:
     gate_failed: bool
     run: OptimizeRun
     request: OptimizeRequest
-    inputs: InputFiles
+    inputs: OptimizeInputs
     search: SearchSummary
     peak_torque: Mapping[str, PeakTorque]
     warnings: OptimizeWarnings
@@ -139,11 +139,11 @@ class OptimizeOutcome:
         return _report_document(self)
 
 
-def input_files(robot: Robot, limits: JointLimits) -> InputFiles:
+def input_files(robot: Robot, limits: JointLimits) -> OptimizeInputs:
     """The URDF and limits files a run read, with the sha256 of their bytes now."""
     sha = limits.sha256()
     limits_file = None if limits.path is None or sha is None else FileRef(limits.path, sha)
-    return InputFiles(FileRef(robot.path, robot.sha256()), limits_file)
+    return OptimizeInputs(FileRef(robot.path, robot.sha256()), limits_file)
 
 
 def peak_torques(problem: ExcitationProblem, result: ExcitationResult) -> dict[str, PeakTorque]:

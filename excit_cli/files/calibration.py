@@ -11,13 +11,17 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 import yaml
 
 from excit_cli.errors import ConfigError, SettingsError
 from excit_cli.options import GAIN, parse_numbers
 from excit_cli.yamlio import is_number, quote, read_yaml
+
+# Where a run's nominal drive gains come from: none given (1), a comma list, or a
+# calibration.yaml of ``excit calibrate``.
+GainSource = Literal["none", "list", "calibration"]
 
 if TYPE_CHECKING:
     from excit_cli.dynamics.robot import Robot
@@ -60,7 +64,7 @@ TorqueScaleSpec = str | Path | Sequence[float]
 
 def torque_scale_option(
     text: TorqueScaleSpec | None, robot: Robot
-) -> tuple[list[float] | None, list[str], str]:
+) -> tuple[list[float] | None, list[str], GainSource]:
     """``--torque-scale``: (its gains, a calibration file's warnings, where they come from:
     'none', 'list' or 'calibration').
 

@@ -1,6 +1,6 @@
 """``report.json`` of ``excit identify`` (schema excit.identify-report/1; keys: docs/files.md).
 
-The report is serialised from typed records (:class:`InputFiles`, :class:`ProcessedLog`, the
+The report is serialised from typed records (:class:`IdentifyInputs`, :class:`ProcessedLog`, the
 fit, its scores), once, when it is written; ``excit calibrate``'s report uses the same ones.
 """
 
@@ -10,7 +10,7 @@ import hashlib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, NamedTuple, Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -18,6 +18,7 @@ from excit_cli.arrays import FloatArray
 from excit_cli.dynamics.robot import Robot
 from excit_cli.files.outputs import finite_or_none
 from excit_cli.files.parameters import inertia_dict
+from excit_cli.files.run_record import FileRef
 from excit_cli.formats.log_window import log_file
 from excit_cli.identification.alignment import Alignment
 from excit_cli.identification.estimators import BodyIdentification, Score, Scores
@@ -69,15 +70,8 @@ def score_entry(names: tuple[str, ...], score: Score) -> dict[str, Any]:
     }
 
 
-class HashedFile(NamedTuple):
-    """A file a run read: its path as given and the sha256 (hex) of its bytes then."""
-
-    path: Path
-    sha256: str
-
-
 @dataclass(frozen=True)
-class InputFiles:
+class IdentifyInputs:
     """What a run read (the report's ``inputs``).
 
     Attributes:
@@ -90,8 +84,8 @@ class InputFiles:
     urdf: Path
     urdf_sha256: str
     urdf_warnings: tuple[str, ...]
-    logs: tuple[HashedFile, ...]
-    unloaded_logs: tuple[HashedFile, ...]
+    logs: tuple[FileRef, ...]
+    unloaded_logs: tuple[FileRef, ...]
     coefficients: Path | None
     drives: Path | None
     body_parameters: Path | None
@@ -121,14 +115,14 @@ def input_files(
     coefficients: Path | None,
     drives: Path | None,
     body_parameters: Path | None,
-) -> InputFiles:
+) -> IdentifyInputs:
     """The files a run read, the URDF and every log hashed now."""
-    return InputFiles(
+    return IdentifyInputs(
         robot.path,
         robot.sha256(),
         tuple(robot.warnings),
-        tuple(HashedFile(p, _sha(log_file(p))) for p in logs),
-        tuple(HashedFile(p, _sha(log_file(p))) for p in unloaded_logs),
+        tuple(FileRef(p, _sha(log_file(p))) for p in logs),
+        tuple(FileRef(p, _sha(log_file(p))) for p in unloaded_logs),
         coefficients,
         drives,
         body_parameters,
@@ -212,7 +206,7 @@ def preprocessing_details(logs: Sequence[ProcessedLog]) -> dict[str, Any]:
 
 
 def identify_report(
-    inputs: InputFiles,
+    inputs: IdentifyInputs,
     model: str,
     logs: Sequence[ProcessedLog],
     estimate: Identification,

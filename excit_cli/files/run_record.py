@@ -40,13 +40,14 @@ RUN_KEYS = (
 
 @dataclass(frozen=True)
 class FileRef:
-    """A file an optimize run read: path (absolute in a run record), sha256 (hex) of its bytes."""
+    """A file a run read: its path (absolute in a run record) and the sha256 (hex) of its bytes
+    then (of a ROS 2 bag folder: of its files' names and bytes in order)."""
 
     path: Path
     sha256: str
 
 
-class InputFiles(NamedTuple):
+class OptimizeInputs(NamedTuple):
     """The files an optimize run read, their paths as given.
 
     Attributes:
@@ -106,7 +107,7 @@ class Motion:
 
 
 def run_document(
-    files: InputFiles,
+    files: OptimizeInputs,
     model: str,
     payload_frame: str | None,
     robot: str | None,
